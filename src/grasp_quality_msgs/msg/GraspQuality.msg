@@ -1,0 +1,27 @@
+# The quality of one grasp: the hand configuration after closing, its contacts and the measures of
+# the grasp wrench space (Miller & Allen 1999, section 3.3.2: sum of normal forces <= 1).
+# Wrenches are (force, torque / r): force in newtons per unit total normal force, torque divided by
+# the torque scale r (max_radius), so both parts share the unit of force (the paper's lambda = 1/r).
+
+std_msgs/Header header            # frame_id: the object frame; stamp: time of the evaluated input
+string hand                       # installed hand id, e.g. "barrett"
+string object                     # installed object id, e.g. "phone"
+geometry_msgs/Pose hand_pose      # the hand base link's pose in the object frame, metres
+sensor_msgs/JointState joint_state  # final value of every movable joint (radians or metres)
+
+string status                     # "ok" (evaluated) or "collision" (hand penetrates the object)
+string reason                     # why the grasp is not force closure ("" when it is)
+Contact[] contacts                # contact patches, palm included
+string[] dropped                  # unstable contacts dropped (vertex on edge or vertex), with why
+
+bool force_closure                # the origin lies strictly inside the grasp wrench space
+float64 epsilon                   # radius of the largest origin-centred ball in the hull (0 if not FC)
+float64 volume                    # 6-D volume of the hull (0 when the wrenches span fewer than 6 dims)
+# The wrench the grasp can apply least: epsilon times the outward unit normal of the hull facet
+# nearest the origin. The hardest external disturbance to resist is its opposite. Zero if not FC.
+geometry_msgs/Wrench worst_wrench
+geometry_msgs/Point torque_origin # torque origin, object frame (the object's centre of gravity)
+float64 max_radius                # torque scale r, metres: largest distance from the torque origin
+                                  # to an object vertex
+uint32 cone_edges                 # m, sides of every friction pyramid
+float64 compute_time              # seconds the engine spent on this evaluation

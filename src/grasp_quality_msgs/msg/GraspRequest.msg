@@ -1,0 +1,9 @@
+# The fields of one EvaluateGrasp request, as a message: what a search sent for one grid point
+# (recorded beside the answer). Field meanings as in srv/EvaluateGrasp.
+
+string hand                       # installed hand id
+string object                     # installed object id
+geometry_msgs/Pose hand_pose      # the hand base link's pose in the object frame, metres
+sensor_msgs/JointState joints     # joints the caller set, by name
+bool as_given                     # true: joints evaluated as given; false: fingers closed
+uint32 cone_edges                 # sides of the friction pyramids (0: the server's default)

@@ -1,0 +1,119 @@
+"""ROS 2 bags of the suite's messages, written and read with rosbags (MCAP storage).
+
+The custom types are registered from the interface package's own .msg/.srv files (installed in
+share/grasp_quality_msgs, or the source tree before a build), so the bags carry the same
+definitions and RIHS01 hashes that rosidl generates: `ros2 bag`, Foxglove and any MCAP reader
+open them.
+"""
+import array
+import functools
+import os
+import pathlib
+import re
+
+import numpy as np
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+PACKAGE = "grasp_quality_msgs"
+_SOURCE = pathlib.Path(__file__).resolve().parents[2] / PACKAGE
+
+
+def interface_dir():
+    """Directory holding msg/ and srv/ of grasp_quality_msgs (installed share, else source)."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        share = pathlib.Path(prefix, "share", PACKAGE)
+        if prefix and (share / "msg").is_dir():
+            return share
+    if (_SOURCE / "msg").is_dir():
+        return _SOURCE
+    raise FileNotFoundError(f"{PACKAGE} interface files not found (source {PACKAGE} or build it)")
+
+
+@functools.lru_cache(maxsize=1)
+def typestore():
+    """A rosbags typestore for ROS 2 Jazzy plus every grasp_quality_msgs message and service."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    root = interface_dir()
+    types = {}
+    for path in sorted((root / "msg").glob("*.msg")):
+        types.update(get_types_from_msg(path.read_text(), f"{PACKAGE}/msg/{path.stem}"))
+    own = "|".join(sorted(path.stem for path in (root / "msg").glob("*.msg")))
+    for path in sorted((root / "srv").glob("*.srv")):
+        # qualify our own message types: inside a .srv they would resolve to pkg/srv/msg/Name
+        text = re.sub(rf"^({own})\b", rf"{PACKAGE}/\1", path.read_text(), flags=re.M)
+        request, response = text.split("\n---\n", 1)
+        for part, text in (("Request", request), ("Response", response)):
+            name = f"{PACKAGE}/srv/{path.stem}_{part}"
+            # get_types_from_msg files a srv type under pkg/srv/msg/Name: put it at pkg/srv/Name
+            for key, value in get_types_from_msg(text, name).items():
+                types[key.replace("/srv/msg/", "/srv/")] = value
+    store.register(types)
+    return store
+
+
+def ros_type_name(msg):
+    """'pkg/msg/Name' (or pkg/srv/Name_Request) of an rclpy message instance."""
+    module = type(msg).__module__.split(".")
+    return f"{module[0]}/{module[1]}/{type(msg).__name__}"
+
+
+def to_rosbags(msg, store=None):
+    """Convert an rclpy message to the equivalent rosbags message (field by field)."""
+    store = store or typestore()
+    cls = store.types[ros_type_name(msg)]
+    values = {}
+    for field in msg.get_fields_and_field_types():
+        values[field] = _convert(getattr(msg, field), store)
+    return cls(**values)
+
+
+def _convert(value, store):
+    if hasattr(value, "get_fields_and_field_types"):
+        return to_rosbags(value, store)
+    if isinstance(value, array.array):
+        return np.array(value, dtype=np.dtype(value.typecode))
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, (list, tuple)):
+        return [_convert(v, store) for v in value]
+    return value
+
+
+def serialize(msg, store=None):
+    """CDR bytes of an rclpy message, exact in length (via rosbags)."""
+    store = store or typestore()
+    return bytes(store.serialize_cdr(to_rosbags(msg, store), ros_type_name(msg)))
+
+
+class BagWriter:
+    """Append rclpy messages to an MCAP bag, one connection per topic; each write goes to disk.
+
+    >>> with BagWriter("bags/run") as bag:
+    ...     bag.write("/grasp_quality", msg, stamp_ns)
+    """
+
+    def __init__(self, path):
+        self.path = pathlib.Path(path)
+        self.store = typestore()
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._connections = {}
+
+    def __enter__(self):
+        self._writer.open()
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+    def write(self, topic, msg, stamp_ns):
+        """Write one rclpy message at `stamp_ns` (int nanoseconds) on `topic`."""
+        name = ros_type_name(msg)
+        if topic not in self._connections:
+            self._connections[topic] = self._writer.add_connection(topic, name, typestore=self.store)
+        self._writer.write(self._connections[topic], int(stamp_ns), serialize(msg, self.store))

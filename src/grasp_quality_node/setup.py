@@ -1,0 +1,36 @@
+"""ament_python package: the core library grasp_quality and the ROS layer grasp_quality_node."""
+from glob import glob
+import os
+
+from setuptools import setup
+
+PACKAGE = "grasp_quality_node"
+HERE = os.path.dirname(os.path.abspath(__file__))
+# The repository's config/ (materials table, node parameters, experiment presets) is installed
+# into this package's share directory so that nodes find it through the ament index.
+CONFIG = os.path.relpath(os.path.join(HERE, "..", "..", "config"), HERE)
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=["grasp_quality", PACKAGE],
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/launch", glob("launch/*")),
+        ("share/" + PACKAGE + "/config", sorted(glob(os.path.join(CONFIG, "*.yaml")))),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="grasp quality suite",
+    maintainer_email="grasp-quality@example.org",
+    description="Grasp quality analysis (Miller & Allen 1999) as ROS 2 nodes over a ROS-free core.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "grasp_analyzer = grasp_quality_node.analyzer:main",
+            "grasp_search = grasp_quality_node.search_node:main",
+            "evaluate_grasp = grasp_quality_node.call:main",
+        ],
+    },
+)
