@@ -4,5 +4,33 @@ Plain functions and frozen dataclasses over numpy arrays; SI units, radians, nam
 See docs/design.md for the modules and the contracts between them.
 """
 from .errors import GraspInputError
+from .cones import friction_cone_edges
+from .wrenches import contact_wrenches
+from .quality import QualityResult, evaluate_contacts, evaluate_wrenches
+from .slices import Slice, slice_hull, standard_slices
+from .shapes import Shape, box_shape, cylinder_shape, mesh_shape, sphere_shape
+from .hand import Finger, Hand, Joint, Link, full_joint_values, link_poses, load_hand
+from .materials import FrictionTable, load_friction_table
+from .objects import GraspObject, load_object
+from .models import (hand_ids, hand_paths, load_hand_by_id, load_object_by_id, materials_path,
+                     object_ids, object_path)
+from .configuration import HandConfiguration, joints_from_lists, make_configuration
 
-__all__ = ["GraspInputError"]
+__all__ = [
+    "GraspInputError",
+    "friction_cone_edges",
+    "contact_wrenches",
+    "QualityResult",
+    "evaluate_contacts",
+    "evaluate_wrenches",
+    "Slice",
+    "slice_hull",
+    "standard_slices",
+    "Shape", "box_shape", "cylinder_shape", "mesh_shape", "sphere_shape",
+    "Finger", "Hand", "Joint", "Link", "full_joint_values", "link_poses", "load_hand",
+    "FrictionTable", "load_friction_table",
+    "GraspObject", "load_object",
+    "hand_ids", "hand_paths", "load_hand_by_id", "load_object_by_id", "materials_path",
+    "object_ids", "object_path",
+    "HandConfiguration", "joints_from_lists", "make_configuration",
+]

@@ -1,0 +1,122 @@
+"""Coulomb friction cones approximated by inscribed pyramids (Miller & Allen 1999, section 3.3.1).
+
+A contact with inward unit normal ``n`` and friction coefficient ``mu`` gets ``m`` edge forces
+
+    f_j = n + mu * (cos(2 pi j / m) t1 + sin(2 pi j / m) t2),   j = 0 .. m-1,
+
+each with unit normal component. The pyramid is inscribed in the cone of half angle atan(mu), so a
+quality computed from it is a lower bound of the true cone's.
+
+Conventions other modules rely on:
+
+* Frictionless contact (``mu == 0``): the output keeps its fixed shape ``(n, m, 3)`` and the
+  contact's ``m`` edges are all equal to its normal. The convex hull of the edges (and of the
+  wrenches built from them) is the same as with the normal alone, so the contact "contributes its
+  normal force alone"; only the row count (always ``n * m`` wrenches) ignores it.
+* Tangent basis: ``t1 = normalize(n x a)`` with ``a`` the coordinate axis least aligned with
+  ``n`` (lowest index on ties), ``t2 = n x t1``; ``(t1, t2, n)`` is right-handed. Deterministic,
+  a function of ``n`` alone.
+* Normals are normalised here; a normal of length below ``MIN_NORMAL_LENGTH`` is an input error.
+"""
+import numpy as np
+
+from .errors import GraspInputError
+
+#: Normals shorter than this (before normalisation) are rejected.
+MIN_NORMAL_LENGTH = 1e-9
+#: A pyramid needs at least three edges to have an interior.
+MIN_CONE_EDGES = 3
+
+
+def friction_cone_edges(normals, mu, edges=8):
+    """Edge forces of each contact's inscribed friction pyramid.
+
+    Parameters
+    ----------
+    normals : (n, 3) float
+      Contact normals pointing into the object (normalised here).
+    mu : float or (n,) float
+      Coulomb coefficients of static friction, ``>= 0`` (0 is a frictionless contact).
+    edges : int
+      Pyramid sides ``m >= 3``.
+
+    Returns
+    -------
+    forces : (n, m, 3) float
+      Edge forces, unit normal component (newtons per newton of normal force); frictionless
+      contacts repeat their normal ``m`` times.
+    """
+    n = as_finite_array("normals", normals, (None, 3))
+    return cone_edges_unchecked(n, check_mu(mu, len(n)), check_edges(edges))
+
+
+def cone_edges_unchecked(normals, mu, edges):
+    """:func:`friction_cone_edges` for validated (n, 3) normals, (n,) mu and int edges."""
+    length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    if (length < MIN_NORMAL_LENGTH).any():
+        bad = int(np.argmax(length < MIN_NORMAL_LENGTH))
+        raise GraspInputError(f"normals: normal {bad} has length {length[bad]:.3g}, not a direction")
+    n = normals / length[:, None]
+    t1, t2 = tangent_basis(n)
+    angle = 2.0 * np.pi * np.arange(edges) / edges
+    ring = np.cos(angle)[None, :, None] * t1[:, None, :] + np.sin(angle)[None, :, None] * t2[:, None, :]
+    return n[:, None, :] + mu[:, None, None] * ring
+
+
+def check_mu(mu, count, name="mu"):
+    """``mu`` (scalar or (count,)) as a validated (count,) float array of coefficients >= 0."""
+    mu = as_finite_array(name, mu, ())
+    if mu.ndim == 0:
+        mu = np.full(count, float(mu))
+    elif mu.shape != (count,):
+        raise GraspInputError(f"{name}: expected a scalar or shape ({count},), got {mu.shape}")
+    if (mu < 0).any():
+        raise GraspInputError(f"{name}: friction coefficients must be >= 0, got min {mu.min()}")
+    return mu
+
+
+def tangent_basis(normals):
+    """Deterministic tangents ``t1, t2``, each (n, 3) unit, with ``(t1, t2, n)`` right-handed.
+
+    ``normals`` is (n, 3) unit.
+    """
+    axis = np.eye(3)[np.argmin(np.abs(normals), axis=1)]
+    t1 = cross(normals, axis)
+    t1 /= np.sqrt(np.einsum("ij,ij->i", t1, t1))[:, None]
+    return t1, cross(normals, t1)
+
+
+def cross(a, b):
+    """Row-wise cross product of (..., 3) arrays (``np.cross`` costs ~40 us a call)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def as_finite_array(name, value, shape):
+    """``value`` as a float array of ``shape`` (None = any length; ``()`` also accepts 1-D).
+
+    Empty input of any shape becomes the empty array of ``shape`` with length 0. Raises
+    :class:`GraspInputError` naming ``name`` for non-numeric, mis-shaped, NaN or infinite input.
+    """
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise GraspInputError(f"{name}: not a numeric array ({exc})") from None
+    if shape == ():
+        if a.ndim > 1:
+            raise GraspInputError(f"{name}: expected a scalar or 1-D array, got shape {a.shape}")
+    elif a.size == 0 and shape[0] is None and a.ndim != len(shape):
+        a = a.reshape((0,) + tuple(s or 0 for s in shape[1:]))
+    elif a.ndim != len(shape) or any(s is not None and s != t for s, t in zip(shape, a.shape)):
+        want = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+        raise GraspInputError(f"{name}: expected shape {want}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise GraspInputError(f"{name}: contains NaN or infinite values")
+    return a
+
+
+def check_edges(edges):
+    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or edges < MIN_CONE_EDGES:
+        raise GraspInputError(f"cone_edges: expected an integer >= {MIN_CONE_EDGES}, got {edges!r}")
+    return int(edges)

@@ -1,0 +1,184 @@
+"""A hand configuration: the hand base pose in the object frame and the caller-set joint values.
+
+The caller sets the hand's *settable* joints (active joints that closing does not move: the
+Barrett spread, the DLR base joints). Closing joints are found by closing (section 3.2 of the
+paper); they may be given only to evaluate a configuration as given (`allow_closing=True`).
+Mimic (coupled) joints always follow their leader and cannot be set.
+
+Validation (every failure is a GraspInputError naming the field or joint):
+- position (3,) and quaternion (x, y, z, w) must be finite;
+- the quaternion must be unit length within 1e-6 (then it is normalised), else it is rejected;
+- joint names must be joints of the hand, movable, not mimic, not closing (unless allowed);
+- joint values must be finite and within [lower, upper] (slack 1e-9, then clipped to the limits).
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from .errors import GraspInputError
+
+#: |norm - 1| above this rejects a quaternion
+QUATERNION_NORM_TOL = 1e-6
+#: slack on joint limits (radians or metres); values within it are clipped to the limit
+JOINT_LIMIT_SLACK = 1e-9
+
+_MOVABLE = ("revolute", "continuous", "prismatic")
+
+
+@dataclass(frozen=True, eq=False)
+class HandConfiguration:
+    """pose: (4, 4) read-only, the hand base link's pose in the object frame (m);
+    joints: read-only mapping joint name -> value (rad or m) of the joints the caller set
+    (unnamed active joints take their defaults downstream, see `hand.full_joint_values`)."""
+    pose: np.ndarray
+    joints: Mapping[str, float]
+
+    @property
+    def position(self) -> np.ndarray:
+        """(3,) the base link origin in the object frame, m."""
+        return self.pose[:3, 3].copy()
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """(4,) the base link orientation in the object frame, unit (x, y, z, w), w >= 0."""
+        return _matrix_to_quaternion(self.pose[:3, :3])
+
+
+def _vector(value, n: int, field: str) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise GraspInputError(f"{field} must be {n} numbers, got {value!r}") from e
+    if v.shape != (n,):
+        raise GraspInputError(f"{field} must be {n} numbers, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise GraspInputError(f"{field} {v.tolist()} has NaN or infinite components")
+    return v
+
+
+def quaternion_to_matrix(q) -> np.ndarray:
+    """(3, 3) rotation matrix of the unit quaternion q = (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+    q = Rotation.from_matrix(R).as_quat()  # (x, y, z, w)
+    return -q if q[3] < 0 else q
+
+
+def normalize_quaternion(quaternion, field: str = "quaternion") -> np.ndarray:
+    """(4,) the unit quaternion (x, y, z, w); GraspInputError when its norm differs from 1 by
+    more than QUATERNION_NORM_TOL (a zero quaternion included) or it is not finite."""
+    q = _vector(quaternion, 4, f"{field} (x, y, z, w)")
+    norm = float(np.linalg.norm(q))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOL:
+        raise GraspInputError(
+            f"{field} (x, y, z, w) {q.tolist()} has norm {norm:.9g}: it must be unit length "
+            f"within {QUATERNION_NORM_TOL:g}")
+    return q / norm
+
+
+def pose_matrix(position, quaternion) -> np.ndarray:
+    """(4, 4) homogeneous pose from position (3,) m and unit quaternion (x, y, z, w)."""
+    T = np.eye(4)
+    T[:3, :3] = quaternion_to_matrix(normalize_quaternion(quaternion))
+    T[:3, 3] = _vector(position, 3, "position")
+    return T
+
+
+def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[str, float]:
+    """{name: value} from parallel lists (as in sensor_msgs/JointState); GraspInputError when
+    the lengths differ, a name is repeated or not a string."""
+    names, positions = list(names), list(positions)
+    if len(names) != len(positions):
+        raise GraspInputError(f"joint names ({len(names)}) and joint positions "
+                              f"({len(positions)}) differ in length")
+    out: dict[str, float] = {}
+    for n, v in zip(names, positions):
+        if not isinstance(n, str) or not n:
+            raise GraspInputError(f"joint name {n!r} must be a non-empty string")
+        if n in out:
+            raise GraspInputError(f"joint '{n}' given twice")
+        out[n] = v
+    return out
+
+
+def _closing_joints(hand) -> set[str]:
+    names = getattr(hand, "closing_joints", None)
+    if names is None:
+        names = [f.closing_joint for f in hand.fingers]
+    return set(names)
+
+
+def _settable(hand, closing: set[str], allow_closing: bool) -> list[str]:
+    out = []
+    for name, j in hand.joints.items():
+        if getattr(j, "type", "revolute") not in _MOVABLE or j.mimic is not None:
+            continue
+        if name in closing and not allow_closing:
+            continue
+        out.append(name)
+    return out
+
+
+def make_configuration(hand, position, quaternion, joints: Mapping[str, float] | None = None,
+                       *, allow_closing: bool = False) -> HandConfiguration:
+    """Validate and build a configuration of `hand` (a `grasp_quality.hand.Hand`).
+
+    position: (3,) m, the hand base link origin in the object frame.
+    quaternion: (4,) (x, y, z, w), the base link orientation in the object frame; unit within
+        1e-6 (normalised), else rejected.
+    joints: joint name -> value (rad for revolute, m for prismatic) of settable joints.
+    allow_closing: also accept values for the closing joints (evaluating a grasp as given,
+        without closing).
+    """
+    hid = getattr(hand, "id", "?")
+    pose = pose_matrix(position, quaternion)
+    pose.setflags(write=False)
+
+    closing = _closing_joints(hand)
+    values: dict[str, float] = {}
+    for name, value in (joints or {}).items():
+        settable = ", ".join(_settable(hand, closing, allow_closing)) or "(none)"
+        j = hand.joints.get(name) if isinstance(name, str) else None
+        if j is None:
+            raise GraspInputError(f"hand '{hid}' has no joint {name!r}; settable joints: "
+                                  f"{settable}")
+        if getattr(j, "type", "revolute") not in _MOVABLE:
+            raise GraspInputError(f"joint '{name}' of hand '{hid}' is a {j.type} joint and "
+                                  f"cannot be set; settable joints: {settable}")
+        if j.mimic is not None:
+            raise GraspInputError(f"joint '{name}' of hand '{hid}' is coupled to "
+                                  f"'{j.mimic[0]}' (mimic) and follows it; settable joints: "
+                                  f"{settable}")
+        if name in closing and not allow_closing:
+            raise GraspInputError(f"joint '{name}' of hand '{hid}' is a closing joint, set by "
+                                  f"closing the fingers; give it only when evaluating the "
+                                  f"configuration as given (no closing); settable joints: "
+                                  f"{settable}")
+        if isinstance(value, np.ndarray) and value.shape == ():
+            value = value.item()
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise GraspInputError(f"joint '{name}' of hand '{hid}': value {value!r} is not a "
+                                  f"number")
+        v = float(value)
+        if not math.isfinite(v):
+            raise GraspInputError(f"joint '{name}' of hand '{hid}': value {v} is not finite")
+        lo, hi = float(j.lower), float(j.upper)
+        if v < lo - JOINT_LIMIT_SLACK or v > hi + JOINT_LIMIT_SLACK:
+            raise GraspInputError(f"joint '{name}' of hand '{hid}': value {v:.9g} is outside "
+                                  f"its limits [{lo:.9g}, {hi:.9g}]")
+        values[name] = min(max(v, lo), hi)
+    return HandConfiguration(pose, MappingProxyType(values))

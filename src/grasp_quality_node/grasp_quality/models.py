@@ -1,0 +1,209 @@
+"""The installed models, known by id: hands, objects and the friction table.
+
+A model root holds
+
+    <root>/hands/<id>/<id>.urdf            the hand's URDF
+    <root>/hands/<id>/grasp_profile.yaml   its grasp profile (see hand.py)
+    <root>/objects/<id>/<id>.yaml          an object (mesh file beside it, see objects.py)
+
+Roots, searched in this order (the first root holding an id wins, so a user's model overrides a
+shipped one of the same id):
+
+1. each directory of the environment variable GRASP_QUALITY_MODEL_PATH (separated by
+   os.pathsep, like PATH): how users add their own hands and objects without code;
+2. share/hand_description of every prefix in AMENT_PREFIX_PATH (the installed package);
+3. the source tree, <repo>/src/hand_description (found relative to this file), so the core works
+   and its tests run before a build.
+
+Ids match ^[A-Za-z0-9_-]+$ and must be one of the listed ids; an id is never joined to a path
+before that check, so no request can make this module read an arbitrary file.
+
+The friction table: GRASP_QUALITY_MATERIALS (a file), else
+share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else <repo>/config/materials.yaml.
+"""
+from __future__ import annotations
+
+import os
+import re
+from functools import lru_cache
+from pathlib import Path
+
+from .errors import GraspInputError
+
+ID_PATTERN = re.compile(r"^[A-Za-z0-9_-]+$")
+
+MODEL_PATH_ENV = "GRASP_QUALITY_MODEL_PATH"
+MATERIALS_ENV = "GRASP_QUALITY_MATERIALS"
+PROFILE_NAME = "grasp_profile.yaml"
+
+_HERE = Path(__file__).resolve()
+#: <repo>/src/hand_description when running from the source tree (may not exist when installed)
+SOURCE_MODEL_ROOT = _HERE.parents[2] / "hand_description"
+#: <repo>/config/materials.yaml when running from the source tree
+SOURCE_MATERIALS = _HERE.parents[3] / "config" / "materials.yaml"
+
+
+def _env_dirs(name: str) -> list[Path]:
+    value = os.environ.get(name, "")
+    return [Path(p) for p in value.split(os.pathsep) if p.strip()]
+
+
+def model_roots() -> tuple[Path, ...]:
+    """The existing model roots, in search order (duplicates removed)."""
+    candidates = list(_env_dirs(MODEL_PATH_ENV))
+    candidates += [prefix / "share" / "hand_description" for prefix in _env_dirs("AMENT_PREFIX_PATH")]
+    candidates.append(SOURCE_MODEL_ROOT)
+    roots, seen = [], set()
+    for c in candidates:
+        try:
+            key = c.resolve()
+        except OSError:
+            continue
+        if key in seen or not c.is_dir():
+            continue
+        seen.add(key)
+        roots.append(c)
+    return tuple(roots)
+
+
+def _hand_files(root: Path, hid: str) -> tuple[Path, Path] | None:
+    d = root / "hands" / hid
+    urdf, profile = d / f"{hid}.urdf", d / PROFILE_NAME
+    return (urdf, profile) if urdf.is_file() and profile.is_file() else None
+
+
+def _object_file(root: Path, oid: str) -> Path | None:
+    f = root / "objects" / oid / f"{oid}.yaml"
+    return f if f.is_file() else None
+
+
+def _scan(kind: str) -> dict[str, Path]:
+    """id -> the root that provides it (first root wins)."""
+    found: dict[str, Path] = {}
+    for root in model_roots():
+        base = root / kind
+        if not base.is_dir():
+            continue
+        for d in sorted(base.iterdir()):
+            name = d.name
+            if name in found or not ID_PATTERN.match(name) or not d.is_dir():
+                continue
+            ok = _hand_files(root, name) if kind == "hands" else _object_file(root, name)
+            if ok:
+                found[name] = root
+    return found
+
+
+def hand_ids() -> tuple[str, ...]:
+    """Ids of the installed hands, sorted."""
+    return tuple(sorted(_scan("hands")))
+
+
+def object_ids() -> tuple[str, ...]:
+    """Ids of the installed objects, sorted."""
+    return tuple(sorted(_scan("objects")))
+
+
+def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
+    names = ", ".join(sorted(known)) or "(none)"
+    if not isinstance(model_id, str) or not ID_PATTERN.match(model_id):
+        raise GraspInputError(f"invalid {kind} id {model_id!r}: ids match {ID_PATTERN.pattern}; "
+                              f"known {kind}s: {names}")
+    if model_id not in known:
+        roots = os.pathsep.join(str(r) for r in model_roots())
+        raise GraspInputError(f"unknown {kind} id '{model_id}'; known {kind}s: {names} "
+                              f"(searched {roots}; add roots with {MODEL_PATH_ENV})")
+    return known[model_id]
+
+
+def _find(kind: str, model_id):
+    """The files of a listed id (first root wins), or GraspInputError listing the known ids.
+    The id is checked against ID_PATTERN before it is joined to any path."""
+    if isinstance(model_id, str) and ID_PATTERN.match(model_id):
+        for root in model_roots():
+            files = _hand_files(root, model_id) if kind == "hand" else _object_file(root, model_id)
+            if files:
+                return files
+    _check_id(kind, model_id, _scan(kind + "s"))  # raises: invalid or unknown id
+    raise AssertionError("unreachable")
+
+
+def hand_paths(hand_id: str) -> tuple[Path, Path]:
+    """(urdf, grasp profile) of the hand `hand_id`; GraspInputError for an unknown id."""
+    return _find("hand", hand_id)
+
+
+def object_path(object_id: str) -> Path:
+    """The YAML of the object `object_id`; GraspInputError for an unknown id."""
+    return _find("object", object_id)
+
+
+def materials_path() -> Path:
+    """The friction table file in use (see the module docstring)."""
+    env = os.environ.get(MATERIALS_ENV, "").strip()
+    if env:
+        p = Path(env)
+        if not p.is_file():
+            raise GraspInputError(f"{MATERIALS_ENV}={env}: no such file")
+        return p
+    for prefix in _env_dirs("AMENT_PREFIX_PATH"):
+        p = prefix / "share" / "grasp_quality_node" / "config" / "materials.yaml"
+        if p.is_file():
+            return p
+    if SOURCE_MATERIALS.is_file():
+        return SOURCE_MATERIALS
+    raise GraspInputError(f"no friction table found: set {MATERIALS_ENV}, install "
+                          f"grasp_quality_node, or run from the source tree")
+
+
+def _stamp(*paths: Path) -> tuple:
+    """Cache key part that changes when a file changes."""
+    out = []
+    for p in paths:
+        st = p.stat()
+        out.append((str(p), st.st_mtime_ns, st.st_size))
+    return tuple(out)
+
+
+def load_hand_by_id(hand_id: str):
+    """The hand `hand_id` (a `grasp_quality.hand.Hand`), loaded once and cached; its link
+    materials are checked against the friction table in use."""
+    urdf, profile = hand_paths(hand_id)
+    mats = materials_path()
+    return _load_hand_cached(hand_id, urdf, profile, mats, _stamp(urdf, profile, mats))
+
+
+def load_object_by_id(object_id: str):
+    """The object `object_id` (a `grasp_quality.objects.GraspObject`), loaded once and cached;
+    its material is checked against the friction table in use."""
+    path = object_path(object_id)
+    mats = materials_path()
+    return _load_object_cached(object_id, path, mats, _stamp(path, mats))
+
+
+@lru_cache(maxsize=32)
+def _load_hand_cached(hand_id, urdf, profile, mats, _stamp):
+    from .hand import load_hand  # lazy: hand.py pulls in yourdfpy
+    from .materials import load_friction_table
+    hand = load_hand(urdf, profile, friction_table=load_friction_table(mats))
+    if hand.id != hand_id:
+        raise GraspInputError(f"{profile}: id '{hand.id}' differs from its directory "
+                              f"name '{hand_id}' (the id requests use)")
+    return hand
+
+
+@lru_cache(maxsize=32)
+def _load_object_cached(object_id, path, mats, _stamp):
+    from .materials import load_friction_table
+    from .objects import load_object
+    obj = load_object(path, friction_table=load_friction_table(mats))
+    if obj.id != object_id:
+        raise GraspInputError(f"{path}: id '{obj.id}' differs from its directory name "
+                              f"'{object_id}' (the id requests use)")
+    return obj
+
+
+def clear_caches() -> None:
+    """Forget the loaded models (for tests, or after editing model files in place)."""
+    _load_hand_cached.cache_clear()
+    _load_object_cached.cache_clear()

@@ -1,0 +1,175 @@
+"""Objects to grasp: a closed triangle mesh plus a small YAML beside it.
+
+    id: phone            # optional; defaults to the YAML file's stem; ^[A-Za-z0-9_-]+$
+    mesh: phone.stl      # any format trimesh reads; relative to the YAML's directory
+    material: plastic    # a material of the friction table
+    mass: 0.5            # kg; and/or
+    density: 1336.3      # kg/m^3 (uniform). Both given: they must agree with the mesh volume.
+    scale: 1.0           # optional: metres per mesh unit (0.001 for a mesh in millimetres)
+    description: ...     # optional, free text (also `source:`)
+
+The object frame is the frame of the mesh (design.md). The centre of mass is computed from the
+mesh at uniform density (trimesh); the shipped handset is modelled with its origin there.
+`max_radius` is the largest distance from the centre of mass to a mesh vertex: the paper's
+torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+import yaml
+
+from .errors import GraspInputError
+
+ID_PATTERN = re.compile(r"^[A-Za-z0-9_-]+$")
+
+_KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
+#: relative tolerance between a given mass and density * volume
+MASS_DENSITY_RTOL = 1e-3
+#: an object larger than this (m) is most likely a mesh in millimetres without `scale`
+MAX_EXTENT_M = 10.0
+
+
+@dataclass(frozen=True, eq=False)
+class GraspObject:
+    """An object to grasp. Treat every field as read-only (the mesh is shared by caches).
+
+    id: the object's id; mesh: closed, outward-wound trimesh in the object frame (m);
+    material: friction table material; mass (kg); density (kg/m^3, uniform);
+    center_of_mass: (3,) m, object frame; max_radius: m, from the centre of mass to the
+    farthest vertex; source: the YAML file.
+    """
+    id: str
+    mesh: trimesh.Trimesh
+    material: str
+    mass: float
+    density: float
+    center_of_mass: np.ndarray
+    max_radius: float
+    source: Path
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume, m^3."""
+        return float(self.mesh.volume)
+
+    @property
+    def mesh_path(self) -> Path | None:
+        """The mesh file, when loaded from one."""
+        p = self.mesh.metadata.get("file_path") if self.mesh.metadata else None
+        return Path(p) if p else None
+
+
+def _number(data: dict, key: str, where: str) -> float | None:
+    if key not in data or data[key] is None:
+        return None
+    v = data[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise GraspInputError(f"{where}: '{key}' must be a number, got {v!r}")
+    v = float(v)
+    if not math.isfinite(v) or v <= 0:
+        raise GraspInputError(f"{where}: '{key}' must be a finite positive number, got {v!r}")
+    return v
+
+
+def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
+    if not path.is_file():
+        raise GraspInputError(f"{where}: mesh file {path} does not exist")
+    try:
+        mesh = trimesh.load(str(path), force="mesh", process=False)
+    except Exception as e:  # noqa: BLE001 - any reader failure is bad input
+        raise GraspInputError(f"{where}: cannot read mesh file {path}: {e}") from e
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise GraspInputError(f"{where}: mesh file {path} holds no triangles")
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    if not np.all(np.isfinite(vertices)):
+        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
+        raise GraspInputError(f"{where}: mesh file {path} has {bad} vertices with NaN or "
+                              f"infinite coordinates")
+    mesh = trimesh.Trimesh(vertices=vertices * scale, faces=np.asarray(mesh.faces),
+                           process=True, metadata={"file_path": str(path)})
+    # zero-area triangles carry no surface; drop them (and any vertex left unused)
+    keep = mesh.nondegenerate_faces()
+    if not np.all(keep):
+        mesh.update_faces(keep)
+        mesh.remove_unreferenced_vertices()
+    if not mesh.is_watertight:
+        raise GraspInputError(f"{where}: mesh file {path} is not watertight (a closed surface "
+                              f"is needed for the volume, centre of mass and contacts)")
+    if not mesh.is_winding_consistent:
+        raise GraspInputError(f"{where}: mesh file {path}: triangle winding is not consistent")
+    if not mesh.volume > 0:
+        raise GraspInputError(f"{where}: mesh file {path} encloses volume {mesh.volume:g} m^3 "
+                              f"(faces wound inward, or flat); outward winding is needed")
+    extent = float(np.max(mesh.extents))
+    if extent > MAX_EXTENT_M:
+        raise GraspInputError(f"{where}: mesh file {path} is {extent:g} m across: meshes are "
+                              f"in metres (set 'scale: 0.001' for millimetres)")
+    return mesh
+
+
+def load_object(yaml_path, friction_table=None) -> GraspObject:
+    """Load an object from its YAML (see the module docstring).
+
+    friction_table: a `FrictionTable`; when given, the material must be one of its materials.
+    Raises GraspInputError naming the file (and key) at fault.
+    """
+    yaml_path = Path(yaml_path)
+    where = str(yaml_path)
+    if not yaml_path.is_file():
+        raise GraspInputError(f"object file {yaml_path} does not exist")
+    try:
+        with open(yaml_path) as fh:
+            data = yaml.safe_load(fh)
+    except (OSError, yaml.YAMLError) as e:
+        raise GraspInputError(f"{where}: cannot read object YAML: {e}") from e
+    if not isinstance(data, dict):
+        raise GraspInputError(f"{where}: an object file must be a YAML mapping")
+    unknown = sorted(str(k) for k in data if k not in _KEYS)
+    if unknown:
+        raise GraspInputError(f"{where}: unknown key(s) {', '.join(unknown)}; "
+                              f"known keys: {', '.join(sorted(_KEYS))}")
+
+    oid = data.get("id", yaml_path.stem)
+    if not isinstance(oid, str) or not ID_PATTERN.match(oid):
+        raise GraspInputError(f"{where}: 'id' must match {ID_PATTERN.pattern}, got {oid!r}")
+    for key in ("mesh", "material"):
+        if not isinstance(data.get(key), str) or not data[key].strip():
+            raise GraspInputError(f"{where}: missing or empty '{key}' (a string)")
+    material = data["material"].strip()
+    if friction_table is not None and material not in friction_table.materials:
+        raise GraspInputError(f"{where}: unknown material '{material}'; known: "
+                              f"{', '.join(friction_table.materials)}")
+    scale = _number(data, "scale", where) or 1.0
+    mass = _number(data, "mass", where)
+    density = _number(data, "density", where)
+    if mass is None and density is None:
+        raise GraspInputError(f"{where}: missing 'mass' (kg) or 'density' (kg/m^3)")
+
+    mesh_file = Path(data["mesh"])
+    if not mesh_file.is_absolute():
+        mesh_file = yaml_path.parent / mesh_file
+    mesh = _load_mesh(mesh_file, where, scale)
+
+    volume = float(mesh.volume)
+    if mass is None:
+        mass = density * volume
+    elif density is None:
+        density = mass / volume
+    elif abs(mass - density * volume) > MASS_DENSITY_RTOL * mass:
+        raise GraspInputError(
+            f"{where}: mass {mass:g} kg and density {density:g} kg/m^3 disagree: the mesh "
+            f"volume is {volume:g} m^3, so density * volume = {density * volume:g} kg "
+            f"(give one of them)")
+    mesh.density = density
+
+    com = np.array(mesh.center_mass, dtype=float)
+    com.setflags(write=False)
+    max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
+    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius,
+                       yaml_path)

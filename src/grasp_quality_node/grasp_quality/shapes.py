@@ -1,0 +1,105 @@
+"""Collision geometry of a hand link or an object: a triangle mesh or an analytic sphere.
+
+A `Shape` lives in its own frame (`mesh` vertices are in the shape frame); `origin` places the
+shape frame in the owning link's frame. URDF boxes and cylinders become meshes (trimesh
+primitives, centred on the shape frame as URDF defines them: a cylinder's axis is its z axis);
+spheres stay analytic (`kind='sphere'`, centred on the shape frame origin).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+MESH, SPHERE = "mesh", "sphere"
+
+#: facets of the cylinder meshes built from URDF cylinders
+CYLINDER_SECTIONS = 24
+
+
+@dataclass(frozen=True, eq=False)
+class Shape:
+    kind: str                          # 'mesh' | 'sphere'
+    origin: np.ndarray                 # (4, 4) shape frame in the owning link's frame
+    mesh: trimesh.Trimesh | None       # in the shape frame; None for spheres
+    radius: float = 0.0                # spheres only
+
+    def __post_init__(self):
+        if self.kind not in (MESH, SPHERE):
+            raise ValueError(f"Shape.kind must be 'mesh' or 'sphere', not {self.kind!r}")
+        origin = np.asarray(self.origin, dtype=float)
+        if origin.shape != (4, 4):
+            raise ValueError("Shape.origin must be a 4x4 homogeneous transform")
+        origin = origin.copy()
+        origin.setflags(write=False)
+        object.__setattr__(self, "origin", origin)
+        if self.kind == MESH and self.mesh is None:
+            raise ValueError("a mesh Shape needs a mesh")
+        if self.kind == SPHERE and not (self.radius > 0):
+            raise ValueError("a sphere Shape needs a positive radius")
+
+    def points_in_link(self) -> np.ndarray:
+        """(k, 3) points in the link frame whose hull, grown by `pad`, bounds the shape."""
+        if self.kind == SPHERE:
+            return self.origin[:3, 3][None, :].copy()
+        v = np.asarray(self.mesh.vertices, dtype=float)
+        return v @ self.origin[:3, :3].T + self.origin[:3, 3]
+
+    @property
+    def pad(self) -> float:
+        """Radius to add around `points_in_link` to cover the shape (the sphere radius)."""
+        return float(self.radius) if self.kind == SPHERE else 0.0
+
+    def mesh_in_link(self) -> trimesh.Trimesh | None:
+        """The mesh transformed into the link frame (a copy), None for spheres."""
+        if self.mesh is None:
+            return None
+        m = self.mesh.copy()
+        m.apply_transform(self.origin)
+        return m
+
+
+def _origin(origin) -> np.ndarray:
+    return np.eye(4) if origin is None else np.asarray(origin, dtype=float)
+
+
+def box_shape(extents, origin=None) -> Shape:
+    """A box of full side lengths `extents` (x, y, z), centred on the shape frame."""
+    ext = np.asarray(extents, dtype=float).reshape(3)
+    if np.any(ext <= 0):
+        raise ValueError(f"box extents must be positive, got {ext.tolist()}")
+    return Shape(MESH, _origin(origin), trimesh.creation.box(extents=ext))
+
+
+def cylinder_shape(radius: float, length: float, origin=None,
+                   sections: int = CYLINDER_SECTIONS) -> Shape:
+    """A cylinder along the shape frame's z axis, centred on the origin (URDF convention)."""
+    if not (radius > 0 and length > 0):
+        raise ValueError(f"cylinder radius and length must be positive, got {radius}, {length}")
+    return Shape(MESH, _origin(origin),
+                 trimesh.creation.cylinder(radius=float(radius), height=float(length),
+                                           sections=sections))
+
+
+def sphere_shape(radius: float, origin=None) -> Shape:
+    """An analytic sphere of `radius` centred on the shape frame origin."""
+    return Shape(SPHERE, _origin(origin), None, float(radius))
+
+
+def mesh_shape(mesh: trimesh.Trimesh, origin=None, scale=None) -> Shape:
+    """A triangle mesh (copied; scaled by `scale`, a scalar or (3,), when given)."""
+    m = mesh.copy()
+    if scale is not None:
+        s = np.broadcast_to(np.asarray(scale, dtype=float), (3,))
+        m.apply_transform(np.diag([s[0], s[1], s[2], 1.0]))
+    return Shape(MESH, _origin(origin), m)
+
+
+def shape_to_mesh(shape: Shape, sphere_subdivisions: int = 2) -> trimesh.Trimesh:
+    """The shape as a mesh in the link frame (spheres as icospheres), e.g. for figures."""
+    if shape.kind == SPHERE:
+        m = trimesh.creation.icosphere(subdivisions=sphere_subdivisions, radius=shape.radius)
+        m.apply_transform(shape.origin)
+        return m
+    return shape.mesh_in_link()

@@ -1,0 +1,233 @@
+"""Objects: the shipped handset mesh and the checks of load_object."""
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasp_quality.errors import GraspInputError
+from grasp_quality.materials import load_friction_table
+from grasp_quality.objects import GraspObject, load_object
+
+REPO = Path(__file__).resolve().parents[2]
+PHONE_DIR = REPO / "src" / "hand_description" / "objects" / "phone"
+PHONE_YAML = PHONE_DIR / "phone.yaml"
+MATERIALS = REPO / "config" / "materials.yaml"
+
+
+@pytest.fixture(scope="module")
+def phone() -> GraspObject:
+    return load_object(PHONE_YAML, friction_table=load_friction_table(MATERIALS))
+
+
+def _write_obj(tmp_path, mesh, **keys):
+    mesh_file = tmp_path / "thing.stl"
+    mesh.export(mesh_file)
+    data = {"mesh": "thing.stl", "material": "wood", "mass": 1.0}
+    data.update(keys)
+    lines = [f"{k}: {v}" for k, v in data.items() if v is not None]
+    y = tmp_path / "thing.yaml"
+    y.write_text("\n".join(lines) + "\n")
+    return y
+
+
+# ---------------------------------------------------------------------------- the handset
+def test_phone_mesh_is_closed_and_consistently_wound(phone):
+    m = phone.mesh
+    assert m.is_watertight
+    assert m.is_winding_consistent
+    assert m.is_volume
+    assert m.volume > 0
+    assert np.all(np.isfinite(m.vertices))
+
+
+def test_phone_dimensions_match_the_published_handset(phone):
+    # GraspIt's polyhedral handset: 57 x 203 x 52 mm, ~382 cm^3, 500 g. Ours (the union of the
+    # three published boxes): 56.0 x 197.6 x 53.0 mm, 374.2 cm^3.
+    ext = phone.mesh.extents * 1e3
+    assert ext[0] == pytest.approx(57, abs=1.5)
+    assert ext[1] == pytest.approx(203, abs=6.0)
+    assert ext[2] == pytest.approx(52, abs=2.0)
+    assert ext[1] > ext[2] > ext[0] - 5       # long along y
+    assert phone.volume * 1e6 == pytest.approx(382, rel=0.03)
+    assert phone.volume * 1e6 == pytest.approx(374.16, abs=0.05)
+
+
+def test_phone_material_mass_density(phone):
+    assert phone.id == "phone"
+    assert phone.material == "plastic"
+    assert phone.mass == pytest.approx(0.5)
+    assert phone.density == pytest.approx(phone.mass / phone.volume)
+    assert 1000 < phone.density < 1500       # kg/m^3: a solid plastic handset
+    assert phone.source == PHONE_YAML
+
+
+def test_phone_frame_origin_is_the_centre_of_gravity(phone):
+    assert phone.center_of_mass.shape == (3,)
+    np.testing.assert_allclose(phone.center_of_mass, 0.0, atol=1e-6)
+    assert not phone.center_of_mass.flags.writeable
+
+
+def test_phone_max_radius(phone):
+    d = np.linalg.norm(phone.mesh.vertices - phone.center_of_mass, axis=1)
+    assert phone.max_radius == pytest.approx(d.max())
+    assert phone.max_radius == pytest.approx(0.1087, abs=5e-4)   # m
+
+
+def test_phone_looks_like_a_handset(phone):
+    """Ear piece (+y) and mouth piece (-y) protrude below the handle (-z) at the two ends."""
+    m = phone.mesh
+    pts = np.array([[0, 0.0, 0.0],        # handle
+                    [0, 0.0, -0.015],     # below the handle: empty
+                    [0, 0.065, -0.015],   # ear piece
+                    [0, -0.075, -0.015],  # mouth piece
+                    [0, 0.0, 0.03]])      # above the back: empty
+    assert m.contains(pts).tolist() == [True, False, True, True, False]
+    assert m.vertices[:, 1].max() > 0.09 and m.vertices[:, 1].min() < -0.10
+
+
+def test_phone_keeps_large_planar_faces(phone):
+    """A prism of a 12-gon: 2 caps plus 12 side quads = 14 planar faces, 24 vertices, 44
+    triangles; every side quad is exactly two triangles."""
+    m = phone.mesh
+    assert len(m.vertices) == 24 and len(m.faces) == 44
+    facets = [f for f in m.facets]
+    assert len(facets) == 14
+    assert sorted(len(f) for f in facets)[-2:] == [10, 10]          # the two caps
+    caps = [f for f in facets if len(f) == 10]
+    for f in caps:
+        n = m.face_normals[f]
+        assert np.allclose(np.abs(n[:, 0]), 1.0)
+
+
+def test_generator_reproduces_the_committed_mesh():
+    script = REPO / "src" / "hand_description" / "scripts" / "make_phone.py"
+    spec = importlib.util.spec_from_file_location("make_phone", script)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    fresh, info = mod.build_phone_mesh()
+    assert fresh.is_watertight and fresh.is_winding_consistent
+    assert info["volume_m3"] == pytest.approx(fresh.volume, rel=1e-12)
+    committed = trimesh.load(PHONE_DIR / "phone.stl", force="mesh")
+    assert committed.volume == pytest.approx(fresh.volume, rel=1e-6)
+    np.testing.assert_allclose(np.sort(committed.vertices, axis=0),
+                               np.sort(fresh.vertices, axis=0), atol=1e-7)
+    assert mod.main(["--check", "--out", str(PHONE_DIR / "phone.stl")]) == 0
+
+
+# ---------------------------------------------------------------------------- load_object
+def test_box_object_mass_from_density(tmp_path):
+    y = _write_obj(tmp_path, trimesh.creation.box((0.1, 0.2, 0.3)), mass=None, density=500)
+    o = load_object(y)
+    assert o.id == "thing"
+    assert o.mass == pytest.approx(500 * 0.006)
+    np.testing.assert_allclose(o.center_of_mass, 0, atol=1e-12)
+    assert o.max_radius == pytest.approx(np.linalg.norm([0.05, 0.1, 0.15]))
+
+
+def test_off_centre_object_centre_of_mass(tmp_path):
+    box = trimesh.creation.box((0.1, 0.1, 0.1))
+    box.apply_translation((0.3, 0, 0))
+    o = load_object(_write_obj(tmp_path, box))
+    np.testing.assert_allclose(o.center_of_mass, (0.3, 0, 0), atol=1e-9)
+    assert o.max_radius == pytest.approx(np.sqrt(3) * 0.05)
+
+
+def test_mass_and_density_must_agree(tmp_path):
+    box = trimesh.creation.box((0.1, 0.1, 0.1))   # 1e-3 m^3
+    assert load_object(_write_obj(tmp_path, box, mass=1.0, density=1000)).mass == 1.0
+    with pytest.raises(GraspInputError, match="thing.yaml.*disagree"):
+        load_object(_write_obj(tmp_path, box, mass=2.0, density=1000))
+
+
+def test_scale_key_for_a_mesh_in_millimetres(tmp_path):
+    y = _write_obj(tmp_path, trimesh.creation.box((100, 100, 100)), scale=0.001)
+    assert load_object(y).volume == pytest.approx(1e-3)
+
+
+def test_mesh_in_millimetres_without_scale_is_rejected(tmp_path):
+    y = _write_obj(tmp_path, trimesh.creation.box((100, 200, 30)))
+    with pytest.raises(GraspInputError, match="scale"):
+        load_object(y)
+
+
+def test_broken_mesh_file_error_names_the_file(tmp_path):
+    (tmp_path / "thing.stl").write_bytes(b"solid oops\n this is not an stl\n")
+    y = tmp_path / "thing.yaml"
+    y.write_text("mesh: thing.stl\nmaterial: wood\nmass: 1\n")
+    with pytest.raises(GraspInputError) as e:
+        load_object(y)
+    assert "thing.stl" in str(e.value) and "thing.yaml" in str(e.value)
+
+
+def test_missing_mesh_file_error_names_the_file(tmp_path):
+    y = tmp_path / "thing.yaml"
+    y.write_text("mesh: nowhere.stl\nmaterial: wood\nmass: 1\n")
+    with pytest.raises(GraspInputError, match="nowhere.stl"):
+        load_object(y)
+
+
+def test_open_mesh_is_rejected(tmp_path):
+    box = trimesh.creation.box((0.1, 0.1, 0.1))
+    box.update_faces(np.arange(len(box.faces)) != 0)   # drop one triangle: a hole
+    with pytest.raises(GraspInputError, match="thing.stl.*not watertight"):
+        load_object(_write_obj(tmp_path, box))
+
+
+def test_inside_out_mesh_is_rejected(tmp_path):
+    box = trimesh.creation.box((0.1, 0.1, 0.1))
+    box.invert()
+    with pytest.raises(GraspInputError, match="thing.stl.*inward"):
+        load_object(_write_obj(tmp_path, box))
+
+
+def test_inconsistent_winding_is_rejected(tmp_path):
+    box = trimesh.creation.box((0.1, 0.1, 0.1))
+    faces = box.faces.copy()
+    faces[0] = faces[0][::-1]
+    bad = trimesh.Trimesh(box.vertices, faces, process=False)
+    with pytest.raises(GraspInputError, match="thing.stl.*winding"):
+        load_object(_write_obj(tmp_path, bad))
+
+
+def test_nan_vertices_are_rejected(tmp_path):
+    (tmp_path / "thing.obj").write_text(
+        "v 0 0 0\nv 1 0 0\nv 0 nan 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    y = tmp_path / "thing.yaml"
+    y.write_text("mesh: thing.obj\nmaterial: wood\nmass: 1\n")
+    with pytest.raises(GraspInputError, match="thing.obj.*NaN"):
+        load_object(y)
+
+
+@pytest.mark.parametrize("text, key", [
+    ("material: wood\nmass: 1\n", "mesh"),
+    ("mesh: thing.stl\nmass: 1\n", "material"),
+    ("mesh: thing.stl\nmaterial: wood\n", "mass"),
+    ("mesh: thing.stl\nmaterial: wood\nmass: -1\n", "mass"),
+    ("mesh: thing.stl\nmaterial: wood\nmass: .nan\n", "mass"),
+    ("mesh: thing.stl\nmaterial: wood\ndensity: abc\n", "density"),
+    ("mesh: thing.stl\nmaterial: wood\nmass: 1\nid: ../x\n", "id"),
+    ("mesh: thing.stl\nmaterial: wood\nmass: 1\ndensty: 3\n", "densty"),
+    ("- just a list\n", "mapping"),
+    ("mesh: [unclosed\n", "cannot read"),
+])
+def test_bad_yaml_is_rejected_naming_file_and_key(tmp_path, text, key):
+    trimesh.creation.box((0.1, 0.1, 0.1)).export(tmp_path / "thing.stl")
+    y = tmp_path / "thing.yaml"
+    y.write_text(text)
+    with pytest.raises(GraspInputError) as e:
+        load_object(y)
+    assert "thing.yaml" in str(e.value) and key in str(e.value)
+
+
+def test_missing_yaml_file(tmp_path):
+    with pytest.raises(GraspInputError, match="nothing.yaml"):
+        load_object(tmp_path / "nothing.yaml")
+
+
+def test_unknown_material_is_rejected_with_a_table(tmp_path):
+    y = _write_obj(tmp_path, trimesh.creation.box((0.1, 0.1, 0.1)), material="unobtainium")
+    assert load_object(y).material == "unobtainium"          # no table: not checked
+    with pytest.raises(GraspInputError, match="thing.yaml.*unobtainium"):
+        load_object(y, friction_table=load_friction_table(MATERIALS))
