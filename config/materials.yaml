@@ -3,7 +3,7 @@
 # Source: GraspIt!'s default static friction table (A. T. Miller's simulator, the one of
 # Miller & Allen, ICRA 1999; GraspIt's material table `Cof`/`cofTable`, materials glass, metal,
 # plastic, wood, rubber, stone plus frictionless), as gathered in
-# /work/shared/notes/reference-models.md. Numbers are facts; this file is our own.
+# the project's reference notes. Numbers are facts; this file is our own.
 # The paper: rubber-plastic contacts get large cones (1.0), metal-plastic small ones (0.2).
 #
 # Format: static_friction: {material: {other_material: mu}}. List each pair once, in either

@@ -149,11 +149,12 @@ def test_unknown_joint_names_the_joint_and_the_settable_ones(hand):
     assert "proximal" not in msg.split("settable joints:")[1]
 
 
-def test_mimic_joint_is_rejected(hand):
+def test_mimic_joint_is_rejected_unless_evaluating_as_given(hand):
     with pytest.raises(GraspInputError, match="'distal'.*proximal.*mimic"):
         make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"distal": 0.3})
-    with pytest.raises(GraspInputError, match="'distal'.*mimic"):
-        make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"distal": 0.3}, allow_closing=True)
+    # as given, a coupled joint that broke away keeps its measured value
+    config = make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"distal": 0.3}, allow_closing=True)
+    assert config.joints == {"distal": 0.3}
 
 
 def test_fixed_joint_is_rejected(hand):

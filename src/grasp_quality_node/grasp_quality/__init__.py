@@ -15,6 +15,9 @@ from .objects import GraspObject, load_object
 from .models import (hand_ids, hand_paths, load_hand_by_id, load_object_by_id, materials_path,
                      object_ids, object_path)
 from .configuration import HandConfiguration, joints_from_lists, make_configuration
+from .contacts import LINE, PLANE, POINT, ContactPatch, DroppedContact, find_patches
+from .collision import CollisionScene, build_scene, link_distance, penetrating_links
+from .closing import FingerClosing, close_fingers
 
 __all__ = [
     "GraspInputError",
@@ -33,4 +36,7 @@ __all__ = [
     "hand_ids", "hand_paths", "load_hand_by_id", "load_object_by_id", "materials_path",
     "object_ids", "object_path",
     "HandConfiguration", "joints_from_lists", "make_configuration",
+    "POINT", "LINE", "PLANE", "ContactPatch", "DroppedContact", "find_patches",
+    "CollisionScene", "build_scene", "link_distance", "penetrating_links",
+    "FingerClosing", "close_fingers",
 ]

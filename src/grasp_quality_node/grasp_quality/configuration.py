@@ -8,7 +8,8 @@ Mimic (coupled) joints always follow their leader and cannot be set.
 Validation (every failure is a GraspInputError naming the field or joint):
 - position (3,) and quaternion (x, y, z, w) must be finite;
 - the quaternion must be unit length within 1e-6 (then it is normalised), else it is rejected;
-- joint names must be joints of the hand, movable, not mimic, not closing (unless allowed);
+- joint names must be joints of the hand, movable, not mimic, not closing (both allowed when
+  evaluating as given);
 - joint values must be finite and within [lower, upper] (slack 1e-9, then clipped to the limits).
 """
 from __future__ import annotations
@@ -125,9 +126,9 @@ def _closing_joints(hand) -> set[str]:
 def _settable(hand, closing: set[str], allow_closing: bool) -> list[str]:
     out = []
     for name, j in hand.joints.items():
-        if getattr(j, "type", "revolute") not in _MOVABLE or j.mimic is not None:
+        if getattr(j, "type", "revolute") not in _MOVABLE:
             continue
-        if name in closing and not allow_closing:
+        if (name in closing or j.mimic is not None) and not allow_closing:
             continue
         out.append(name)
     return out
@@ -141,8 +142,9 @@ def make_configuration(hand, position, quaternion, joints: Mapping[str, float] |
     quaternion: (4,) (x, y, z, w), the base link orientation in the object frame; unit within
         1e-6 (normalised), else rejected.
     joints: joint name -> value (rad for revolute, m for prismatic) of settable joints.
-    allow_closing: also accept values for the closing joints (evaluating a grasp as given,
-        without closing).
+    allow_closing: also accept values for the closing joints and the coupled (mimic) joints
+        (evaluating a grasp as given, without closing: a distal joint that broke away no longer
+        follows the coupling rule).
     """
     hid = getattr(hand, "id", "?")
     pose = pose_matrix(position, quaternion)
@@ -159,7 +161,7 @@ def make_configuration(hand, position, quaternion, joints: Mapping[str, float] |
         if getattr(j, "type", "revolute") not in _MOVABLE:
             raise GraspInputError(f"joint '{name}' of hand '{hid}' is a {j.type} joint and "
                                   f"cannot be set; settable joints: {settable}")
-        if j.mimic is not None:
+        if j.mimic is not None and not allow_closing:
             raise GraspInputError(f"joint '{name}' of hand '{hid}' is coupled to "
                                   f"'{j.mimic[0]}' (mimic) and follows it; settable joints: "
                                   f"{settable}")

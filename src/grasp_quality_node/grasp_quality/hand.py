@@ -68,11 +68,32 @@ class Joint:
         """(4, 4) transform of the joint's motion at value q (in the joint frame)."""
         return _motion(self.type, self.axis, q)
 
+    @cached_property
+    def _terms(self) -> np.ndarray:
+        """(3, 16): origin @ motion(q) = [1, f(q), g(q)] @ terms (flattened 4x4), with
+        Rodrigues for revolute joints (f = sin q, g = 1 - cos q) and f = q, g = 0 for prismatic
+        ones; precomputed for fast kinematics."""
+        O = np.array(self.origin, dtype=float)
+        Q1 = np.zeros((4, 4))
+        Q2 = np.zeros((4, 4))
+        if self.type in ("revolute", "continuous"):
+            x, y, z = self.axis
+            K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+            Q1[:3, :3] = O[:3, :3] @ K
+            Q2[:3, :3] = O[:3, :3] @ (K @ K)
+        elif self.type == "prismatic":
+            Q1[:3, 3] = O[:3, :3] @ self.axis
+        return np.stack([O.ravel(), Q1.ravel(), Q2.ravel()])
+
     def transform(self, q: float) -> np.ndarray:
         """origin @ motion(q): the child frame in the parent frame."""
-        if self.type == "fixed":
+        if self.type in ("revolute", "continuous"):
+            c = (1.0, math.sin(q), 1.0 - math.cos(q))
+        elif self.type == "prismatic":
+            c = (1.0, q, 0.0)
+        else:
             return self.origin
-        return self.origin @ _motion(self.type, self.axis, q)
+        return (np.array(c) @ self._terms).reshape(4, 4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,8 +209,9 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
     """A value for every movable joint, in `hand.movable_joints` order.
 
     Joints named in `values` take that value (a mimic joint named there overrides its
-    coupling: breakaway sets distal joints this way). Active joints not named take 0 clipped to
-    their limits; mimic joints not named follow their leader: multiplier * leader + offset.
+    coupling: breakaway sets distal joints this way). Closing joints not named take their lower
+    limit (the open hand), other active joints 0 clipped to their limits; mimic joints not named
+    follow their leader: multiplier * leader + offset.
     """
     values = {} if values is None else values
     for name, v in values.items():
@@ -201,6 +223,7 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
         if not math.isfinite(float(v)):
             raise GraspInputError(f"joint '{name}' of hand '{hand.id}': value {v} is not finite")
     out: dict[str, float] = {}
+    closing = set(hand.closing_joints)
 
     def value(name: str, depth: int = 0) -> float:
         if name in out:
@@ -211,6 +234,8 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
         elif j.mimic is not None:
             lead, mult, off = j.mimic
             v = mult * value(lead, depth + 1) + off
+        elif name in closing:
+            v = j.lower
         else:
             v = min(max(0.0, j.lower), j.upper)
         out[name] = v
@@ -229,8 +254,7 @@ def link_poses(hand: Hand, joint_values: Mapping[str, float]) -> dict[str, np.nd
     poses = {hand.base_link: np.eye(4)}
     for n in hand.joint_order:
         j = hand.joints[n]
-        T = j.origin if j.type == "fixed" else j.origin @ _motion(j.type, j.axis, joint_values[n])
-        poses[j.child] = poses[j.parent] @ T
+        poses[j.child] = poses[j.parent] @ j.transform(joint_values.get(n, 0.0))
     return poses
 
 
@@ -352,6 +376,11 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
     if not profile_path.is_file():
         raise GraspInputError(f"grasp profile {profile_path} does not exist")
 
+    try:  # yourdfpy recovers from malformed XML silently: refuse it first
+        from lxml import etree
+        etree.parse(str(urdf_path))
+    except Exception as e:  # noqa: BLE001
+        raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
     try:
         model = yourdfpy.URDF.load(str(urdf_path), build_scene_graph=False, load_meshes=False,
                                    build_collision_scene_graph=False,

@@ -1,0 +1,22 @@
+# Parameters of the grasp_analyzer node (src/grasp_quality_node/grasp_quality_node/analyzer.py).
+#
+#   grasp_analyzer --ros-args --params-file config/analyzer.yaml
+#   ros2 launch grasp_quality_node analyzer.launch.xml          (uses this file, installed)
+#
+# "/**/grasp_analyzer" applies to a node named grasp_analyzer in any namespace (several servers).
+/**/grasp_analyzer:
+  ros__parameters:
+    # topic path (hand_pose + joint_states -> grasp_quality, closed_joint_states, grasp_markers)
+    hand: barrett               # installed hand id (src/hand_description/hands/<id>/)
+    object: phone               # installed object id (src/hand_description/objects/<id>/)
+    object_frame: object        # frame id of the object frame: hand_pose must be in it (or empty)
+    close_fingers: true         # true: close the fingers as in the paper; false: evaluate the
+                                # measured joint_states as given
+    max_rate: 10.0              # at most this many topic evaluations per second (Hz)
+    # engine (read at start; also the evaluate_grasp service's defaults)
+    materials_file: ""          # friction table YAML; "": the installed config/materials.yaml
+    cone_edges: 8               # sides of the friction pyramids; a request's cone_edges 0 means this
+    contact_tolerance: 0.0001   # metres: a link this close to the object is in contact
+    # extra model roots, each holding hands/<id>/ and objects/<id>/, searched before the
+    # installed models (requests still name models by id only), e.g. [/home/me/models]
+    # model_paths: []

@@ -1,0 +1,379 @@
+"""Closing the fingers onto the object (Miller & Allen 1999, section 3.2).
+
+For each finger the caller's configuration fixes every joint up to the finger's closing joint;
+closing moves the closing joint from its open value (its lower limit unless the caller gives one)
+toward its upper limit, mimic (coupled) joints following, and stops at the first value at which
+one of the links it moves comes within `tolerance` of the object. The search is bracketed:
+
+1. advancement: from a sample at distance d (per moving link L: d_L, and V_L a bound on the speed
+   of any point of L per unit of the closing parameter), step by min_L (0.9 d_L + overshoot)/V_L.
+   Far from the object that is conservative advancement (0.9 d/V: no point can reach the
+   surface); close to it, the `overshoot` term (default min(10 tolerance, half the thinnest moving
+   shape), 1 mm for the Barrett and DLR hands at 0.1 mm tolerance) lets a step carry a link at
+   most `overshoot` past the surface, which brackets the contact in a few steps. A link can
+   therefore not pass through a thin object: after a step across a surface it still intersects
+   the object and fcl reports 0. (What a step can miss: an object corner clipped by less than
+   `overshoot` on the way; overshoot=0 is pure conservative advancement, slower.)
+2. bisection on [last free sample, first intersecting sample] until a sample has
+   0 < distance <= tolerance.
+Distances are queried lazily: between queries a link's distance is bounded below by
+d_L - V_L |dt|; a link is queried only when that bound could make it touch or limit the step.
+Typical cost: 10-20 samples per finger, 1-2 fcl distance queries per sample.
+
+Breakaway (Barrett): when the links before the coupled joint (the proximal link) touch first, the
+closing joint stops and the coupled joint (the first joint after the closing joint in the finger
+that mimics it) keeps closing alone, from its coupled value up to its own upper limit, until its
+links touch. When a link after the coupled joint touches first, the finger stops. A finger that
+touches nothing ends at its limit. Fingers are independent and close in turn: links do not
+collide with one another (no self-collision in this model), only with the object.
+
+Speed bounds: for a link L moved by driven joints k (rate r_k = dq_k/dt, mimic multipliers
+multiplied along), |v_p| <= sum_k |r_k| R_k, with R_k for a revolute joint the sum of the
+(configuration-invariant) distances between the frame origins from joint k down to L plus L's
+radius about its own origin (for a prismatic joint 1; a prismatic joint between k and L adds its
+travel). The bound holds over the whole sweep, so it is computed once per finger phase.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from .collision import ZERO_DISTANCE, CollisionScene, build_scene, link_distance
+from .errors import GraspInputError
+from .hand import Finger, Hand, full_joint_values, link_poses
+from .shapes import SPHERE
+
+CONTACT, LIMIT, BLOCKED, STALLED = "contact", "limit", "blocked", "stalled"
+MAX_STEPS = 400          # advancement + bisection samples per phase (a safety net)
+
+
+@dataclass(frozen=True)
+class FingerClosing:
+    finger: str
+    status: str                          # 'contact' | 'limit' | 'blocked' | 'stalled'
+    closing_joint: str
+    closing_value: float                 # final value of the closing joint
+    touching: tuple[str, ...]            # links within tolerance of the object at the end
+    breakaway: bool                      # the coupled joint closed alone after the proximal stop
+    coupled_joint: str | None            # the breakaway joint (None without breakaway)
+    distances: Mapping[str, float] = field(default_factory=dict)  # final, the finger's links
+    samples: int = 0                     # configurations evaluated (each: one distance per link)
+
+    @property
+    def at_limit(self) -> bool:
+        return self.status == LIMIT
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry helpers
+
+def _link_radius(hand: Hand, link: str) -> float:
+    """max |p| over the link's geometry, in its own frame."""
+    r = 0.0
+    for s in hand.links[link].shapes:
+        if s.kind == SPHERE:
+            r = max(r, float(np.linalg.norm(s.origin[:3, 3])) + s.radius)
+        else:
+            r = max(r, float(np.max(np.linalg.norm(s.points_in_link(), axis=1))))
+    return r
+
+
+def _thinnest(hand: Hand, links) -> float:
+    t = math.inf
+    for ln in links:
+        for s in hand.links[ln].shapes:
+            if s.kind == SPHERE:
+                t = min(t, 2 * s.radius)
+            else:
+                t = min(t, float(np.min(s.mesh.extents)))
+    return t
+
+
+def _path_joints(hand: Hand, link: str) -> list[str]:
+    """Joints from the base down to `link`, base first."""
+    path = []
+    cur = link
+    while cur in hand.parent_joint:
+        j = hand.parent_joint[cur]
+        path.append(j)
+        cur = hand.joints[j].parent
+    return path[::-1]
+
+
+def _rates(hand: Hand, driver: str) -> dict[str, float]:
+    """d q_j / d q_driver for the driver and its mimic followers."""
+    rates = {driver: 1.0}
+    for n in hand.followers(driver):
+        lead, mult, _ = hand.joints[n].mimic
+        rates[n] = rates.get(lead, 0.0) * mult
+    return rates
+
+
+def _speed_bound(hand: Hand, link: str, rates: Mapping[str, float],
+                 values: Mapping[str, float]) -> float:
+    path = _path_joints(hand, link)
+    rho = _link_radius(hand, link)
+    V = 0.0
+    for i, jn in enumerate(path):
+        r = rates.get(jn, 0.0)
+        if r == 0.0:
+            continue
+        j = hand.joints[jn]
+        if j.type == "prismatic":
+            V += abs(r)
+            continue
+        R = rho
+        for m in path[i + 1:]:
+            jm = hand.joints[m]
+            R += float(np.linalg.norm(jm.origin[:3, 3]))
+            if jm.type == "prismatic":
+                R += max(abs(jm.lower), abs(jm.upper), abs(values.get(m, 0.0)))
+        V += abs(r) * R
+    return V
+
+
+class _Sweep:
+    """Poses and distances of the links moved by one driven joint, as a function of its value."""
+
+    def __init__(self, hand: Hand, scene: CollisionScene, pose: np.ndarray,
+                 values: dict[str, float], driver: str, links: tuple[str, ...]):
+        self.hand, self.scene, self.pose = hand, scene, pose
+        self.values = dict(values)
+        self.driver = driver
+        self.rates = _rates(hand, driver)
+        self.t0 = self.values[driver]
+        self.base0 = {n: self.values[n] for n in self.rates}
+        poses = link_poses(hand, self.values)
+        moving = set(links)
+        # joints to recompute: those whose child is a moving link (parents first)
+        self.joints = [n for n in hand.joint_order if hand.joints[n].child in moving]
+        self.fixed = {n: pose @ T for n, T in poses.items()}
+        self.links = tuple(ln for ln in links if hand.links[ln].shapes)
+        self.V = {ln: max(_speed_bound(hand, ln, self.rates, self.values), 1e-12)
+                  for ln in self.links}
+        self.samples = 0
+        self.last: dict[str, tuple[float, float]] = {}   # link -> (t, exact distance)
+
+    def _poses(self, t: float) -> dict[str, np.ndarray]:
+        P = dict(self.fixed)
+        hand = self.hand
+        for n in self.joints:
+            j = hand.joints[n]
+            if n in self.rates:
+                q = self.base0[n] + self.rates[n] * (t - self.t0)
+            else:
+                q = self.values.get(n, 0.0)
+            P[j.child] = P[j.parent] @ j.transform(q)
+        return P
+
+    def bound(self, ln: str, t: float) -> float:
+        """Lower bound of link `ln`'s distance at t from its last exact distance (Lipschitz)."""
+        t1, d1 = self.last[ln]
+        return d1 - self.V[ln] * abs(t - t1) if t != t1 else d1
+
+    def sample(self, t: float, tolerance: float, overshoot: float | None):
+        """Distances at t, exact where they matter, lower bounds elsewhere.
+
+        Every link whose bound is <= tolerance is queried (it may touch or intersect). With
+        `overshoot` given (advancement), links are then queried in order of the step their bound
+        allows, until no unqueried link could limit the step. Returns (values, step) with step
+        the advancement step min_L (0.9 d_L + overshoot) / V_L (inf when overshoot is None).
+        """
+        self.samples += 1
+        P = None
+        vals: dict[str, float] = {}
+        exact: set[str] = set()
+
+        def query(ln):
+            nonlocal P
+            if P is None:
+                P = self._poses(t)
+            d = link_distance(self.scene, ln, P[ln])
+            self.last[ln] = (t, d)
+            vals[ln] = d
+            exact.add(ln)
+
+        for ln in self.links:
+            if ln not in self.last:
+                query(ln)
+            else:
+                b = self.bound(ln, t)
+                vals[ln] = b
+                if b <= tolerance:
+                    query(ln)
+        if overshoot is None:
+            return vals, math.inf
+
+        def step_of(ln):
+            return (0.9 * max(vals[ln], 0.0) + overshoot) / self.V[ln]
+
+        best = min((step_of(ln) for ln in exact), default=math.inf)
+        for ln in sorted((ln for ln in self.links if ln not in exact), key=step_of):
+            if step_of(ln) >= best:
+                break
+            query(ln)
+            best = min(best, step_of(ln))
+        return vals, best
+
+    def exact(self, t: float) -> dict[str, float]:
+        """Exact distances of every link at t (queries only the ones not known there)."""
+        out, P = {}, None
+        for ln in self.links:
+            t1, d1 = self.last.get(ln, (None, None))
+            if t1 == t:
+                out[ln] = d1
+            else:
+                if P is None:
+                    P = self._poses(t)
+                out[ln] = link_distance(self.scene, ln, P[ln])
+                self.last[ln] = (t, out[ln])
+        return out
+
+
+def _search(sw: _Sweep, t_end: float, tolerance: float, overshoot: float):
+    """First driver value in [t0, t_end] with a moving link within tolerance (see module doc).
+    Returns (t, exact distances at t, status)."""
+    t = sw.t0
+    if not sw.links:                     # nothing to touch with: straight to the limit
+        return max(t, t_end), {}, LIMIT
+    D, step = sw.sample(t, tolerance, overshoot)
+    t, status = _advance(sw, t, D, step, t_end, tolerance, overshoot)
+    return t, sw.exact(t), status
+
+
+def _advance(sw, t, D, step, t_end, tolerance, overshoot):
+    dmin = min(D.values(), default=math.inf)
+    if dmin <= tolerance:
+        return t, BLOCKED
+    if t_end <= t:
+        return t, LIMIT
+    steps = 0
+    while True:
+        steps += 1
+        if steps > MAX_STEPS:
+            return t, STALLED
+        p = min(t_end, t + step)
+        Dp, step_p = sw.sample(p, tolerance, overshoot)
+        m = min(Dp.values())
+        if ZERO_DISTANCE < m <= tolerance:
+            return p, CONTACT
+        if m > tolerance:
+            if p >= t_end:
+                return p, LIMIT
+            t, step = p, step_p
+            continue
+        # p intersects: bisection on [t, p]
+        lo, hi = t, p
+        while True:
+            steps += 1
+            mid = 0.5 * (lo + hi)
+            if steps > MAX_STEPS or not (lo < mid < hi):
+                return lo, STALLED
+            Dm, _ = sw.sample(mid, tolerance, None)
+            mm = min(Dm.values())
+            if ZERO_DISTANCE < mm <= tolerance:
+                return mid, CONTACT
+            if mm <= ZERO_DISTANCE:
+                hi = mid
+            else:
+                lo = mid
+
+
+def _coupled_joint(hand: Hand, finger: Finger) -> str | None:
+    """The breakaway joint: the first joint after the closing joint that mimics it."""
+    follow = set(hand.followers(finger.closing_joint))
+    after = finger.joints[finger.joints.index(finger.closing_joint) + 1:]
+    for jn in after:
+        if jn in follow:
+            return jn
+    return None
+
+
+def _subtree_moving(hand: Hand, joint: str) -> tuple[str, ...]:
+    links = list(hand.subtree_links(joint))
+    for f in hand.followers(joint):
+        for ln in hand.subtree_links(f):
+            if ln not in links:
+                links.append(ln)
+    return tuple(links)
+
+
+def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndarray,
+                  joint_values: Mapping[str, float], scene: CollisionScene | None = None, *,
+                  tolerance: float = 1e-4, overshoot: float | None = None
+                  ) -> tuple[dict[str, float], dict[str, FingerClosing]]:
+    """Close every finger of `hand` (base at `pose`, 4x4 in the object frame) onto the object.
+
+    `joint_values`: the caller's (validated) settable joints; a closing joint named there starts
+    from that value instead of its lower limit. `scene`: a `CollisionScene` of (hand, object),
+    built from `object_mesh` when None. Returns (every movable joint's final value,
+    {finger name: FingerClosing}).
+    """
+    if not tolerance > 0:
+        raise GraspInputError(f"closing tolerance must be positive, got {tolerance}")
+    if scene is None:
+        if object_mesh is None:
+            raise GraspInputError("close_fingers needs an object mesh or a collision scene")
+        scene = build_scene(hand, object_mesh)
+    pose = np.asarray(pose, dtype=float)
+    # a full set of values (e.g. from full_joint_values) names mimic joints too: keep only the
+    # values that are not their coupling, and never hold a joint that closing moves
+    moved = {n for f in hand.fingers for n in hand.followers(f.closing_joint)}
+    start = {n: v for n, v in _explicit(hand, full_joint_values(hand, joint_values)).items()
+             if n not in moved and (n in joint_values or hand.joints[n].mimic is None)}
+    for f in hand.fingers:
+        start.setdefault(f.closing_joint, hand.joints[f.closing_joint].lower)
+    values = full_joint_values(hand, start)
+    info: dict[str, FingerClosing] = {}
+
+    for f in hand.fingers:
+        cj = hand.joints[f.closing_joint]
+        moving = tuple(f.links)
+        ov = overshoot if overshoot is not None else min(10 * tolerance,
+                                                         0.5 * _thinnest(hand, moving))
+        sw = _Sweep(hand, scene, pose, values, f.closing_joint, moving)
+        t, D, status = _search(sw, cj.upper, tolerance, ov)
+        samples = sw.samples
+        values = full_joint_values(hand, {**_explicit(hand, values), f.closing_joint: t})
+        final_d = dict(D)
+        broke = False
+        coupled = _coupled_joint(hand, f) if f.breakaway else None
+        if coupled is not None and status in (CONTACT, BLOCKED):
+            sub = set(_subtree_moving(hand, coupled))
+            touching = [ln for ln, d in D.items() if d <= tolerance]
+            if touching and not any(ln in sub for ln in touching):
+                # breakaway: the coupled joint closes alone from its coupled value
+                cjc = hand.joints[coupled]
+                frozen = {**_explicit(hand, values), coupled: values[coupled]}
+                values = full_joint_values(hand, frozen)
+                sw2 = _Sweep(hand, scene, pose, values, coupled,
+                             tuple(ln for ln in moving if ln in sub))
+                t2, D2, status2 = _search(sw2, cjc.upper, tolerance, ov)
+                samples += sw2.samples
+                values = full_joint_values(hand, {**frozen, coupled: t2})
+                final_d.update(D2)
+                broke = True
+                status = CONTACT if status2 in (CONTACT, BLOCKED) else status2
+        touching = tuple(ln for ln in moving if final_d.get(ln, math.inf) <= tolerance)
+        info[f.name] = FingerClosing(f.name, status, f.closing_joint, values[f.closing_joint],
+                                     touching, broke, coupled, final_d, samples)
+    return values, info
+
+
+def _explicit(hand: Hand, values: Mapping[str, float]) -> dict[str, float]:
+    """The values that `full_joint_values` cannot rederive: active joints and mimic joints whose
+    value departs from their coupling (broken away)."""
+    out = {}
+    for n, v in values.items():
+        j = hand.joints[n]
+        if j.mimic is None:
+            out[n] = v
+        else:
+            lead, mult, off = j.mimic
+            if abs(mult * values[lead] + off - v) > 1e-12:
+                out[n] = v
+    return out

@@ -1,0 +1,204 @@
+"""Link-object distances and the penetration pre-check, with python-fcl.
+
+A `CollisionScene` is built once per (hand, object): one fcl object per link shape (a BVH mesh for
+mesh shapes, `fcl.Sphere` for spheres) and one BVH for the object mesh (in the object frame, so
+its transform stays the identity). Queries only set transforms; nothing is rebuilt.
+
+fcl's BVH distance is a surface query: two meshes that intersect give 0, but a link lying wholly
+inside the object (or the object wholly inside a link) gives a positive distance. The pre-check
+(`penetrating_links`) therefore adds point-containment tests (generalised winding numbers).
+Closing never needs them: it starts from a pre-checked open hand and moves links in steps that
+cannot carry them through a surface (see closing.py).
+
+Hand links do not collide with each other in this model (no self-collision): only link-object
+pairs are queried.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+import fcl
+import numpy as np
+import trimesh
+
+from .hand import Hand
+from .shapes import SPHERE, Shape
+
+#: fcl reports touching/intersecting pairs as 0 (sometimes a denormal); below this is 0
+ZERO_DISTANCE = 1e-12
+#: contacts asked of fcl for a penetration depth (pre-check only)
+MAX_CONTACTS = 64
+
+
+def _bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
+    m = fcl.BVHModel()
+    m.beginModel(len(vertices), len(faces))
+    m.addSubModel(np.ascontiguousarray(vertices, dtype=np.float64),
+                  np.ascontiguousarray(faces, dtype=np.int32))
+    m.endModel()
+    return m
+
+
+def _fcl_geometry(shape: Shape):
+    """fcl.Sphere for spheres, fcl.Convex for convex meshes (boxes, cylinders: GJK, about twice
+    as fast as a BVH against the object), a BVH otherwise."""
+    if shape.kind == SPHERE:
+        return fcl.Sphere(float(shape.radius))
+    v = np.ascontiguousarray(shape.mesh.vertices, dtype=np.float64)
+    f = np.asarray(shape.mesh.faces)
+    if shape.mesh.is_convex:
+        faces = np.hstack([np.full((len(f), 1), 3), f]).astype(np.int64).ravel()
+        return fcl.Convex(v, len(f), faces)
+    return _bvh(v, f)
+
+
+def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Generalised winding number of a closed triangle soup (F, 3, 3) at points (k, 3):
+    about 1 inside, 0 outside (Jacobson et al. 2013, Van Oosterom-Strackee solid angles)."""
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    out = np.empty(len(pts))
+    for i, p in enumerate(pts):
+        a = triangles[:, 0] - p
+        b = triangles[:, 1] - p
+        c = triangles[:, 2] - p
+        la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+        det = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
+               + np.einsum("ij,ij->i", b, c) * la + np.einsum("ij,ij->i", c, a) * lb)
+        out[i] = np.sum(2.0 * np.arctan2(det, den)) / (4.0 * np.pi)
+    return out
+
+
+@dataclass(eq=False)
+class _ShapeObj:
+    shape: Shape
+    obj: fcl.CollisionObject
+    ref_point: np.ndarray       # (3,) a point of the shape, in the link frame (containment test)
+    solid: bool                 # fcl treats it as a solid (sphere, convex): GJK sees containment
+    triangles: np.ndarray | None = None   # (F, 3, 3) shape frame, non-convex meshes only
+    bounds: np.ndarray | None = None      # (2, 3) shape-frame AABB of a non-convex mesh
+
+
+@dataclass(eq=False)
+class CollisionScene:
+    hand: Hand
+    object_mesh: trimesh.Trimesh
+    object_obj: fcl.CollisionObject
+    object_triangles: np.ndarray                    # (F, 3, 3) object frame
+    object_bounds: np.ndarray                       # (2, 3) object-frame AABB
+    links: dict[str, list[_ShapeObj]]               # only links with shapes
+    request: fcl.DistanceRequest = field(default_factory=fcl.DistanceRequest)
+    queries: int = 0                                # fcl distance calls so far (statistics)
+
+
+def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
+    """fcl objects for every link shape of `hand` and for `object_mesh` (object frame)."""
+    verts = np.asarray(object_mesh.vertices, dtype=float)
+    faces = np.asarray(object_mesh.faces)
+    obj = fcl.CollisionObject(_bvh(verts, faces), fcl.Transform())
+    links: dict[str, list[_ShapeObj]] = {}
+    for name, link in hand.links.items():
+        if not link.shapes:
+            continue
+        entries = []
+        for s in link.shapes:
+            ref = s.origin[:3, 3].copy() if s.kind == SPHERE else s.points_in_link()[0]
+            geom = _fcl_geometry(s)
+            entry = _ShapeObj(s, fcl.CollisionObject(geom, fcl.Transform()), ref,
+                              solid=not isinstance(geom, fcl.BVHModel))
+            if not entry.solid:
+                entry.triangles = np.asarray(s.mesh.vertices)[np.asarray(s.mesh.faces)]
+                entry.bounds = np.asarray(s.mesh.bounds, dtype=float)
+            entries.append(entry)
+        links[name] = entries
+    return CollisionScene(hand, object_mesh, obj, verts[faces],
+                          np.array([verts.min(axis=0), verts.max(axis=0)]), links)
+
+
+def link_distance(scene: CollisionScene, link: str, pose_in_object: np.ndarray) -> float:
+    """Minimum distance between `link` (its frame at `pose_in_object`) and the object: min over
+    the link's shapes; 0.0 when they touch or intersect; inf for a link without geometry."""
+    entries = scene.links.get(link)
+    if not entries:
+        return float("inf")
+    best = float("inf")
+    req = scene.request
+    for e in entries:
+        T = pose_in_object @ e.shape.origin
+        e.obj.setRotation(T[:3, :3])
+        e.obj.setTranslation(T[:3, 3])
+        d = fcl.distance(e.obj, scene.object_obj, req, fcl.DistanceResult())
+        scene.queries += 1
+        if d < best:
+            best = d
+        if best <= ZERO_DISTANCE:
+            return 0.0
+    return float(best)
+
+
+def link_distances(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray],
+                   links: Iterable[str] | None = None) -> dict[str, float]:
+    names = scene.links.keys() if links is None else links
+    return {n: link_distance(scene, n, poses_in_object[n]) for n in names if n in scene.links}
+
+
+def _inside_object(scene: CollisionScene, points: np.ndarray) -> np.ndarray:
+    return winding_numbers(scene.object_triangles, points) > 0.5
+
+
+def _penetration_depth(scene: CollisionScene, e: _ShapeObj) -> float:
+    """How deep shape `e` (transform already set) and the object interpenetrate: the largest
+    per-triangle penetration depth fcl reports (0 for surfaces that merely touch). It covers
+    edge-through-edge crossings that no vertex test sees."""
+    req = fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS, enable_contact=True)
+    res = fcl.CollisionResult()
+    fcl.collide(e.obj, scene.object_obj, req, res)
+    return max((abs(float(c.penetration_depth)) for c in res.contacts), default=0.0)
+
+
+def penetrating_links(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray], *,
+                      tolerance: float = 1e-4) -> list[str]:
+    """Links that penetrate the object (the pre-check of the paper's grid search).
+
+    A link penetrates when a shape intersects the object deeper than `tolerance` (a shape
+    touching the surface, e.g. a palm laid flat on a face, does not), or lies wholly inside the
+    object, or wholly contains it. Depth: fcl's per-triangle penetration depths (contacts of a
+    collision query), so edge-through-edge crossings count too.
+    """
+    out = []
+    obj_ref = np.asarray(scene.object_mesh.vertices[0], dtype=float)
+    for name, entries in scene.links.items():
+        pose = poses_in_object.get(name)
+        if pose is None:
+            continue
+        hit = False
+        for e in entries:
+            T = pose @ e.shape.origin
+            e.obj.setRotation(T[:3, :3])
+            e.obj.setTranslation(T[:3, 3])
+            d = fcl.distance(e.obj, scene.object_obj, scene.request, fcl.DistanceResult())
+            scene.queries += 1
+            if d <= ZERO_DISTANCE:
+                if _penetration_depth(scene, e) > tolerance:
+                    hit = True
+                    break
+                continue
+            # separated surfaces: the shape wholly inside the object (the object is a surface
+            # to fcl), or the object wholly inside a non-convex shape (GJK sees it for solids)?
+            ref = pose[:3, :3] @ e.ref_point + pose[:3, 3]
+            lo, hi = scene.object_bounds
+            if np.all(ref >= lo) and np.all(ref <= hi) and \
+                    _inside_object(scene, ref[None, :])[0]:
+                hit = True
+                break
+            if not e.solid:
+                T = pose @ e.shape.origin
+                p = T[:3, :3].T @ (obj_ref - T[:3, 3])
+                if np.all(p >= e.bounds[0]) and np.all(p <= e.bounds[1]) and \
+                        winding_numbers(e.triangles, p[None, :])[0] > 0.5:
+                    hit = True
+                    break
+        if hit:
+            out.append(name)
+    return out

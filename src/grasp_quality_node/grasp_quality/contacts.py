@@ -1,0 +1,561 @@
+"""Contact location between one hand link and the object (Miller & Allen 1999, section 3.3.1).
+
+The contact region of a link is the part of its surface within `tolerance` of the object surface
+(the fingers closed to a gap in (0, tolerance]; a penetration of up to `tolerance` is accepted
+too). Each independent region is classified: a point is a POINT contact (1 vertex), a segment a
+LINE contact (its 2 end points), a polygon a PLANE contact (the corners of its convex hull, which
+spans the same wrenches as the region). Each vertex becomes one point contact with the patch's
+normal and mu (Nguyen's decomposition; `engine.patch_point_contacts`). Vertices lie on the object
+surface, in the object frame.
+
+The normal comes from the surface that has a defined tangent plane, found by feature pairs
+between the link and the object (real, sharp features only: `features.py`):
+
+* link face on object face, parallel within `PARALLEL_ANGLE`: the overlap, clipped to the
+  tolerance band (a polygon, or a segment / point where they only just overlap), object normal;
+* link edge on object face (edge parallel to it): LINE, object face normal;
+* object edge on link face: LINE, link face normal;
+* link corner on object face: POINT, object face normal; object corner on link face: POINT, link
+  face normal (only if the corner's own edges leave the face's plane: else an edge of it drapes
+  over the face's boundary and is an edge crossing);
+* two non-parallel edges crossing: POINT, the cross product of the edges, kept inside both edges'
+  cones of face normals (an edge lying over the next face gets that face's normal); a link edge
+  across a concave object edge (in the valley) touches both faces: a POINT on each, face normals;
+* a corner touching an edge or a corner, and two parallel edges touching, have no tangent plane:
+  dropped, and returned as `DroppedContact` with the reason.
+
+Overlapping findings are merged: a POINT within 2 tol of a LINE or PLANE (within tol of a POINT)
+whose normal is within `SAME_NORMAL_ANGLE` of its own is part of it (a corner of a face
+contact), and a drop within 2 tol of any patch is left out. A planar region at most
+`narrow_width` wide and at least `NARROW_ASPECT` times as long is a LINE along its midline: the
+thin facet of a faceted cylinder stands for a line (the paper's remark on the faceted DLR palm).
+A sphere shape always touches in a POINT at the object's closest point, normal from the sphere
+centre to it (one per local minimum: a sphere in a concave corner touches each face).
+
+Assumptions: link meshes are convex (boxes, prisms, convex hulls; a non-convex link mesh is
+replaced by its convex hull). The object mesh is closed, outward-wound, with shared vertices, and
+may be non-convex: the work is per object triangle and facet, never on its convex hull.
+"""
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import GraspInputError
+from .features import MeshFeatures, mesh_features
+from .polygons import (clip_polygon, clip_segment, closest_on_triangles, convex_hull_2d, cross,
+                       distance_to_patch, plane_basis, unit, width_and_axis)
+
+POINT, LINE, PLANE = "point", "line", "plane"
+
+#: faces (and an edge and a face) closer than this to parallel (rad) are in contact as a whole
+PARALLEL_ANGLE = math.radians(1.0)
+#: planar regions at most this wide (m) and NARROW_ASPECT times as long are LINE contacts
+NARROW_PLANE_WIDTH = 3e-3
+NARROW_ASPECT = 4.0
+#: lengths below this fraction of the tolerance are zero (clipping, merging, degeneracy)
+EPS_FRACTION = 1e-3
+
+#: a POINT within 2 tol of a patch whose normal is within this angle (rad) of its own is redundant
+SAME_NORMAL_ANGLE = math.radians(10.0)
+
+_COS, _SIN = math.cos(PARALLEL_ANGLE), math.sin(PARALLEL_ANGLE)
+_COS_SAME = math.cos(SAME_NORMAL_ANGLE)
+_TYPE_ORDER = {POINT: 0, LINE: 1, PLANE: 2}
+
+
+@dataclass(frozen=True, eq=False)
+class ContactPatch:
+    """A contact region between a link and the object; arrays read-only, object frame (m).
+
+    link: link name; type: POINT | LINE | PLANE; vertices (k, 3) the patch corners (k = 1, 2,
+    >= 3), a PLANE counter-clockwise about the normal; position (3,) centroid of the vertices;
+    normal (3,) unit, into the object; mu: static friction coefficient.
+    """
+    link: str
+    type: str
+    vertices: np.ndarray
+    position: np.ndarray
+    normal: np.ndarray
+    mu: float
+
+
+@dataclass(frozen=True, eq=False)
+class DroppedContact:
+    """An unstable contact (no tangent plane) left out of the grasp: link name, position (3,)
+    on the object (object frame, m) and the reason."""
+    link: str
+    position: np.ndarray
+    reason: str
+
+
+def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu, tolerance=1e-4,
+                 narrow_width=NARROW_PLANE_WIDTH):
+    """Contact patches of one link on the object (see the module docstring).
+
+    link_name: str; shapes: sequence of `shapes.Shape` (kind 'mesh' or 'sphere') in the link
+    frame; link_pose_in_object: (4, 4) link frame in the object frame; object_mesh:
+    trimesh.Trimesh in the object frame (closed); mu: friction coefficient of the pair;
+    tolerance: contact distance (m); narrow_width: planar regions narrower than this (m), and
+    NARROW_ASPECT times as long, are LINE contacts (0: never). Mesh features are cached on the
+    meshes (trimesh's cache), so the first call for a mesh costs more.
+    Returns (patches, dropped): lists of ContactPatch and DroppedContact, sorted by type
+    (point, line, plane) and position.
+    """
+    pose = np.asarray(link_pose_in_object, dtype=float)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise GraspInputError(f"link {link_name!r}: link_pose_in_object must be a finite 4x4")
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise GraspInputError(f"tolerance must be positive and finite, got {tolerance!r}")
+    if not (math.isfinite(mu) and mu >= 0):
+        raise GraspInputError(f"link {link_name!r}: mu must be finite and >= 0, got {mu!r}")
+    if not (math.isfinite(narrow_width) and narrow_width >= 0):
+        raise GraspInputError(f"narrow_width must be finite and >= 0, got {narrow_width!r}")
+    obj = mesh_features(object_mesh)
+    ctx = _Context(link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance),
+                   float(narrow_width))
+    for i, shape in enumerate(shapes):
+        frame = pose @ np.asarray(shape.origin, dtype=float)
+        if shape.kind == "sphere":
+            _sphere(ctx, frame[:3, 3], float(shape.radius), obj)
+        elif shape.kind == "mesh" and shape.mesh is not None:
+            _mesh(ctx, mesh_features(shape.mesh, convex=True), frame, obj)
+        else:
+            raise GraspInputError(f"link {link_name!r}: shape {i} has kind {shape.kind!r} "
+                                  "(expected 'mesh' with a mesh, or 'sphere')")
+    return ctx.results()
+
+
+class _Context:
+    """Collects the patches and drops of one link."""
+
+    def __init__(self, link, mu, tol, eps, narrow):
+        self.link, self.mu, self.tol, self.eps, self.narrow = link, mu, tol, eps, narrow
+        self.patches, self.drops, self.support = [], [], {}
+
+    def add(self, kind, vertices, normal, support=None):
+        """A patch; `support` (k, 3): the region it stands for, if not its vertices."""
+        v = np.array(vertices, dtype=float).reshape(-1, 3)
+        n = np.array(normal, dtype=float) / np.linalg.norm(normal)
+        c = v.mean(0)
+        for a in (v, n, c):
+            a.setflags(write=False)
+        self.patches.append(ContactPatch(self.link, kind, v, c, n, self.mu))
+        self.support[id(self.patches[-1])] = v if support is None else support
+
+    def add_region(self, points, normal):
+        """A flat region given by points (k, 3) in the plane with `normal`: point/line/plane."""
+        basis = plane_basis(normal)
+        xy = (points - points[0]) @ basis.T
+        hull = convex_hull_2d(xy, self.eps)
+        if len(hull) == 1:
+            return self.add(POINT, points[hull], normal)
+        width, axis, along, across = width_and_axis(xy[hull])
+        if along[1] - along[0] <= self.eps:
+            return self.add(POINT, points[hull].mean(0, keepdims=True), normal)
+        if width <= self.eps or (width <= self.narrow
+                                 and along[1] - along[0] >= NARROW_ASPECT * width):
+            mid = 0.5 * (across[0] + across[1])
+            perp = np.array([-axis[1], axis[0]])
+            ends = [t * axis + mid * perp for t in along]
+            return self.add(LINE, points[0] + np.array(ends) @ basis, normal, points[hull])
+        return self.add(PLANE, points[hull], normal)
+
+    def drop(self, position, reason, support=None):
+        """A dropped contact; `support` (k, 3): the points or segment it covers."""
+        p = np.array(position, dtype=float)
+        p.setflags(write=False)
+        self.drops.append(DroppedContact(self.link, p, reason))
+        self.support[id(self.drops[-1])] = p[None] if support is None else support
+
+    def _near(self, points, patches, normals=None):
+        """(n,) whether points (n, 3) lie within 2 tol of one of `patches` (a POINT: within
+        tol) whose normal is within SAME_NORMAL_ANGLE of theirs, when `normals` (n, 3)."""
+        near = np.zeros(len(points), bool)
+        for q in patches:
+            ok = ~near if normals is None else ~near & (normals @ q.normal >= _COS_SAME)
+            if ok.any():
+                reach = self.tol if q.type == POINT else 2 * self.tol
+                d = distance_to_patch(points[ok], self.support[id(q)], q.normal)
+                near[np.flatnonzero(ok)[d <= reach]] = True
+        return near
+
+    def results(self):
+        """Sorted patches and drops. A POINT that a higher-dimensional patch (or another POINT)
+        with about the same normal already holds is left out (a face contact's corner); so is a
+        drop within 2 tol of any patch (a corner of a face contact is not unstable) or within
+        tol of another drop (the end of a parallel-edge contact)."""
+        kept = [p for p in self.patches if p.type != POINT]
+        points = [p for p in self.patches if p.type == POINT]
+        if points:
+            pos = np.array([p.position for p in points])
+            nrm = np.array([p.normal for p in points])
+            redundant = self._near(pos, kept, nrm)
+            accepted = []
+            for i, p in enumerate(points):
+                if not (redundant[i] or self._near(pos[i:i + 1], accepted, nrm[i:i + 1])[0]):
+                    accepted.append(p)
+            kept += accepted
+        drops = []
+        if self.drops:                 # segments (parallel edges) first: they hold their ends
+            order = sorted(self.drops, key=lambda d: -len(self.support[id(d)]))
+            far = ~self._near(np.array([d.position for d in order]), kept)
+            for d, ok in zip(order, far):
+                if ok and not any(distance_to_patch(d.position[None], self.support[id(e)],
+                                                    np.zeros(3))[0] <= self.tol for e in drops):
+                    drops.append(d)
+        patches = sorted(kept, key=lambda p: (_TYPE_ORDER[p.type],
+                                              tuple(np.round(p.position, 9))))
+        drops.sort(key=lambda d: (d.reason, tuple(np.round(d.position, 9))))
+        return patches, drops
+
+
+def _sphere(ctx, centre, radius, obj: MeshFeatures):
+    tol = ctx.tol
+    lo, hi = centre - radius - tol, centre + radius + tol
+    tris = np.flatnonzero(np.all(obj.tri_lo <= hi, 1) & np.all(obj.tri_hi >= lo, 1))
+    if len(tris) == 0:
+        return
+    t = obj.tri[tris]
+    q = closest_on_triangles(centre, t[:, 0], t[:, 1], t[:, 2])
+    dist = np.linalg.norm(q - centre, axis=1)
+    gap = dist - radius
+    merge = 1.5 * math.sqrt(2.0 * radius * tol) + tol    # the cap within tol of a plane
+    kept = []
+    for k in np.argsort(gap, kind="stable"):
+        if abs(gap[k]) > tol or dist[k] <= 0:
+            continue
+        if all(np.linalg.norm(q[k] - q[j]) > merge for j in kept):
+            kept.append(k)
+            ctx.add(POINT, q[k:k + 1], (q[k] - centre) / dist[k])
+
+
+def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
+    """All feature pairs of one convex link mesh placed at `frame` (4, 4) against the object."""
+    tol = ctx.tol
+    rot, trans = frame[:3, :3], frame[:3, 3]
+    V = link.vertices @ rot.T + trans
+    lo, hi = V.min(0) - tol, V.max(0) + tol
+    tris = np.flatnonzero(np.all(obj.tri_lo <= hi, 1) & np.all(obj.tri_hi >= lo, 1))
+    if len(tris) == 0:
+        return
+    L = _Placed(link, V, rot, trans)
+    # separating planes: a triangle whose plane has the whole link more than tol on one side,
+    # or whose corners are all more than tol outside one link face, is out of reach
+    m = obj.tri_normal[tris]
+    dm = np.einsum("ij,ij->i", m, obj.tri[tris, 0])
+    D = V @ m.T - dm                                       # (V, Tc) link vertex heights
+    near = (D.min(0) <= tol) & (D.max(0) >= -tol)
+    near &= ~np.any(np.all(obj.tri[tris] @ L.nF.T - L.dF > tol, axis=1), axis=1)
+    if not near.any():
+        return
+    tris, m, dm, D = tris[near], m[near], dm[near], D[:, near]
+    ow = obj.vertices
+    oe = obj.edges
+    s0, s1 = ow[oe[:, 0]] @ L.nF.T - L.dF, ow[oe[:, 1]] @ L.nF.T - L.dF
+    o_sharp = np.flatnonzero(~np.any((s0 > tol) & (s1 > tol), axis=1))
+    o_edges = o_sharp[obj.edge_convex[o_sharp]]
+    o_corners = np.flatnonzero(~np.any(ow[obj.corners] @ L.nF.T - L.dF > tol, axis=1))
+    flat = _face_face(ctx, L, obj, tris, m, dm, D)
+    _link_edge_on_face(ctx, L, obj, tris, m, dm, D)
+    _object_edge_on_face(ctx, L, obj, o_edges)
+    v_touch = _link_corner_on_face(ctx, L, obj, tris, m, D)
+    w_touch = _object_corner_on_face(ctx, L, obj, o_corners)
+    _edge_edge(ctx, L, obj, o_sharp, flat)
+    _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch)
+
+
+class _Placed:
+    """A link mesh's features moved into the object frame."""
+
+    def __init__(self, f: MeshFeatures, V, rot, trans):
+        self.f, self.V = f, V
+        self.nF = f.facet_normal @ rot.T
+        self.dF = np.einsum("ij,ij->i", self.nF, V[f.facet_loop[:, 0]])
+        self.side_n = f.facet_side_normal @ rot.T
+        self.side_off = f.facet_side_offset + self.side_n @ trans
+        self.E0, self.E1 = V[f.edges[:, 0]], V[f.edges[:, 1]]
+        self.Ed = self.E1 - self.E0
+        self.El = np.linalg.norm(self.Ed, axis=1)
+        self.Eu = self.Ed / self.El[:, None]
+        self.C = V[f.corners]
+
+
+def _slab(n, d, tol):
+    """The halfspaces -tol <= p . n - d <= tol."""
+    return np.array([n, -n]), np.array([d + tol, -d + tol])
+
+
+def _padded(values, index):
+    """values[index] for an index array padded with -1, and the mask of real entries."""
+    return values[np.maximum(index, 0)], index >= 0
+
+
+def _face_face(ctx, L, obj, tris, m, dm, D):
+    f = L.f
+    near = (L.nF @ m.T) <= -_COS
+    heights = D[f.facet_loop]                              # (F, K, Tc)
+    near &= (heights.min(1) <= ctx.tol) & (heights.max(1) >= -ctx.tol)
+    groups = defaultdict(list)
+    for i, j in zip(*np.nonzero(near)):
+        t = tris[j]
+        sn, so = _slab(m[j], dm[j], ctx.tol)
+        poly = clip_polygon(L.V[f.facet_loop[i, :f.facet_loop_len[i]]],
+                            np.vstack([sn, obj.tri_side_normal[t]]),
+                            np.r_[so, obj.tri_side_offset[t]])
+        if len(poly):
+            groups[(i, obj.tri_facet[t])].append(poly - np.outer(poly @ m[j] - dm[j], m[j]))
+    flat = np.zeros((len(L.nF), len(obj.facet_normal)), bool)   # (link facet, object facet)
+    for (i, facet), pieces in sorted(groups.items()):
+        flat[i, facet] = True
+        normal = -obj.facet_normal[facet]
+        # convex facet: its overlap with the (convex) link face is one convex region
+        comps = [pieces] if obj.facet_convex[facet] else _components(pieces, ctx.eps)
+        for comp in comps:
+            ctx.add_region(np.vstack(comp), normal)
+    return flat
+
+
+def _components(pieces, eps):
+    """Groups of the convex pieces (each (k, 3)) of one region that share a vertex: the pieces of
+    one link face clipped to the triangles of one (conforming) facet meet at the points where
+    the face crosses the triangles' common edges."""
+    owner = np.repeat(np.arange(len(pieces)), [len(p) for p in pieces])
+    pts = np.vstack(pieces)
+    diff = pts[:, None, :] - pts[None, :, :]
+    a, b = np.nonzero(np.einsum("ijk,ijk->ij", diff, diff) <= (2 * eps) ** 2)
+    parent = list(range(len(pieces)))
+
+    def find(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i, j in zip(owner[a], owner[b]):
+        ri, rj = find(i), find(j)
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)
+    comps = defaultdict(list)
+    for i, p in enumerate(pieces):
+        comps[find(i)].append(p)
+    return list(comps.values())
+
+
+def _link_edge_on_face(ctx, L, obj, tris, m, dm, D):
+    f = L.f
+    par = np.abs(L.Eu @ m.T) <= _SIN                       # (E, Tc)
+    par &= ~np.any(L.nF[f.edge_facets] @ m.T <= -_COS, axis=1)
+    d0, d1 = D[f.edges[:, 0]], D[f.edges[:, 1]]
+    par &= (np.minimum(d0, d1) <= ctx.tol) & (np.maximum(d0, d1) >= -ctx.tol)
+    groups = defaultdict(list)
+    for e, j in zip(*np.nonzero(par)):
+        t = tris[j]
+        sn, so = _slab(m[j], dm[j], ctx.tol)
+        span = clip_segment(L.E0[e], L.E1[e], np.vstack([sn, obj.tri_side_normal[t]]),
+                            np.r_[so, obj.tri_side_offset[t]])
+        if span is not None:
+            groups[(e, obj.tri_facet[t])].append(span)
+    for (e, facet), spans in sorted(groups.items()):
+        n, d = obj.facet_normal[facet], obj.facet_offset[facet]
+        gap = ctx.eps / L.El[e]
+        for t0, t1 in _merge_intervals(spans, gap):
+            ends = L.E0[e] + np.outer([t0, t1], L.Ed[e])
+            ends -= np.outer(ends @ n - d, n)
+            if (t1 - t0) * L.El[e] <= ctx.eps:
+                ctx.add(POINT, ends.mean(0, keepdims=True), -n)
+            else:
+                ctx.add(LINE, ends, -n)
+
+
+def _merge_intervals(spans, gap):
+    out = []
+    for t0, t1 in sorted(spans):
+        if out and t0 <= out[-1][1] + gap:
+            out[-1][1] = max(out[-1][1], t1)
+        else:
+            out.append([t0, t1])
+    return out
+
+
+def _object_edge_on_face(ctx, L, obj, o_edges):
+    if len(o_edges) == 0:
+        return
+    ow = obj.vertices
+    P0, P1 = ow[obj.edges[o_edges, 0]], ow[obj.edges[o_edges, 1]]
+    u = unit(P1 - P0)
+    par = np.abs(u @ L.nF.T) <= _SIN                       # (Eo, F)
+    par &= ~np.any(obj.facet_normal[obj.edge_facets[o_edges]] @ L.nF.T <= -_COS, axis=1)
+    s0, s1 = P0 @ L.nF.T - L.dF, P1 @ L.nF.T - L.dF
+    par &= (np.minimum(s0, s1) <= ctx.tol) & (np.maximum(s0, s1) >= -ctx.tol)
+    for k, i in zip(*np.nonzero(par)):
+        sn, so = _slab(L.nF[i], L.dF[i], ctx.tol)
+        span = clip_segment(P0[k], P1[k], np.vstack([sn, L.side_n[i]]),
+                            np.r_[so, L.side_off[i]])
+        if span is None:
+            continue
+        ends = P0[k] + np.outer(span, P1[k] - P0[k])
+        if np.linalg.norm(ends[1] - ends[0]) <= ctx.eps:
+            ctx.add(POINT, ends.mean(0, keepdims=True), L.nF[i])
+        else:
+            ctx.add(LINE, ends, L.nF[i])
+
+
+def _leaving(vertices, corners, far, normals):
+    """(C, N) whether every sharp edge from each corner (C,) leaves the plane with each of
+    `normals` (N, 3) on its positive side (within PARALLEL_ANGLE): a corner, not an edge
+    draped over the plane's boundary, touches the plane."""
+    d, real = _padded(vertices, far)
+    d = unit(d - vertices[corners][:, None, :])            # (C, K, 3)
+    return np.all((d @ normals.T >= -_SIN) | ~real[:, :, None], axis=1)
+
+
+def _link_corner_on_face(ctx, L, obj, tris, m, D):
+    """Link corners on object faces; returns (C,) whether each corner touches any face."""
+    f = L.f
+    h = D[f.corners]                                       # (C, Tc)
+    side = np.einsum("ck,tsk->cts", L.C, obj.tri_side_normal[tris]) - obj.tri_side_offset[tris]
+    touch = np.all(side <= ctx.eps, axis=2) & (np.abs(h) <= ctx.tol)
+    touch &= _leaving(L.V, f.corners, f.corner_far, m)
+    seen = set()
+    for c, j in zip(*np.nonzero(touch)):
+        facet = obj.tri_facet[tris[j]]
+        if (c, facet) in seen:
+            continue
+        seen.add((c, facet))
+        ctx.add(POINT, (L.C[c] - h[c, j] * m[j])[None], -obj.facet_normal[facet])
+    return touch.any(1)
+
+
+def _object_corner_on_face(ctx, L, obj, o_corners):
+    """Object corners on link faces; returns (Cw,) whether each corner touches any link face."""
+    if len(o_corners) == 0:
+        return np.zeros(0, bool)
+    W = obj.vertices[obj.corners[o_corners]]
+    s = W @ L.nF.T - L.dF                                  # (Cw, F)
+    side = np.einsum("ck,fsk->cfs", W, L.side_n) - L.side_off
+    touch = np.all(side <= ctx.eps, axis=2) & (np.abs(s) <= ctx.tol)
+    touch &= _leaving(obj.vertices, obj.corners[o_corners], obj.corner_far[o_corners], L.nF)
+    for c, i in zip(*np.nonzero(touch)):
+        ctx.add(POINT, W[c:c + 1], L.nF[i])
+    return touch.any(1)
+
+
+def _edge_edge(ctx, L, obj, o_edges, flat):
+    """Link edges crossing object edges. Across a convex edge: a POINT with the cross-product
+    normal; across a concave edge (the link edge lies in the valley): a POINT on each of its two
+    faces, with the face's normal. Parallel edges touching along a convex edge: dropped.
+    `flat` (F_link, F_object): facet pairs in face contact, whose edges' crossings it holds."""
+    if len(o_edges) == 0:
+        return
+    f, tol, eps = L.f, ctx.tol, ctx.eps
+    ow = obj.vertices
+    P0 = ow[obj.edges[o_edges, 0]]
+    d2 = ow[obj.edges[o_edges, 1]] - P0
+    lo = np.linalg.norm(d2, axis=1)
+    uo = d2 / lo[:, None]
+    convex = obj.edge_convex[o_edges]
+    d1, ll = L.Ed, L.El
+    r = L.E0[:, None, :] - P0[None, :, :]                  # (E, Eo, 3)
+    a, e = (ll ** 2)[:, None], (lo ** 2)[None, :]
+    b = d1 @ d2.T
+    c = np.einsum("ik,ijk->ij", d1, r)
+    g = np.einsum("jk,ijk->ij", d2, r)
+    sin = np.sqrt(np.maximum(0.0, 1.0 - (L.Eu @ uo.T) ** 2))
+    crossing = sin > _SIN
+    den = np.where(crossing, a * e - b * b, 1.0)
+    s = (b * g - c * e) / den
+    t = (a * g - b * c) / den
+    crossing &= (s * ll[:, None] > eps) & ((1 - s) * ll[:, None] > eps)
+    crossing &= (t * lo[None, :] > eps) & ((1 - t) * lo[None, :] > eps)
+    gap = r + s[:, :, None] * d1[:, None, :] - t[:, :, None] * d2[None, :, :]
+    crossing &= np.einsum("ijk,ijk->ij", gap, gap) <= tol * tol
+    if flat.any():                                         # a face contact's boundary
+        ef, of = f.edge_facets, obj.edge_facets[o_edges]
+        crossing &= ~np.any(flat[ef[:, :, None, None], of[None, None, :, :]], axis=(1, 3))
+    mo = obj.facet_normal[obj.edge_facets[o_edges]]        # (Eo, 2, 3)
+    nl = L.nF[f.edge_facets]                               # (E, 2, 3)
+    for i, j in zip(*np.nonzero(crossing)):
+        point = (P0[j] + t[i, j] * d2[j])[None]
+        if not convex[j]:
+            for m in mo[j]:
+                if gap[i, j] @ m >= -tol:                  # not deeper than tol into the face
+                    ctx.add(POINT, point, -m)
+            continue
+        n = unit(cross(L.Eu[i], uo[j]))
+        if n @ (nl[i].sum(0) - mo[j].sum(0)) < 0:
+            n = -n
+        # outside a normal cone the edge lies over the next face: that face's normal
+        n = -_into_cone(-_into_cone(n, nl[i]), mo[j])
+        if gap[i, j] @ n <= tol:                           # not deeper than tol
+            ctx.add(POINT, point, n)
+    # parallel edges: their overlap along a convex object edge, within tol of it
+    i, j = np.nonzero((sin <= _SIN) & convex[None, :])
+    if len(i) == 0:
+        return
+    ta = np.einsum("nk,nk->n", L.E0[i] - P0[j], uo[j]) / lo[j]
+    tb = np.einsum("nk,nk->n", L.E1[i] - P0[j], uo[j]) / lo[j]
+    t0, t1 = np.maximum(np.minimum(ta, tb), 0.0), np.minimum(np.maximum(ta, tb), 1.0)
+    mid = P0[j] + (0.5 * (t0 + t1))[:, None] * d2[j]
+    off = L.E0[i] - mid
+    off -= np.einsum("nk,nk->n", off, L.Eu[i])[:, None] * L.Eu[i]
+    for k in np.flatnonzero(((t1 - t0) * lo[j] > eps) & (np.linalg.norm(off, axis=1) <= tol)):
+        ctx.drop(mid[k], "edge on a parallel edge: no tangent plane",
+                 P0[j[k]] + np.outer([t0[k], t1[k]], d2[j[k]]))
+
+
+def _into_cone(n, generators):
+    """n (3,) if it lies in the cone of the two unit face normals `generators` (2, 3) of an edge,
+    else the generator nearest to it."""
+    a, b = generators
+    ab = a @ b
+    det = 1.0 - ab * ab
+    if det > 1e-12:
+        na, nb = n @ a, n @ b
+        if (na - ab * nb) >= 0.0 and (nb - ab * na) >= 0.0:     # both coefficients >= 0
+            return n
+    return a if n @ a >= n @ b else b
+
+
+def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
+    """Link corners on object edges or corners, object corners on link edges: dropped."""
+    tol, eps = ctx.tol, ctx.eps
+    ow = obj.vertices
+    W = ow[obj.corners[o_corners]]
+    w_edge = np.zeros(len(o_corners), bool)
+    if len(o_corners):                                     # object corner on a link edge
+        q, t = _on_segments(W, L.E0, L.Ed, L.El, eps)
+        hit = (np.linalg.norm(q - W[:, None, :], axis=2) <= tol) & t
+        w_edge = hit.any(1)
+        for c in np.flatnonzero(w_edge & ~w_touch):
+            ctx.drop(W[c], "object corner on a link edge: no tangent plane")
+    v_edge = np.zeros(len(L.C), bool)
+    if len(o_edges):                                       # link corner on an object edge
+        P0 = ow[obj.edges[o_edges, 0]]
+        d2 = ow[obj.edges[o_edges, 1]] - P0
+        q, t = _on_segments(L.C, P0, d2, np.linalg.norm(d2, axis=1), eps)
+        hit = (np.linalg.norm(q - L.C[:, None, :], axis=2) <= tol) & t
+        v_edge = hit.any(1)
+        for c in np.flatnonzero(v_edge & ~v_touch):
+            k = np.argmin(np.where(hit[c], np.linalg.norm(q[c] - L.C[c], axis=1), np.inf))
+            ctx.drop(q[c, k], "link corner on an object edge: no tangent plane")
+    if len(o_corners):                                     # corner on corner
+        dist = np.linalg.norm(L.C[:, None, :] - W[None, :, :], axis=2)
+        free = ~(v_touch | v_edge)[:, None] & ~(w_touch | w_edge)[None, :]
+        for c, k in zip(*np.nonzero((dist <= tol) & free)):
+            ctx.drop(W[k], "link corner on an object corner: no tangent plane")
+
+
+def _on_segments(p, a, d, length, eps):
+    """Closest points (n, m, 3) from points p (n, 3) to segments a + t d (m, 3), and whether
+    they fall inside the segments, more than eps from the ends (n, m)."""
+    t = np.einsum("nmk,mk->nm", p[:, None, :] - a[None], d) / (length ** 2)[None]
+    interior = (t * length > eps) & ((1 - t) * length > eps)
+    tc = np.clip(t, 0.0, 1.0)
+    return a[None] + tc[:, :, None] * d[None], interior
+
+
+__all__ = ["POINT", "LINE", "PLANE", "ContactPatch", "DroppedContact", "find_patches",
+           "PARALLEL_ANGLE", "NARROW_PLANE_WIDTH", "NARROW_ASPECT"]

@@ -1,0 +1,187 @@
+"""The one grasp engine: configuration -> pre-check -> closing -> contacts -> quality.
+
+The ROS topic path, the evaluate_grasp service and the grid search all call `Engine.evaluate`
+(Miller & Allen 1999: sections 3.1 to 3.3). Models are loaded by id from the installed model
+directories (see `models`) and cached with their collision scenes.
+"""
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import models
+from .closing import close_fingers
+from .collision import build_scene, link_distance, penetrating_links
+from .configuration import make_configuration
+from .contacts import ContactPatch, DroppedContact, find_patches
+from .hand import full_joint_values, link_poses
+from .materials import load_friction_table
+from .quality import QualityResult, evaluate_contacts
+
+#: Status of an evaluation that was scored.
+OK = "ok"
+#: Status of a configuration whose open hand penetrates the object (not scored).
+COLLISION = "collision"
+
+
+@dataclass(frozen=True, eq=False)
+class GraspEvaluation:
+    """Result of one engine call; every pose is in the object frame.
+
+    hand, object : ids of the models.
+    status : OK or COLLISION; message : a one-line summary or why the pose is in collision.
+    pose : (4, 4) hand base link in the object frame.
+    joints : final value of every movable joint (radians or metres).
+    link_poses : link -> (4, 4) pose in the object frame, at the final joints.
+    patches, dropped : contact patches (palm included) and unstable contacts dropped.
+    quality : QualityResult (None when status is COLLISION).
+    torque_origin : (3,) object frame, metres; max_radius : torque scale r, metres.
+    cone_edges : sides of every friction pyramid.
+    timings : seconds per phase: 'configuration', 'precheck', 'closing', 'contacts', 'quality'.
+    """
+
+    hand: str
+    object: str
+    status: str
+    message: str
+    pose: np.ndarray
+    joints: dict
+    link_poses: dict = field(repr=False)
+    patches: tuple = ()
+    dropped: tuple = ()
+    quality: QualityResult | None = None
+    torque_origin: np.ndarray | None = None
+    max_radius: float = 0.0
+    cone_edges: int = 8
+    colliding_links: tuple = ()
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def total_time(self):
+        return float(sum(self.timings.values()))
+
+
+class Engine:
+    """Evaluates hand configurations against objects; models and collision scenes are cached.
+
+    materials_path : friction table YAML (None: the installed config/materials.yaml).
+    cone_edges : default sides of the friction pyramids; tolerance : contact tolerance, metres.
+    Thread-safe: one evaluation at a time (the collision scenes hold mutable transforms).
+    """
+
+    def __init__(self, materials_path=None, *, cone_edges=8, tolerance=1e-4):
+        self.friction = load_friction_table(materials_path or models.materials_path())
+        self.cone_edges = int(cone_edges)
+        self.tolerance = float(tolerance)
+        self._scenes = {}
+        self._lock = threading.Lock()
+
+    def models(self, hand_id, object_id):
+        """(Hand, GraspObject, CollisionScene) for two installed ids (GraspInputError if unknown)."""
+        hand = models.load_hand_by_id(hand_id)
+        obj = models.load_object_by_id(object_id)
+        key = (hand_id, object_id)
+        if key not in self._scenes:
+            for link in hand.links.values():     # an unknown pair fails here, naming both
+                self.friction.mu(link.material, obj.material)
+            self._scenes[key] = build_scene(hand, obj.mesh)
+        return hand, obj, self._scenes[key]
+
+    def precheck(self, hand_id, object_id, position, quaternion, joints=None):
+        """Links of the open hand that penetrate the object at this configuration (tuple)."""
+        with self._lock:
+            hand, obj, scene = self.models(hand_id, object_id)
+            config = make_configuration(hand, position, quaternion, joints or {})
+            poses = _in_object(config.pose, link_poses(hand, full_joint_values(hand, config.joints)))
+            return tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
+
+    def evaluate(self, hand_id, object_id, position, quaternion, joints=None, *, close=True,
+                 cone_edges=None):
+        """Evaluate one configuration.
+
+        position : (3,) hand base link position in the object frame, metres.
+        quaternion : (4,) its orientation (x, y, z, w), unit length within 1e-6.
+        joints : {name: value} for the joints the caller sets; others take their open values.
+        close : True closes each finger until contact (section 3.2); False evaluates `joints`
+          exactly as given (closing joints included).
+        Raises GraspInputError (a ValueError) naming the bad field, joint or id.
+        """
+        with self._lock:
+            return self._evaluate(hand_id, object_id, position, quaternion, joints or {},
+                                  close, int(cone_edges or self.cone_edges))
+
+    def _evaluate(self, hand_id, object_id, position, quaternion, joints, close, edges):
+        timings = {}
+        t = time.perf_counter()
+        hand, obj, scene = self.models(hand_id, object_id)
+        config = make_configuration(hand, position, quaternion, joints, allow_closing=not close)
+        q = full_joint_values(hand, config.joints)
+        t = _lap(timings, "configuration", t)
+
+        poses = _in_object(config.pose, link_poses(hand, q))
+        colliding = tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
+        t = _lap(timings, "precheck", t)
+        common = dict(hand=hand_id, object=object_id, pose=config.pose,
+                      torque_origin=obj.center_of_mass, max_radius=obj.max_radius,
+                      cone_edges=edges)
+        if colliding:
+            return GraspEvaluation(status=COLLISION, joints=q, link_poses=poses,
+                                   message="hand pose in collision: " + ", ".join(colliding)
+                                   + " penetrate(s) the object", colliding_links=colliding,
+                                   timings=timings, **common)
+        if close:
+            q, _ = close_fingers(hand, obj.mesh, config.pose, q, scene, tolerance=self.tolerance)
+            poses = _in_object(config.pose, link_poses(hand, q))
+        t = _lap(timings, "closing", t)
+
+        patches, dropped = [], []
+        for name, link in hand.links.items():
+            if not link.shapes or link_distance(scene, name, poses[name]) > self.tolerance:
+                continue
+            found, lost = find_patches(name, link.shapes, poses[name], obj.mesh,
+                                       mu=self.friction.mu(link.material, obj.material),
+                                       tolerance=self.tolerance)
+            patches += found
+            dropped += lost
+        t = _lap(timings, "contacts", t)
+
+        quality = evaluate_contacts(*patch_point_contacts(patches),
+                                    torque_origin=obj.center_of_mass,
+                                    max_radius=obj.max_radius, cone_edges=edges)
+        _lap(timings, "quality", t)
+        counts = {kind: sum(p.type == kind for p in patches) for kind in ("point", "line", "plane")}
+        message = (f"{'force closure' if quality.force_closure else 'not force closure'}: "
+                   f"epsilon {quality.epsilon:.4g}, volume {quality.volume:.4g}, "
+                   + ", ".join(f"{n} {k}" for k, n in counts.items()) + " contacts"
+                   + (f" ({quality.reason})" if quality.reason else ""))
+        return GraspEvaluation(status=OK, message=message, joints=q, link_poses=poses,
+                               patches=tuple(patches), dropped=tuple(dropped), quality=quality,
+                               timings=timings, **common)
+
+
+def patch_point_contacts(patches):
+    """Nguyen's decomposition: one point contact per patch vertex.
+
+    Returns points (n, 3), normals (n, 3) and mu (n,), grouped by patch in order.
+    """
+    if not patches:
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+    points = np.concatenate([p.vertices for p in patches])
+    normals = np.concatenate([np.repeat(p.normal[None], len(p.vertices), 0) for p in patches])
+    mu = np.concatenate([np.full(len(p.vertices), p.mu) for p in patches])
+    return points, normals, mu
+
+
+def _in_object(pose, poses_in_base):
+    return {name: pose @ T for name, T in poses_in_base.items()}
+
+
+def _lap(timings, name, start):
+    now = time.perf_counter()
+    timings[name] = now - start
+    return now
+
+
+__all__ = ["Engine", "GraspEvaluation", "OK", "COLLISION", "patch_point_contacts",
+           "ContactPatch", "DroppedContact"]

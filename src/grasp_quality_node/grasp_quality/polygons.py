@@ -1,0 +1,167 @@
+"""Small convex-geometry helpers for contact location (`contacts.py`).
+
+Arrays are float numpy arrays in metres. A halfspace is a pair (normal (3,), offset) holding the
+points ``p`` with ``p . normal <= offset``; several are given as normals (h, 3) and offsets (h,).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+_EMPTY = np.zeros((0, 3))
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """Rows of `v` (..., 3) scaled to unit length (zero rows stay zero)."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v, dtype=float), where=n > 0)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of (..., 3) arrays (broadcasting; faster than np.cross for small arrays)."""
+    a, b = np.broadcast_arrays(a, b)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def plane_basis(normal: np.ndarray) -> np.ndarray:
+    """(2, 3) orthonormal in-plane axes (u, v) with u x v = normal (unit (3,))."""
+    n = np.asarray(normal, dtype=float)
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = cross(n, a)
+    u /= np.sqrt(u @ u)
+    return np.array([u, cross(n, u)])
+
+
+def clip_polygon(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """A convex polygon (k, 3), vertices in order, clipped to halfspaces: (k', 3), maybe empty.
+    (Plain Python floats: the polygons are small and numpy's call overhead would dominate.)"""
+    poly = np.asarray(points, dtype=float).tolist()
+    for (nx, ny, nz), b in zip(np.asarray(normals, float).tolist(),
+                               np.asarray(offsets, float).tolist()):
+        d = [x * nx + y * ny + z * nz - b for x, y, z in poly]
+        if max(d) <= 0.0:
+            continue
+        if min(d) > 0.0:
+            return _EMPTY
+        out = []
+        k = len(poly)
+        for i in range(k):
+            j = (i + 1) % k
+            if d[i] <= 0.0:
+                out.append(poly[i])
+            if (d[i] <= 0.0) != (d[j] <= 0.0):
+                t = d[i] / (d[i] - d[j])
+                p, q = poly[i], poly[j]
+                out.append([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]),
+                            p[2] + t * (q[2] - p[2])])
+        poly = out
+    return np.array(poly, dtype=float).reshape(-1, 3)
+
+
+def clip_segment(p0, p1, normals, offsets):
+    """Parameters (t0, t1), 0 <= t0 <= t1 <= 1, of segment p0 + t (p1 - p0) inside the
+    halfspaces, or None when no part of it is."""
+    d = p1 - p0
+    a = normals @ p0 - offsets          # a + t b <= 0
+    b = normals @ d
+    if np.any((np.abs(b) < 1e-300) & (a > 0.0)):
+        return None
+    t0, t1 = 0.0, 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -a / b
+    if np.any(b > 0):
+        t1 = min(t1, float(np.min(t[b > 0])))
+    if np.any(b < 0):
+        t0 = max(t0, float(np.max(t[b < 0])))
+    return (t0, t1) if t0 <= t1 else None
+
+
+def convex_hull_2d(xy: np.ndarray, eps: float) -> np.ndarray:
+    """Indices of the convex hull of points (k, 2), counter-clockwise; points closer than `eps`
+    to a hull edge or to another hull vertex are left out. One or two indices for a point or a
+    segment."""
+    pts = np.asarray(xy, dtype=float).tolist()
+    order = sorted(range(len(pts)), key=lambda i: (pts[i][0], pts[i][1]))
+    keep = [order[0]]
+    for i in order[1:]:                      # drop near-duplicates (k is small)
+        x, y = pts[i]
+        if all((x - pts[j][0]) ** 2 + (y - pts[j][1]) ** 2 > eps * eps for j in keep):
+            keep.append(i)
+    if len(keep) <= 2:
+        return np.array(keep)
+
+    def chain(idx):
+        out = []
+        for i in idx:
+            bx, by = pts[i]
+            while len(out) >= 2:
+                (ox, oy), (ax, ay) = pts[out[-2]], pts[out[-1]]
+                cross_ = (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+                if cross_ > eps * ((bx - ox) ** 2 + (by - oy) ** 2) ** 0.5:
+                    break
+                out.pop()
+            out.append(i)
+        return out
+
+    lower, upper = chain(keep), chain(keep[::-1])
+    hull = lower[:-1] + upper[:-1]
+    return np.array(hull if len(hull) >= 2 else keep[:1] + keep[-1:])
+
+
+def width_and_axis(xy: np.ndarray):
+    """Minimum width of a convex polygon (k, 2) (CCW, k >= 2), its long axis (2,) unit, and the
+    extents (lo, hi) of the vertices along the axis and (lo, hi) across it."""
+    best = None
+    for i in range(len(xy)):
+        e = xy[(i + 1) % len(xy)] - xy[i]
+        if not e.any():
+            continue
+        e = e / np.hypot(e[0], e[1])
+        along, across = xy @ e, xy @ np.array([-e[1], e[0]])
+        w = across.max() - across.min()
+        if best is None or w < best[0] - 1e-15:
+            best = (w, e, (along.min(), along.max()), (across.min(), across.max()))
+    return best
+
+
+def closest_on_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Closest points to points p (..., 3) on segments a-b (n, 3) each: (..., n, 3)."""
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.einsum("...ij,ij->...i", p[..., None, :] - a, d)
+    t = np.clip(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0), 0.0, 1.0)
+    return a + t[..., None] * d
+
+
+def closest_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Closest points to p (3,) on triangles (a, b, c) (n, 3) each: (n, 3)."""
+    n = cross(b - a, c - a)
+    nn = np.einsum("ij,ij->i", n, n)
+    h = np.divide(np.einsum("ij,ij->i", p - a, n), nn, out=np.zeros(len(a)), where=nn > 0)
+    q = p - h[:, None] * n
+    inside = nn > 0
+    for s, e in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ij,ij->i", cross(e - s, q - s), n) >= 0.0
+    edges = np.stack([closest_on_segments(p, s, e)
+                      for s, e in ((a, b), (b, c), (c, a))], 1)
+    diff = edges - p
+    k = np.argmin(np.einsum("ijk,ijk->ij", diff, diff), axis=1)
+    return np.where(inside[:, None], q, edges[np.arange(len(a)), k])
+
+
+def distance_to_patch(p: np.ndarray, vertices: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Distances from points p (n, 3) to a patch: a point, a segment or a convex polygon (k, 3)
+    in order in the plane with `normal` (3,): (n,)."""
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    v = np.asarray(vertices, dtype=float)
+    if len(v) == 1:
+        return np.linalg.norm(p - v[0], axis=1)
+    w = v[np.r_[1:len(v), 0]]
+    diff = closest_on_segments(p, v, w) - p[:, None, :]
+    d = np.sqrt(np.min(np.einsum("nkj,nkj->nk", diff, diff), axis=1))
+    if len(v) >= 3:
+        side = cross(w - v, p[:, None, :] - v) @ normal          # (n, k)
+        inside = np.all(side >= 0, axis=1) | np.all(side <= 0, axis=1)
+        d = np.where(inside, np.minimum(d, np.abs((p - v[0]) @ normal)), d)
+    return d

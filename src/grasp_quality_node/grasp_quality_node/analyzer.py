@@ -1,0 +1,296 @@
+"""The `grasp_analyzer` node: live grasp quality of a streamed hand pose, and the evaluate_grasp
+service, both served by one `grasp_quality.engine.Engine`.
+
+    ros2 run grasp_quality_node grasp_analyzer --ros-args --params-file config/analyzer.yaml
+
+Topics and services (relative names: push the node into a namespace to run several):
+
+* subscribes ``hand_pose`` (geometry_msgs/PoseStamped: the hand base link's pose in the object
+  frame; frame_id must be ``object_frame`` or empty, another frame is warned about and ignored)
+  and ``joint_states`` (sensor_msgs/JointState: the measured joints; joints the caller cannot set
+  are left out, see convert.topic_inputs);
+* evaluates the latest (pose, joint state) pair at most ``max_rate`` times a second, and only when
+  it differs from the last evaluated pair (a new stamp, pose or joint values) or a parameter
+  changed; the outputs carry the pose's stamp (the joint state's if the pose has none);
+* publishes ``grasp_quality`` (grasp_quality_msgs/GraspQuality), ``closed_joint_states``
+  (sensor_msgs/JointState: every movable joint after closing, for robot_state_publisher / RViz)
+  and ``grasp_markers`` (visualization_msgs/MarkerArray, see markers.py; computed only while
+  someone subscribes, since the four hull slices cost more than the evaluation);
+* serves ``evaluate_grasp`` (grasp_quality_msgs/srv/EvaluateGrasp) for any installed hand and
+  object named in the request.
+
+Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
+pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
+different lengths) or a pose in collision is answered with success false and a message naming the
+problem; on the topic path it is logged as one warning and nothing is published. Requests name
+installed models by id only (grasp_quality.models refuses anything else), never a path.
+
+No algorithm lives here: every callback converts messages (convert.py), calls Engine.evaluate
+and publishes the conversions of its result.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterUninitializedException)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
+
+from grasp_quality import models
+from grasp_quality.engine import Engine
+from grasp_quality.errors import GraspInputError
+from grasp_quality.slices import standard_slices
+from grasp_quality_msgs.msg import GraspQuality
+from grasp_quality_msgs.srv import EvaluateGrasp
+
+from . import convert, markers
+
+NODE_NAME = "grasp_analyzer"
+
+#: Parameters: name -> (default, read_only, description). A default of None is a string array
+#: without a default (declared by type; unset means empty).
+PARAMETERS = {
+    "hand": ("barrett", False, "installed hand id evaluated on the topic path"),
+    "object": ("phone", False, "installed object id evaluated on the topic path"),
+    "object_frame": ("object", False,
+                     "frame id of the object frame: hand_pose must be in it; outputs carry it"),
+    "materials_file": ("", True,
+                       "friction table YAML; empty: the installed config/materials.yaml"),
+    "cone_edges": (8, True, "default sides of the friction pyramids (>= 3); a request's "
+                            "cone_edges 0 means this"),
+    "contact_tolerance": (1e-4, True, "contact distance tolerance, metres"),
+    "close_fingers": (True, False, "topic path: true closes the fingers as in the paper, false "
+                                   "evaluates the measured joints as given"),
+    "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
+    "model_paths": (None, True, "extra model roots (each with hands/<id>/, objects/<id>/), "
+                                "searched before the installed ones"),
+}
+
+
+#: Requests the service queues: with the default depth of 10, requests beyond the 10th in flight
+#: are dropped unanswered (a search sends many at once). Clients sending that many need the same
+#: depth on their side for the responses: use `service_qos()` for both.
+SERVICE_QUEUE_DEPTH = 1000
+
+
+def service_qos():
+    """QoS of evaluate_grasp (server and clients): reliable, volatile, SERVICE_QUEUE_DEPTH deep."""
+    return QoSProfile(depth=SERVICE_QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+class ConfigError(Exception):
+    """A parameter the node cannot start with."""
+
+
+class GraspAnalyzer(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self._declare_parameters()
+        self.engine = self._make_engine()
+        self._pose = None            # latest PoseStamped in the object frame
+        self._joints = None          # latest JointState
+        self._evaluated = None       # input_key() of the last evaluated pair
+        self._last_warning = None
+        self._tracker = markers.MarkerTracker()
+
+        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
+        self.joints_pub = self.create_publisher(JointState, "closed_joint_states", 10)
+        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", 10)
+        # depth 1: only the latest input matters; a deeper queue would make the outputs lag
+        # behind a stream faster than max_rate
+        self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
+        self.create_subscription(JointState, "joint_states", self._on_joints, 1)
+        self.create_service(EvaluateGrasp, "evaluate_grasp", self._on_evaluate,
+                            qos_profile=service_qos())
+        self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.get_logger().info(
+            f"ready: hand '{self.param('hand')}', object '{self.param('object')}' in frame "
+            f"'{self.param('object_frame')}', cone_edges {self.engine.cone_edges}, "
+            f"close_fingers {self.param('close_fingers')}, max_rate {self.param('max_rate')} Hz; "
+            f"installed hands {', '.join(models.hand_ids())}; "
+            f"objects {', '.join(models.object_ids())}")
+
+    # ---- set-up ---------------------------------------------------------------------------
+    def _declare_parameters(self):
+        for name, (default, read_only, text) in PARAMETERS.items():
+            try:
+                if default is None:
+                    descriptor = ParameterDescriptor(description=text, read_only=read_only,
+                                                     type=ParameterType.PARAMETER_STRING_ARRAY)
+                    self.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
+                else:
+                    # floats accept integers in a params file (max_rate: 5)
+                    descriptor = ParameterDescriptor(description=text, read_only=read_only,
+                                                     dynamic_typing=isinstance(default, float))
+                    self.declare_parameter(name, default, descriptor)
+            except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+                kind = "string array" if default is None else type(default).__name__
+                raise ConfigError(f"parameter {name}: expected a {kind} ({exc})") from None
+
+    def param(self, name):
+        """The current value of a declared parameter (an unset string array is [])."""
+        try:
+            value = self.get_parameter(name).value
+        except ParameterUninitializedException:
+            return []
+        default = PARAMETERS[name][0]
+        if isinstance(default, float):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
+            return float(value)
+        return value
+
+    def _make_engine(self):
+        edges, tolerance, rate = self.param("cone_edges"), self.param("contact_tolerance"), \
+            self.param("max_rate")
+        if edges < 3:
+            raise ConfigError(f"parameter cone_edges: {edges} < 3 (a pyramid needs 3 sides)")
+        if not tolerance > 0:
+            raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)")
+        if not rate > 0:
+            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
+        # Model roots and the friction table are configured through the core's environment
+        # variables, so that the hands' materials are checked against the same table.
+        roots = [p for p in self.param("model_paths") if p]
+        if roots:
+            old = os.environ.get(models.MODEL_PATH_ENV, "")
+            os.environ[models.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
+        materials_file = self.param("materials_file")
+        if materials_file:
+            if not os.path.isfile(materials_file):
+                raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
+            os.environ[models.MATERIALS_ENV] = materials_file
+        try:
+            engine = Engine(materials_file or None, cone_edges=edges, tolerance=tolerance)
+            # load the topic path's models now: a bad id fails at start, the first call is fast
+            engine.models(self.param("hand"), self.param("object"))
+        except GraspInputError as exc:
+            raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
+        return engine
+
+    def _on_parameters_set(self, parameters):
+        self._evaluated = None        # re-evaluate the latest pair with the new settings
+
+    # ---- topic path -----------------------------------------------------------------------
+    def _on_pose(self, msg):
+        frame = self.param("object_frame")
+        if msg.header.frame_id and msg.header.frame_id != frame:
+            self._warn(f"hand_pose in frame '{msg.header.frame_id}', expected the object frame "
+                       f"'{frame}' (no transform is done): pose ignored")
+            return
+        self._pose = msg
+
+    def _on_joints(self, msg):
+        self._joints = msg
+
+    def input_key(self):
+        """What identifies the latest pair: both stamps, the pose and the joints (as text, so
+        that a NaN equals itself). A re-sent identical pair is not evaluated again."""
+        p, q, j = self._pose.pose.position, self._pose.pose.orientation, self._joints
+        return repr(((self._pose.header.stamp.sec, self._pose.header.stamp.nanosec),
+                     (p.x, p.y, p.z, q.x, q.y, q.z, q.w),
+                     (j.header.stamp.sec, j.header.stamp.nanosec), list(j.name),
+                     [float(v) for v in j.position]))
+
+    def _on_timer(self):
+        if self._pose is None or self._joints is None:
+            return
+        key = self.input_key()
+        if key == self._evaluated:
+            return
+        self._evaluated = key
+        hand, obj, close = self.param("hand"), self.param("object"), self.param("close_fingers")
+        try:
+            inputs = convert.topic_inputs(self._pose.pose, self._joints, hand, obj, close=close,
+                                          hand_model=models.load_hand_by_id(hand))
+            evaluation = inputs.call(self.engine)
+        except GraspInputError as exc:
+            self._warn(f"topic input not evaluated: {exc}")
+            return
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self._warn(f"topic input not evaluated: internal error {type(exc).__name__}: {exc}\n"
+                       + traceback.format_exc())
+            return
+        if evaluation.status != "ok":
+            self._warn(f"topic input not evaluated: {evaluation.message}")
+            return
+        self._last_warning = None
+        frame = self.param("object_frame")
+        stamp = self._input_stamp()
+        self.quality_pub.publish(convert.quality_msg(evaluation, frame, stamp))
+        self.joints_pub.publish(convert.joint_state_msg(evaluation.joints, stamp))
+        if self.markers_pub.get_subscription_count() == 0:
+            return                    # the slices cost more than the evaluation: only on demand
+        try:
+            slices = standard_slices(evaluation.quality) if evaluation.quality.equations is not None \
+                else None
+            found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
+        except Exception as exc:  # noqa: BLE001
+            self._warn(f"markers not published: {type(exc).__name__}: {exc}")
+            return
+        self.markers_pub.publish(self._tracker.update(found, frame, stamp))
+
+    def _input_stamp(self):
+        for msg in (self._pose, self._joints):
+            if msg.header.stamp.sec or msg.header.stamp.nanosec:
+                return msg.header.stamp
+        return self.get_clock().now().to_msg()
+
+    def _warn(self, text):
+        """Log `text` as a warning once: an identical repeat (a stream of the same bad input)
+        goes to the debug log."""
+        if text == self._last_warning:
+            self.get_logger().debug(text)
+            return
+        self._last_warning = text
+        self.get_logger().warning(text)
+
+    # ---- service --------------------------------------------------------------------------
+    def _on_evaluate(self, request, response):
+        try:
+            evaluation = convert.request_inputs(request).call(self.engine)
+        except GraspInputError as exc:
+            self.get_logger().info(f"evaluate_grasp refused: {exc}")
+            return convert.error_response(response, str(exc))
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self.get_logger().error("evaluate_grasp failed:\n" + traceback.format_exc())
+            return convert.error_response(response, f"internal error: {type(exc).__name__}: {exc}")
+        convert.fill_response(response, evaluation, self.param("object_frame"),
+                              self.get_clock().now().to_msg())
+        self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
+        return response
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = GraspAnalyzer()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
+        code = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

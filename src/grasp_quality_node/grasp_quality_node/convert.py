@@ -1,0 +1,292 @@
+"""Conversions between ROS messages and the core's inputs and results. Plain functions, no node.
+
+Messages -> core inputs (for `Engine.evaluate(hand, object, position, quaternion, joints,
+close=..., cone_edges=...)`):
+
+* `pose_arrays(pose)`: geometry_msgs/Pose -> position (3,), quaternion (4,) (x, y, z, w). No
+  checks here: the core rejects NaN, infinite and non-unit input, naming the field.
+* `joint_dict(joint_state, field)`: sensor_msgs/JointState -> {name: position}; names and
+  positions of different lengths, repeated or empty names -> GraspInputError naming `field`.
+* `request_inputs(request)`: EvaluateGrasp.Request (or a GraspRequest message) -> GraspInputs,
+  with the request's defaults applied ("" hand -> "barrett", "" object -> "phone",
+  cone_edges 0 -> None, i.e. the engine's default).
+* `request_msg(request)`: EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (what the
+  search records beside each answer); `evaluate_request(record)` the other way.
+
+Core results -> messages:
+
+* `quality_msg(evaluation, frame_id, stamp)`: GraspEvaluation -> grasp_quality_msgs/GraspQuality,
+  header.frame_id = the object frame.
+* `fill_response(response, evaluation, frame_id, stamp)`: the EvaluateGrasp response of an
+  evaluation (success false for a pose in collision); `error_response(response, message)` for a
+  request the core refused.
+* `joint_state_msg(joints, stamp)`: {name: value} -> sensor_msgs/JointState.
+* `pose_msg(matrix)` / `pose_matrix(pose)`: (4, 4) homogeneous matrix <-> geometry_msgs/Pose.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+from geometry_msgs.msg import Point, Pose, Vector3
+from sensor_msgs.msg import JointState
+
+from grasp_quality.cones import friction_cone_edges
+from grasp_quality.errors import GraspInputError
+from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
+
+#: Defaults of an empty request field (srv/EvaluateGrasp.srv).
+DEFAULT_HAND = "barrett"
+DEFAULT_OBJECT = "phone"
+
+#: Largest cone_edges a request may ask for. At 64 sides the pyramid's inscribed radius is within
+#: 0.12 % of the cone's (cos(pi/64)); more only cost time and memory, and a request must not be
+#: able to exhaust the server.
+MAX_CONE_EDGES = 64
+
+#: Contact patch type of the core (grasp_quality.contacts) -> Contact.msg constant.
+CONTACT_TYPES = {"point": Contact.POINT, "line": Contact.LINE, "plane": Contact.PLANE}
+
+
+@dataclass(frozen=True)
+class GraspInputs:
+    """The arguments of one `Engine.evaluate` call, taken from a message.
+
+    `call(engine)` makes the call.
+    """
+
+    hand: str
+    object: str
+    position: np.ndarray
+    quaternion: np.ndarray
+    joints: dict = field(default_factory=dict)
+    close: bool = True
+    cone_edges: int | None = None    # None: the engine's default
+
+    def call(self, engine):
+        return engine.evaluate(self.hand, self.object, self.position, self.quaternion,
+                               self.joints, close=self.close, cone_edges=self.cone_edges)
+
+
+# ---------------------------------------------------------------------------------------------
+# messages -> core inputs
+
+def pose_arrays(pose):
+    """geometry_msgs/Pose -> (position (3,), quaternion (4,) as (x, y, z, w)), floats as given."""
+    p, q = pose.position, pose.orientation
+    return (np.array([p.x, p.y, p.z], dtype=float),
+            np.array([q.x, q.y, q.z, q.w], dtype=float))
+
+
+def pose_matrix(pose):
+    """geometry_msgs/Pose -> (4, 4) homogeneous matrix (the core's checks: finite, unit
+    quaternion; GraspInputError otherwise)."""
+    from grasp_quality.configuration import pose_matrix as core_pose_matrix
+    return core_pose_matrix(*pose_arrays(pose))
+
+
+def joint_dict(joint_state, field_name="joints"):
+    """sensor_msgs/JointState -> {name: position}.
+
+    Raises GraspInputError naming `field_name` when names and positions differ in length, or a
+    name is empty or repeated. velocity and effort are ignored.
+    """
+    names, positions = list(joint_state.name), [float(v) for v in joint_state.position]
+    if len(names) != len(positions):
+        raise GraspInputError(
+            f"{field_name}: {len(names)} names {names} but {len(positions)} positions: "
+            f"{field_name}.name and {field_name}.position must have the same length")
+    out = {}
+    for name, value in zip(names, positions):
+        if not name:
+            raise GraspInputError(f"{field_name}.name: empty joint name")
+        if name in out:
+            raise GraspInputError(f"{field_name}.name: joint '{name}' given twice")
+        out[name] = value
+    return out
+
+
+def request_inputs(request):
+    """EvaluateGrasp.Request (or GraspRequest) -> GraspInputs, request defaults applied."""
+    position, quaternion = pose_arrays(request.hand_pose)
+    edges = int(request.cone_edges)
+    if edges > MAX_CONE_EDGES:
+        raise GraspInputError(f"cone_edges: {edges} is more than {MAX_CONE_EDGES} (0 means the "
+                              f"server's default)")
+    return GraspInputs(hand=request.hand or DEFAULT_HAND,
+                       object=request.object or DEFAULT_OBJECT,
+                       position=position, quaternion=quaternion,
+                       joints=joint_dict(request.joints, "joints"),
+                       close=not request.as_given,
+                       cone_edges=edges or None)
+
+
+def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None):
+    """Inputs for the topic path: the latest hand pose (geometry_msgs/Pose) and measured
+    joint_states.
+
+    A measured joint state usually lists every joint of the hand. With `hand_model` (the core
+    Hand) given, joints the caller cannot set are left out: fixed joints always, and the closing
+    and coupled (mimic) joints when `close` (the fingers are closed from open; evaluated as
+    given, a distal joint that broke away keeps its measured value). Names the hand does not
+    have are kept, so the engine reports them.
+    """
+    position, quaternion = pose_arrays(pose)
+    joints = joint_dict(joint_state, "joint_states")
+    if hand_model is not None:
+        closing = set(hand_model.closing_joints) if close else set()
+        keep = {}
+        for name, value in joints.items():
+            joint = hand_model.joints.get(name)
+            if joint is not None and (not joint.movable or name in closing
+                                      or (close and joint.mimic is not None)):
+                continue
+            keep[name] = value
+        joints = keep
+    return GraspInputs(hand=hand, object=object_id, position=position, quaternion=quaternion,
+                       joints=joints, close=close)
+
+
+def request_msg(request):
+    """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
+    return GraspRequest(hand=request.hand, object=request.object,
+                        hand_pose=copy.deepcopy(request.hand_pose),
+                        joints=copy.deepcopy(request.joints), as_given=request.as_given,
+                        cone_edges=request.cone_edges)
+
+
+def evaluate_request(record):
+    """grasp_quality_msgs/GraspRequest -> EvaluateGrasp.Request (to send a recorded request)."""
+    from grasp_quality_msgs.srv import EvaluateGrasp
+    return EvaluateGrasp.Request(hand=record.hand, object=record.object,
+                                 hand_pose=copy.deepcopy(record.hand_pose),
+                                 joints=copy.deepcopy(record.joints), as_given=record.as_given,
+                                 cone_edges=record.cone_edges)
+
+
+# ---------------------------------------------------------------------------------------------
+# core results -> messages
+
+def pose_msg(matrix):
+    """(4, 4) homogeneous matrix -> geometry_msgs/Pose (quaternion with w >= 0)."""
+    from scipy.spatial.transform import Rotation
+    T = np.asarray(matrix, dtype=float)
+    q = Rotation.from_matrix(T[:3, :3]).as_quat()
+    if q[3] < 0:
+        q = -q
+    q = q + 0.0                       # no -0.0 in the output
+    pose = Pose()
+    pose.position = _point(T[:3, 3])
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = map(float, q)
+    return pose
+
+
+def joint_state_msg(joints, stamp=None):
+    """{name: value} -> sensor_msgs/JointState (the mapping's order)."""
+    msg = JointState()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.name = [str(n) for n in joints]
+    msg.position = [float(v) for v in joints.values()]
+    return msg
+
+
+def contact_msg(patch, cone_edges):
+    """A core ContactPatch -> grasp_quality_msgs/Contact, with its friction pyramid edges.
+
+    Edges are `friction_cone_edges` of the patch normal at every vertex (vertex-major). A
+    frictionless patch has one edge per vertex, its normal (Contact.msg: edges_per_vertex 1).
+    """
+    vertices = np.asarray(patch.vertices, dtype=float).reshape(-1, 3)
+    normal = np.asarray(patch.normal, dtype=float)
+    mu = float(patch.mu)
+    msg = Contact(link=str(patch.link), friction=mu)
+    try:
+        msg.type = CONTACT_TYPES[patch.type]
+    except KeyError:
+        raise GraspInputError(f"contact on {patch.link}: unknown patch type {patch.type!r}") from None
+    msg.vertices = [_point(v) for v in vertices]
+    position = getattr(patch, "position", None)
+    msg.position = _point(vertices.mean(axis=0) if position is None else position)
+    msg.normal = _vector(normal)
+    if mu > 0.0:
+        msg.edges_per_vertex = int(cone_edges)
+        edges = friction_cone_edges(np.repeat(normal[None], len(vertices), axis=0), mu,
+                                    int(cone_edges)).reshape(-1, 3)
+    else:
+        msg.edges_per_vertex = 1
+        edges = np.repeat(normal[None] / np.linalg.norm(normal), len(vertices), axis=0)
+    msg.cone_edges = [_vector(e) for e in edges]
+    return msg
+
+
+def quality_msg(evaluation, frame_id, stamp=None):
+    """GraspEvaluation -> grasp_quality_msgs/GraspQuality.
+
+    header.frame_id: `frame_id` (the object frame); header.stamp: `stamp` (the time of the
+    evaluated input). A pose in collision (status 'collision') has no contacts and no quality:
+    force_closure false, epsilon and volume 0, reason = the evaluation's message.
+    """
+    ev = evaluation
+    msg = GraspQuality(hand=str(ev.hand), object=str(ev.object), status=str(ev.status))
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.hand_pose = pose_msg(ev.pose)
+    msg.joint_state = joint_state_msg(ev.joints, stamp)
+    edges = int(getattr(ev, "cone_edges", 8) or 8)
+    msg.cone_edges = edges
+    msg.contacts = [contact_msg(p, edges) for p in ev.patches]
+    msg.dropped = [f"{d.link}: {d.reason}" for d in ev.dropped]
+    origin = getattr(ev, "torque_origin", None)
+    msg.torque_origin = _point(np.zeros(3) if origin is None else origin)
+    msg.max_radius = float(getattr(ev, "max_radius", 0.0) or 0.0)
+    timings = getattr(ev, "timings", None) or {}
+    msg.compute_time = float(sum(timings.values()))
+    q = ev.quality
+    if q is None:
+        msg.reason = str(ev.message)
+        return msg
+    msg.force_closure = bool(q.force_closure)
+    msg.epsilon = float(q.epsilon)
+    msg.volume = float(q.volume)
+    msg.reason = str(q.reason)
+    if q.worst_wrench is not None:
+        w = np.asarray(q.worst_wrench, dtype=float)
+        msg.worst_wrench.force = _vector(w[:3])
+        msg.worst_wrench.torque = _vector(w[3:])
+    return msg
+
+
+def fill_response(response, evaluation, frame_id, stamp=None):
+    """Fill an EvaluateGrasp response from an evaluation; returns the response.
+
+    success is true when the configuration was evaluated (force closure or not), false when the
+    hand pose is in collision; message is the engine's one-line summary (or why in collision).
+    """
+    response.quality = quality_msg(evaluation, frame_id, stamp)
+    response.success = evaluation.status == "ok"
+    response.message = str(evaluation.message)
+    response.epsilon = response.quality.epsilon
+    response.volume = response.quality.volume
+    response.force_closure = response.quality.force_closure
+    return response
+
+
+def error_response(response, message):
+    """An EvaluateGrasp response for a refused request: success false, `message`; returns it."""
+    response.success = False
+    response.message = str(message)
+    response.epsilon = 0.0
+    response.volume = 0.0
+    response.force_closure = False
+    return response
+
+
+def _point(v):
+    return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def _vector(v):
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))

@@ -1,0 +1,146 @@
+"""The engine end to end on real models: configuration -> pre-check -> closing -> contacts ->
+quality, for the shipped Barrett hand and handset and for a user's own hand and object added as
+files only (GRASP_QUALITY_MODEL_PATH), through the same code."""
+import numpy as np
+import pytest
+import trimesh
+
+from grasp_quality import GraspInputError, models
+from grasp_quality.collision import link_distance
+from grasp_quality.engine import COLLISION, OK, Engine, patch_point_contacts
+
+TOL = 1e-4
+# Barrett palm flat on the phone's +x side face (palm +z -> object -x, palm y along the
+# handset's thickness so the face fits between the knuckle housings), fingers wrapping round.
+PALM_FLAT_Q = (0.5, -0.5, -0.5, 0.5)   # columns: x -> -y, y -> +z, z -> -x
+PALM_FLAT_P = (0.028 + 5e-5, 0.0, 0.007)
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return Engine(tolerance=TOL)
+
+
+def test_palm_flat_quaternion_is_what_the_comment_says():
+    from grasp_quality.configuration import pose_matrix
+    R = pose_matrix((0, 0, 0), PALM_FLAT_Q)[:3, :3]
+    assert np.allclose(R, np.column_stack([(0, -1, 0), (0, 0, 1), (-1, 0, 0)]))
+
+
+def test_barrett_wrap_on_the_handset_touches_within_tolerance(engine):
+    ev = engine.evaluate("barrett", "phone", PALM_FLAT_P, PALM_FLAT_Q, {"spread": 0.0})
+    assert ev.status == OK, ev.message
+    hand, obj, scene = engine.models("barrett", "phone")
+    touching = {p.link for p in ev.patches}
+    assert "palm" in touching and len(touching) >= 4
+    for link in hand.links:
+        d = link_distance(scene, link, ev.link_poses[link])
+        assert d > 0.0, f"{link} penetrates the handset"
+        if link in touching:
+            assert d <= TOL, f"{link} is {d} m from the handset"
+    # each finger that touches stopped at contact, not at its joint limit
+    for finger in hand.fingers:
+        if any(link in touching for link in finger.links):
+            assert ev.joints[finger.closing_joint] < hand.joints[finger.closing_joint].upper
+    q = ev.quality
+    assert q.force_closure and q.epsilon > 0 and q.volume > 0
+    assert ev.max_radius == pytest.approx(obj.max_radius)
+    # Nguyen: one point contact per patch vertex, m wrenches each
+    points, normals, mu = patch_point_contacts(ev.patches)
+    assert len(q.wrenches) == len(points) * ev.cone_edges
+    assert np.all(mu == pytest.approx(1.0))            # rubber on plastic
+    assert set(ev.timings) == {"configuration", "precheck", "closing", "contacts", "quality"}
+
+
+def test_as_given_reproduces_the_closed_grasp(engine):
+    closed = engine.evaluate("barrett", "phone", PALM_FLAT_P, PALM_FLAT_Q, {"spread": 0.0})
+    again = engine.evaluate("barrett", "phone", PALM_FLAT_P, PALM_FLAT_Q, closed.joints,
+                            close=False)
+    assert again.status == OK
+    assert again.quality.epsilon == pytest.approx(closed.quality.epsilon, rel=1e-9)
+    assert again.quality.volume == pytest.approx(closed.quality.volume, rel=1e-9)
+    assert [p.type for p in again.patches] == [p.type for p in closed.patches]
+
+
+def test_open_hand_inside_the_handset_is_a_collision_not_a_score(engine):
+    ev = engine.evaluate("barrett", "phone", (0.0, 0.0, 0.0), PALM_FLAT_Q)
+    assert ev.status == COLLISION and ev.quality is None
+    assert "palm" in ev.colliding_links and "collision" in ev.message
+    assert engine.precheck("barrett", "phone", (0.0, 0.0, 0.0), PALM_FLAT_Q)
+
+
+def test_bad_inputs_name_the_problem(engine):
+    with pytest.raises(GraspInputError, match="teapot"):
+        engine.evaluate("barrett", "teapot", PALM_FLAT_P, PALM_FLAT_Q)
+    with pytest.raises(GraspInputError, match="quaternion"):
+        engine.evaluate("barrett", "phone", PALM_FLAT_P, (0, 0, 0, 0))
+    with pytest.raises(GraspInputError, match="spread"):
+        engine.evaluate("barrett", "phone", PALM_FLAT_P, PALM_FLAT_Q, {"spread": 7.0})
+
+
+JAW_URDF = """<?xml version="1.0"?>
+<robot name="jaw">
+  <link name="base">
+    <collision><origin xyz="0 0 -0.01"/><geometry><box size="0.04 0.14 0.02"/></geometry>
+    </collision>
+  </link>
+  <link name="left_finger">
+    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry>
+    </collision>
+  </link>
+  <link name="right_finger">
+    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry>
+    </collision>
+  </link>
+  <joint name="left_joint" type="prismatic">
+    <parent link="base"/><child link="left_finger"/>
+    <origin xyz="0 0.065 0"/><axis xyz="0 -1 0"/>
+    <limit lower="0" upper="0.06" effort="20" velocity="0.1"/>
+  </joint>
+  <joint name="right_joint" type="prismatic">
+    <parent link="base"/><child link="right_finger"/>
+    <origin xyz="0 -0.065 0"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.06" effort="20" velocity="0.1"/>
+  </joint>
+</robot>
+"""
+JAW_PROFILE = """base_link: base
+palm_link: base
+fingers:
+  - {name: left, joints: [left_joint], closing_joint: left_joint, breakaway: false}
+  - {name: right, joints: [right_joint], closing_joint: right_joint, breakaway: false}
+default_material: metal
+materials: {left_finger: rubber, right_finger: rubber}
+"""
+
+
+def test_a_users_gripper_and_object_work_as_files_only(tmp_path, monkeypatch):
+    hand_dir = tmp_path / "hands" / "jaw"
+    obj_dir = tmp_path / "objects" / "block"
+    hand_dir.mkdir(parents=True)
+    obj_dir.mkdir(parents=True)
+    (hand_dir / "jaw.urdf").write_text(JAW_URDF)
+    (hand_dir / "grasp_profile.yaml").write_text(JAW_PROFILE)
+    trimesh.creation.box((0.03, 0.04, 0.05)).export(obj_dir / "block.stl")
+    (obj_dir / "block.yaml").write_text("mesh: block.stl\nmaterial: wood\nmass: 0.06\n")
+    monkeypatch.setenv("GRASP_QUALITY_MODEL_PATH", str(tmp_path))
+    models.clear_caches()
+    assert "jaw" in models.hand_ids() and "block" in models.object_ids()
+
+    engine = Engine(tolerance=TOL)
+    # gripper base 2 mm below the block, jaws open across its 40 mm width (y)
+    ev = engine.evaluate("jaw", "block", (0.0, 0.0, -0.027), (0, 0, 0, 1))
+    assert ev.status == OK, ev.message
+    planes = sorted((p for p in ev.patches if p.type == "plane"), key=lambda p: p.normal[1])
+    assert [p.link for p in planes] == ["left_finger", "right_finger"]
+    assert [len(p.vertices) for p in planes] == [4, 4]
+    assert np.allclose(planes[0].normal, (0, -1, 0), atol=1e-9)   # left jaw pushes towards -y
+    assert np.allclose(planes[1].normal, (0, 1, 0), atol=1e-9)
+    assert all(p.mu == pytest.approx(1.0) for p in planes)          # rubber on wood
+    assert ev.quality.force_closure and ev.quality.epsilon > 0
+    # a friction table without the hand's materials: refused, naming the missing pair
+    (tmp_path / "glass_only.yaml").write_text("static_friction:\n  glass: {glass: 0.2}\n")
+    with pytest.raises(GraspInputError, match="rubber|metal|wood"):
+        Engine(tmp_path / "glass_only.yaml").evaluate("jaw", "block", (0, 0, -0.027),
+                                                      (0, 0, 0, 1))
+    models.clear_caches()

@@ -1,0 +1,309 @@
+"""Hand descriptions: the Barrett URDF against a direct DH computation, the DLR model, and the
+errors of bad descriptions (each names the file and the element)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasp_quality.errors import GraspInputError
+from grasp_quality.hand import full_joint_values, link_poses, load_hand
+
+HANDS = Path(__file__).resolve().parents[2] / "src" / "hand_description" / "hands"
+BARRETT = (HANDS / "barrett" / "barrett.urdf", HANDS / "barrett" / "grasp_profile.yaml")
+DLR = (HANDS / "dlr" / "dlr.urdf", HANDS / "dlr" / "grasp_profile.yaml")
+
+
+# ------------------------------------------------------------------ an independent DH computation
+def _rx(deg):
+    t = math.radians(deg)
+    return np.array([[1, 0, 0, 0], [0, math.cos(t), -math.sin(t), 0],
+                     [0, math.sin(t), math.cos(t), 0], [0, 0, 0, 1.0]])
+
+
+def _ry(deg):
+    t = math.radians(deg)
+    return np.array([[math.cos(t), 0, math.sin(t), 0], [0, 1, 0, 0],
+                     [-math.sin(t), 0, math.cos(t), 0], [0, 0, 0, 1.0]])
+
+
+def _rz(deg):
+    t = math.radians(deg)
+    return np.array([[math.cos(t), -math.sin(t), 0, 0], [math.sin(t), math.cos(t), 0, 0],
+                     [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def _tr(x, y, z):
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def _dh(theta_deg, d, a, alpha_deg):
+    """GraspIt's convention: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    return _rz(theta_deg) @ _tr(0, 0, d) @ _tr(a, 0, 0) @ _rx(alpha_deg)
+
+
+def barrett_tip_dh(finger: int, spread_deg: float, prox_deg: float, distal_deg=None):
+    """Fingertip (mm, palm frame) from the published Barrett.xml numbers. distal_deg: the
+    distal DH theta when broken away; None = coupled (d/3 + 40)."""
+    theta3 = prox_deg / 3.0 + 40.0 if distal_deg is None else distal_deg
+    if finger == 1:
+        T = _tr(25, 0, -1) @ _ry(180) @ _dh(spread_deg + 90, 0, 50, -90)
+    elif finger == 2:
+        T = _tr(-25, 0, -1) @ _dh(spread_deg + 90, 0, 50, 90)
+    else:
+        T = _tr(0, -50, -1) @ _ry(-90) @ _rz(-90)
+    T = T @ _dh(prox_deg + 5, 0, 70, 0) @ _dh(theta3, 0, 55, 0)
+    return T[:3, 3]
+
+
+@pytest.fixture(scope="module")
+def barrett():
+    return load_hand(*BARRETT)
+
+
+@pytest.fixture(scope="module")
+def dlr():
+    return load_hand(*DLR)
+
+
+@pytest.mark.parametrize("spread,prox", [(0, 0), (0, 60), (30, 45), (90, 140), (180, 10),
+                                         (137.5, 77.7)])
+def test_barrett_fingertips_match_dh(barrett, spread, prox):
+    values = {"spread": math.radians(spread), "f1_proximal": math.radians(prox),
+              "f2_proximal": math.radians(prox * 0.5), "f3_proximal": math.radians(prox)}
+    full = full_joint_values(barrett, values)
+    # the mimic joints follow: f2_spread = spread, distal = proximal / 3 + 40 deg
+    assert full["f2_spread"] == pytest.approx(full["spread"])
+    assert full["f1_distal"] == pytest.approx(math.radians(prox / 3 + 40))
+    assert full["f2_distal"] == pytest.approx(math.radians(prox * 0.5 / 3 + 40))
+    poses = link_poses(barrett, full)
+    tip = np.array([0.055, 0, 0, 1.0])
+    for finger, link, p in ((1, "f1_distal", prox), (2, "f2_distal", prox * 0.5),
+                            (3, "f3_distal", prox)):
+        got = (poses[link] @ tip)[:3] * 1000.0
+        want = barrett_tip_dh(finger, spread, p)
+        np.testing.assert_allclose(got, want, atol=1e-6, err_msg=f"finger {finger}")
+
+
+def test_barrett_broken_away_distal_matches_dh(barrett):
+    # breakaway: the distal joint given explicitly, away from its coupling
+    values = {"spread": math.radians(20), "f1_proximal": math.radians(30),
+              "f1_distal": math.radians(75)}
+    poses = link_poses(barrett, full_joint_values(barrett, values))
+    got = (poses["f1_distal"] @ [0.055, 0, 0, 1.0])[:3] * 1000.0
+    np.testing.assert_allclose(got, barrett_tip_dh(1, 20, 30, distal_deg=75), atol=1e-6)
+
+
+def test_barrett_palm_frame_convention(barrett):
+    """Origin at the centre of the palm face, +z out of the face (the approach direction)."""
+    shapes = barrett.links["palm"].shapes
+
+    def inside_palm(p):
+        for s in shapes:
+            m = s.mesh_in_link()
+            if m.contains([p])[0]:
+                return True
+        return False
+
+    assert inside_palm([0, 0, -0.001])
+    assert not inside_palm([0, 0, 0.001])
+    # closing moves the fingertips toward +z, fingers 1, 2 on +y and finger 3 on -y at spread 0
+    open_ = link_poses(barrett, full_joint_values(barrett, {}))
+    closed = link_poses(barrett, full_joint_values(
+        barrett, {n: math.radians(60) for n in ("f1_proximal", "f2_proximal", "f3_proximal")}))
+    for ln in ("f1_distal", "f2_distal", "f3_distal"):
+        z0 = (open_[ln] @ [0.055, 0, 0, 1])[2]
+        z1 = (closed[ln] @ [0.055, 0, 0, 1])[2]
+        assert z1 > z0 > 0
+    assert (open_["f1_distal"] @ [0.055, 0, 0, 1])[1] > 0.1
+    assert (open_["f3_distal"] @ [0.055, 0, 0, 1])[1] < -0.1
+    assert (open_["f1_distal"] @ [0.055, 0, 0, 1])[0] > 0 > (open_["f2_distal"] @ [0.055, 0, 0, 1])[0]
+
+
+def test_barrett_description(barrett):
+    assert barrett.base_link == "palm" and barrett.palm_link == "palm"
+    assert set(barrett.links) == {"palm", "f1_knuckle", "f1_proximal", "f1_distal", "f2_knuckle",
+                                  "f2_proximal", "f2_distal", "f3_proximal", "f3_distal"}
+    assert all(link.material == "rubber" for link in barrett.links.values())
+    assert barrett.settable_joints == ("spread",)
+    assert [f.closing_joint for f in barrett.fingers] == ["f1_proximal", "f2_proximal",
+                                                           "f3_proximal"]
+    assert all(f.breakaway for f in barrett.fingers)
+    j = barrett.joints
+    assert (j["spread"].lower, j["spread"].upper) == pytest.approx((0.0, math.pi))
+    assert j["f2_spread"].mimic == ("spread", 1.0, 0.0)
+    for f in ("f1", "f2", "f3"):
+        assert (j[f"{f}_proximal"].lower, j[f"{f}_proximal"].upper) == pytest.approx(
+            (0.0, math.radians(140)))
+        lead, mult, off = j[f"{f}_distal"].mimic
+        assert lead == f"{f}_proximal" and mult == pytest.approx(1 / 3)
+        assert off == pytest.approx(math.radians(40))
+        # the coupled range fits the distal limits; breakaway may go on to 88 deg
+        assert j[f"{f}_distal"].lower <= off
+        assert mult * j[f"{f}_proximal"].upper + off <= j[f"{f}_distal"].upper
+        assert j[f"{f}_distal"].upper == pytest.approx(math.radians(88))
+    assert barrett.finger_by_name["f1"].links == ("f1_proximal", "f1_distal")
+    # real size: finger 1's proximal link spans GraspIt's link2 mesh (x -84..7.7 mm)
+    ext = barrett.links["f1_proximal"].shapes[0].mesh.extents
+    assert ext == pytest.approx([0.0917, 0.0268, 0.0189])
+
+
+def test_dlr_model(dlr):
+    assert [f.name for f in dlr.fingers] == ["thumb", "fore", "middle", "ring"]
+    assert not any(f.breakaway for f in dlr.fingers)
+    for f in dlr.fingers:
+        n = f.name
+        assert f.joints == (f"{n}_j1", f"{n}_j2", f"{n}_j3", f"{n}_j4")
+        assert f.closing_joint == f"{n}_j3"
+        assert dlr.joints[f"{n}_j4"].mimic == (f"{n}_j3", pytest.approx(1.047619),
+                                               pytest.approx(math.pi / 2))
+        assert dlr.links[f"{n}_proximal"].material == "metal"
+        assert dlr.links[f"{n}_medial"].material == "metal"
+        assert dlr.links[f"{n}_distal"].material == "rubber"
+        assert "sphere" in [s.kind for s in dlr.links[f"{n}_distal"].shapes]
+        assert (dlr.joints[f"{n}_j3"].lower, dlr.joints[f"{n}_j3"].upper) == pytest.approx(
+            (0.0, math.radians(100)))
+        assert (dlr.joints[f"{n}_j1"].lower, dlr.joints[f"{n}_j1"].upper) == pytest.approx(
+            (math.radians(-20), math.radians(70)))
+    assert dlr.links["palm"].material == "metal"
+    assert len(dlr.links["palm"].shapes) >= 3          # faceted palm
+    assert set(dlr.settable_joints) == {f"{f}_j{k}" for f in ("thumb", "fore", "middle", "ring")
+                                        for k in (1, 2)}
+    # the mimic ratio is respected by the kinematics
+    full = full_joint_values(dlr, {"middle_j3": 0.6})
+    assert full["middle_j4"] == pytest.approx(1.047619 * 0.6 + math.pi / 2)
+    straight = link_poses(dlr, full_joint_values(dlr, {}))
+    bent = link_poses(dlr, full)
+    # the distal link turns by j3 + (j4 - pi/2) relative to the straight finger
+    R = straight["middle_distal"][:3, :3].T @ bent["middle_distal"][:3, :3]
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2)))
+    assert angle == pytest.approx(0.6 + 1.047619 * 0.6, abs=1e-9)
+    # straight fingers point to +y; closing bends them toward the palm side (-x)
+    tip = straight["middle_distal"] @ [0, -0.0466, 0, 1]
+    assert tip[1] > 0.3 and abs(tip[0]) < 1e-9
+    assert (bent["middle_distal"] @ [0, -0.0466, 0, 1])[0] < -0.02
+
+
+def test_dlr_accepts_a_friction_table_of_its_materials(dlr):
+    hand = load_hand(*DLR, friction_table=["metal", "rubber", "plastic"])
+    assert hand.links["thumb_distal"].material == "rubber"
+
+
+# ------------------------------------------------------------------------------ bad descriptions
+GOOD_URDF = """<?xml version="1.0"?>
+<robot name="mini">
+  <link name="base"><collision><geometry><box size="0.1 0.1 0.02"/></geometry></collision></link>
+  <link name="finger"><collision><geometry>{geometry}</geometry></collision></link>
+  <joint name="slide" type="prismatic">
+    <parent link="base"/><child link="{child}"/>
+    <origin xyz="0 0.04 0.02"/><axis xyz="0 -1 0"/>
+    <limit lower="0" upper="0.03" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+GOOD_PROFILE = """id: mini
+base_link: base
+palm_link: {palm}
+fingers:
+  - name: jaw
+    joints: [{joint}]
+    closing_joint: {closing}
+    breakaway: false
+materials: {{base: metal, finger: {material}}}
+"""
+
+
+def _write(tmp_path, geometry='<box size="0.01 0.01 0.04"/>', child="finger", palm="base",
+           joint="slide", closing="slide", material="rubber"):
+    urdf = tmp_path / "mini.urdf"
+    prof = tmp_path / "grasp_profile.yaml"
+    urdf.write_text(GOOD_URDF.format(geometry=geometry, child=child))
+    prof.write_text(GOOD_PROFILE.format(palm=palm, joint=joint, closing=closing,
+                                        material=material))
+    return urdf, prof
+
+
+def test_minimal_description_loads(tmp_path):
+    hand = load_hand(*_write(tmp_path))
+    assert hand.id == "mini" and hand.closing_joints == ("slide",)
+    assert hand.fingers[0].links == ("finger",)
+
+
+def test_profile_joint_missing_in_urdf(tmp_path):
+    urdf, prof = _write(tmp_path, joint="slide, elbow")
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(prof) in str(e.value) and "'elbow'" in str(e.value)
+
+
+def test_missing_link(tmp_path):
+    urdf, prof = _write(tmp_path, child="fingr")
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(urdf) in str(e.value) and "'fingr'" in str(e.value) and "'slide'" in str(e.value)
+
+
+def test_profile_link_missing_in_urdf(tmp_path):
+    urdf, prof = _write(tmp_path, palm="hand_palm")
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(prof) in str(e.value) and "'hand_palm'" in str(e.value)
+
+
+def test_bad_mesh_path(tmp_path):
+    urdf, prof = _write(tmp_path, geometry='<mesh filename="meshes/no_such_finger.stl"/>')
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    msg = str(e.value)
+    assert str(urdf) in msg and "'finger'" in msg and "no_such_finger.stl" in msg
+
+
+def test_unreadable_mesh(tmp_path):
+    (tmp_path / "broken.stl").write_text("this is not a mesh")
+    urdf, prof = _write(tmp_path, geometry='<mesh filename="broken.stl"/>')
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(urdf) in str(e.value) and "broken.stl" in str(e.value)
+
+
+def test_mesh_geometry_relative_to_urdf(tmp_path):
+    mesh = trimesh.creation.box((0.01, 0.01, 0.04))
+    (tmp_path / "meshes").mkdir()
+    mesh.export(tmp_path / "meshes" / "finger.stl")
+    hand = load_hand(*_write(tmp_path, geometry='<mesh filename="meshes/finger.stl"/>'))
+    assert hand.links["finger"].shapes[0].mesh.extents == pytest.approx([0.01, 0.01, 0.04])
+
+
+def test_unknown_material(tmp_path):
+    urdf, prof = _write(tmp_path, material="unobtainium")
+    load_hand(urdf, prof)                         # without a table any name is accepted
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof, friction_table=["metal", "rubber"])
+    assert str(prof) in str(e.value) and "'finger'" in str(e.value)
+    assert "unobtainium" in str(e.value)
+
+
+def test_closing_joint_not_in_chain(tmp_path):
+    urdf, prof = _write(tmp_path, closing="wrist")
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(prof) in str(e.value) and "'wrist'" in str(e.value)
+
+
+def test_unparsable_urdf(tmp_path):
+    urdf, prof = _write(tmp_path)
+    urdf.write_text("<robot name='x'><link name='a'>")
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(urdf) in str(e.value)
+
+
+def test_unknown_joint_value(barrett):
+    with pytest.raises(GraspInputError) as e:
+        full_joint_values(barrett, {"sprad": 0.1})
+    assert "'sprad'" in str(e.value)
