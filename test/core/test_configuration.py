@@ -1,6 +1,5 @@
 """Hand configurations: pose from position + quaternion, validated caller-set joints."""
 import math
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,8 +10,6 @@ from grasp_quality.configuration import (HandConfiguration, joints_from_lists,
 from grasp_quality.errors import GraspInputError
 from grasp_quality.hand import load_hand
 
-REPO = Path(__file__).resolve().parents[2]
-BARRETT = REPO / "src" / "hand_description" / "hands" / "barrett"
 
 URDF = """<?xml version="1.0"?>
 <robot name="tiny">
@@ -236,8 +233,6 @@ def test_works_with_a_hand_like_object():
 # ---------------------------------------------------------------------------- the Barrett hand
 @pytest.fixture(scope="module")
 def barrett():
-    if not (BARRETT / "barrett.urdf").is_file():
-        pytest.skip("the Barrett model is not written yet")
     from grasp_quality.models import load_hand_by_id
     return load_hand_by_id("barrett")
 

@@ -41,8 +41,6 @@ def test_phone_is_listed():
 @pytest.mark.parametrize("hid", ["barrett", "dlr"])
 def test_shipped_hands_are_listed(hid):
     d = SOURCE_ROOT / "hands" / hid
-    if not ((d / f"{hid}.urdf").is_file() and (d / "grasp_profile.yaml").is_file()):
-        pytest.skip(f"hand '{hid}' not written yet")
     assert hid in models.hand_ids()
     urdf, profile = models.hand_paths(hid)
     assert urdf == d / f"{hid}.urdf" and profile == d / "grasp_profile.yaml"
