@@ -2,7 +2,7 @@
 
 For 3, 6, 10 and 16 contacts (evenly spread points of a randomly rotated Fibonacci sphere of radius
 1, inward normals, mu = 0.5, 8 cone edges, torque origin the centre, r = 1) time the whole ``evaluate_contacts`` call (validation, cones, wrenches, rank test, hull,
-measures) and ``scipy.spatial.ConvexHull(result.wrenches)`` alone, interleaved in one process, and
+measures) and ``scipy.spatial.ConvexHull(result.wrenches, qhull_options=QHULL_OPTIONS)`` alone, interleaved in one process, and
 print the medians and their ratio. Target: ratio <= 1.2 at 10 contacts.
 
     .venv/bin/python bench/bench_quality.py [--repeats N] [--seed S] [--check]
@@ -23,6 +23,7 @@ from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
 from grasp_quality import evaluate_contacts  # noqa: E402
+from grasp_quality.quality import QHULL_OPTIONS  # noqa: E402
 
 CONTACTS = (3, 6, 10, 16)
 EDGES = 8
@@ -57,7 +58,7 @@ def measure(points, normals, repeats):
         for which in ((0, 1) if i % 2 else (1, 0)):
             t0 = time.perf_counter()
             if which == 0:
-                ConvexHull(wrenches)
+                ConvexHull(wrenches, qhull_options=QHULL_OPTIONS)
             else:
                 evaluate_contacts(points, normals, MU, cone_edges=EDGES)
             (hull_t if which == 0 else eval_t).append(time.perf_counter() - t0)

@@ -144,3 +144,13 @@ def test_a_users_gripper_and_object_work_as_files_only(tmp_path, monkeypatch):
         Engine(tmp_path / "glass_only.yaml").evaluate("jaw", "block", (0, 0, -0.027),
                                                       (0, 0, 0, 1))
     models.clear_caches()
+
+
+def test_a_grid_grasp_with_a_qhull_dupridge_is_still_scored(engine):
+    """Regression: at this grid point Qhull's default 6-D options fail ("QH6347 ... wide merge")
+    on a full-rank wrench set; with Q12 it is scored (epsilon 0.2338, volume 0.8327 with QJ)."""
+    ev = engine.evaluate("barrett", "phone", (0.02805, -0.030, 0.015), PALM_FLAT_Q,
+                         {"spread": 0.0})
+    assert ev.status == OK and ev.quality.force_closure, ev.quality.reason
+    assert ev.quality.epsilon == pytest.approx(0.2338, abs=2e-4)
+    assert ev.quality.volume == pytest.approx(0.8327, abs=2e-4)

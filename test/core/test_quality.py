@@ -171,7 +171,7 @@ def test_degenerate_wrench_sets(wrenches, reason):
 
 
 def test_qhull_error_becomes_degenerate_result(monkeypatch):
-    def fail(points):
+    def fail(points, **options):
         raise QhullError("QH6154 Qhull precision error: Initial simplex is flat\nmore")
     monkeypatch.setattr(quality, "ConvexHull", fail)
     r = evaluate_wrenches(CUBE)

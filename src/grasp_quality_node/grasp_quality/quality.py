@@ -1,8 +1,10 @@
 """Grasp wrench space and its quality measures (Miller & Allen 1999, section 3.3.2).
 
 The grasp wrench space is the convex hull of all contacts' edge wrenches (sum of normal forces
-<= 1), built by Qhull through ``scipy.spatial.ConvexHull`` with scipy's default options for 6-D
-input (``Qx``, plus the always-on ``Qt``). Joggle (``QJ``) is never used: degeneracy is decided
+<= 1), built by Qhull through ``scipy.spatial.ConvexHull`` with ``QHULL_OPTIONS``: scipy's
+default for 6-D input (``Qx``, plus the always-on ``Qt``) and ``Q12``, which lets Qhull merge a
+"dupridge" by a wide merge instead of failing (seen on real grasps with near-coplanar patch
+vertices; identical hulls where the default succeeds). Joggle (``QJ``) is never used: degeneracy is decided
 before Qhull by an SVD rank test, and a Qhull precision error on input that passed it is reported
 as a degenerate result, not retried with joggle.
 
@@ -30,6 +32,8 @@ from .wrenches import check_radius, wrenches_unchecked
 FORCE_CLOSURE_TOL = 1e-9
 #: Singular values at or below this fraction of the largest one count as zero.
 RANK_RTOL = 1e-9
+#: Qhull options of the 6-D hull (see the module docstring).
+QHULL_OPTIONS = "Qx Q12"
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +131,7 @@ def _evaluate(w, empty_reason):
             return _degenerate(w, f"wrench matrix has rank {rank} < 6: some wrenches cannot be resisted")
         return _degenerate(w, "wrenches lie in a hyperplane missing the origin: the hull is flat")
     try:
-        hull = ConvexHull(w)
+        hull = ConvexHull(w, qhull_options=QHULL_OPTIONS)
     except QhullError as exc:
         return _degenerate(w, f"Qhull failed: {str(exc).strip().splitlines()[0]}")
     eq = hull.equations
