@@ -226,47 +226,12 @@ def test_dlr_closes_with_rounded_fingertips(dlr):
 
 
 # ------------------------------------------------------------------ a user's parallel-jaw gripper
-GRIPPER_URDF = """<?xml version="1.0"?>
-<robot name="jaw_gripper">
-  <link name="base">
-    <collision><origin xyz="0 0 -0.01"/><geometry><box size="0.04 0.14 0.02"/></geometry>
-    </collision>
-  </link>
-  <link name="left_finger">
-    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry>
-    </collision>
-  </link>
-  <link name="right_finger">
-    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry>
-    </collision>
-  </link>
-  <joint name="left_joint" type="prismatic">
-    <parent link="base"/><child link="left_finger"/>
-    <origin xyz="0 0.065 0"/><axis xyz="0 -1 0"/>
-    <limit lower="0" upper="0.06" effort="20" velocity="0.1"/>
-  </joint>
-  <joint name="right_joint" type="prismatic">
-    <parent link="base"/><child link="right_finger"/>
-    <origin xyz="0 -0.065 0"/><axis xyz="0 1 0"/>
-    <limit lower="0" upper="0.06" effort="20" velocity="0.1"/>
-  </joint>
-</robot>
-"""
-GRIPPER_PROFILE = """id: jaw_gripper
-base_link: base
-palm_link: base
-fingers:
-  - {name: left, joints: [left_joint], closing_joint: left_joint, breakaway: false}
-  - {name: right, joints: [right_joint], closing_joint: right_joint, breakaway: false}
-default_material: metal
-materials: {left_finger: rubber, right_finger: rubber}
-"""
+#: the gripper's URDF and grasp profile, shared with test_engine.py
+JAW = Path(__file__).resolve().parents[1] / "data" / "models" / "hands" / "jaw"
 
 
-def test_parallel_jaw_gripper_closes_on_a_box(tmp_path):
-    (tmp_path / "jaw_gripper.urdf").write_text(GRIPPER_URDF)
-    (tmp_path / "grasp_profile.yaml").write_text(GRIPPER_PROFILE)
-    hand = load_hand(tmp_path / "jaw_gripper.urdf", tmp_path / "grasp_profile.yaml")
+def test_parallel_jaw_gripper_closes_on_a_box():
+    hand = load_hand(JAW / "jaw.urdf", JAW / "grasp_profile.yaml")
     assert hand.links["base"].material == "metal"
     box = trimesh.creation.box((0.03, 0.04, 0.05))         # 40 mm between the jaws
     scene = build_scene(hand, box)

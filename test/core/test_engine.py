@@ -1,6 +1,9 @@
 """The engine end to end on real models: configuration -> pre-check -> closing -> contacts ->
 quality, for the shipped Barrett hand and handset and for a user's own hand and object added as
 files only (GRASP_QUALITY_MODEL_PATH), through the same code."""
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 import trimesh
@@ -78,52 +81,17 @@ def test_bad_inputs_name_the_problem(engine):
         engine.evaluate("barrett", "phone", PALM_FLAT_P, PALM_FLAT_Q, {"spread": 7.0})
 
 
-JAW_URDF = """<?xml version="1.0"?>
-<robot name="jaw">
-  <link name="base">
-    <collision><origin xyz="0 0 -0.01"/><geometry><box size="0.04 0.14 0.02"/></geometry>
-    </collision>
-  </link>
-  <link name="left_finger">
-    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry>
-    </collision>
-  </link>
-  <link name="right_finger">
-    <collision><origin xyz="0 0 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry>
-    </collision>
-  </link>
-  <joint name="left_joint" type="prismatic">
-    <parent link="base"/><child link="left_finger"/>
-    <origin xyz="0 0.065 0"/><axis xyz="0 -1 0"/>
-    <limit lower="0" upper="0.06" effort="20" velocity="0.1"/>
-  </joint>
-  <joint name="right_joint" type="prismatic">
-    <parent link="base"/><child link="right_finger"/>
-    <origin xyz="0 -0.065 0"/><axis xyz="0 1 0"/>
-    <limit lower="0" upper="0.06" effort="20" velocity="0.1"/>
-  </joint>
-</robot>
-"""
-JAW_PROFILE = """base_link: base
-palm_link: base
-fingers:
-  - {name: left, joints: [left_joint], closing_joint: left_joint, breakaway: false}
-  - {name: right, joints: [right_joint], closing_joint: right_joint, breakaway: false}
-default_material: metal
-materials: {left_finger: rubber, right_finger: rubber}
-"""
+#: a user-style parallel-jaw gripper as files only (hands/jaw/jaw.urdf + grasp_profile.yaml)
+USER_MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
 
 
 def test_a_users_gripper_and_object_work_as_files_only(tmp_path, monkeypatch):
-    hand_dir = tmp_path / "hands" / "jaw"
     obj_dir = tmp_path / "objects" / "block"
-    hand_dir.mkdir(parents=True)
     obj_dir.mkdir(parents=True)
-    (hand_dir / "jaw.urdf").write_text(JAW_URDF)
-    (hand_dir / "grasp_profile.yaml").write_text(JAW_PROFILE)
     trimesh.creation.box((0.03, 0.04, 0.05)).export(obj_dir / "block.stl")
     (obj_dir / "block.yaml").write_text("mesh: block.stl\nmaterial: wood\nmass: 0.06\n")
-    monkeypatch.setenv("GRASP_QUALITY_MODEL_PATH", str(tmp_path))
+    monkeypatch.setenv("GRASP_QUALITY_MODEL_PATH", os.pathsep.join([str(USER_MODELS),
+                                                                    str(tmp_path)]))
     models.clear_caches()
     assert "jaw" in models.hand_ids() and "block" in models.object_ids()
 
