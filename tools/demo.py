@@ -1,9 +1,476 @@
-"""`make demo`: for now, show what is installed (the paper reproduction replaces this)."""
+#!/usr/bin/env python3
+"""`make demo`: reproduce Miller & Allen, "Examples of 3D Grasp Quality Computations" (ICRA 1999).
+
+Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
+
+1. starts the grasp_analyzer node (config/analyzer.yaml) as a subprocess, with its
+   evaluate_grasp service (set-up ends when the service answers);
+2. runs the grasp_search node over the paper's grid (config/search.yaml), its bag to
+   bags/paper_grid (replaced on every run);
+3. evaluates the paper's example grasps (config/examples.yaml) through the evaluate_grasp
+   service (an rclpy client in this process);
+4. reads the search records back from the bag (rosbags), draws the paper's figures 2 to 8 into
+   out/figures/ and prints the table beside the paper's Table 1, with the comparisons that must
+   hold (grasp_quality.paper), the grid summary and the wall time; the table also goes to
+   out/demo_table.txt;
+5. stops the node (SIGINT) and checks that it exited cleanly.
+
+Isolation: a ROS_DOMAIN_ID of its own and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the
+environment sets them. Exit status 0 when every comparison passes, 1 when one fails, 2 when the
+demo could not run (a node did not start, a request failed).
+
+bench/bench_demo.py imports the pieces below (AnalyzerProcess, run_search, ExampleClient, ...).
+"""
+from __future__ import annotations
+
 import os
 import pathlib
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
 
-for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-    for pkg in ("grasp_quality_msgs", "grasp_quality_node", "hand_description"):
-        share = pathlib.Path(prefix, "share", pkg)
-        if share.is_dir():
-            print(f"{pkg:20s} {share}")
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "config"
+OUT = ROOT / "out"
+FIGURES = OUT / "figures"
+BAGS = ROOT / "bags"
+PACKAGE = "grasp_quality_node"
+
+
+def isolate_ros():
+    """A domain of our own and discovery on this machine only, unless the user set them."""
+    os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    os.environ.setdefault("PYTHONUNBUFFERED", "1")
+
+
+isolate_ros()                       # before rclpy is imported anywhere
+
+import numpy as np                  # noqa: E402
+
+from grasp_quality import models, paper   # noqa: E402
+from grasp_quality.configuration import pose_matrix   # noqa: E402
+from grasp_quality.contacts import ContactPatch   # noqa: E402
+from grasp_quality.engine import GraspEvaluation, patch_point_contacts   # noqa: E402
+from grasp_quality.hand import full_joint_values, link_poses   # noqa: E402
+from grasp_quality.quality import evaluate_contacts   # noqa: E402
+
+
+class DemoError(RuntimeError):
+    """The demo could not run (not a failed comparison)."""
+
+
+def executable(name):
+    """<prefix>/lib/grasp_quality_node/<name> of the first AMENT_PREFIX_PATH prefix holding it."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        path = pathlib.Path(prefix, "lib", PACKAGE, name)
+        if prefix and path.is_file() and os.access(path, os.X_OK):
+            return path
+    raise DemoError(f"{PACKAGE}/{name} is not installed: run `bash tools/setup.sh`")
+
+
+# ------------------------------------------------------------------------------------ nodes
+class AnalyzerProcess:
+    """The grasp_analyzer node in its own process group, log in `log_path`."""
+
+    def __init__(self, log_path, params_file=CONFIG / "analyzer.yaml", namespace=""):
+        self.log_path = pathlib.Path(log_path)
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = open(self.log_path, "wb")
+        self.service = (f"/{namespace.strip('/')}" if namespace else "") + "/evaluate_grasp"
+        argv = [str(executable("grasp_analyzer")), "--ros-args", "--params-file", str(params_file)]
+        if namespace:
+            argv += ["-r", f"__ns:={self.service.rsplit('/', 1)[0]}"]
+        self.popen = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True)
+
+    def alive(self):
+        return self.popen.poll() is None
+
+    def output(self):
+        return self.log_path.read_text(errors="replace")
+
+    def stop(self, timeout=10.0):
+        """SIGINT (rclpy shuts down cleanly), then SIGTERM, then SIGKILL; returns the exit code."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if self.popen.poll() is not None:
+                break
+            try:
+                os.killpg(self.popen.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.popen.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        self._log.close()
+        return self.popen.returncode
+
+
+def run_search(bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=300.0,
+               services=None):
+    """Run the grasp_search node to completion.
+
+    services : evaluate_grasp service names (None: the params file's).
+    Returns (exit code, seconds, its output, [(seconds since the start, line)] as the lines
+    arrived).
+    """
+    argv = [str(executable("grasp_search")), "--ros-args", "--params-file", str(params_file),
+            "-p", f"bag_path:={bag_path}"]
+    if services:
+        argv += ["-p", "services:=[" + ", ".join(f'"{s}"' for s in services) + "]"]
+    t = time.perf_counter()
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, text=True, bufsize=1)
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append((time.perf_counter() - t, line.rstrip("\n")))
+            if time.perf_counter() - t > timeout:
+                break
+        code = proc.wait(timeout=max(1.0, timeout - (time.perf_counter() - t)))
+    except subprocess.TimeoutExpired:
+        raise DemoError(f"grasp_search did not finish within {timeout:g} s") from None
+    finally:
+        if proc.poll() is None:           # interrupted or timed out: let it close its bag
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+    seconds = time.perf_counter() - t
+    output = "\n".join(text for _, text in lines)
+    pathlib.Path(log_path).write_text(output + "\n")
+    return code, seconds, output, lines
+
+
+def search_timeline(lines):
+    """Seconds since the process start at which the search node logged its start (models
+    loaded), its pre-check result and its summary (the search done), from `run_search`'s lines;
+    None for one not found."""
+    def first(pattern):
+        return next((t for t, text in lines if re.search(pattern, text)), None)
+    return {"started": first(r"\]: \w+ on \w+: "), "prechecked": first(r"\]: pre-check: "),
+            "finished": first(r"^grasp_search: ")}
+
+
+def search_wall_time(output):
+    """From the search node's summary: (wall time, pre-check, evaluation phase) in seconds,
+    the evaluation phase (first request to last answer) None when not printed; None when the
+    summary has no wall time."""
+    m = re.search(r"wall time ([0-9.]+) s \(pre-check ([0-9.]+) s\)", output)
+    if not m:
+        return None
+    phase = re.search(r"evaluation phase ([0-9.]+) s", output)
+    return float(m.group(1)), float(m.group(2)), float(phase.group(1)) if phase else None
+
+
+class ExampleClient:
+    """An rclpy node in this process calling evaluate_grasp."""
+
+    def __init__(self, service="/evaluate_grasp"):
+        import rclpy
+        from grasp_quality_msgs.srv import EvaluateGrasp
+        from grasp_quality_node.analyzer import service_qos
+        self.rclpy = rclpy
+        rclpy.init()
+        self.node = rclpy.create_node("paper_demo")
+        self.client = self.node.create_client(EvaluateGrasp, service, qos_profile=service_qos())
+        self.request_type = EvaluateGrasp.Request
+
+    def wait(self, timeout, analyzers=(), services=()):
+        """Wait until this client's service (and the other `services`) are discovered: True;
+        False when an analyzer process died or time ran out."""
+        from grasp_quality_msgs.srv import EvaluateGrasp
+        clients = [self.client] + [self.node.create_client(EvaluateGrasp, s) for s in services]
+        end = time.monotonic() + timeout
+        try:
+            while time.monotonic() < end:
+                if any(not a.alive() for a in analyzers):
+                    return False
+                if all(c.wait_for_service(timeout_sec=0.1) for c in clients):
+                    return True
+            return False
+        finally:
+            for c in clients[1:]:
+                self.node.destroy_client(c)
+
+    def call(self, hand, object_id, position, quaternion, joints, timeout=60.0):
+        """(response, round trip seconds) of one request (fingers closed as in the paper)."""
+        from sensor_msgs.msg import JointState
+        req = self.request_type(hand=hand, object=object_id, as_given=False, cone_edges=0)
+        p, q = req.hand_pose.position, req.hand_pose.orientation
+        p.x, p.y, p.z = (float(v) for v in position)
+        q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
+        req.joints = JointState(name=list(joints), position=[float(v) for v in joints.values()])
+        t = time.perf_counter()
+        future = self.client.call_async(req)
+        self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
+        rtt = time.perf_counter() - t
+        if not future.done():
+            raise DemoError(f"evaluate_grasp: no answer within {timeout:g} s")
+        return future.result(), rtt
+
+    def close(self):
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+# ------------------------------------------------------------------------------------ data
+def evaluation_from_response(response):
+    """The core GraspEvaluation of an evaluate_grasp response: contacts, final joints and pose
+    from the message; link poses from the hand model; the wrench space recomputed from the
+    contacts (grasp_quality.quality.evaluate_contacts, the server's own computation)."""
+    from grasp_quality_node.convert import CONTACT_TYPES, pose_arrays
+    types = {v: k for k, v in CONTACT_TYPES.items()}
+    gq = response.quality
+    hand = models.load_hand_by_id(gq.hand)
+    pose = pose_matrix(*pose_arrays(gq.hand_pose))
+    joints = dict(zip(gq.joint_state.name, (float(v) for v in gq.joint_state.position)))
+    poses = {n: pose @ T for n, T in link_poses(hand, full_joint_values(hand, joints)).items()}
+    patches = []
+    for c in gq.contacts:
+        vertices = np.array([[v.x, v.y, v.z] for v in c.vertices])
+        patches.append(ContactPatch(link=c.link, type=types[c.type], vertices=vertices,
+                                    position=np.array([c.position.x, c.position.y, c.position.z]),
+                                    normal=np.array([c.normal.x, c.normal.y, c.normal.z]),
+                                    mu=float(c.friction)))
+    origin = np.array([gq.torque_origin.x, gq.torque_origin.y, gq.torque_origin.z])
+    quality = evaluate_contacts(*patch_point_contacts(patches), torque_origin=origin,
+                                max_radius=gq.max_radius, cone_edges=int(gq.cone_edges))
+    return GraspEvaluation(hand=gq.hand, object=gq.object, status=gq.status,
+                           message=response.message, pose=pose, joints=joints, link_poses=poses,
+                           patches=tuple(patches), quality=quality, torque_origin=origin,
+                           max_radius=gq.max_radius, cone_edges=int(gq.cone_edges),
+                           timings={"server": float(gq.compute_time)})
+
+
+def read_search_bag(bag_path):
+    """The grid search's records from its bag (rosbags): a list of dicts with index, values,
+    status, message, position (3,), quaternion (4,), force_closure, epsilon, volume,
+    compute_time, ordered by index."""
+    from rosbags.rosbag2 import Reader
+    from grasp_quality_node.bags import typestore
+    store = typestore()
+    out = []
+    with Reader(bag_path) as reader:
+        conns = [c for c in reader.connections if c.topic.endswith("search_records")]
+        for conn, _stamp, raw in reader.messages(connections=conns):
+            rec = store.deserialize_cdr(raw, conn.msgtype)
+            p, q = rec.hand_pose.position, rec.hand_pose.orientation
+            out.append({"index": int(rec.index), "values": [float(v) for v in rec.values],
+                        "status": rec.status, "message": rec.message,
+                        "position": np.array([p.x, p.y, p.z]),
+                        "quaternion": np.array([q.x, q.y, q.z, q.w]),
+                        "force_closure": bool(rec.quality.force_closure),
+                        "epsilon": float(rec.quality.epsilon),
+                        "volume": float(rec.quality.volume),
+                        "compute_time": float(rec.quality.compute_time)})
+    return sorted(out, key=lambda r: r["index"])
+
+
+def grid_summary(records):
+    """Counts and the best record (highest epsilon, then volume) of the search records."""
+    evaluated = [r for r in records if r["status"] == "evaluated"]
+    best = max((r for r in evaluated if r["force_closure"]),
+               key=lambda r: (r["epsilon"], r["volume"]), default=None)
+    return {"points": len(records), "valid": sum(r["status"] != "collision" for r in records),
+            "collision": sum(r["status"] == "collision" for r in records),
+            "errors": sum(r["status"] == "error" for r in records),
+            "evaluated": len(evaluated),
+            "force_closure": sum(r["force_closure"] for r in evaluated), "best": best}
+
+
+def preset_matches(record, example, tol=1e-9):
+    """True when a grid record is the preset's pose (same position and orientation)."""
+    if record is None:
+        return False
+    q1, q2 = record["quaternion"], np.asarray(example.quaternion, float)
+    q2 = q2 / np.linalg.norm(q2)
+    return bool(np.allclose(record["position"], example.position, atol=tol)
+                and min(np.abs(q1 - q2).max(), np.abs(q1 + q2).max()) < 1e-6)
+
+
+# ------------------------------------------------------------------------------------ table
+def contact_counts(patches):
+    return tuple(sum(p.type == k for p in patches) for k in ("point", "line", "plane"))
+
+
+def format_table(examples, evaluations, checks, ranking, grid, grid_ok, times, figures, bag,
+                 search_line=""):
+    """The demo's report as text."""
+    lines = []
+    add = lines.append
+    add("Miller & Allen, \"Examples of 3D Grasp Quality Computations\" (ICRA 1999): the example "
+        "grasps of section 4")
+    add("Our hand and handset models are our own, not the paper's (link shapes, the handset "
+        "mesh), so epsilon and volume")
+    add("differ from its Table 1; the comparisons the paper draws must hold (below). Torque "
+        "scale r = max radius of the")
+    add("handset from its centre of gravity; 8-sided friction pyramids; sum of normal forces "
+        "<= 1 (the paper's choices).")
+    add("")
+    head = (f"{'grasp':<30} {'hand':<8} {'force closure':<13} {'epsilon':>8} {'volume':>8}   "
+            f"{'contacts point/line/plane':<25}  {'paper epsilon':>13} {'paper volume':>12}")
+    add(head)
+    add("-" * len(head))
+    for name, ex in examples.items():
+        ev = evaluations[name]
+        q = ev.quality
+        pts, lns, pls = contact_counts(ev.patches)
+        paper_eps, paper_vol = ex.paper if ex.paper else (None, None)
+        add(f"{ex.label:<30} {ex.hand:<8} {'yes' if q.force_closure else 'no':<13} "
+            f"{q.epsilon:>8.4f} {q.volume:>8.4f}   {f'{pts} / {lns} / {pls}':<25}  "
+            + (f"{paper_eps:>13.4g} {paper_vol:>12.4g}" if paper_eps is not None
+               else f"{'-':>13} {'-':>12}"))
+    add("(The paper's Table 1 lists grasps 1 to 4; the unstable grip of its figure 3 has no "
+        "row there.)")
+    add("")
+    add("Comparisons that must hold (grasp_quality.paper.paper_checks):")
+    for c in checks:
+        add(f"  {'PASS' if c.passed else 'FAIL'}  {c.name}: {c.detail}")
+    add(f"  {'PASS' if grid_ok else 'FAIL'}  grasp 3 is the best point of the grid search: "
+        + (f"grid best at {_pos(grid['best']['position'])}, preset at "
+           f"{_pos(examples['grasp3'].position)}" if grid["best"] else "no force-closure point"))
+    same, by_eps, by_vol = ranking
+    add("Reported, not checked: volume ranks the grasps as epsilon does? "
+        + ("yes" if same else "no") + f" (epsilon: {_order(by_eps)}; volume: {_order(by_vol)}; "
+        "the paper: yes, 3 > 1 > 2 > 4)")
+    add("")
+    best = grid["best"]
+    add(f"Grid search (config/search.yaml): {grid['points']} grid points, {grid['valid']} valid "
+        f"(the open hand clear of the handset; the paper had {paper.PAPER_GRID_VALID}), "
+        f"{grid['collision']} in collision, {grid['errors']} errors; {grid['evaluated']} "
+        f"evaluated, {grid['force_closure']} force closure")
+    if best:
+        add(f"  best: epsilon {best['epsilon']:.4f}, volume {best['volume']:.4f} at grid point "
+            f"{best['index']} (offsets " + ", ".join(f"{v * 1000:+.0f} mm" for v in best["values"])
+            + f"), palm centre {_pos(best['position'])}")
+    if search_line:
+        add(f"  {search_line}")
+    add(f"  bag: {bag} (rosbags / any MCAP reader)")
+    add("")
+    add(f"Wall time: set-up {times['setup']:.1f} s (analyzer node start until its service "
+        f"is up), work {times['work']:.1f} s = grid search {times['search']:.1f} s + "
+        f"{len(examples)} example grasps through the service {times['examples']:.2f} s + "
+        f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s")
+    add(f"  (the paper's grid search: {paper.PAPER_SEARCH_SECONDS / 60:.0f} min for "
+        f"{paper.PAPER_GRID_VALID} positions on 1999 hardware)")
+    add("")
+    add(f"Figures ({_rel(FIGURES)}/):")
+    for path, what in figures:
+        add(f"  {pathlib.Path(path).name:<36} {what}")
+    return "\n".join(lines)
+
+
+def _pos(p):
+    return "(" + ", ".join(f"{v * 1000:.2f}" for v in p) + ") mm"
+
+
+def _order(names):
+    return " > ".join(n.replace("grasp", "") for n in names)
+
+
+def _rel(path):
+    try:
+        return str(pathlib.Path(path).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
+# ------------------------------------------------------------------------------------ main
+def main():
+    from grasp_quality import figures as figs
+    t0 = time.perf_counter()
+    OUT.mkdir(parents=True, exist_ok=True)
+    FIGURES.mkdir(parents=True, exist_ok=True)
+    examples = paper.load_examples(CONFIG / "examples.yaml")
+    bag = BAGS / "paper_grid"          # the demo's own bag, replaced on every run
+    if bag.exists():
+        shutil.rmtree(bag)
+    print(f"demo: ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery "
+          f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; starting grasp_analyzer ...",
+          flush=True)
+    analyzer = AnalyzerProcess(OUT / "demo_analyzer.log")
+    client = None
+    try:
+        client = ExampleClient()
+        if not client.wait(60.0, [analyzer]):
+            raise DemoError("grasp_analyzer did not offer evaluate_grasp within 60 s:\n"
+                            + analyzer.output()[-3000:])
+        t_setup = time.perf_counter()
+
+        print(f"demo: grid search (config/search.yaml), bag {_rel(bag)} ...", flush=True)
+        code, search_seconds, search_out, _ = run_search(bag, OUT / "demo_search.log")
+        if code != 0:
+            raise DemoError(f"grasp_search exited with {code}:\n{search_out[-3000:]}")
+        t_search = time.perf_counter()
+
+        print("demo: the example grasps through evaluate_grasp ...", flush=True)
+        evaluations, answers = {}, {}
+        for name, ex in examples.items():
+            response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
+            if not response.success:
+                raise DemoError(f"{name} ({ex.label}): evaluate_grasp answered success false: "
+                                f"{response.message}")
+            ev = evaluation_from_response(response)
+            if abs(ev.quality.epsilon - response.epsilon) > 1e-9 or \
+                    abs(ev.quality.volume - response.volume) > 1e-9 * max(1.0, response.volume):
+                raise DemoError(f"{name}: the wrench space rebuilt from the response's contacts "
+                                f"(epsilon {ev.quality.epsilon}) differs from the server's "
+                                f"({response.epsilon})")
+            evaluations[name], answers[name] = ev, (response, rtt)
+        t_examples = time.perf_counter()
+    finally:
+        if client is not None:
+            client.close()
+        code = analyzer.stop()
+    if code not in (0, -signal.SIGINT):
+        print(f"demo: warning: grasp_analyzer exited with {code} (log {_rel(analyzer.log_path)})",
+              file=sys.stderr)
+
+    records = read_search_bag(bag)
+    grid = grid_summary(records)
+    grid_ok = preset_matches(grid["best"], examples["grasp3"])
+    qualities = {n: ev.quality for n, ev in evaluations.items()}
+    checks = paper.paper_checks(qualities)
+    ranking = paper.volume_ranking(qualities)
+    grid_data = {"positions": np.array([r["position"] for r in records]),
+                 "epsilon": np.array([r["epsilon"] for r in records]),
+                 "status": np.array([r["status"] for r in records]),
+                 "best": None if grid["best"] is None else
+                 [r["index"] for r in records].index(grid["best"]["index"])}
+    print("demo: figures ...", flush=True)
+    written = figs.paper_figures(FIGURES, evaluations, examples, grid=grid_data)
+    t_end = time.perf_counter()
+    own = search_wall_time(search_out)
+    search_line = (f"search node: wall time {own[0]:.2f} s (pre-check {own[1]:.2f} s"
+                   + (f", evaluation phase {own[2]:.2f} s" if own[2] else "")
+                   + f") for {grid['evaluated']} evaluated points; process {search_seconds:.2f} s "
+                   "including its start-up") if own else ""
+    times = {"setup": t_setup - t0, "search": t_search - t_setup,
+             "examples": t_examples - t_search, "report": t_end - t_examples,
+             "work": t_end - t_setup, "total": t_end - t0}
+    table = format_table(examples, evaluations, checks, ranking, grid, grid_ok, times, written,
+                         _rel(bag), search_line)
+    print()
+    print(table)
+    (OUT / "demo_table.txt").write_text(table + "\n")
+    print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
+    return 0 if all(c.passed for c in checks) and grid_ok else 1
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except DemoError as exc:
+        print(f"demo: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        print("demo: interrupted (the nodes were stopped)", file=sys.stderr)
+        sys.exit(130)

@@ -99,3 +99,31 @@ def test_registered_types_match_rosidl_hashes():
                 assert store.hash_rihs01(name) == entry["hash_string"], name
                 checked += 1
     assert checked >= 6
+
+
+def test_bags_open_in_an_independent_mcap_reader(tmp_path):
+    """Not only rosbags: the MCAP library of the format's authors reads the file, with our
+    schemas (ros2msg encoding) and one channel per topic."""
+    from mcap.reader import make_reader
+
+    messages = _messages()
+    path = tmp_path / "plain_mcap"
+    with bags.BagWriter(path) as bag:
+        for i, (topic, msg) in enumerate(messages.items()):
+            for k in range(3):
+                bag.write(topic, msg, 10 * i + k)
+    (mcap_file,) = path.glob("*.mcap")
+    with open(mcap_file, "rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        schemas = {s.name: s for s in summary.schemas.values()}
+        topics = {c.topic: schemas_by_id for c in summary.channels.values()
+                  for schemas_by_id in [summary.schemas[c.schema_id].name]}
+        counts = {}
+        for schema, channel, message in reader.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert topics["/quality"] == "grasp_quality_msgs/msg/GraspQuality"
+    assert topics["/record"] == "grasp_quality_msgs/msg/SearchRecord"
+    assert schemas["grasp_quality_msgs/msg/GraspQuality"].encoding == "ros2msg"
+    assert b"float64 epsilon" in schemas["grasp_quality_msgs/msg/GraspQuality"].data
+    assert counts == {topic: 3 for topic in messages}

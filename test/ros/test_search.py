@@ -1,0 +1,261 @@
+"""The grasp_search node across processes: it runs grids against real grasp_analyzer servers and
+the MCAP bag it writes is read back with rosbags, every grid point in it exactly once; a server
+killed mid-search loses nothing; a search killed itself leaves a recoverable bag.
+"""
+from __future__ import annotations
+
+import collections
+import os
+import pathlib
+import re
+import signal
+import time
+import xml.etree.ElementTree as ET
+
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
+from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
+from rosbags.highlevel import AnyReader  # noqa: E402
+
+from grasp_quality.engine import Engine  # noqa: E402
+from grasp_quality.search import make_grid  # noqa: E402
+from grasp_quality_node import bags, search_node  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "config"
+SEARCH_YAML = CONFIG / "search.yaml"
+
+#: 3 x 3 around the handle's middle: 6 points clear, 3 in collision (z = -15 mm: finger 3's
+#: housing hits the handle)
+SMALL = {"grid.minimum": [-0.015, -0.015], "grid.maximum": [0.015, 0.015]}
+#: one row along the whole handset at z = 0 and one at z = +15 mm: 30 points, about 20 clear
+ROWS = {"grid.minimum": [-0.105, 0.0], "grid.maximum": [0.105, 0.015]}
+#: the same band at 7.5 mm steps: 87 points, about 60 clear (a search of several seconds)
+FINE = {**ROWS, "grid.step": [0.0075, 0.0075]}
+
+
+def read_bag(path):
+    """{topic: [message, ...]} of a bag, messages deserialised by rosbags, in log-time order."""
+    out = collections.defaultdict(list)
+    with AnyReader([pathlib.Path(path)], default_typestore=bags.typestore()) as reader:
+        for connection, _stamp, raw in reader.messages():
+            out[connection.topic].append(reader.deserialize(raw, connection.msgtype))
+    return out
+
+
+def records_on_disk(bag):
+    """SearchRecords already in the bag's MCAP file while the search runs (rosbags objects)."""
+    path = pathlib.Path(bag) / f"{pathlib.Path(bag).name}.mcap"
+    try:
+        channels, messages = search_node.read_unfinished_mcap(path)
+    except (OSError, ValueError):                     # not created yet, or still empty
+        return []
+    store = bags.typestore()
+    return [store.deserialize_cdr(data, channels[cid][1]) for cid, _t, data in messages
+            if channels[cid][0] == "/search_records"]
+
+
+def wait_on_disk(bag, predicate, proc, timeout=30.0):
+    """Poll the running search's bag until predicate(records) holds; returns the records.
+    (The bag, not the records topic: a search can finish before a new subscriber matches.)"""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        records = records_on_disk(bag)
+        if predicate(records):
+            return records
+        assert proc.alive, f"the search ended first:\n{log(proc)}"
+        time.sleep(0.01)
+    raise AssertionError(f"not in the bag within {timeout} s:\n{log(proc)}")
+
+
+def expected_statuses(overrides):
+    """index -> 'collision' or 'evaluated', from the core's pre-check of the same grid."""
+    params = yaml.safe_load(SEARCH_YAML.read_text())["/**/grasp_search"]["ros__parameters"]
+    p = {**params, **overrides}
+    grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
+                     p["grid.minimum"], p["grid.maximum"], p["grid.step"], frame=p["grid.frame"])
+    engine = Engine()
+    joints = dict(zip(params["joint_names"], params["joint_positions"]))
+    return {p.index: "collision" if engine.precheck("barrett", "phone", p.position,
+                                                    p.quaternion, joints) else "evaluated"
+            for p in grid}
+
+
+def log(proc):
+    """The process's log so far (NodeProcess.output() fails once wait() closed the file)."""
+    return proc.log_path.read_text(errors="replace")
+
+
+def start_search(launch_node, bag, services, **params):
+    return launch_node("grasp_search", params_file=SEARCH_YAML,
+                       params={"services": services, "bag_path": str(bag), **params})
+
+
+def check_records(records, expected):
+    """Every grid point exactly once, with the pre-check's status and a full result."""
+    indices = [r.index for r in records]
+    assert sorted(indices) == sorted(expected), "a grid point is missing or recorded twice"
+    for r in records:
+        assert r.status == expected[r.index], (r.index, r.status, r.message)
+        assert list(r.coordinates) == ["y", "z"] and len(r.values) == 2
+        assert r.request.hand == "barrett" and r.request.object == "phone"
+        assert list(r.request.joints.name) == ["spread"]
+        assert r.request.hand_pose == r.hand_pose
+        if r.status == "evaluated":
+            assert r.server and r.quality.status == "ok" and r.quality.contacts
+            assert r.quality.epsilon >= 0.0 and r.quality.volume >= 0.0
+            assert r.quality.hand_pose.position.x == pytest.approx(r.hand_pose.position.x)
+        else:
+            assert r.server == "" and "pre-check" in r.message and not r.quality.contacts
+
+
+def test_small_grid_against_a_server_every_point_once(analyzer, launch_node, tmp_path):
+    bag = tmp_path / "small"
+    proc = start_search(launch_node, bag, [analyzer.name_of("evaluate_grasp")], **SMALL)
+    assert proc.wait(60) == 0, log(proc)
+    out = log(proc)
+    topics = read_bag(bag)
+    records = topics["/search_records"]
+    expected = expected_statuses(SMALL)
+    assert len(expected) == 9
+    check_records(records, expected)
+    n_clear = sum(s == "evaluated" for s in expected.values())
+    # progress: the last one says everything is done; best grasp: the top epsilon
+    last = topics["/search_progress"][-1]
+    assert (last.total, last.done) == (9, 9)
+    assert last.collisions == 9 - n_clear and last.errors == 0
+    fc = [r for r in records if r.status == "evaluated" and r.quality.force_closure]
+    assert last.force_closure == len(fc)
+    if fc:
+        best = max(fc, key=lambda r: (r.quality.epsilon, r.quality.volume))
+        assert topics["/best_grasp"][-1].index == best.index == last.best_index
+        assert last.best_epsilon == pytest.approx(best.quality.epsilon)
+        assert f"best epsilon {best.quality.epsilon:.4f}" in out
+    assert f"points 9: valid {n_clear} (clear of the object), collision {9 - n_clear}" in out
+    assert "wall time" in out and str(bag) in out
+
+
+def test_two_servers_one_killed_mid_search_loses_nothing(launch_node, ros, tmp_path):
+    servers = [launch_node("grasp_analyzer", namespace=ns, params_file=CONFIG / "analyzer.yaml")
+               for ns in ("/srv_a", "/srv_b")]
+    names = [s.name_of("evaluate_grasp") for s in servers]
+    for proc, name in zip(servers, names):
+        ros.wait_for_service(EvaluateGrasp, name, proc=proc)
+    bag = tmp_path / "killed"
+    search = start_search(launch_node, bag, names, request_timeout=2.0, **ROWS)
+    # kill server b (SIGKILL: no goodbye, DDS still shows its service for ~20 s) as soon as it
+    # has answered once: it holds in_flight requests that it will never answer
+    done = wait_on_disk(bag, lambda recs: any(r.server == names[1] for r in recs), search)
+    servers[1].signal(signal.SIGKILL)
+    killed_at = len(done)
+    assert search.wait(60) == 0, log(search)
+    records = read_bag(bag)["/search_records"]
+    check_records(records, expected_statuses(ROWS))
+    by_server = collections.Counter(r.server for r in records if r.server)
+    assert by_server[names[0]] > 0 and by_server[names[1]] > 0
+    assert killed_at < len(records), "the kill came too late to matter"
+    out = log(search)
+    assert "re-queued" in out, out                       # b's requests were retried ...
+    lost = re.findall(re.escape(names[1]) + r" (\d+) answers, (\d+) lost", out)
+    assert lost and int(lost[-1][1]) >= 1, out            # ... on a (the summary says so)
+
+
+def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_path):
+    """rosbags' MCAP writer puts nothing on disk before close (1 MiB chunks, footer and
+    metadata.yaml at close); the node flushes a chunk per record, so after SIGKILL every record
+    a subscriber saw is in the file and `grasp_search --recover` makes a readable bag of it."""
+    seen = ros.subscribe(SearchRecord, "/search_records", qos=100)
+    bag = tmp_path / "crash"
+    proc = start_search(launch_node, bag, [analyzer.name_of("evaluate_grasp")], **FINE)
+    on_disk = wait_on_disk(bag, lambda recs: sum(r.status == "evaluated" for r in recs) >= 3,
+                           proc)
+    ros.spin_for(0.2)
+    proc.signal(signal.SIGKILL)
+    proc.wait(10)
+    seen_indices = {r.index for r in seen} | {r.index for r in on_disk}
+    assert (bag / "crash.mcap").stat().st_size > 0, log(proc)
+    assert not (bag / "metadata.yaml").exists(), log(proc)
+    with pytest.raises(Exception):
+        read_bag(bag)                                    # not readable as it is ...
+    dst, n = search_node.recover_bag(bag)                # ... but recoverable
+    assert dst == tmp_path / "crash_recovered" and n > 0
+    records = read_bag(dst)["/search_records"]
+    indices = [r.index for r in records]
+    assert len(indices) == len(set(indices)), indices
+    assert seen_indices <= set(indices), (sorted(seen_indices), sorted(indices), log(proc))
+    assert len(indices) < 87, "the search ended before the kill"
+    expected = expected_statuses(FINE)
+    assert all(r.status == expected[r.index] for r in records)
+
+
+def test_search_interrupted_closes_its_bag(analyzer, launch_node, tmp_path):
+    bag = tmp_path / "interrupted"
+    proc = start_search(launch_node, bag, [analyzer.name_of("evaluate_grasp")], **FINE)
+    on_disk = wait_on_disk(bag, lambda recs: sum(r.status == "evaluated" for r in recs) >= 2,
+                           proc)
+    proc.signal(signal.SIGINT)
+    assert proc.wait(15) == 130, log(proc)
+    assert "INTERRUPTED" in log(proc)
+    records = read_bag(bag)["/search_records"]           # a complete bag, readable as is
+    indices = [r.index for r in records]
+    assert len(indices) == len(set(indices)) and {r.index for r in on_disk} <= set(indices)
+    assert len(indices) < 87
+
+
+def test_no_server_gives_up_and_records_every_point(launch_node, tmp_path):
+    bag = tmp_path / "nobody"
+    t = time.monotonic()
+    proc = start_search(launch_node, bag, ["/nobody/evaluate_grasp"], server_wait=1.0, **SMALL)
+    assert proc.wait(30) == 1, log(proc)
+    assert time.monotonic() - t < 20
+    records = read_bag(bag)["/search_records"]
+    expected = expected_statuses(SMALL)
+    assert sorted(r.index for r in records) == sorted(expected)
+    for r in records:
+        want = "collision" if expected[r.index] == "collision" else "error"
+        assert r.status == want and (want == "collision" or "no evaluate_grasp server"
+                                     in r.message)
+    assert "ABORTED" in log(proc)
+
+
+def test_bad_parameters_stop_the_node_with_a_message(launch_node, tmp_path):
+    proc = start_search(launch_node, tmp_path / "bad", ["evaluate_grasp"],
+                        **{"grid.step": [0.015]})
+    assert proc.wait(30) == 1
+    assert "cannot start" in log(proc) and "'step'" in log(proc)
+
+
+def _installed(*parts):
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        path = pathlib.Path(prefix, *parts)
+        if prefix and path.exists():
+            return path
+    pytest.fail(f"{'/'.join(parts)} not installed (run `bash tools/setup.sh`)")
+
+
+def test_launch_file_names_what_is_installed():
+    share = _installed("share", "grasp_quality_node")
+    path = share / "launch" / "search.launch.xml"
+    root = ET.parse(path).getroot()
+    (node,) = root.iter("node")
+    assert node.get("pkg") == "grasp_quality_node"
+    exe = _installed("lib", node.get("pkg"), node.get("exec"))
+    assert os.access(exe, os.X_OK)
+    args = {a.get("name"): a.get("default") for a in root.iter("arg")}
+    default = args["params_file"].replace("$(find-pkg-share grasp_quality_node)", str(share))
+    assert pathlib.Path(default).is_file()
+    assert yaml.safe_load(pathlib.Path(default).read_text()) == \
+        yaml.safe_load(SEARCH_YAML.read_text())
+    for param in node.iter("param"):
+        if param.get("from"):
+            assert param.get("from") == "$(var params_file)"
+        else:
+            assert param.get("name") in search_node.PARAMETERS
+    # every parameter of the shipped file is one the node declares
+    params = yaml.safe_load(SEARCH_YAML.read_text())["/**/grasp_search"]["ros__parameters"]
+    assert set(params) <= set(search_node.PARAMETERS)
