@@ -10,8 +10,12 @@ test: setup
 demo: setup
 	@bash tools/in_env.sh python tools/demo.py
 
+# Benchmarks print measured figures (ratios against a baseline in the same process); not tests.
 bench: setup
-	@bash tools/in_env.sh python bench/run_all.py
+	@bash tools/in_env.sh python bench/bench_quality.py
+	@bash tools/in_env.sh python bench/bench_engine.py
+	@bash tools/in_env.sh python bench/bench_ros.py
+	@bash tools/in_env.sh python bench/bench_demo.py
 
 clean:
 	rm -rf build install log .venv

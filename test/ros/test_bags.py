@@ -2,7 +2,7 @@
 reader -> CDR -> rclpy deserialize, with the types registered from the package's .msg files."""
 import pytest
 
-rclpy_serialization = pytest.importorskip("rclpy.serialization")
+import rclpy.serialization as rclpy_serialization  # noqa: E402
 from geometry_msgs.msg import Point, Vector3  # noqa: E402
 from grasp_quality_msgs.msg import (Contact, GraspQuality, GraspRequest,  # noqa: E402
                                     SearchProgress, SearchRecord)

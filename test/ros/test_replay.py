@@ -20,7 +20,7 @@ import pathlib
 
 import pytest
 
-pytest.importorskip("rclpy")
+import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from grasp_quality_msgs.msg import GraspQuality  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402

@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 import pytest
 import yaml
 
-pytest.importorskip("rclpy")
+import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
 from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
@@ -52,7 +52,7 @@ def records_on_disk(bag):
     """SearchRecords already in the bag's MCAP file while the search runs (rosbags objects)."""
     path = pathlib.Path(bag) / f"{pathlib.Path(bag).name}.mcap"
     try:
-        channels, messages = search_node.read_unfinished_mcap(path)
+        channels, messages = bags.read_unfinished_mcap(path)
     except (OSError, ValueError):                     # not created yet, or still empty
         return []
     store = bags.typestore()
@@ -182,7 +182,7 @@ def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_
     assert not (bag / "metadata.yaml").exists(), log(proc)
     with pytest.raises(Exception):
         read_bag(bag)                                    # not readable as it is ...
-    dst, n = search_node.recover_bag(bag)                # ... but recoverable
+    dst, n = bags.recover_bag(bag)                # ... but recoverable
     assert dst == tmp_path / "crash_recovered" and n > 0
     records = read_bag(dst)["/search_records"]
     indices = [r.index for r in records]

@@ -43,7 +43,6 @@ import datetime
 import os
 import pathlib
 import statistics
-import struct
 import sys
 import time
 import traceback
@@ -121,19 +120,6 @@ RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress",
 
 class ConfigError(Exception):
     """A parameter the node cannot start with."""
-
-
-class FlushingBagWriter(bags.BagWriter):
-    """bags.BagWriter that puts every message on disk at once: after each write the pending
-    MCAP chunk is closed and the file flushed (rosbags otherwise keeps up to 1 MiB in memory and
-    a killed process leaves an empty file). One chunk per message: fine at search rates."""
-
-    def write(self, topic, msg, stamp_ns):
-        super().write(topic, msg, stamp_ns)
-        storage = getattr(self._writer, "storage", None)
-        if storage is not None and hasattr(storage, "close_chunk"):
-            storage.close_chunk()
-            storage.bio.flush()
 
 
 def default_bag_path(hand, obj, now=None):
@@ -214,7 +200,7 @@ class GraspSearch(Node):
         self.dispatcher = None
         self.first_sent = self.last_answer = None   # monotonic times of the evaluation phase
 
-        self.bag = FlushingBagWriter(self.bag_path)
+        self.bag = bags.BagWriter(self.bag_path)
         self.bag.__enter__()
         try:
             self._start()
@@ -518,87 +504,6 @@ def _pose(position, quaternion):
     return pose
 
 
-# ---------------------------------------------------------------------------- bag recovery
-_MAGIC = b"\x89MCAP0\r\n"
-
-
-def _records(buf, start=0):
-    """(opcode, content) of the complete MCAP records in buf[start:]; stops at a torn one."""
-    pos = start
-    while pos + 9 <= len(buf):
-        op = buf[pos]
-        (length,) = struct.unpack_from("<Q", buf, pos + 1)
-        if pos + 9 + length > len(buf):
-            return
-        yield op, buf[pos + 9:pos + 9 + length]
-        pos += 9 + length
-
-
-def _string(buf, pos):
-    (n,) = struct.unpack_from("<I", buf, pos)
-    return buf[pos + 4:pos + 4 + n].decode(), pos + 4 + n
-
-
-def read_unfinished_mcap(path):
-    """Schemas, channels and messages of an MCAP file that was never closed (no footer).
-
-    Returns (channels {id: (topic, type)}, messages [(channel id, log time ns, bytes)]). Reads
-    uncompressed chunks and top-level records; stops at the first incomplete record.
-    """
-    buf = pathlib.Path(path).read_bytes()
-    if not buf.startswith(_MAGIC):
-        raise ValueError(f"{path}: not an MCAP file (bad magic or empty: "
-                         f"{len(buf)} bytes)")
-    schemas, channels, messages = {}, {}, []
-
-    def visit(records):
-        for op, rec in records:
-            if op == 0x03:                                     # Schema
-                (sid,) = struct.unpack_from("<H", rec, 0)
-                schemas[sid], _ = _string(rec, 2)
-            elif op == 0x04:                                   # Channel
-                cid, sid = struct.unpack_from("<HH", rec, 0)
-                topic, _ = _string(rec, 4)
-                channels[cid] = (topic, schemas.get(sid, ""))
-            elif op == 0x05:                                   # Message
-                cid, _seq, log_time, _pub = struct.unpack_from("<HIQQ", rec, 0)
-                messages.append((cid, log_time, bytes(rec[22:])))
-            elif op == 0x06:                                   # Chunk
-                pos = 8 + 8 + 8 + 4
-                compression, pos = _string(rec, pos)
-                (size,) = struct.unpack_from("<Q", rec, pos)
-                if compression:
-                    raise ValueError(f"{path}: compressed chunk ({compression}) not supported")
-                visit(_records(rec[pos + 8:pos + 8 + size]))
-
-    visit(_records(buf, len(_MAGIC)))
-    return channels, messages
-
-
-def recover_bag(src, dst=None):
-    """Rebuild a complete bag from the MCAP file of a bag whose writer was killed.
-
-    src : the bag directory (or its .mcap file); dst : the new bag directory (default
-    <src>_recovered). Returns (dst, number of messages). Messages are copied byte for byte.
-    """
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    src = pathlib.Path(src)
-    files = [src] if src.is_file() else sorted(src.glob("*.mcap"))
-    if not files:
-        raise FileNotFoundError(f"{src}: no .mcap file")
-    channels, messages = read_unfinished_mcap(files[0])
-    dst = pathlib.Path(dst) if dst else files[0].parent.with_name(files[0].parent.name
-                                                                   + "_recovered")
-    store = bags.typestore()
-    with Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = {cid: writer.add_connection(topic, msgtype, typestore=store)
-                 for cid, (topic, msgtype) in channels.items()}
-        for cid, stamp, data in messages:
-            writer.write(conns[cid], stamp, data)
-    return dst, len(messages)
-
-
-# ------------------------------------------------------------------------------------- main
 def main(args=None):
     argv = list(sys.argv if args is None else args)
     if "--recover" in argv:
@@ -607,7 +512,7 @@ def main(args=None):
             print("usage: grasp_search --recover BAG_DIR [OUT_DIR]", file=sys.stderr)
             return 2
         out = argv[i + 2] if i + 2 < len(argv) and not argv[i + 2].startswith("-") else None
-        dst, n = recover_bag(argv[i + 1], out)
+        dst, n = bags.recover_bag(argv[i + 1], out)
         print(f"recovered {n} messages into {dst}")
         return 0
 
