@@ -122,3 +122,20 @@ def test_a_grid_grasp_with_a_qhull_dupridge_is_still_scored(engine):
     assert ev.status == OK and ev.quality.force_closure, ev.quality.reason
     assert ev.quality.epsilon == pytest.approx(0.2338, abs=2e-4)
     assert ev.quality.volume == pytest.approx(0.8327, abs=2e-4)
+
+
+def test_no_line_contact_is_shorter_than_the_contact_band(engine):
+    """Regression: at the palm-flat pose on the centre of gravity, f2_distal's edge touched the
+    handset over 0.09 mm, once reported as a LINE of two near-identical vertices (duplicate
+    wrenches for Qhull). A segment within 2 tolerances is a POINT."""
+    ev = engine.evaluate("barrett", "phone", PALM_FLAT_P[:2] + (0.0,), PALM_FLAT_Q,
+                         {"spread": 0.0})
+    assert ev.status == OK
+    by_link = {p.link: p for p in ev.patches}
+    assert by_link["f2_distal"].type == "point"
+    for y in (-0.06, -0.03, 0.0, 0.03, 0.06):
+        ev = engine.evaluate("barrett", "phone", (PALM_FLAT_P[0], y, 0.0), PALM_FLAT_Q,
+                             {"spread": 0.0})
+        for p in ev.patches:
+            if p.type == "line":
+                assert np.linalg.norm(p.vertices[1] - p.vertices[0]) > 2 * TOL, (y, p.link)

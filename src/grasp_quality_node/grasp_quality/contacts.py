@@ -26,7 +26,8 @@ between the link and the object (real, sharp features only: `features.py`):
 
 Overlapping findings are merged: a POINT within 2 tol of a LINE or PLANE (within tol of a POINT)
 whose normal is within `SAME_NORMAL_ANGLE` of its own is part of it (a corner of a face
-contact), and a drop within 2 tol of any patch is left out. A planar region at most
+contact), and a drop within 2 tol of any patch is left out. A segment at most 2 tol long is a
+POINT at its middle. A planar region at most
 `narrow_width` wide and at least `NARROW_ASPECT` times as long is a LINE along its midline: the
 thin facet of a faceted cylinder stands for a line (the paper's remark on the faceted DLR palm).
 A sphere shape always touches in a POINT at the object's closest point, normal from the sphere
@@ -58,6 +59,8 @@ NARROW_PLANE_WIDTH = 3e-3
 NARROW_ASPECT = 4.0
 #: lengths below this fraction of the tolerance are zero (clipping, merging, degeneracy)
 EPS_FRACTION = 1e-3
+#: a LINE at most this many tolerances long is a POINT (its ends are within the contact band)
+MIN_LINE_TOLERANCES = 2.0
 
 #: a POINT within 2 tol of a patch whose normal is within this angle (rad) of its own is redundant
 SAME_NORMAL_ANGLE = math.radians(10.0)
@@ -137,8 +140,13 @@ class _Context:
         self.patches, self.drops, self.support = [], [], {}
 
     def add(self, kind, vertices, normal, support=None):
-        """A patch; `support` (k, 3): the region it stands for, if not its vertices."""
+        """A patch; `support` (k, 3): the region it stands for, if not its vertices.
+
+        A LINE no longer than MIN_LINE_TOLERANCES tolerances is a POINT at its middle: its two
+        cones would be near-duplicate wrenches (a Qhull "dupridge") for no information."""
         v = np.array(vertices, dtype=float).reshape(-1, 3)
+        if kind == LINE and np.linalg.norm(v[-1] - v[0]) <= MIN_LINE_TOLERANCES * self.tol:
+            kind, v = POINT, v.mean(0, keepdims=True)
         n = np.array(normal, dtype=float) / np.linalg.norm(normal)
         c = v.mean(0)
         for a in (v, n, c):
