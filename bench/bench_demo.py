@@ -63,9 +63,9 @@ def in_process_phases(records, examples):
                      frame=p.get("grid.frame", "object"))
     joints = dict(zip(p["joint_names"], (float(v) for v in p["joint_positions"])))
     engine = Engine()
-    engine.models(p["hand"], p["object"])
+    engine.load(p["hand"], p["object"])
     for ex in examples.values():
-        engine.models(ex.hand, ex.object)
+        engine.load(ex.hand, ex.object)
     jobs = [(p["hand"], p["object"], grid[r["index"]].position, grid[r["index"]].quaternion,
              joints) for r in records if r["status"] == "evaluated"]
     jobs += [(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
@@ -207,4 +207,6 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # a benchmark reports; with --check it also fails (exit 1) when the 5 s target is missed
+    status = main()
+    sys.exit(status if "--check" in sys.argv[1:] else 0)

@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from grasp_quality import GraspInputError, models
-from grasp_quality.collision import link_distance
+from grasp_quality.collision import build_scene, link_distance
 from grasp_quality.engine import COLLISION, OK, Engine, patch_point_contacts
 
 TOL = 1e-4
@@ -33,7 +33,8 @@ def test_palm_flat_quaternion_is_what_the_comment_says():
 def test_barrett_wrap_on_the_handset_touches_within_tolerance(engine):
     ev = engine.evaluate("barrett", "phone", PALM_FLAT_P, PALM_FLAT_Q, {"spread": 0.0})
     assert ev.status == OK, ev.message
-    hand, obj, scene = engine.models("barrett", "phone")
+    hand, obj = engine.load("barrett", "phone")
+    scene = build_scene(hand, obj.mesh)
     touching = {p.link for p in ev.patches}
     assert "palm" in touching and len(touching) >= 4
     for link in hand.links:

@@ -4,6 +4,7 @@ The ROS topic path, the evaluate_grasp service and the grid search all call `Eng
 (Miller & Allen 1999: sections 3.1 to 3.3). Models are loaded by id from the installed model
 directories (see `models`) and cached with their collision scenes.
 """
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -12,9 +13,11 @@ import numpy as np
 
 from . import models
 from .closing import close_fingers
+from .cones import check_edges
 from .collision import build_scene, link_distance, penetrating_links
 from .configuration import make_configuration
 from .contacts import ContactPatch, DroppedContact, find_patches
+from .errors import GraspInputError
 from .hand import full_joint_values, link_poses
 from .materials import load_friction_table
 from .quality import QualityResult, evaluate_contacts
@@ -57,10 +60,6 @@ class GraspEvaluation:
     colliding_links: tuple = ()
     timings: dict = field(default_factory=dict)
 
-    @property
-    def total_time(self):
-        return float(sum(self.timings.values()))
-
 
 class Engine:
     """Evaluates hand configurations against objects; models and collision scenes are cached.
@@ -71,27 +70,42 @@ class Engine:
     """
 
     def __init__(self, materials_path=None, *, cone_edges=8, tolerance=1e-4):
-        self.friction = load_friction_table(materials_path or models.materials_path())
-        self.cone_edges = int(cone_edges)
+        self.materials_path = materials_path or models.materials_path()
+        self.friction = load_friction_table(self.materials_path)
+        self.cone_edges = check_edges(cone_edges)
+        if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance)
+                and tolerance > 0):
+            raise GraspInputError(f"contact tolerance: {tolerance!r} must be a positive number "
+                                  "of metres")
         self.tolerance = float(tolerance)
         self._scenes = {}
         self._lock = threading.Lock()
 
-    def models(self, hand_id, object_id):
-        """(Hand, GraspObject, CollisionScene) for two installed ids (GraspInputError if unknown)."""
-        hand = models.load_hand_by_id(hand_id)
-        obj = models.load_object_by_id(object_id)
+    def load(self, hand_id, object_id):
+        """(Hand, GraspObject) for two installed ids (GraspInputError if unknown), checked
+        against this engine's friction table; loads them now (e.g. at node start)."""
+        with self._lock:
+            hand, obj, _ = self._models(hand_id, object_id)
+            return hand, obj
+
+    def _models(self, hand_id, object_id):
+        """(Hand, GraspObject, CollisionScene); call with the lock held (the scene's fcl
+        transforms change with every query). A model whose files changed is reloaded by
+        `models`, and its scene rebuilt here."""
+        hand = models.load_hand_by_id(hand_id, self.materials_path)
+        obj = models.load_object_by_id(object_id, self.materials_path)
         key = (hand_id, object_id)
-        if key not in self._scenes:
+        cached = self._scenes.get(key)
+        if cached is None or cached[0] is not hand or cached[1] is not obj:
             for link in hand.links.values():     # an unknown pair fails here, naming both
                 self.friction.mu(link.material, obj.material)
-            self._scenes[key] = build_scene(hand, obj.mesh)
-        return hand, obj, self._scenes[key]
+            self._scenes[key] = (hand, obj, build_scene(hand, obj.mesh))
+        return self._scenes[key]
 
     def precheck(self, hand_id, object_id, position, quaternion, joints=None):
         """Links of the open hand that penetrate the object at this configuration (tuple)."""
         with self._lock:
-            hand, obj, scene = self.models(hand_id, object_id)
+            hand, obj, scene = self._models(hand_id, object_id)
             config = make_configuration(hand, position, quaternion, joints or {})
             poses = _in_object(config.pose, link_poses(hand, full_joint_values(hand, config.joints)))
             return tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
@@ -104,17 +118,19 @@ class Engine:
         quaternion : (4,) its orientation (x, y, z, w), unit length within 1e-6.
         joints : {name: value} for the joints the caller sets; others take their open values.
         close : True closes each finger until contact (section 3.2); False evaluates `joints`
-          exactly as given (closing joints included).
+          exactly as given (closing and coupled joints included).
+        cone_edges : sides of the friction pyramids (None or 0: the engine's default).
         Raises GraspInputError (a ValueError) naming the bad field, joint or id.
         """
+        edges = self.cone_edges if cone_edges in (None, 0) else check_edges(cone_edges)
         with self._lock:
             return self._evaluate(hand_id, object_id, position, quaternion, joints or {},
-                                  close, int(cone_edges or self.cone_edges))
+                                  close, edges)
 
     def _evaluate(self, hand_id, object_id, position, quaternion, joints, close, edges):
         timings = {}
         t = time.perf_counter()
-        hand, obj, scene = self.models(hand_id, object_id)
+        hand, obj, scene = self._models(hand_id, object_id)
         config = make_configuration(hand, position, quaternion, joints, allow_closing=not close)
         q = full_joint_values(hand, config.joints)
         t = _lap(timings, "configuration", t)

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from .errors import GraspInputError
 
-ID_PATTERN = re.compile(r"^[A-Za-z0-9_-]+$")
+ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")  # whole string (fullmatch): no trailing newline
 
 MODEL_PATH_ENV = "GRASP_QUALITY_MODEL_PATH"
 MATERIALS_ENV = "GRASP_QUALITY_MATERIALS"
@@ -86,7 +86,7 @@ def _scan(kind: str) -> dict[str, Path]:
             continue
         for d in sorted(base.iterdir()):
             name = d.name
-            if name in found or not ID_PATTERN.match(name) or not d.is_dir():
+            if name in found or not ID_PATTERN.fullmatch(name) or not d.is_dir():
                 continue
             ok = _hand_files(root, name) if kind == "hands" else _object_file(root, name)
             if ok:
@@ -106,7 +106,7 @@ def object_ids() -> tuple[str, ...]:
 
 def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     names = ", ".join(sorted(known)) or "(none)"
-    if not isinstance(model_id, str) or not ID_PATTERN.match(model_id):
+    if not isinstance(model_id, str) or not ID_PATTERN.fullmatch(model_id):
         raise GraspInputError(f"invalid {kind} id {model_id!r}: ids match {ID_PATTERN.pattern}; "
                               f"known {kind}s: {names}")
     if model_id not in known:
@@ -119,7 +119,7 @@ def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
 def _find(kind: str, model_id):
     """The files of a listed id (first root wins), or GraspInputError listing the known ids.
     The id is checked against ID_PATTERN before it is joined to any path."""
-    if isinstance(model_id, str) and ID_PATTERN.match(model_id):
+    if isinstance(model_id, str) and ID_PATTERN.fullmatch(model_id):
         for root in model_roots():
             files = _hand_files(root, model_id) if kind == "hand" else _object_file(root, model_id)
             if files:
@@ -165,19 +165,19 @@ def _stamp(*paths: Path) -> tuple:
     return tuple(out)
 
 
-def load_hand_by_id(hand_id: str):
+def load_hand_by_id(hand_id: str, materials: Path | None = None):
     """The hand `hand_id` (a `grasp_quality.hand.Hand`), loaded once and cached; its link
-    materials are checked against the friction table in use."""
+    materials are checked against the friction table `materials` (default: the one in use)."""
     urdf, profile = hand_paths(hand_id)
-    mats = materials_path()
+    mats = Path(materials) if materials else materials_path()
     return _load_hand_cached(hand_id, urdf, profile, mats, _stamp(urdf, profile, mats))
 
 
-def load_object_by_id(object_id: str):
+def load_object_by_id(object_id: str, materials: Path | None = None):
     """The object `object_id` (a `grasp_quality.objects.GraspObject`), loaded once and cached;
-    its material is checked against the friction table in use."""
+    its material is checked against the friction table `materials` (default: the one in use)."""
     path = object_path(object_id)
-    mats = materials_path()
+    mats = Path(materials) if materials else materials_path()
     return _load_object_cached(object_id, path, mats, _stamp(path, mats))
 
 

@@ -16,7 +16,6 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,8 +24,7 @@ import trimesh
 import yaml
 
 from .errors import GraspInputError
-
-ID_PATTERN = re.compile(r"^[A-Za-z0-9_-]+$")
+from .models import ID_PATTERN  # one id rule for requests and files
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -136,7 +134,7 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
                               f"known keys: {', '.join(sorted(_KEYS))}")
 
     oid = data.get("id", yaml_path.stem)
-    if not isinstance(oid, str) or not ID_PATTERN.match(oid):
+    if not isinstance(oid, str) or not ID_PATTERN.fullmatch(oid):
         raise GraspInputError(f"{where}: 'id' must match {ID_PATTERN.pattern}, got {oid!r}")
     for key in ("mesh", "material"):
         if not isinstance(data.get(key), str) or not data[key].strip():

@@ -175,7 +175,7 @@ class GraspAnalyzer(Node):
         try:
             engine = Engine(materials_file or None, cone_edges=edges, tolerance=tolerance)
             # load the topic path's models now: a bad id fails at start, the first call is fast
-            engine.models(self.param("hand"), self.param("object"))
+            engine.load(self.param("hand"), self.param("object"))
         except GraspInputError as exc:
             raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
         return engine

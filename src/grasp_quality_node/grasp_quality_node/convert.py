@@ -40,10 +40,11 @@ from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
 DEFAULT_HAND = "barrett"
 DEFAULT_OBJECT = "phone"
 
-#: Largest cone_edges a request may ask for. At 64 sides the pyramid's inscribed radius is within
-#: 0.12 % of the cone's (cos(pi/64)); more only cost time and memory, and a request must not be
-#: able to exhaust the server.
-MAX_CONE_EDGES = 64
+#: Largest cone_edges a request may ask for. The 6-D hull's cost grows steeply with the number of
+#: edges (palm-flat Barrett grasp: 8 edges 0.18 s, 16 edges 0.29 s, 24 edges 1.1 s, 64 edges 52 s),
+#: and a request must not be able to wedge the server; at 16 sides the pyramid's inscribed
+#: radius is within 2 % of the cone's (cos(pi/16)).
+MAX_CONE_EDGES = 16
 
 #: Contact patch type of the core (grasp_quality.contacts) -> Contact.msg constant.
 CONTACT_TYPES = {"point": Contact.POINT, "line": Contact.LINE, "plane": Contact.PLANE}

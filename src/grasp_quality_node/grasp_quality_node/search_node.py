@@ -266,7 +266,7 @@ class GraspSearch(Node):
             os.environ[models.MATERIALS_ENV] = materials
         try:
             engine = Engine(materials or None)
-            engine.models(self.hand, self.object)
+            engine.load(self.hand, self.object)
         except GraspInputError as exc:
             raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
         return engine
