@@ -39,19 +39,8 @@ TARGET_SECONDS = 5.0        # the paper's 82-position grid, wall time
 
 
 def search_params():
-    """config/search.yaml's ros__parameters with nested keys flattened to dotted names."""
-    import yaml
-    data = yaml.safe_load((demo.CONFIG / "search.yaml").read_text())
-    flat = {}
-
-    def walk(prefix, value):
-        if isinstance(value, dict):
-            for k, v in value.items():
-                walk(f"{prefix}{k}.", v)
-        else:
-            flat[prefix[:-1]] = value
-    walk("", next(iter(data.values()))["ros__parameters"])
-    return flat
+    """config/search.yaml's ros__parameters, dotted names."""
+    return paper.search_params(demo.CONFIG / "search.yaml")
 
 
 def in_process_phases(records, examples):

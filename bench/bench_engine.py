@@ -16,11 +16,11 @@ import sys
 import time
 from pathlib import Path
 
-import yaml
 from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
 from grasp_quality.engine import OK, Engine  # noqa: E402
+from grasp_quality.paper import search_params  # noqa: E402
 from grasp_quality.quality import QHULL_OPTIONS  # noqa: E402
 from grasp_quality.search import make_grid  # noqa: E402
 
@@ -29,7 +29,7 @@ PAPER_S_PER_GRASP = (88 * 60) / 82
 
 
 def grid_points():
-    p = next(iter(yaml.safe_load(CONFIG.read_text()).values()))["ros__parameters"]
+    p = search_params(CONFIG)
     grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
                      p["grid.minimum"], p["grid.maximum"], p["grid.step"], frame=p["grid.frame"])
     return grid, dict(zip(p["joint_names"], p["joint_positions"]))

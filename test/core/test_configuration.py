@@ -1,6 +1,5 @@
 """Hand configurations: pose from position + quaternion, validated caller-set joints."""
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -211,23 +210,6 @@ def test_joints_from_lists_duplicates_and_bad_names():
         joints_from_lists(["a", "a"], [0.1, 0.2])
     with pytest.raises(GraspInputError, match="name"):
         joints_from_lists(["", "b"], [0.1, 0.2])
-
-
-# ---------------------------------------------------------------------------- hand-like objects
-def test_works_with_a_hand_like_object():
-    """Only joints[name].type/.lower/.upper/.mimic and fingers[i].closing_joint are used."""
-    J = SimpleNamespace
-    hand = SimpleNamespace(
-        id="duck",
-        joints={"s": J(type="revolute", lower=0.0, upper=1.0, mimic=None),
-                "c": J(type="revolute", lower=0.0, upper=2.0, mimic=None),
-                "m": J(type="revolute", lower=0.0, upper=1.0, mimic=("c", 0.5, 0.0))},
-        fingers=(SimpleNamespace(closing_joint="c"),))
-    assert make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"s": 0.5}).joints == {"s": 0.5}
-    with pytest.raises(GraspInputError, match="'c'.*closing"):
-        make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"c": 0.5})
-    with pytest.raises(GraspInputError, match="'m'.*mimic"):
-        make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"m": 0.5})
 
 
 # ---------------------------------------------------------------------------- the Barrett hand

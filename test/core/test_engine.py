@@ -117,12 +117,26 @@ def test_a_users_gripper_and_object_work_as_files_only(tmp_path, monkeypatch):
 
 def test_a_grid_grasp_with_a_qhull_dupridge_is_still_scored(engine):
     """Regression: at this grid point Qhull's default 6-D options fail ("QH6347 ... wide merge")
-    on a full-rank wrench set; with Q12 it is scored (epsilon 0.2338, volume 0.8327 with QJ)."""
+    on a full-rank wrench set; with Q12 it is scored. Checked independently: epsilon is the
+    length of the longest ray along the worst direction inside conv(W) (a linear program), and
+    the volume is that of a joggled hull (QJ) of the same wrenches."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull
+
     ev = engine.evaluate("barrett", "phone", (0.02805, -0.030, 0.015), PALM_FLAT_Q,
                          {"spread": 0.0})
     assert ev.status == OK and ev.quality.force_closure, ev.quality.reason
-    assert ev.quality.epsilon == pytest.approx(0.2338, abs=2e-4)
-    assert ev.quality.volume == pytest.approx(0.8327, abs=2e-4)
+    W = np.asarray(ev.quality.wrenches)
+    u = ev.quality.worst_wrench / np.linalg.norm(ev.quality.worst_wrench)
+    # maximise t: W^T lam = t u, sum lam = 1, lam >= 0   (variables lam..., t)
+    k = len(W)
+    A_eq = np.zeros((7, k + 1))
+    A_eq[:6, :k], A_eq[:6, k], A_eq[6, :k] = W.T, -u, 1.0
+    lp = linprog(np.r_[np.zeros(k), -1.0], A_eq=A_eq, b_eq=np.r_[np.zeros(6), 1.0],
+                 bounds=[(0, None)] * k + [(None, None)], method="highs")
+    assert lp.status == 0
+    assert ev.quality.epsilon == pytest.approx(-lp.fun, rel=1e-6)
+    assert ev.quality.volume == pytest.approx(ConvexHull(W, qhull_options="QJ").volume, rel=1e-6)
 
 
 def test_no_line_contact_is_shorter_than_the_contact_band(engine):

@@ -3,7 +3,6 @@ comparisons Miller & Allen draw must hold for our models (grasp_quality.paper.pa
 each preset must show the contacts the paper describes."""
 import numpy as np
 import pytest
-import yaml
 
 from grasp_quality import paper
 from grasp_quality.engine import Engine
@@ -79,18 +78,7 @@ def test_contacts_as_the_paper_describes(evaluations):
 
 
 def _search_params():
-    """config/search.yaml's parameters, nested keys flattened to ROS's dotted names."""
-    data = yaml.safe_load((CONFIG / "search.yaml").read_text())
-    flat = {}
-
-    def walk(prefix, value):
-        if isinstance(value, dict):
-            for k, v in value.items():
-                walk(f"{prefix}{k}.", v)
-        else:
-            flat[prefix[:-1]] = value
-    walk("", next(iter(data.values()))["ros__parameters"])
-    return flat
+    return paper.search_params(CONFIG / "search.yaml")
 
 
 def test_grasp3_is_the_best_point_of_the_grid_search(engine, examples):

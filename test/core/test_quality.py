@@ -9,8 +9,7 @@ from scipy.optimize import linprog
 from scipy.spatial import QhullError
 
 import grasp_quality.quality as quality
-from grasp_quality import (GraspInputError, QualityResult, contact_wrenches, evaluate_contacts,
-                           evaluate_wrenches, friction_cone_edges)
+from grasp_quality import GraspInputError, QualityResult, evaluate_contacts, evaluate_wrenches
 
 CROSS = np.vstack([np.eye(6), -np.eye(6)])                       # conv{+-e_i}
 CUBE = np.array(list(itertools.product([-1.0, 1.0], repeat=6)))  # [-1, 1]^6
@@ -190,9 +189,16 @@ def test_classic_force_closure_grasp_against_lp(points, normals, mu, origin, rad
     r = evaluate_contacts(points, normals, mu, torque_origin=origin, max_radius=radius)
     assert r.force_closure and r.reason == ""
     w = r.wrenches
-    # wrenches rebuilt independently of evaluate_contacts
+    # each wrench checked independently: a force on its contact's cone boundary (unit normal
+    # component, tangential part of length mu) and its torque (d x f) / r by np.cross
     n = np.asarray(normals, float) / np.linalg.norm(normals, axis=1)[:, None]
-    np.testing.assert_allclose(w, contact_wrenches(points, friction_cone_edges(n, mu), origin, radius))
+    m = len(w) // len(n)
+    f, tau = w[:, :3], w[:, 3:]
+    n_rows = np.repeat(n, m, axis=0)
+    d_rows = np.repeat(np.asarray(points, float) - np.asarray(origin, float), m, axis=0)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", f, n_rows), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(f - n_rows, axis=1), mu, rtol=1e-12)
+    np.testing.assert_allclose(tau, np.cross(d_rows, f) / radius, atol=1e-12)
     u = r.worst_wrench / np.linalg.norm(r.worst_wrench)
     assert np.linalg.norm(r.worst_wrench) == pytest.approx(r.epsilon, rel=1e-13)
     # the hull touches the ball along u: support function and the LP ray length both equal epsilon

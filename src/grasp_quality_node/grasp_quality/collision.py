@@ -15,7 +15,7 @@ pairs are queried.
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import fcl
@@ -135,12 +135,6 @@ def link_distance(scene: CollisionScene, link: str, pose_in_object: np.ndarray) 
         if best <= ZERO_DISTANCE:
             return 0.0
     return float(best)
-
-
-def link_distances(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray],
-                   links: Iterable[str] | None = None) -> dict[str, float]:
-    names = scene.links.keys() if links is None else links
-    return {n: link_distance(scene, n, poses_in_object[n]) for n in names if n in scene.links}
 
 
 def _inside_object(scene: CollisionScene, points: np.ndarray) -> np.ndarray:

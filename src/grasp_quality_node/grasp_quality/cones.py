@@ -21,6 +21,7 @@ Conventions other modules rely on:
 import numpy as np
 
 from .errors import GraspInputError
+from .polygons import cross
 
 #: Normals shorter than this (before normalisation) are rejected.
 MIN_NORMAL_LENGTH = 1e-9
@@ -84,13 +85,6 @@ def tangent_basis(normals):
     t1 = cross(normals, axis)
     t1 /= np.sqrt(np.einsum("ij,ij->i", t1, t1))[:, None]
     return t1, cross(normals, t1)
-
-
-def cross(a, b):
-    """Row-wise cross product of (..., 3) arrays (``np.cross`` costs ~40 us a call)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def as_finite_array(name, value, shape):

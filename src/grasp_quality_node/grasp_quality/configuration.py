@@ -29,9 +29,6 @@ QUATERNION_NORM_TOL = 1e-6
 #: slack on joint limits (radians or metres); values within it are clipped to the limit
 JOINT_LIMIT_SLACK = 1e-9
 
-_MOVABLE = ("revolute", "continuous", "prismatic")
-
-
 @dataclass(frozen=True, eq=False)
 class HandConfiguration:
     """pose: (4, 4) read-only, the hand base link's pose in the object frame (m);
@@ -116,17 +113,10 @@ def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[
     return out
 
 
-def _closing_joints(hand) -> set[str]:
-    names = getattr(hand, "closing_joints", None)
-    if names is None:
-        names = [f.closing_joint for f in hand.fingers]
-    return set(names)
-
-
 def _settable(hand, closing: set[str], allow_closing: bool) -> list[str]:
     out = []
     for name, j in hand.joints.items():
-        if getattr(j, "type", "revolute") not in _MOVABLE:
+        if not j.movable:
             continue
         if (name in closing or j.mimic is not None) and not allow_closing:
             continue
@@ -146,11 +136,11 @@ def make_configuration(hand, position, quaternion, joints: Mapping[str, float] |
         (evaluating a grasp as given, without closing: a distal joint that broke away no longer
         follows the coupling rule).
     """
-    hid = getattr(hand, "id", "?")
+    hid = hand.id
     pose = pose_matrix(position, quaternion)
     pose.setflags(write=False)
 
-    closing = _closing_joints(hand)
+    closing = set(hand.closing_joints)
     values: dict[str, float] = {}
     for name, value in (joints or {}).items():
         settable = ", ".join(_settable(hand, closing, allow_closing)) or "(none)"
@@ -158,7 +148,7 @@ def make_configuration(hand, position, quaternion, joints: Mapping[str, float] |
         if j is None:
             raise GraspInputError(f"hand '{hid}' has no joint {name!r}; settable joints: "
                                   f"{settable}")
-        if getattr(j, "type", "revolute") not in _MOVABLE:
+        if not j.movable:
             raise GraspInputError(f"joint '{name}' of hand '{hid}' is a {j.type} joint and "
                                   f"cannot be set; settable joints: {settable}")
         if j.mimic is not None and not allow_closing:

@@ -24,7 +24,7 @@ the base link's frame. Every error names the file and the element at fault.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -35,7 +35,7 @@ import trimesh
 import yaml
 
 from .errors import GraspInputError
-from .shapes import Shape, box_shape, cylinder_shape, mesh_shape, sphere_shape
+from .shapes import Shape, box_shape, cylinder_shape, load_mesh, mesh_shape, sphere_shape
 
 MOVABLE_TYPES = ("revolute", "continuous", "prismatic")
 SUPPORTED_TYPES = MOVABLE_TYPES + ("fixed",)
@@ -63,10 +63,6 @@ class Joint:
     @property
     def movable(self) -> bool:
         return self.type in MOVABLE_TYPES
-
-    def motion(self, q: float) -> np.ndarray:
-        """(4, 4) transform of the joint's motion at value q (in the joint frame)."""
-        return _motion(self.type, self.axis, q)
 
     @cached_property
     def _terms(self) -> np.ndarray:
@@ -166,18 +162,9 @@ class Hand:
         return _subtree(self.joints, self.joints[joint_name].child)
 
     def followers(self, joint_name: str) -> tuple[str, ...]:
-        """Mimic joints whose value depends (transitively) on `joint_name`."""
-        out, frontier = [], [joint_name]
-        while frontier:
-            nxt = []
-            for lead in frontier:
-                for n in self.movable_joints:
-                    m = self.joints[n].mimic
-                    if m is not None and m[0] == lead and n not in out:
-                        out.append(n)
-                        nxt.append(n)
-            frontier = nxt
-        return tuple(out)
+        """Mimic joints whose value depends (transitively) on `joint_name`, in joint order."""
+        follow = _followers(self.joints, joint_name)
+        return tuple(n for n in self.movable_joints if n in follow)
 
     def open_values(self) -> dict[str, float]:
         """Each closing joint at its lower limit (the open hand)."""
@@ -186,24 +173,6 @@ class Hand:
 
 # ----------------------------------------------------------------------------------------------
 # kinematics
-
-def _rot(axis: np.ndarray, q: float) -> np.ndarray:
-    x, y, z = axis
-    c, s = math.cos(q), math.sin(q)
-    C = 1.0 - c
-    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
-
-
-def _motion(jtype: str, axis: np.ndarray, q: float) -> np.ndarray:
-    T = np.eye(4)
-    if jtype in ("revolute", "continuous"):
-        T[:3, :3] = _rot(axis, q)
-    elif jtype == "prismatic":
-        T[:3, 3] = axis * q
-    return T
-
 
 def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> dict[str, float]:
     """A value for every movable joint, in `hand.movable_joints` order.
@@ -292,20 +261,6 @@ def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
     return p if p.is_absolute() else urdf_path.parent / p
 
 
-def _load_mesh(filename: str, urdf_path: Path, link: str) -> trimesh.Trimesh:
-    path = _resolve_mesh_path(filename, urdf_path)
-    where = f"{urdf_path}: link '{link}': collision mesh '{filename}'"
-    if not path.is_file():
-        raise GraspInputError(f"{where}: file {path} does not exist")
-    try:
-        mesh = trimesh.load(str(path), force="mesh", process=True)
-    except Exception as e:  # noqa: BLE001 - any reader failure is bad input
-        raise GraspInputError(f"{where}: cannot read {path}: {e}") from e
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise GraspInputError(f"{where}: {path} holds no triangles")
-    return mesh
-
-
 def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
     shapes = []
     for k, col in enumerate(ylink.collisions):
@@ -324,7 +279,9 @@ def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
             elif g.mesh is not None:
                 if not g.mesh.filename:
                     raise GraspInputError(f"{where}: <mesh> without filename")
-                m = _load_mesh(g.mesh.filename, urdf_path, ylink.name)
+                m = load_mesh(_resolve_mesh_path(g.mesh.filename, urdf_path),
+                              f"{urdf_path}: link '{ylink.name}': collision mesh "
+                              f"'{g.mesh.filename}'", process=True)
                 shapes.append(mesh_shape(m, origin, g.mesh.scale))
             else:
                 raise GraspInputError(f"{where}: empty <geometry>")
@@ -336,30 +293,16 @@ def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
 
 
 def _known_materials(friction_table) -> set[str] | None:
+    """Material names of a FrictionTable (or of a collection of names); None: no check."""
     if friction_table is None:
         return None
-    for attr in ("materials", "names"):
-        m = getattr(friction_table, attr, None)
-        if m is not None:
-            m = m() if callable(m) else m
-            return {str(x) for x in m}
-    if isinstance(friction_table, (str, bytes)):
-        return {str(friction_table)}
-    if isinstance(friction_table, Iterable):
-        return {str(x) for x in friction_table}
-    return None
+    return {str(m) for m in getattr(friction_table, "materials", friction_table)}
 
 
-def _check_material(material: str, known, friction_table, where: str):
-    if known is not None:
-        if material not in known:
-            raise GraspInputError(f"{where}: unknown material '{material}'; known: "
-                                  f"{', '.join(sorted(known))}")
-    elif friction_table is not None and hasattr(friction_table, "mu"):
-        try:
-            friction_table.mu(material, material)
-        except Exception as e:  # noqa: BLE001
-            raise GraspInputError(f"{where}: unknown material '{material}': {e}") from e
+def _check_material(material: str, known, where: str):
+    if known is not None and material not in known:
+        raise GraspInputError(f"{where}: unknown material '{material}'; known: "
+                              f"{', '.join(sorted(known))}")
 
 
 def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
@@ -508,8 +451,7 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
             mat = ""
         else:
             mat = str(mat)
-            _check_material(mat, known, friction_table,
-                            f"{profile_path}: materials: link '{name}'")
+            _check_material(mat, known, f"{profile_path}: materials: link '{name}'")
         links[name] = Link(name, shapes, mat)
 
     # ---- fingers ----

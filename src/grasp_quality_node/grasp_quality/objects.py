@@ -25,6 +25,7 @@ import yaml
 
 from .errors import GraspInputError
 from .models import ID_PATTERN  # one id rule for requests and files
+from .shapes import load_mesh
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -56,12 +57,6 @@ class GraspObject:
         """Enclosed volume, m^3."""
         return float(self.mesh.volume)
 
-    @property
-    def mesh_path(self) -> Path | None:
-        """The mesh file, when loaded from one."""
-        p = self.mesh.metadata.get("file_path") if self.mesh.metadata else None
-        return Path(p) if p else None
-
 
 def _number(data: dict, key: str, where: str) -> float | None:
     if key not in data or data[key] is None:
@@ -76,14 +71,7 @@ def _number(data: dict, key: str, where: str) -> float | None:
 
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
-    if not path.is_file():
-        raise GraspInputError(f"{where}: mesh file {path} does not exist")
-    try:
-        mesh = trimesh.load(str(path), force="mesh", process=False)
-    except Exception as e:  # noqa: BLE001 - any reader failure is bad input
-        raise GraspInputError(f"{where}: cannot read mesh file {path}: {e}") from e
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise GraspInputError(f"{where}: mesh file {path} holds no triangles")
+    mesh = load_mesh(path, where, process=False)
     vertices = np.asarray(mesh.vertices, dtype=float)
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))

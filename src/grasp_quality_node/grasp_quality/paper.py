@@ -123,6 +123,22 @@ class Check:
     detail: str
 
 
+def search_params(path) -> dict:
+    """The ros__parameters of a node's params file (e.g. config/search.yaml), nested keys
+    flattened to ROS's dotted names ({'grid.step': [...], ...})."""
+    data = yaml.safe_load(Path(path).read_text())
+    flat = {}
+
+    def walk(prefix, value):
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(f"{prefix}{k}.", v)
+        else:
+            flat[prefix[:-1]] = value
+    walk("", next(iter(data.values()))["ros__parameters"])
+    return flat
+
+
 def max_force_along(quality, direction) -> float:
     """max over the grasp wrench space of direction . f (force part). The hull's vertices are
     the contact wrenches, so the maximum of a linear function is attained at one of them.

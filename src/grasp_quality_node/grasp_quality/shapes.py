@@ -8,9 +8,12 @@ spheres stay analytic (`kind='sphere'`, centred on the shape frame origin).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import trimesh
+
+from .errors import GraspInputError
 
 MESH, SPHERE = "mesh", "sphere"
 
@@ -103,3 +106,21 @@ def shape_to_mesh(shape: Shape, sphere_subdivisions: int = 2) -> trimesh.Trimesh
         m.apply_transform(shape.origin)
         return m
     return shape.mesh_in_link()
+
+
+def load_mesh(path, where: str, *, process: bool) -> trimesh.Trimesh:
+    """Read a mesh file (any format trimesh reads) as one Trimesh with at least one triangle.
+
+    where : what the mesh is, for error messages (file and element); process : trimesh's vertex
+    merging on load. Raises GraspInputError naming `where` and the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise GraspInputError(f"{where}: mesh file {path} does not exist")
+    try:
+        mesh = trimesh.load(str(path), force="mesh", process=process)
+    except Exception as e:  # noqa: BLE001 - any reader failure is bad input
+        raise GraspInputError(f"{where}: cannot read mesh file {path}: {e}") from e
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise GraspInputError(f"{where}: mesh file {path} holds no triangles")
+    return mesh

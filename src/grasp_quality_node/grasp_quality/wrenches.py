@@ -7,7 +7,8 @@ vertex (GraspIt's ``computeDefaultMaxRadius``, the paper's lambda = 1 / r), whic
 """
 import numpy as np
 
-from .cones import as_finite_array, cross
+from .cones import as_finite_array
+from .polygons import cross
 from .errors import GraspInputError
 
 
