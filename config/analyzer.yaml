@@ -4,6 +4,8 @@
 #   ros2 launch grasp_quality_node analyzer.launch.xml          (uses this file, installed)
 #
 # "/**/grasp_analyzer" applies to a node named grasp_analyzer in any namespace (several servers).
+# hand, object, object_frame, close_fingers and ignore_unknown_joints may also be changed at
+# runtime (ros2 param set); an unknown hand or object id is rejected and the old one kept.
 /**/grasp_analyzer:
   ros__parameters:
     # topic path (hand_pose + joint_states -> grasp_quality, closed_joint_states, grasp_markers)
@@ -12,6 +14,9 @@
     object_frame: object        # frame id of the object frame: hand_pose must be in it (or empty)
     close_fingers: true         # true: close the fingers as in the paper; false: evaluate the
                                 # measured joint_states as given
+    ignore_unknown_joints: false  # false: joint_states naming a joint the hand lacks is an error
+                                # (warned, not evaluated); true: such joints are left out with
+                                # one warning naming them (a robot's /joint_states with its arm)
     max_rate: 10.0              # at most this many topic evaluations per second (Hz)
     # engine (read at start; also the evaluate_grasp service's defaults)
     materials_file: ""          # friction table YAML; "": the installed config/materials.yaml

@@ -44,6 +44,8 @@
     close_fingers: true                         # the servers close the fingers (section 3.2)
     cone_edges: 0                               # 0: the servers' default (8)
     precheck: true
+    contact_tolerance: 0.0001                   # m, the pre-check's (as the servers': a link
+                                                # penetrating deeper is in collision)
     services: [evaluate_grasp]                  # e.g. [/a/evaluate_grasp, /b/evaluate_grasp]
     in_flight: 2                                # per server
     request_timeout: 30.0                       # s, then the request is re-sent

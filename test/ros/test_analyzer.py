@@ -1,15 +1,18 @@
 """The grasp_analyzer node in its own process: the topic path (hand_pose + joint_states in,
-grasp_quality, closed_joint_states and grasp_markers out), its parameters, bad topic input and a
-clean shutdown."""
+grasp_quality, closed_joint_states and grasp_markers out), its parameters (from files, the
+command line and SetParameters at runtime), bad topic input and a clean shutdown."""
 import itertools
 import math
+import pathlib
 import time
 
 import pytest
+import yaml
 from geometry_msgs.msg import PoseStamped
 from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
-from rcl_interfaces.srv import GetParameters, ListParameters
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -17,6 +20,8 @@ from grasp_quality_node.analyzer import PARAMETERS
 from grasp_quality_node.markers import NS_POINTS, NS_PYRAMIDS, NS_WORST_FORCE, SLICE_NAMESPACES
 
 pytestmark = pytest.mark.ros
+
+CONFIG_MATERIALS = pathlib.Path(__file__).resolve().parents[2] / "config" / "materials.yaml"
 
 
 class Stream:
@@ -132,6 +137,10 @@ BAD_TOPIC_INPUT = {
 }
 
 
+def _deletes_only(array):
+    return bool(array.markers) and all(m.action == Marker.DELETE for m in array.markers)
+
+
 @pytest.mark.parametrize("case", list(BAD_TOPIC_INPUT))
 def test_bad_topic_input_warns_once_publishes_nothing_and_the_next_is_evaluated(
         stream, analyzer, barrett_grasp, case):
@@ -139,12 +148,19 @@ def test_bad_topic_input_warns_once_publishes_nothing_and_the_next_is_evaluated(
     stream.send(barrett_grasp)                       # a good pair first: the latest state is good
     stream.wait(len(stream.quality) + 1)
     before = stream.settle()
+    live = {(m.ns, m.id) for m in stream.markers[-1].markers if m.action == Marker.ADD}
     log_before = analyzer.output().count("\n")
     for _ in range(3):                               # the same bad input, three times
         stream.send(barrett_grasp, stamp=(500, 0), **fields)
         stream.ros.spin_for(0.12)
     stream.ros.spin_for(0.25)
-    assert (len(stream.quality), len(stream.closed), len(stream.markers)) == before, case
+    assert (len(stream.quality), len(stream.closed)) == before[:2], case
+    cleared = stream.markers[before[2]:]
+    if case == "pose in another frame":              # ignored: the evaluated pair still stands
+        assert cleared == []
+    else:                                            # its markers no longer apply: deleted, once
+        assert len(cleared) == 1 and _deletes_only(cleared[0]), case
+        assert {(m.ns, m.id) for m in cleared[0].markers} == live
     new_lines = analyzer.output().splitlines()[log_before:]
     warnings = [line for line in new_lines if "WARN" in line]
     assert len(warnings) == 1 and word in warnings[0], "\n".join(new_lines)
@@ -152,6 +168,110 @@ def test_bad_topic_input_warns_once_publishes_nothing_and_the_next_is_evaluated(
     stream.send(barrett_grasp)
     stream.wait(before[0] + 1)
     assert stream.quality[-1].force_closure
+
+
+def test_markers_are_deleted_once_while_the_stream_stays_in_collision(stream, analyzer,
+                                                                      barrett_grasp):
+    stream.send(barrett_grasp)
+    stream.wait(len(stream.quality) + 1)
+    before = stream.settle()
+    log_before = analyzer.output().count("\n")
+    for k in range(4):                               # new stamps: each pair is evaluated
+        stream.send(barrett_grasp, position=(0.0, 0.0, 0.0), stamp=(600 + k, 0))
+        stream.ros.spin_for(0.15)
+    stream.settle()
+    assert (len(stream.quality), len(stream.closed)) == before[:2]
+    cleared = stream.markers[before[2]:]
+    assert len(cleared) == 1 and _deletes_only(cleared[0])
+    warnings = [line for line in analyzer.output().splitlines()[log_before:] if "WARN" in line]
+    assert len(warnings) == 1 and "collision" in warnings[0], warnings
+    stream.send(barrett_grasp)                       # good again: markers again, added
+    stream.wait(before[0] + 1)
+    assert stream.ros.spin_until(lambda: len(stream.markers) >= before[2] + 2, 10)
+    added = [m for m in stream.markers[-1].markers if m.action == Marker.ADD]
+    assert added and all(m.action != Marker.DELETEALL for m in stream.markers[-1].markers)
+
+
+def _set(ros, proc, **values):
+    """SetParameters on the analyzer `proc` (string or bool values); returns the results."""
+    client = ros.wait_for_service(SetParameters, proc.name_of("grasp_analyzer/set_parameters"),
+                                  proc=proc)
+    request = SetParameters.Request()
+    for name, value in values.items():
+        if isinstance(value, bool):
+            v = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+        else:
+            v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        request.parameters.append(Parameter(name=name, value=v))
+    return ros.call(client, request).results
+
+
+def _get(ros, proc, *names):
+    client = ros.wait_for_service(GetParameters, proc.name_of("grasp_analyzer/get_parameters"),
+                                  proc=proc)
+    return ros.call(client, GetParameters.Request(names=list(names))).values
+
+
+def test_runtime_hand_and_object_changes_are_checked_by_loading_them(ros, launch_node,
+                                                                     barrett_grasp):
+    proc = launch_node("grasp_analyzer", namespace="/runtime", params_file="config/analyzer.yaml")
+    ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
+    (bad_hand,) = _set(ros, proc, hand="no_such_hand")
+    assert not bad_hand.successful and "no_such_hand" in bad_hand.reason, bad_hand.reason
+    (bad_object,) = _set(ros, proc, object="teapot")
+    assert not bad_object.successful and "teapot" in bad_object.reason, bad_object.reason
+    (path,) = _set(ros, proc, hand="../barrett")
+    assert not path.successful and "../barrett" in path.reason
+    hand, obj = _get(ros, proc, "hand", "object")
+    assert (hand.string_value, obj.string_value) == ("barrett", "phone")   # kept
+    stream = Stream(ros, proc)                       # ... and the topic path still works
+    stream.send(barrett_grasp)
+    stream.wait()
+    assert stream.quality[-1].hand == "barrett" and stream.quality[-1].force_closure
+    (ok,) = _set(ros, proc, hand="dlr")              # an installed hand is accepted
+    assert ok.successful, ok.reason
+    assert _get(ros, proc, "hand")[0].string_value == "dlr"
+    assert proc.alive and "Traceback" not in proc.output()
+
+
+def test_ignore_unknown_joints_leaves_out_the_arm_joints_with_one_warning(ros, launch_node,
+                                                                          barrett_grasp):
+    proc = launch_node("grasp_analyzer", namespace="/robot", params_file="config/analyzer.yaml",
+                       params={"ignore_unknown_joints": True})
+    ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
+    stream = Stream(ros, proc)
+    robot = {"shoulder_pan_joint": 0.3, **barrett_grasp["joints"], "elbow_joint": -1.2}
+    for k in range(3):
+        stream.send(barrett_grasp, joints=robot, stamp=(100 + k, 0))
+        stream.wait(k + 1)
+    assert all(q.force_closure for q in stream.quality)
+    assert not {"shoulder_pan_joint", "elbow_joint"} & set(stream.closed[-1].name)
+    warnings = [line for line in proc.output().splitlines() if "WARN" in line]
+    assert len(warnings) == 1, warnings
+    assert "shoulder_pan_joint" in warnings[0] and "elbow_joint" in warnings[0]
+    # switched off at runtime: a joint the hand lacks is an error again
+    (ok,) = _set(ros, proc, ignore_unknown_joints=False)
+    assert ok.successful, ok.reason
+    before = stream.settle()
+    stream.send(barrett_grasp, joints=robot, stamp=(200, 0))
+    stream.ros.spin_for(0.4)
+    assert len(stream.quality) == before[0]
+    assert "no joint 'shoulder_pan_joint'" in proc.output(), proc.output()
+
+
+def test_materials_file_is_the_friction_table_of_the_engine(ros, launch_node, make_request,
+                                                            tmp_path):
+    table = yaml.safe_load(CONFIG_MATERIALS.read_text())
+    table["static_friction"]["plastic"]["rubber"] = 0.7      # the shipped table says 1.0
+    mine = tmp_path / "materials.yaml"
+    mine.write_text(yaml.safe_dump(table))
+    proc = launch_node("grasp_analyzer", namespace="/friction", params_file="config/analyzer.yaml",
+                       params={"materials_file": str(mine)})
+    client = ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
+    response = ros.call(client, make_request())
+    assert response.success, response.message
+    assert response.quality.contacts                          # rubber links on plastic
+    assert all(c.friction == pytest.approx(0.7) for c in response.quality.contacts)
 
 
 def test_parameters_are_declared_and_loaded_from_the_config(ros, analyzer):

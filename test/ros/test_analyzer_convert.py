@@ -161,6 +161,19 @@ def test_topic_inputs_keep_settable_and_unknown_joints():
     assert not given.close
 
 
+def test_topic_inputs_can_ignore_joints_the_hand_lacks():
+    from grasp_quality.models import load_hand_by_id
+    hand = load_hand_by_id("barrett")
+    js = JointState(name=["shoulder_pan", "spread", "f1_proximal", "elbow"],
+                    position=[0.3, 0.1, 1.0, -1.2])
+    kept = convert.topic_inputs(Pose(), js, "barrett", "phone", close=True, hand_model=hand)
+    assert kept.joints == {"shoulder_pan": 0.3, "spread": 0.1, "elbow": -1.2}
+    assert kept.ignored == ()
+    dropped = convert.topic_inputs(Pose(), js, "barrett", "phone", close=True, hand_model=hand,
+                                   ignore_unknown=True)
+    assert dropped.joints == {"spread": 0.1} and dropped.ignored == ("shoulder_pan", "elbow")
+
+
 def test_request_message_copies_the_request():
     req = EvaluateGrasp.Request(hand="barrett", object="", as_given=True, cone_edges=4)
     req.hand_pose.position.y = 0.015
@@ -177,20 +190,27 @@ def test_request_message_copies_the_request():
         ("barrett", True, 4, 0.015)
 
 
-def test_pose_matrix_round_trip():
+def test_pose_round_trip():
+    from grasp_quality.configuration import pose_matrix
     pose = Pose()
     pose.position.x, pose.position.y, pose.position.z = 0.1, -0.2, 0.3
     q = np.array([0.1, -0.3, 0.5, 0.8])
     q /= np.linalg.norm(q)
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = q
-    back = convert.pose_msg(convert.pose_matrix(pose))
+    back = convert.pose_msg(pose_matrix(*convert.pose_arrays(pose)))
     np.testing.assert_allclose([back.orientation.x, back.orientation.y, back.orientation.z,
                                 back.orientation.w], q, atol=1e-12)
     assert (back.position.x, back.position.y, back.position.z) == pytest.approx((0.1, -0.2, 0.3))
-    pose.orientation.w = 0.0
-    pose.orientation.x = pose.orientation.y = pose.orientation.z = 0.0
-    with pytest.raises(GraspInputError, match="quaternion"):
-        convert.pose_matrix(pose)
+    # the same rotation with w < 0 comes back with w >= 0
+    flipped = convert.pose_msg(pose_matrix((0.1, -0.2, 0.3), -q))
+    assert flipped.orientation.w == pytest.approx(q[3])
+    identity = convert.pose_msg(np.eye(4))
+    assert [identity.orientation.x, identity.orientation.y, identity.orientation.z,
+            identity.orientation.w] == [0.0, 0.0, 0.0, 1.0]
+    assert all(np.copysign(1.0, v) > 0 for v in (identity.orientation.x, identity.orientation.y,
+                                                 identity.orientation.z))   # no -0.0
+    # pose_from_arrays is pose_arrays' inverse, floats as given
+    assert convert.pose_from_arrays(*convert.pose_arrays(pose)) == pose
 
 
 def _by_ns(found):
@@ -251,5 +271,8 @@ def test_tracker_deletes_markers_that_no_longer_apply():
     assert {(n, 0) for n in markers.SLICE_NAMESPACES} <= deleted
     assert (markers.NS_PYRAMIDS, 0) in added
     assert all(m.action != Marker.DELETEALL for m in second.markers)
+    assert tracker.live
     cleared = tracker.clear("object")
     assert {(m.ns, m.id) for m in cleared.markers} == added
+    assert all(m.action == Marker.DELETE for m in cleared.markers)
+    assert not tracker.live and tracker.clear("object").markers == []

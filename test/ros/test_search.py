@@ -1,6 +1,7 @@
 """The grasp_search node across processes: it runs grids against real grasp_analyzer servers and
 the MCAP bag it writes is read back with rosbags, every grid point in it exactly once; a server
-killed mid-search loses nothing; a search killed itself leaves a recoverable bag.
+killed mid-search loses nothing; a server that stalls has its requests given up and its late
+answers dropped; a search killed itself leaves a recoverable bag.
 """
 from __future__ import annotations
 
@@ -37,6 +38,11 @@ SMALL = {"grid.minimum": [-0.015, -0.015], "grid.maximum": [0.015, 0.015]}
 ROWS = {"grid.minimum": [-0.105, 0.0], "grid.maximum": [0.105, 0.015]}
 #: the same band at 7.5 mm steps: 87 points, about 60 clear (a search of several seconds)
 FINE = {**ROWS, "grid.step": [0.0075, 0.0075]}
+#: the same band at 5 mm steps along the handset: 129 points
+FINER = {**ROWS, "grid.step": [0.005, 0.0075]}
+#: one point, the palm 0.25 mm into the side face: in collision for a 0.1 mm contact tolerance
+INTO_THE_FACE = {"base_position": [0.02775, 0.0, 0.0], "grid.minimum": [0.0, 0.0],
+                 "grid.maximum": [0.0, 0.0]}
 
 
 def read_bag(path):
@@ -96,6 +102,16 @@ def start_search(launch_node, bag, services, **params):
                        params={"services": services, "bag_path": str(bag), **params})
 
 
+def start_servers(launch_node, ros, namespaces):
+    """grasp_analyzer servers in `namespaces`, their services up: (processes, service names)."""
+    servers = [launch_node("grasp_analyzer", namespace=ns, params_file=CONFIG / "analyzer.yaml")
+               for ns in namespaces]
+    names = [s.name_of("evaluate_grasp") for s in servers]
+    for proc, name in zip(servers, names):
+        ros.wait_for_service(EvaluateGrasp, name, proc=proc)
+    return servers, names
+
+
 def check_records(records, expected):
     """Every grid point exactly once, with the pre-check's status and a full result."""
     indices = [r.index for r in records]
@@ -141,11 +157,7 @@ def test_small_grid_against_a_server_every_point_once(analyzer, launch_node, tmp
 
 
 def test_two_servers_one_killed_mid_search_loses_nothing(launch_node, ros, tmp_path):
-    servers = [launch_node("grasp_analyzer", namespace=ns, params_file=CONFIG / "analyzer.yaml")
-               for ns in ("/srv_a", "/srv_b")]
-    names = [s.name_of("evaluate_grasp") for s in servers]
-    for proc, name in zip(servers, names):
-        ros.wait_for_service(EvaluateGrasp, name, proc=proc)
+    servers, names = start_servers(launch_node, ros, ("/srv_a", "/srv_b"))
     bag = tmp_path / "killed"
     search = start_search(launch_node, bag, names, request_timeout=2.0, **ROWS)
     # kill server b (SIGKILL: no goodbye, DDS still shows its service for ~20 s) as soon as it
@@ -163,6 +175,53 @@ def test_two_servers_one_killed_mid_search_loses_nothing(launch_node, ros, tmp_p
     assert "re-queued" in out, out                       # b's requests were retried ...
     lost = re.findall(re.escape(names[1]) + r" (\d+) answers, (\d+) lost", out)
     assert lost and int(lost[-1][1]) >= 1, out            # ... on a (the summary says so)
+
+
+def test_a_stalled_server_has_its_requests_given_up_and_its_late_answers_dropped(
+        launch_node, ros, tmp_path):
+    servers, names = start_servers(launch_node, ros, ("/stall_a", "/stall_b"))
+    bag = tmp_path / "stalled"
+    search = start_search(launch_node, bag, names, request_timeout=1.0, **FINER)
+    # stop server b (SIGSTOP: its requests wait unanswered) once it has answered: the search
+    # gives its requests up after request_timeout and re-sends them to a; then b goes on and
+    # answers them late, after the retries, which the search must drop
+    done = wait_on_disk(bag, lambda recs: any(r.server == names[1] for r in recs), search)
+    servers[1].signal(signal.SIGSTOP)
+    try:
+        deadline = time.monotonic() + 20
+        while f"no answer from {names[1]}" not in log(search):
+            assert time.monotonic() < deadline and search.alive, log(search)
+            time.sleep(0.02)
+    finally:
+        servers[1].signal(signal.SIGCONT)
+    b_before = sum(r.server == names[1] for r in records_on_disk(bag))
+    assert search.alive, "the search ended before b went on"
+    assert search.wait(90) == 0, log(search)
+    records = read_bag(bag)["/search_records"]
+    check_records(records, expected_statuses(FINER))
+    out = log(search)
+    assert "re-queued" in out and "late answer" not in out, out
+    assert "duplicates dropped 0" in out, out
+    # b answered again after it went on (so it had answered its stale requests first: a
+    # server answers in order): those stale answers reached the search and were dropped
+    assert sum(r.server == names[1] for r in records) > b_before >= 1, out
+    assert len(done) < len(records)
+
+
+def test_contact_tolerance_is_the_prechecks(analyzer, launch_node, tmp_path):
+    service = analyzer.name_of("evaluate_grasp")
+    tight = start_search(launch_node, tmp_path / "tight", [service], **INTO_THE_FACE)
+    loose = start_search(launch_node, tmp_path / "loose", [service], contact_tolerance=0.01,
+                         **INTO_THE_FACE)
+    assert tight.wait(60) == 0, log(tight)
+    assert loose.wait(60) == 0, log(loose)
+    (by_precheck,) = read_bag(tmp_path / "tight")["/search_records"]
+    assert by_precheck.status == "collision" and by_precheck.server == ""
+    assert "pre-check" in by_precheck.message
+    # 0.25 mm deep passes a 10 mm pre-check: sent, and the server (0.1 mm) finds the collision
+    (by_server,) = read_bag(tmp_path / "loose")["/search_records"]
+    assert by_server.status == "collision" and by_server.server == service
+    assert "pre-check" not in by_server.message and "palm" in by_server.message
 
 
 def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_path):
@@ -228,6 +287,20 @@ def test_bad_parameters_stop_the_node_with_a_message(launch_node, tmp_path):
                         **{"grid.step": [0.015]})
     assert proc.wait(30) == 1
     assert "cannot start" in log(proc) and "'step'" in log(proc)
+
+
+@pytest.mark.parametrize("params, words", [
+    ({"cone_edges": search_node.convert.MAX_CONE_EDGES + 1}, ["cone_edges", "17", "16"]),
+    ({"contact_tolerance": 0.0}, ["contact_tolerance", "> 0"]),
+])
+def test_parameters_the_servers_would_refuse_stop_the_start(launch_node, tmp_path, params,
+                                                            words):
+    proc = start_search(launch_node, tmp_path / "refused", ["evaluate_grasp"], **params)
+    assert proc.wait(30) == 1
+    out = log(proc)
+    assert "cannot start" in out and "Traceback" not in out, out
+    for word in words:
+        assert word in out, out
 
 
 def _installed(*parts):

@@ -45,7 +45,7 @@ class HandConfiguration:
     @property
     def quaternion(self) -> np.ndarray:
         """(4,) the base link orientation in the object frame, unit (x, y, z, w), w >= 0."""
-        return _matrix_to_quaternion(self.pose[:3, :3])
+        return matrix_to_quaternion(self.pose[:3, :3])
 
 
 def _vector(value, n: int, field: str) -> np.ndarray:
@@ -70,7 +70,8 @@ def quaternion_to_matrix(q) -> np.ndarray:
     ])
 
 
-def _matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
+def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation matrix -> (4,) unit quaternion (x, y, z, w), with w >= 0."""
     from scipy.spatial.transform import Rotation
     q = Rotation.from_matrix(R).as_quat()  # (x, y, z, w)
     return -q if q[3] < 0 else q

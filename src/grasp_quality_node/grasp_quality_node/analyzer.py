@@ -8,7 +8,9 @@ Topics and services (relative names: push the node into a namespace to run sever
 * subscribes ``hand_pose`` (geometry_msgs/PoseStamped: the hand base link's pose in the object
   frame; frame_id must be ``object_frame`` or empty, another frame is warned about and ignored)
   and ``joint_states`` (sensor_msgs/JointState: the measured joints; joints the caller cannot set
-  are left out, see convert.topic_inputs);
+  are left out, see convert.topic_inputs; names the hand lacks are an error, or, with
+  ``ignore_unknown_joints`` true, left out with one warning naming them, as a robot's
+  /joint_states also carries its arm's joints);
 * evaluates the latest (pose, joint state) pair at most ``max_rate`` times a second, and only when
   it differs from the last evaluated pair (a new stamp, pose or joint values) or a parameter
   changed; the outputs carry the pose's stamp (the joint state's if the pose has none);
@@ -22,58 +24,61 @@ Topics and services (relative names: push the node into a namespace to run sever
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
 different lengths) or a pose in collision is answered with success false and a message naming the
-problem; on the topic path it is logged as one warning and nothing is published. Requests name
-installed models by id only (grasp_quality.models refuses anything else), never a path.
+problem; on the topic path it is logged as one warning, no grasp_quality or closed_joint_states
+is published, and the markers of the last good evaluation are deleted (once: they no longer
+apply). Requests name installed models by id only (grasp_quality.models refuses anything else),
+never a path.
+
+Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
+``object_frame``, ``close_fingers`` and ``ignore_unknown_joints`` may change at runtime (ros2 param
+set, or a SetParameters call). A new ``hand`` or ``object`` is loaded before it is accepted: an
+unknown id is rejected with the reason and the parameter keeps its value.
 
 No algorithm lives here: every callback converts messages (convert.py), calls Engine.evaluate
 and publishes the conversions of its result.
 """
 from __future__ import annotations
 
-import os
 import sys
 import traceback
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              ParameterUninitializedException)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
 from grasp_quality import models
-from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
 
-from . import convert, markers
+from . import convert, markers, params
+from .params import ConfigError
 
 NODE_NAME = "grasp_analyzer"
 
-#: Parameters: name -> (default, read_only, description). A default of None is a string array
-#: without a default (declared by type; unset means empty).
+#: Parameters: name -> (default, read_only, description), declared by params.declare (a default
+#: of None is a string array without a default; unset means empty).
 PARAMETERS = {
     "hand": ("barrett", False, "installed hand id evaluated on the topic path"),
     "object": ("phone", False, "installed object id evaluated on the topic path"),
     "object_frame": ("object", False,
                      "frame id of the object frame: hand_pose must be in it; outputs carry it"),
-    "materials_file": ("", True,
-                       "friction table YAML; empty: the installed config/materials.yaml"),
     "cone_edges": (8, True, "default sides of the friction pyramids (>= 3); a request's "
                             "cone_edges 0 means this"),
-    "contact_tolerance": (1e-4, True, "contact distance tolerance, metres"),
     "close_fingers": (True, False, "topic path: true closes the fingers as in the paper, false "
                                    "evaluates the measured joints as given"),
+    "ignore_unknown_joints": (False, False,
+                              "topic path: false refuses joint_states naming joints the hand "
+                              "lacks; true leaves them out (one warning naming them), e.g. a "
+                              "robot's /joint_states with its arm joints"),
     "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
-    "model_paths": (None, True, "extra model roots (each with hands/<id>/, objects/<id>/), "
-                                "searched before the installed ones"),
+    **params.ENGINE_PARAMETERS,     # materials_file, contact_tolerance, model_paths
 }
 
 
@@ -89,19 +94,16 @@ def service_qos():
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
-class ConfigError(Exception):
-    """A parameter the node cannot start with."""
-
-
 class GraspAnalyzer(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        self._declare_parameters()
+        params.declare(self, PARAMETERS)
         self.engine = self._make_engine()
         self._pose = None            # latest PoseStamped in the object frame
         self._joints = None          # latest JointState
         self._evaluated = None       # input_key() of the last evaluated pair
         self._last_warning = None
+        self._ignored_joints = ()    # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
 
         self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
@@ -114,74 +116,51 @@ class GraspAnalyzer(Node):
         self.create_service(EvaluateGrasp, "evaluate_grasp", self._on_evaluate,
                             qos_profile=service_qos())
         self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
+        self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self.get_logger().info(
             f"ready: hand '{self.param('hand')}', object '{self.param('object')}' in frame "
             f"'{self.param('object_frame')}', cone_edges {self.engine.cone_edges}, "
-            f"close_fingers {self.param('close_fingers')}, max_rate {self.param('max_rate')} Hz; "
+            f"close_fingers {self.param('close_fingers')}, ignore_unknown_joints "
+            f"{self.param('ignore_unknown_joints')}, max_rate {self.param('max_rate')} Hz; "
             f"installed hands {', '.join(models.hand_ids())}; "
             f"objects {', '.join(models.object_ids())}")
 
     # ---- set-up ---------------------------------------------------------------------------
-    def _declare_parameters(self):
-        for name, (default, read_only, text) in PARAMETERS.items():
-            try:
-                if default is None:
-                    descriptor = ParameterDescriptor(description=text, read_only=read_only,
-                                                     type=ParameterType.PARAMETER_STRING_ARRAY)
-                    self.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
-                else:
-                    # floats accept integers in a params file (max_rate: 5)
-                    descriptor = ParameterDescriptor(description=text, read_only=read_only,
-                                                     dynamic_typing=isinstance(default, float))
-                    self.declare_parameter(name, default, descriptor)
-            except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-                kind = "string array" if default is None else type(default).__name__
-                raise ConfigError(f"parameter {name}: expected a {kind} ({exc})") from None
-
     def param(self, name):
         """The current value of a declared parameter (an unset string array is [])."""
-        try:
-            value = self.get_parameter(name).value
-        except ParameterUninitializedException:
-            return []
-        default = PARAMETERS[name][0]
-        if isinstance(default, float):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
-            return float(value)
-        return value
+        return params.get(self, PARAMETERS, name)
 
     def _make_engine(self):
-        edges, tolerance, rate = self.param("cone_edges"), self.param("contact_tolerance"), \
-            self.param("max_rate")
-        if edges < 3:
-            raise ConfigError(f"parameter cone_edges: {edges} < 3 (a pyramid needs 3 sides)")
-        if not tolerance > 0:
-            raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)")
+        rate = self.param("max_rate")
         if not rate > 0:
             raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
-        # Model roots and the friction table are configured through the core's environment
-        # variables, so that the hands' materials are checked against the same table.
-        roots = [p for p in self.param("model_paths") if p]
-        if roots:
-            old = os.environ.get(models.MODEL_PATH_ENV, "")
-            os.environ[models.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
-        materials_file = self.param("materials_file")
-        if materials_file:
-            if not os.path.isfile(materials_file):
-                raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
-            os.environ[models.MATERIALS_ENV] = materials_file
+        return params.make_engine(hand=self.param("hand"), object_id=self.param("object"),
+                                  materials_file=self.param("materials_file"),
+                                  model_paths=self.param("model_paths"),
+                                  tolerance=self.param("contact_tolerance"),
+                                  cone_edges=self.param("cone_edges"))
+
+    def _check_parameters(self, parameters):
+        """Before a runtime change is applied: a new hand or object must load (engine.load, the
+        same check as at start); otherwise the change is rejected with the reason and the
+        parameters keep their values."""
+        new = {p.name: p.value for p in parameters}
+        if "hand" not in new and "object" not in new:
+            return SetParametersResult(successful=True)
+        hand = new.get("hand", self.param("hand"))
+        obj = new.get("object", self.param("object"))
         try:
-            engine = Engine(materials_file or None, cone_edges=edges, tolerance=tolerance)
-            # load the topic path's models now: a bad id fails at start, the first call is fast
-            engine.load(self.param("hand"), self.param("object"))
+            self.engine.load(hand, obj)
         except GraspInputError as exc:
-            raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
-        return engine
+            reason = f"hand '{hand}' / object '{obj}' not loaded: {exc}"
+            self.get_logger().warning(f"parameter change rejected: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
 
     def _on_parameters_set(self, parameters):
         self._evaluated = None        # re-evaluate the latest pair with the new settings
+        self._ignored_joints = ()     # and warn again about joints it leaves out
 
     # ---- topic path -----------------------------------------------------------------------
     def _on_pose(self, msg):
@@ -212,23 +191,26 @@ class GraspAnalyzer(Node):
             return
         self._evaluated = key
         hand, obj, close = self.param("hand"), self.param("object"), self.param("close_fingers")
-        try:
-            inputs = convert.topic_inputs(self._pose.pose, self._joints, hand, obj, close=close,
-                                          hand_model=models.load_hand_by_id(hand))
-            evaluation = inputs.call(self.engine)
-        except GraspInputError as exc:
-            self._warn(f"topic input not evaluated: {exc}")
-            return
-        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
-            self._warn(f"topic input not evaluated: internal error {type(exc).__name__}: {exc}\n"
-                       + traceback.format_exc())
-            return
-        if evaluation.status != "ok":
-            self._warn(f"topic input not evaluated: {evaluation.message}")
-            return
-        self._last_warning = None
         frame = self.param("object_frame")
         stamp = self._input_stamp()
+        try:
+            inputs = convert.topic_inputs(self._pose.pose, self._joints, hand, obj, close=close,
+                                          hand_model=self.engine.load(hand, obj)[0],
+                                          ignore_unknown=self.param("ignore_unknown_joints"))
+            self._warn_ignored(inputs.ignored, hand)
+            evaluation = inputs.call(self.engine)
+        except GraspInputError as exc:
+            self._not_evaluated(f"topic input not evaluated: {exc}", frame, stamp)
+            return
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self._not_evaluated(f"topic input not evaluated: internal error "
+                                f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
+                                frame, stamp)
+            return
+        if evaluation.status != "ok":
+            self._not_evaluated(f"topic input not evaluated: {evaluation.message}", frame, stamp)
+            return
+        self._last_warning = None
         self.quality_pub.publish(convert.quality_msg(evaluation, frame, stamp))
         self.joints_pub.publish(convert.joint_state_msg(evaluation.joints, stamp))
         if self.markers_pub.get_subscription_count() == 0:
@@ -239,8 +221,30 @@ class GraspAnalyzer(Node):
             found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
+            self._clear_markers(frame, stamp)
             return
         self.markers_pub.publish(self._tracker.update(found, frame, stamp))
+
+    def _not_evaluated(self, text, frame, stamp):
+        """The latest input is bad or in collision: warn (once) and delete the markers of the
+        last good evaluation, which no longer apply; nothing else is published."""
+        self._warn(text)
+        self._clear_markers(frame, stamp)
+
+    def _clear_markers(self, frame, stamp):
+        """Delete every marker published so far (once: nothing is published when none is
+        live)."""
+        if self._tracker.live:
+            self.markers_pub.publish(self._tracker.clear(frame, stamp))
+
+    def _warn_ignored(self, names, hand):
+        """One warning per new set of joint names left out (ignore_unknown_joints); a stream
+        carrying the same extra joints is not warned about again."""
+        if names and tuple(names) != self._ignored_joints:
+            self._ignored_joints = tuple(names)
+            self.get_logger().warning(
+                f"joint_states: ignoring joints hand '{hand}' does not have: "
+                f"{', '.join(names)} (ignore_unknown_joints)")
 
     def _input_stamp(self):
         for msg in (self._pose, self._joints):

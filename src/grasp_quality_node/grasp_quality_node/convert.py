@@ -6,7 +6,11 @@ close=..., cone_edges=...)`):
 * `pose_arrays(pose)`: geometry_msgs/Pose -> position (3,), quaternion (4,) (x, y, z, w). No
   checks here: the core rejects NaN, infinite and non-unit input, naming the field.
 * `joint_dict(joint_state, field)`: sensor_msgs/JointState -> {name: position}; names and
-  positions of different lengths, repeated or empty names -> GraspInputError naming `field`.
+  positions of different lengths, repeated or empty names -> GraspInputError naming `field`
+  (grasp_quality.configuration.joints_from_lists does the work).
+* `topic_inputs(pose, joint_state, hand, object, close=..., hand_model=..., ignore_unknown=...)`:
+  the topic path's inputs (joints the caller cannot set left out; with `ignore_unknown`, joints
+  the hand lacks too, listed in `GraspInputs.ignored`).
 * `request_inputs(request)`: EvaluateGrasp.Request (or a GraspRequest message) -> GraspInputs,
   with the request's defaults applied ("" hand -> "barrett", "" object -> "phone",
   cone_edges 0 -> None, i.e. the engine's default).
@@ -21,7 +25,9 @@ Core results -> messages:
   evaluation (success false for a pose in collision); `error_response(response, message)` for a
   request the core refused.
 * `joint_state_msg(joints, stamp)`: {name: value} -> sensor_msgs/JointState.
-* `pose_msg(matrix)` / `pose_matrix(pose)`: (4, 4) homogeneous matrix <-> geometry_msgs/Pose.
+* `pose_msg(matrix)`: (4, 4) homogeneous matrix -> geometry_msgs/Pose (the core's
+  matrix -> quaternion); `pose_from_arrays(position, quaternion)`: the inverse of `pose_arrays`.
+* `point_msg(v)` / `vector_msg(v)`: a 3-vector -> geometry_msgs/Point / Vector3 (markers.py too).
 """
 from __future__ import annotations
 
@@ -33,6 +39,7 @@ from geometry_msgs.msg import Point, Pose, Vector3
 from sensor_msgs.msg import JointState
 
 from grasp_quality.cones import friction_cone_edges
+from grasp_quality.configuration import joints_from_lists, matrix_to_quaternion
 from grasp_quality.errors import GraspInputError
 from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
 
@@ -64,6 +71,7 @@ class GraspInputs:
     joints: dict = field(default_factory=dict)
     close: bool = True
     cone_edges: int | None = None    # None: the engine's default
+    ignored: tuple = ()              # joint names left out: the hand lacks them (topic_inputs)
 
     def call(self, engine):
         return engine.evaluate(self.hand, self.object, self.position, self.quaternion,
@@ -80,32 +88,31 @@ def pose_arrays(pose):
             np.array([q.x, q.y, q.z, q.w], dtype=float))
 
 
-def pose_matrix(pose):
-    """geometry_msgs/Pose -> (4, 4) homogeneous matrix (the core's checks: finite, unit
-    quaternion; GraspInputError otherwise)."""
-    from grasp_quality.configuration import pose_matrix as core_pose_matrix
-    return core_pose_matrix(*pose_arrays(pose))
+def pose_from_arrays(position, quaternion):
+    """position (3,), quaternion (4,) (x, y, z, w) -> geometry_msgs/Pose, floats as given (the
+    inverse of `pose_arrays`; no normalisation)."""
+    pose = Pose()
+    pose.position = point_msg(position)
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+     pose.orientation.w) = (float(v) for v in quaternion)
+    return pose
 
 
 def joint_dict(joint_state, field_name="joints"):
-    """sensor_msgs/JointState -> {name: position}.
+    """sensor_msgs/JointState -> {name: position} (grasp_quality.configuration.joints_from_lists).
 
     Raises GraspInputError naming `field_name` when names and positions differ in length, or a
     name is empty or repeated. velocity and effort are ignored.
     """
     names, positions = list(joint_state.name), [float(v) for v in joint_state.position]
-    if len(names) != len(positions):
+    if len(names) != len(positions):      # the message's own fields, named
         raise GraspInputError(
             f"{field_name}: {len(names)} names {names} but {len(positions)} positions: "
             f"{field_name}.name and {field_name}.position must have the same length")
-    out = {}
-    for name, value in zip(names, positions):
-        if not name:
-            raise GraspInputError(f"{field_name}.name: empty joint name")
-        if name in out:
-            raise GraspInputError(f"{field_name}.name: joint '{name}' given twice")
-        out[name] = value
-    return out
+    try:
+        return joints_from_lists(names, positions)
+    except GraspInputError as exc:
+        raise GraspInputError(f"{field_name}.name: {exc}") from None
 
 
 def request_inputs(request):
@@ -123,7 +130,8 @@ def request_inputs(request):
                        cone_edges=edges or None)
 
 
-def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None):
+def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None,
+                 ignore_unknown=False):
     """Inputs for the topic path: the latest hand pose (geometry_msgs/Pose) and measured
     joint_states.
 
@@ -131,22 +139,28 @@ def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None):
     Hand) given, joints the caller cannot set are left out: fixed joints always, and the closing
     and coupled (mimic) joints when `close` (the fingers are closed from open; evaluated as
     given, a distal joint that broke away keeps its measured value). Names the hand does not
-    have are kept, so the engine reports them.
+    have are kept, so the engine reports them; with `ignore_unknown` they are left out too and
+    listed, in the message's order, in the result's `ignored` (a robot's joint_states also
+    carries its arm's joints).
     """
     position, quaternion = pose_arrays(pose)
     joints = joint_dict(joint_state, "joint_states")
+    ignored = []
     if hand_model is not None:
         closing = set(hand_model.closing_joints) if close else set()
         keep = {}
         for name, value in joints.items():
             joint = hand_model.joints.get(name)
+            if joint is None and ignore_unknown:
+                ignored.append(name)
+                continue
             if joint is not None and (not joint.movable or name in closing
                                       or (close and joint.mimic is not None)):
                 continue
             keep[name] = value
         joints = keep
     return GraspInputs(hand=hand, object=object_id, position=position, quaternion=quaternion,
-                       joints=joints, close=close)
+                       joints=joints, close=close, ignored=tuple(ignored))
 
 
 def request_msg(request):
@@ -170,17 +184,10 @@ def evaluate_request(record):
 # core results -> messages
 
 def pose_msg(matrix):
-    """(4, 4) homogeneous matrix -> geometry_msgs/Pose (quaternion with w >= 0)."""
-    from scipy.spatial.transform import Rotation
+    """(4, 4) homogeneous matrix -> geometry_msgs/Pose (quaternion with w >= 0, by the core's
+    matrix_to_quaternion)."""
     T = np.asarray(matrix, dtype=float)
-    q = Rotation.from_matrix(T[:3, :3]).as_quat()
-    if q[3] < 0:
-        q = -q
-    q = q + 0.0                       # no -0.0 in the output
-    pose = Pose()
-    pose.position = _point(T[:3, 3])
-    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = map(float, q)
-    return pose
+    return pose_from_arrays(T[:3, 3], matrix_to_quaternion(T[:3, :3]) + 0.0)   # no -0.0
 
 
 def joint_state_msg(joints, stamp=None):
@@ -207,10 +214,10 @@ def contact_msg(patch, cone_edges):
         msg.type = CONTACT_TYPES[patch.type]
     except KeyError:
         raise GraspInputError(f"contact on {patch.link}: unknown patch type {patch.type!r}") from None
-    msg.vertices = [_point(v) for v in vertices]
+    msg.vertices = [point_msg(v) for v in vertices]
     position = getattr(patch, "position", None)
-    msg.position = _point(vertices.mean(axis=0) if position is None else position)
-    msg.normal = _vector(normal)
+    msg.position = point_msg(vertices.mean(axis=0) if position is None else position)
+    msg.normal = vector_msg(normal)
     if mu > 0.0:
         msg.edges_per_vertex = int(cone_edges)
         edges = friction_cone_edges(np.repeat(normal[None], len(vertices), axis=0), mu,
@@ -218,7 +225,7 @@ def contact_msg(patch, cone_edges):
     else:
         msg.edges_per_vertex = 1
         edges = np.repeat(normal[None] / np.linalg.norm(normal), len(vertices), axis=0)
-    msg.cone_edges = [_vector(e) for e in edges]
+    msg.cone_edges = [vector_msg(e) for e in edges]
     return msg
 
 
@@ -241,7 +248,7 @@ def quality_msg(evaluation, frame_id, stamp=None):
     msg.contacts = [contact_msg(p, edges) for p in ev.patches]
     msg.dropped = [f"{d.link}: {d.reason}" for d in ev.dropped]
     origin = getattr(ev, "torque_origin", None)
-    msg.torque_origin = _point(np.zeros(3) if origin is None else origin)
+    msg.torque_origin = point_msg(np.zeros(3) if origin is None else origin)
     msg.max_radius = float(getattr(ev, "max_radius", 0.0) or 0.0)
     timings = getattr(ev, "timings", None) or {}
     msg.compute_time = float(sum(timings.values()))
@@ -255,8 +262,8 @@ def quality_msg(evaluation, frame_id, stamp=None):
     msg.reason = str(q.reason)
     if q.worst_wrench is not None:
         w = np.asarray(q.worst_wrench, dtype=float)
-        msg.worst_wrench.force = _vector(w[:3])
-        msg.worst_wrench.torque = _vector(w[3:])
+        msg.worst_wrench.force = vector_msg(w[:3])
+        msg.worst_wrench.torque = vector_msg(w[3:])
     return msg
 
 
@@ -285,9 +292,11 @@ def error_response(response, message):
     return response
 
 
-def _point(v):
+def point_msg(v):
+    """A 3-vector -> geometry_msgs/Point."""
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
-def _vector(v):
+def vector_msg(v):
+    """A 3-vector -> geometry_msgs/Vector3."""
     return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))

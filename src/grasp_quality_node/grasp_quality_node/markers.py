@@ -36,12 +36,14 @@ import colorsys
 
 import numpy as np
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point, Vector3
+from geometry_msgs.msg import Vector3
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from grasp_quality.cones import friction_cone_edges
 from grasp_quality.slices import standard_slices
+
+from .convert import point_msg
 
 NS_POINTS = "contact_points"
 NS_PATCHES = "contact_patches"
@@ -98,7 +100,7 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
             colors.append(_color(_TYPE_COLORS.get(patch.type, (1, 1, 1)), 1.0))
     if points:
         m = new(NS_POINTS, 0, Marker.SPHERE_LIST, scale=(POINT_DIAMETER,) * 3)
-        m.points = [_point(p) for p in points]
+        m.points = [point_msg(p) for p in points]
         m.colors = colors
         out.append(m)
 
@@ -107,11 +109,12 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
         if patch.type == "line" and len(v) >= 2:
             m = new(NS_PATCHES, i, Marker.LINE_LIST, scale=(POINT_DIAMETER / 2, 0, 0),
                     color=_color(_TYPE_COLORS["line"], 1.0))
-            m.points = [_point(v[0]), _point(v[-1])]
+            m.points = [point_msg(v[0]), point_msg(v[-1])]
             out.append(m)
         elif patch.type == "plane" and len(v) >= 3:
             m = new(NS_PATCHES, i, Marker.TRIANGLE_LIST, color=_color(_TYPE_COLORS["plane"], 0.8))
-            m.points = [_point(p) for p in _polygon_triangles(v, np.asarray(patch.normal, float))]
+            tris = _polygon_triangles(v, np.asarray(patch.normal, float))
+            m.points = [point_msg(p) for p in tris]
             out.append(m)
 
     height = PYRAMID_HEIGHT * r
@@ -128,11 +131,11 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
                 base = apex - height * f                            # mirrored: out of the object
                 for j in range(edges):
                     tris += [apex, base[j], base[(j + 1) % edges]]
-            m.points = [_point(p) for p in tris]
+            m.points = [point_msg(p) for p in tris]
         else:
             m = new(NS_PYRAMIDS, i, Marker.LINE_LIST, scale=(POINT_DIAMETER / 2, 0, 0),
                     color=mu_color(0.0, 1.0))
-            m.points = [_point(p) for apex in v for p in (apex, apex - height * n)]
+            m.points = [point_msg(p) for apex in v for p in (apex, apex - height * n)]
         out.append(m)
 
     q = ev.quality
@@ -144,12 +147,12 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
             if norm <= 1e-12:
                 continue
             m = new(ns, 0, Marker.ARROW, scale=(0.006, 0.012, 0.02), color=_color(rgb, 1.0))
-            m.points = [_point(origin), _point(origin + ARROW_LENGTH * r * part / norm)]
+            m.points = [point_msg(origin), point_msg(origin + ARROW_LENGTH * r * part / norm)]
             out.append(m)
 
     m = new(NS_SUMMARY, 0, Marker.TEXT_VIEW_FACING, scale=(0, 0, 0.12 * r),
             color=_color((1, 1, 1), 1.0))
-    m.pose.position = _point(origin + [0.0, 0.0, 1.3 * r])
+    m.pose.position = point_msg(origin + [0.0, 0.0, 1.3 * r])
     m.text = summary_text(ev)
     out.append(m)
 
@@ -169,7 +172,7 @@ def slice_markers(slices, r, origin, new):
         rgb = _SLICE_COLORS.get(s.name, (0.7, 0.7, 0.7))
         label = new(s.name, 2, Marker.TEXT_VIEW_FACING, scale=(0, 0, 0.08 * r),
                     color=_color((1, 1, 1), 1.0))
-        label.pose.position = _point(centre + [0.0, 0.0, (SLICE_SIZE + 0.3) * r])
+        label.pose.position = point_msg(centre + [0.0, 0.0, (SLICE_SIZE + 0.3) * r])
         if s.empty or not len(s.triangles):
             label.text = f"{s.name}: empty ({s.reason})"
             out.append(label)
@@ -177,10 +180,10 @@ def slice_markers(slices, r, origin, new):
         label.text = s.name
         mesh = new(s.name, 0, Marker.TRIANGLE_LIST, color=_color(rgb, 0.7))
         corners = np.asarray(s.vertices, dtype=float)[np.asarray(s.triangles).reshape(-1)]
-        mesh.points = [_point(centre + scale * p) for p in corners]
+        mesh.points = [point_msg(centre + scale * p) for p in corners]
         zero = new(s.name, 1, Marker.SPHERE, scale=(0.05 * r,) * 3, color=_color((1, 1, 1), 1.0))
         # the wrench-space origin: the fixed part is not drawn, the free part is zero there
-        zero.pose.position = _point(centre)
+        zero.pose.position = point_msg(centre)
         out += [mesh, zero, label]
     return out
 
@@ -221,6 +224,11 @@ class MarkerTracker:
         self._live = keys
         return array
 
+    @property
+    def live(self):
+        """True when markers published through this tracker are still shown (not deleted)."""
+        return bool(self._live)
+
     def clear(self, frame_id, stamp=None):
         """A MarkerArray deleting every marker published so far."""
         return self.update([], frame_id, stamp)
@@ -257,10 +265,6 @@ def _polygon_triangles(vertices, normal):
     for j in range(len(ring)):
         tris += [centre, ring[j], ring[(j + 1) % len(ring)]]
     return tris
-
-
-def _point(v):
-    return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
 def _color(rgb, alpha):

@@ -9,14 +9,15 @@ What it does, in order:
    varied coordinates among x, y, z with ranges and steps, offsets along the object frame's axes
    or the hand's own);
 2. pre-checks every grid point in-process with `Engine.precheck` (the same core code the
-   servers run before closing): a point whose open hand penetrates the object is recorded with
-   status 'collision' and not sent;
+   servers run before closing, with this node's `contact_tolerance`: keep it the servers'): a
+   point whose open hand penetrates the object is recorded with status 'collision' and not sent;
 3. sends the remaining points to the `evaluate_grasp` services named in `services`, at most
    `in_flight` requests outstanding per server, the next point to the least-loaded ready server
    (ties round robin). A request unanswered after `request_timeout` seconds, or whose server
    disappears from the graph, is re-sent (to another server when one is free) up to `retries`
-   times; the first answer for a point is its result, a late second answer is dropped, so no
-   point is lost and none is recorded twice (grasp_quality.search.Dispatcher);
+   times. A lost request is forgotten at once (removed from the client's pending requests, so
+   none pile up): an answer that still comes for it is dropped by rclpy, the retry covers the
+   point. So no point is lost and none is recorded twice (grasp_quality.dispatch.Dispatcher);
 4. writes every point, as soon as it is settled, to an MCAP bag (topic `search_records`,
    grasp_quality_msgs/SearchRecord with its GraspRequest and GraspQuality; plus
    `search_progress` and `best_grasp`), and publishes the same on those topics (progress and best
@@ -40,7 +41,6 @@ loss) the file holds every record written so far but no footer: rebuild a readab
 from __future__ import annotations
 
 import datetime
-import os
 import pathlib
 import statistics
 import sys
@@ -49,22 +49,19 @@ import traceback
 
 import rclpy
 import rclpy.time
-from geometry_msgs.msg import Pose
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 
-from grasp_quality import models
-from grasp_quality.engine import Engine
+from grasp_quality.dispatch import Dispatcher
 from grasp_quality.errors import GraspInputError
-from grasp_quality.search import Dispatcher, make_grid
+from grasp_quality.search import make_grid
 from grasp_quality_msgs.msg import SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
 
-from . import bags, convert
+from . import bags, convert, params
+from .params import ConfigError
 
 NODE_NAME = "grasp_search"
 
@@ -76,7 +73,8 @@ EVALUATED, COLLISION, ERROR = "evaluated", "collision", "error"
 PAPER_BASE_POSITION = [0.02805, 0.0, 0.0]
 PAPER_BASE_ORIENTATION = [0.5, -0.5, -0.5, 0.5]
 
-#: name -> (default, read_only, description); None: a string array declared by type (unset: [])
+#: name -> (default, read_only, description), declared by params.declare (None: a string array
+#: declared by type, unset: [])
 PARAMETERS = {
     "hand": ("barrett", True, "installed hand id"),
     "object": ("phone", True, "installed object id"),
@@ -97,7 +95,8 @@ PARAMETERS = {
     "joint_positions": ([0.0], True, "their values, radians or metres (same order)"),
     "close_fingers": (True, True, "true: the servers close the fingers (the paper); false: "
                                   "evaluate the joints as given"),
-    "cone_edges": (0, True, "sides of the friction pyramids; 0: the servers' default"),
+    "cone_edges": (0, True, f"sides of the friction pyramids, 3 to {convert.MAX_CONE_EDGES} "
+                            f"(the servers refuse more); 0: the servers' default"),
     "precheck": (True, True, "skip points whose open hand penetrates the object "
                              "(Engine.precheck); false sends every point"),
     "services": (["evaluate_grasp"], True,
@@ -110,16 +109,10 @@ PARAMETERS = {
     "bag_path": ("", True, "output bag directory (must not exist); empty: "
                            "bags/search_<hand>_<object>_<YYYYmmdd-HHMMSS> under the current "
                            "directory"),
-    "materials_file": ("", True, "friction table YAML; empty: the installed "
-                                 "config/materials.yaml"),
-    "model_paths": (None, True, "extra model roots, searched before the installed ones"),
+    **params.ENGINE_PARAMETERS,     # materials_file, contact_tolerance (pre-check), model_paths
 }
 
 RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress", "best_grasp"
-
-
-class ConfigError(Exception):
-    """A parameter the node cannot start with."""
 
 
 def default_bag_path(hand, obj, now=None):
@@ -135,7 +128,7 @@ def default_bag_path(hand, obj, now=None):
 class GraspSearch(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        self._declare_parameters()
+        params.declare(self, PARAMETERS)
         self.started = time.monotonic()
         p = self.param
         self.hand, self.object, self.frame = p("hand"), p("object"), p("object_frame")
@@ -150,10 +143,17 @@ class GraspSearch(Node):
             raise ConfigError(str(exc)) from None
         except (TypeError, AssertionError) as exc:
             raise ConfigError(f"joint_names / joint_positions: {exc}") from None
-        if p("cone_edges") < 0:
-            raise ConfigError(f"parameter cone_edges: {p('cone_edges')} must be >= 0")
+        edges = p("cone_edges")
+        if edges != 0 and not 3 <= edges <= convert.MAX_CONE_EDGES:
+            raise ConfigError(f"parameter cone_edges: {edges} must be 0 (the servers' default) "
+                              f"or 3 to {convert.MAX_CONE_EDGES} (the servers refuse more)")
         self.close_fingers = p("close_fingers")
-        self.engine = self._make_engine()
+        # the pre-check's engine: friction table and models as the servers', the contact
+        # tolerance of `contact_tolerance` (the servers' default is the same 1e-4 m)
+        self.engine = params.make_engine(hand=self.hand, object_id=self.object,
+                                         materials_file=p("materials_file"),
+                                         model_paths=p("model_paths"),
+                                         tolerance=p("contact_tolerance"))
 
         services = [s for s in p("services") if s]
         if not services:
@@ -221,55 +221,10 @@ class GraspSearch(Node):
         self.timer = self.create_timer(0.02, self._tick)
         self._tick()
 
-    # ---- parameters ---------------------------------------------------------------------
-    def _declare_parameters(self):
-        for name, (default, read_only, text) in PARAMETERS.items():
-            if default is None:
-                descriptor = ParameterDescriptor(description=text, read_only=read_only,
-                                                 type=ParameterType.PARAMETER_STRING_ARRAY)
-                self.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
-            else:
-                floats = isinstance(default, float) or (
-                    isinstance(default, list) and default and isinstance(default[0], float))
-                descriptor = ParameterDescriptor(description=text, read_only=read_only,
-                                                 dynamic_typing=floats)
-                self.declare_parameter(name, default, descriptor)
-
     def param(self, name):
         """The value of a declared parameter; numbers and number lists as floats where the
         default is a float (a params file may write 0 for 0.0)."""
-        try:
-            value = self.get_parameter(name).value
-        except rclpy.exceptions.ParameterUninitializedException:
-            return []
-        default = PARAMETERS[name][0]
-        try:
-            if isinstance(default, float):
-                if isinstance(value, bool):
-                    raise TypeError
-                return float(value)
-            if isinstance(default, list) and default and isinstance(default[0], float):
-                return [float(v) for v in value]
-        except (TypeError, ValueError):
-            raise ConfigError(f"parameter {name}: expected numbers, got {value!r}") from None
-        return list(value) if isinstance(default, list) else value
-
-    def _make_engine(self):
-        roots = [r for r in self.param("model_paths") if r]
-        if roots:
-            old = os.environ.get(models.MODEL_PATH_ENV, "")
-            os.environ[models.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
-        materials = self.param("materials_file")
-        if materials:
-            if not os.path.isfile(materials):
-                raise ConfigError(f"parameter materials_file: {materials}: no such file")
-            os.environ[models.MATERIALS_ENV] = materials
-        try:
-            engine = Engine(materials or None)
-            engine.load(self.hand, self.object)
-        except GraspInputError as exc:
-            raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
-        return engine
+        return params.get(self, PARAMETERS, name)
 
     # ---- pre-check ----------------------------------------------------------------------
     def _precheck_all(self):
@@ -305,7 +260,7 @@ class GraspSearch(Node):
         req = EvaluateGrasp.Request(hand=self.hand, object=self.object,
                                     as_given=not self.close_fingers,
                                     cone_edges=int(self.param("cone_edges")))
-        req.hand_pose = _pose(point.position, point.quaternion)
+        req.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
         req.joints = JointState(name=list(self.joints),
                                 position=[float(v) for v in self.joints.values()])
         return req
@@ -319,9 +274,11 @@ class GraspSearch(Node):
         for name in self.eval_clients:
             if name not in ready and d.servers[name].outstanding:
                 for a in d.server_gone(name, now):
+                    self._forget(a)
                     self.get_logger().warning(
                         f"{name} went away: grid point {a.index} (attempt {a.number}) re-queued")
         for a in d.expire(now):
+            self._forget(a)
             self.get_logger().warning(
                 f"no answer from {a.server} for grid point {a.index} within "
                 f"{d.timeout:g} s (attempt {a.number}): re-queued")
@@ -340,6 +297,8 @@ class GraspSearch(Node):
             self.get_logger().error(self.aborted + ": the remaining points are recorded as "
                                     "errors")
             d.fail_all(self.aborted)
+            for attempt_id in list(self._futures):
+                self._forget(d.attempt(attempt_id))
             self._settle_failures()
             self._finish()
 
@@ -355,6 +314,14 @@ class GraspSearch(Node):
             self._futures[a.id] = (future, req)
             future.add_done_callback(lambda f, aid=a.id: self._on_answer(aid, f))
 
+    def _forget(self, attempt):
+        """Attempt `attempt` is lost (timed out, server gone): drop its future here and from its
+        client's pending requests, so that lost requests do not pile up; an answer that still
+        comes is dropped by rclpy (the point's retry covers it)."""
+        future, _ = self._futures.pop(attempt.id, (None, None))
+        if future is not None:
+            self.eval_clients[attempt.server].remove_pending_request(future)
+
     def _settle_failures(self):
         for index, why in list(self.dispatcher.failed.items()):
             if index not in self._failed_recorded:
@@ -365,7 +332,12 @@ class GraspSearch(Node):
         if self.finished:
             return
         attempt = self.dispatcher.attempt(attempt_id)
-        _, req = self._futures.pop(attempt_id, (None, None))
+        entry = self._futures.pop(attempt_id, None)
+        if entry is None:             # lost (and forgotten) before its answer was handled
+            self.get_logger().debug(f"answer from {attempt.server} for grid point "
+                                    f"{attempt.index} dropped: the request was given up")
+            return
+        _, req = entry
         now = time.monotonic()
         exc = future.exception() if not future.cancelled() else RuntimeError("cancelled")
         if exc is not None:
@@ -402,7 +374,7 @@ class GraspSearch(Node):
                            message=message, server=server)
         rec.header.frame_id = self.frame
         rec.header.stamp = stamp.to_msg()
-        rec.hand_pose = _pose(point.position, point.quaternion)
+        rec.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
         rec.request = convert.request_msg(request if request is not None else
                                           self.request(index))
         if response is not None and status == EVALUATED:
@@ -494,14 +466,6 @@ class GraspSearch(Node):
                          f"{sum(self.per_server.values()) / phase:.2f} answers/s")
         lines.append(f"  bag: {self.bag_path} ({self.bag_messages} messages)")
         return "\n".join(lines)
-
-
-def _pose(position, quaternion):
-    pose = Pose()
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-     pose.orientation.w) = (float(v) for v in quaternion)
-    return pose
 
 
 def main(args=None):

@@ -1,0 +1,138 @@
+"""Parameter plumbing shared by the nodes: declaring them from a table, reading them typed, and
+making the node's `grasp_quality.engine.Engine` from them.
+
+A node lists its parameters in a table ``PARAMETERS``: name -> (default, read_only, description).
+The default gives the type; a default of None declares a string array without a default (unset
+reads as []). Floats and float lists are declared with dynamic typing, so that a params file may
+write ``5`` for ``5.0``; `get` turns them back into floats (and refuses anything else)::
+
+    declare(node, PARAMETERS)               # ConfigError naming a parameter of the wrong type
+    get(node, PARAMETERS, "max_rate")       # -> 10.0
+    engine = make_engine(hand=..., object_id=..., materials_file=..., model_paths=...,
+                         tolerance=..., cone_edges=...)
+
+`ENGINE_PARAMETERS` are the entries both nodes declare for their engine (friction table,
+contact tolerance, extra model roots).
+"""
+from __future__ import annotations
+
+import os
+
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterUninitializedException)
+from rclpy.parameter import Parameter
+
+from grasp_quality import models
+from grasp_quality.engine import Engine
+from grasp_quality.errors import GraspInputError
+
+#: The engine's parameters, the same in every node: name -> (default, read_only, description).
+ENGINE_PARAMETERS = {
+    "materials_file": ("", True,
+                       "friction table YAML; empty: the installed config/materials.yaml"),
+    "contact_tolerance": (1e-4, True, "contact distance tolerance, metres: a link this close "
+                                      "to the object is in contact, one penetrating it deeper "
+                                      "is in collision (the pre-check)"),
+    "model_paths": (None, True, "extra model roots (each with hands/<id>/, objects/<id>/), "
+                                "searched before the installed ones (set at start, for the "
+                                "whole process)"),
+}
+
+
+class ConfigError(Exception):
+    """A parameter the node cannot start with (the message names it)."""
+
+
+def _is_float(default):
+    return isinstance(default, float)
+
+
+def _is_float_list(default):
+    return isinstance(default, list) and bool(default) and isinstance(default[0], float)
+
+
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def declare(node, table):
+    """Declare every parameter of `table` on `node` (overrides from the command line and params
+    files applied); ConfigError when an override has the wrong type."""
+    for name, (default, read_only, text) in table.items():
+        try:
+            if default is None:
+                descriptor = ParameterDescriptor(description=text, read_only=read_only,
+                                                 type=ParameterType.PARAMETER_STRING_ARRAY)
+                node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
+            else:
+                descriptor = ParameterDescriptor(
+                    description=text, read_only=read_only,
+                    dynamic_typing=_is_float(default) or _is_float_list(default))
+                node.declare_parameter(name, default, descriptor)
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            kind = "string array" if default is None else type(default).__name__
+            raise ConfigError(f"parameter {name}: expected a {kind} ({exc})") from None
+
+
+def get(node, table, name):
+    """The current value of parameter `name` of `table`: floats (and float lists) as floats,
+    lists as lists, an unset string array as []. ConfigError for a value of the wrong type
+    (a float parameter is dynamically typed)."""
+    try:
+        value = node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return []
+    default = table[name][0]
+    if _is_float(default):
+        if not _is_number(value):
+            raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
+        return float(value)
+    if _is_float_list(default):
+        if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
+            raise ConfigError(f"parameter {name}: expected numbers, got {value!r}")
+        return [float(v) for v in value]
+    return list(value) if isinstance(default, list) else value
+
+
+def add_model_paths(paths):
+    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH (grasp_quality.models).
+
+    The variable is process-wide: every engine of this process (and any process it starts)
+    sees the roots. Nodes call this once, at start, from their `model_paths` parameter; it is
+    not changed later.
+    """
+    roots = [str(p) for p in paths if p]
+    if roots:
+        old = os.environ.get(models.MODEL_PATH_ENV, "")
+        os.environ[models.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
+
+
+def make_engine(*, hand, object_id, materials_file="", model_paths=(), tolerance=1e-4,
+                cone_edges=None):
+    """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
+    start and the first evaluation is fast).
+
+    materials_file : the friction table ("" : the installed one); the Engine passes it to the
+      model loader itself, so no environment variable is set for it.
+    model_paths : extra model roots, see `add_model_paths` (process-wide).
+    tolerance : contact tolerance, metres (> 0); cone_edges : the engine's default pyramid
+      sides (None: the Engine's default).
+    ConfigError names the parameter at fault.
+    """
+    if not (_is_number(tolerance) and tolerance > 0):
+        raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)")
+    if cone_edges is not None and cone_edges < 3:
+        raise ConfigError(f"parameter cone_edges: {cone_edges} < 3 (a pyramid needs 3 sides)")
+    add_model_paths(model_paths)
+    if materials_file and not os.path.isfile(materials_file):
+        raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
+    options = {"tolerance": float(tolerance)}
+    if cone_edges is not None:
+        options["cone_edges"] = cone_edges
+    try:
+        engine = Engine(materials_file or None, **options)
+        engine.load(hand, object_id)
+    except GraspInputError as exc:
+        raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
+    return engine
