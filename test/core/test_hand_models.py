@@ -234,25 +234,18 @@ def test_minimal_description_loads(tmp_path):
     assert hand.fingers[0].links == ("finger",)
 
 
-def test_profile_joint_missing_in_urdf(tmp_path):
-    urdf, prof = _write(tmp_path, joint="slide, elbow")
+@pytest.mark.parametrize("change, file, names", [
+    (dict(joint="slide, elbow"), "profile", ["'elbow'"]),            # profile joint not in URDF
+    (dict(child="fingr"), "urdf", ["'fingr'", "'slide'"]),           # joint's child link missing
+    (dict(palm="hand_palm"), "profile", ["'hand_palm'"]),            # profile link not in URDF
+])
+def test_description_errors_name_the_file_and_the_element(tmp_path, change, file, names):
+    urdf, prof = _write(tmp_path, **change)
     with pytest.raises(GraspInputError) as e:
         load_hand(urdf, prof)
-    assert str(prof) in str(e.value) and "'elbow'" in str(e.value)
-
-
-def test_missing_link(tmp_path):
-    urdf, prof = _write(tmp_path, child="fingr")
-    with pytest.raises(GraspInputError) as e:
-        load_hand(urdf, prof)
-    assert str(urdf) in str(e.value) and "'fingr'" in str(e.value) and "'slide'" in str(e.value)
-
-
-def test_profile_link_missing_in_urdf(tmp_path):
-    urdf, prof = _write(tmp_path, palm="hand_palm")
-    with pytest.raises(GraspInputError) as e:
-        load_hand(urdf, prof)
-    assert str(prof) in str(e.value) and "'hand_palm'" in str(e.value)
+    assert str(prof if file == "profile" else urdf) in str(e.value)
+    for name in names:
+        assert name in str(e.value)
 
 
 def test_bad_mesh_path(tmp_path):
