@@ -105,10 +105,15 @@ class Engine:
     def precheck(self, hand_id, object_id, position, quaternion, joints=None):
         """Links of the open hand that penetrate the object at this configuration (tuple)."""
         with self._lock:
-            hand, obj, scene = self._models(hand_id, object_id)
+            hand, _, scene = self._models(hand_id, object_id)
             config = make_configuration(hand, position, quaternion, joints or {})
-            poses = _in_object(config.pose, link_poses(hand, full_joint_values(hand, config.joints)))
-            return tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
+            return self._colliding(hand, scene, config.pose,
+                                   full_joint_values(hand, config.joints))[1]
+
+    def _colliding(self, hand, scene, pose, q):
+        """(link poses in the object frame, links penetrating the object) at joints q."""
+        poses = _in_object(pose, link_poses(hand, q))
+        return poses, tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
 
     def evaluate(self, hand_id, object_id, position, quaternion, joints=None, *, close=True,
                  cone_edges=None):
@@ -135,8 +140,7 @@ class Engine:
         q = full_joint_values(hand, config.joints)
         t = _lap(timings, "configuration", t)
 
-        poses = _in_object(config.pose, link_poses(hand, q))
-        colliding = tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
+        poses, colliding = self._colliding(hand, scene, config.pose, q)
         t = _lap(timings, "precheck", t)
         common = dict(hand=hand_id, object=object_id, pose=config.pose,
                       torque_origin=obj.center_of_mass, max_radius=obj.max_radius,
