@@ -75,7 +75,7 @@ def wait_on_disk(bag, predicate, proc, timeout=30.0):
         if predicate(records):
             return records
         assert proc.alive, f"the search ended first:\n{log(proc)}"
-        time.sleep(0.01)
+        time.sleep(0.05)            # each look re-reads the file: leave the CPU to the search
     raise AssertionError(f"not in the bag within {timeout} s:\n{log(proc)}")
 
 
@@ -159,15 +159,17 @@ def test_small_grid_against_a_server_every_point_once(analyzer, launch_node, tmp
 def test_two_servers_one_killed_mid_search_loses_nothing(launch_node, ros, tmp_path):
     servers, names = start_servers(launch_node, ros, ("/srv_a", "/srv_b"))
     bag = tmp_path / "killed"
-    search = start_search(launch_node, bag, names, request_timeout=2.0, **ROWS)
+    # a grid long enough (FINER: ~60 clear points, several seconds) that the kill lands
+    # mid-search even on a loaded machine, and a timeout well above a loaded round trip
+    search = start_search(launch_node, bag, names, request_timeout=5.0, **FINER)
     # kill server b (SIGKILL: no goodbye, DDS still shows its service for ~20 s) as soon as it
     # has answered once: it holds in_flight requests that it will never answer
     done = wait_on_disk(bag, lambda recs: any(r.server == names[1] for r in recs), search)
     servers[1].signal(signal.SIGKILL)
     killed_at = len(done)
-    assert search.wait(60) == 0, log(search)
+    assert search.wait(120) == 0, log(search)
     records = read_bag(bag)["/search_records"]
-    check_records(records, expected_statuses(ROWS))
+    check_records(records, expected_statuses(FINER))
     by_server = collections.Counter(r.server for r in records if r.server)
     assert by_server[names[0]] > 0 and by_server[names[1]] > 0
     assert killed_at < len(records), "the kill came too late to matter"

@@ -47,7 +47,6 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
@@ -82,17 +81,6 @@ PARAMETERS = {
 }
 
 
-#: Requests the service queues: with the default depth of 10, requests beyond the 10th in flight
-#: are dropped unanswered (a search sends many at once). Clients sending that many need the same
-#: depth on their side for the responses: use `service_qos()` for both.
-SERVICE_QUEUE_DEPTH = 1000
-
-
-def service_qos():
-    """QoS of evaluate_grasp (server and clients): reliable, volatile, SERVICE_QUEUE_DEPTH deep."""
-    return QoSProfile(depth=SERVICE_QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-
 
 class GraspAnalyzer(Node):
     def __init__(self, **kwargs):
@@ -114,7 +102,7 @@ class GraspAnalyzer(Node):
         self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
         self.create_subscription(JointState, "joint_states", self._on_joints, 1)
         self.create_service(EvaluateGrasp, "evaluate_grasp", self._on_evaluate,
-                            qos_profile=service_qos())
+                            qos_profile=params.service_qos())
         self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -152,7 +140,7 @@ class GraspAnalyzer(Node):
         obj = new.get("object", self.param("object"))
         try:
             self.engine.load(hand, obj)
-        except GraspInputError as exc:
+        except Exception as exc:  # noqa: BLE001 - bad ids, and broken model files alike
             reason = f"hand '{hand}' / object '{obj}' not loaded: {exc}"
             self.get_logger().warning(f"parameter change rejected: {reason}")
             return SetParametersResult(successful=False, reason=reason)
@@ -210,9 +198,17 @@ class GraspAnalyzer(Node):
         if evaluation.status != "ok":
             self._not_evaluated(f"topic input not evaluated: {evaluation.message}", frame, stamp)
             return
+        try:
+            quality, joints = (convert.quality_msg(evaluation, frame, stamp),
+                               convert.joint_state_msg(evaluation.joints, stamp))
+        except Exception as exc:  # noqa: BLE001 - a conversion bug must not stop the node
+            self._not_evaluated(f"topic input not converted: internal error "
+                                f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
+                                frame, stamp)
+            return
         self._last_warning = None
-        self.quality_pub.publish(convert.quality_msg(evaluation, frame, stamp))
-        self.joints_pub.publish(convert.joint_state_msg(evaluation.joints, stamp))
+        self.quality_pub.publish(quality)
+        self.joints_pub.publish(joints)
         if self.markers_pub.get_subscription_count() == 0:
             return                    # the slices cost more than the evaluation: only on demand
         try:
@@ -265,14 +261,14 @@ class GraspAnalyzer(Node):
     def _on_evaluate(self, request, response):
         try:
             evaluation = convert.request_inputs(request).call(self.engine)
+            convert.fill_response(response, evaluation, self.param("object_frame"),
+                                  self.get_clock().now().to_msg())
         except GraspInputError as exc:
             self.get_logger().info(f"evaluate_grasp refused: {exc}")
             return convert.error_response(response, str(exc))
         except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
             self.get_logger().error("evaluate_grasp failed:\n" + traceback.format_exc())
             return convert.error_response(response, f"internal error: {type(exc).__name__}: {exc}")
-        convert.fill_response(response, evaluation, self.param("object_frame"),
-                              self.get_clock().now().to_msg())
         self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
         return response
 

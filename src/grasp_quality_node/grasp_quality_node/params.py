@@ -22,10 +22,13 @@ from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from grasp_quality import models
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
+
+from . import convert
 
 #: The engine's parameters, the same in every node: name -> (default, read_only, description).
 ENGINE_PARAMETERS = {
@@ -122,8 +125,9 @@ def make_engine(*, hand, object_id, materials_file="", model_paths=(), tolerance
     """
     if not (_is_number(tolerance) and tolerance > 0):
         raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)")
-    if cone_edges is not None and cone_edges < 3:
-        raise ConfigError(f"parameter cone_edges: {cone_edges} < 3 (a pyramid needs 3 sides)")
+    if cone_edges is not None and not 3 <= cone_edges <= convert.MAX_CONE_EDGES:
+        raise ConfigError(f"parameter cone_edges: {cone_edges} is not in 3..{convert.MAX_CONE_EDGES}"
+                          " (a pyramid needs 3 sides; more than the limit wedges the server)")
     add_model_paths(model_paths)
     if materials_file and not os.path.isfile(materials_file):
         raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
@@ -136,3 +140,15 @@ def make_engine(*, hand, object_id, materials_file="", model_paths=(), tolerance
     except GraspInputError as exc:
         raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
     return engine
+
+
+#: Requests the service queues: with the default depth of 10, requests beyond the 10th in flight
+#: are dropped unanswered (a search sends many at once). Clients sending that many need the same
+#: depth on their side for the responses: use `service_qos()` for both.
+SERVICE_QUEUE_DEPTH = 1000
+
+
+def service_qos():
+    """QoS of evaluate_grasp (server and clients): reliable, volatile, SERVICE_QUEUE_DEPTH deep."""
+    return QoSProfile(depth=SERVICE_QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

@@ -160,7 +160,7 @@ class GraspSearch(Node):
             raise ConfigError("parameter services: no evaluate_grasp service named")
         self.eval_clients = {}
         for name in services:
-            client = self.create_client(EvaluateGrasp, name)
+            client = self.create_client(EvaluateGrasp, name, qos_profile=params.service_qos())
             if client.service_name in self.eval_clients:
                 raise ConfigError(f"parameter services: {name} given twice "
                                   f"(resolves to {client.service_name})")
@@ -359,9 +359,9 @@ class GraspSearch(Node):
             status, message = COLLISION, response.message
         else:
             status, message = ERROR, response.message
-        self._send(now)               # the next point at once (the timer is only a back-stop)
         self._record(attempt.index, status, message, server=attempt.server, request=req,
-                     response=response)
+                     response=response)    # on disk first: what was answered is never lost
+        self._send(now)               # then the next point (the timer is only a back-stop)
         if self.dispatcher.finished:
             self._finish()
 
