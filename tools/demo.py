@@ -176,7 +176,7 @@ class ExampleClient:
     def __init__(self, service="/evaluate_grasp"):
         import rclpy
         from grasp_quality_msgs.srv import EvaluateGrasp
-        from grasp_quality_node.analyzer import service_qos
+        from grasp_quality_node.params import service_qos
         self.rclpy = rclpy
         rclpy.init()
         self.node = rclpy.create_node("paper_demo")
