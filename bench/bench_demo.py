@@ -31,9 +31,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import demo  # noqa: E402  (sets the ROS isolation before rclpy loads)
 
-from grasp_quality import paper  # noqa: E402
+from grasp_quality.experiments import paper  # noqa: E402
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.search import make_grid  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
 
 TARGET_SECONDS = 5.0        # the paper's 82-position grid, wall time
 

@@ -20,9 +20,9 @@ from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
 from grasp_quality.engine import OK, Engine  # noqa: E402
-from grasp_quality.paper import search_params  # noqa: E402
-from grasp_quality.quality import QHULL_OPTIONS  # noqa: E402
-from grasp_quality.search import make_grid  # noqa: E402
+from grasp_quality.experiments.paper import search_params  # noqa: E402
+from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "search.yaml"
 PAPER_S_PER_GRASP = (88 * 60) / 82

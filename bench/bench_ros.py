@@ -38,7 +38,7 @@ import yaml  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.search import make_grid  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
 from grasp_quality_node import convert  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -11,7 +11,7 @@ Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
    service (an rclpy client in this process);
 4. reads the search records back from the bag (rosbags), draws the paper's figures 2 to 8 into
    out/figures/ and prints the table beside the paper's Table 1, with the comparisons that must
-   hold (grasp_quality.paper), the grid summary and the wall time; the table also goes to
+   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also goes to
    out/demo_table.txt;
 5. stops the node (SIGINT) and checks that it exited cleanly.
 
@@ -52,12 +52,13 @@ isolate_ros()                       # before rclpy is imported anywhere
 
 import numpy as np                  # noqa: E402
 
-from grasp_quality import models, paper   # noqa: E402
-from grasp_quality.configuration import pose_matrix   # noqa: E402
-from grasp_quality.contacts import ContactPatch   # noqa: E402
+from grasp_quality.model import registry
+from grasp_quality.experiments import paper  # noqa: E402
+from grasp_quality.geometry.transforms import pose_matrix   # noqa: E402
+from grasp_quality.contact.patches import ContactPatch   # noqa: E402
 from grasp_quality.engine import GraspEvaluation, patch_point_contacts   # noqa: E402
-from grasp_quality.hand import full_joint_values, link_poses   # noqa: E402
-from grasp_quality.quality import evaluate_contacts   # noqa: E402
+from grasp_quality.model.hand import full_joint_values, link_poses   # noqa: E402
+from grasp_quality.wrench_space.quality import evaluate_contacts   # noqa: E402
 
 
 class DemoError(RuntimeError):
@@ -225,11 +226,11 @@ class ExampleClient:
 def evaluation_from_response(response):
     """The core GraspEvaluation of an evaluate_grasp response: contacts, final joints and pose
     from the message; link poses from the hand model; the wrench space recomputed from the
-    contacts (grasp_quality.quality.evaluate_contacts, the server's own computation)."""
+    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own computation)."""
     from grasp_quality_node.convert import CONTACT_TYPES, pose_arrays
     types = {v: k for k, v in CONTACT_TYPES.items()}
     gq = response.quality
-    hand = models.load_hand_by_id(gq.hand)
+    hand = registry.load_hand_by_id(gq.hand)
     pose = pose_matrix(*pose_arrays(gq.hand_pose))
     joints = dict(zip(gq.joint_state.name, (float(v) for v in gq.joint_state.position)))
     poses = {n: pose @ T for n, T in link_poses(hand, full_joint_values(hand, joints)).items()}
@@ -331,7 +332,7 @@ def format_table(examples, evaluations, checks, ranking, grid, grid_ok, times, f
     add("(The paper's Table 1 lists grasps 1 to 4; the unstable grip of its figure 3 has no "
         "row there.)")
     add("")
-    add("Comparisons that must hold (grasp_quality.paper.paper_checks):")
+    add("Comparisons that must hold (grasp_quality.experiments.paper.paper_checks):")
     for c in checks:
         add(f"  {'PASS' if c.passed else 'FAIL'}  {c.name}: {c.detail}")
     add(f"  {'PASS' if grid_ok else 'FAIL'}  grasp 3 is the best point of the grid search: "

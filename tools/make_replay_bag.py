@@ -52,9 +52,9 @@ sys.path.append(str(ROOT / "src" / "grasp_quality_node"))   # after install/ (in
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from grasp_quality import models  # noqa: E402
+from grasp_quality.model import registry  # noqa: E402
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.search import make_grid  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
 from grasp_quality_node import bags, convert  # noqa: E402
 
 OUT = ROOT / "bags" / "replay"
@@ -92,7 +92,7 @@ def final_pose():
 
 def stream(engine):
     """[(topic, rclpy message, log time ns)] of the inputs, in order."""
-    hand = models.load_hand_by_id(HAND)
+    hand = registry.load_hand_by_id(HAND)
     position, quaternion, settable = final_pose()
     closed = engine.evaluate(HAND, OBJECT, position, quaternion, settable, close=True)
     if closed.status != "ok":
@@ -137,7 +137,7 @@ def stream(engine):
 
 def expected_answers(engine, inputs):
     """[(input index, GraspQuality)]: what the analyzer publishes after each input."""
-    hand = models.load_hand_by_id(HAND)
+    hand = registry.load_hand_by_id(HAND)
     pose = joints = None
     answers = []
     for i, (topic, msg, _t) in enumerate(inputs):
@@ -271,7 +271,7 @@ def _stamp(ns):
 
 
 def _matrix(position, quaternion):
-    from grasp_quality.configuration import pose_matrix
+    from grasp_quality.geometry.transforms import pose_matrix
     return pose_matrix(position, quaternion)
 
 

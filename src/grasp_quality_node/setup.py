@@ -2,7 +2,7 @@
 from glob import glob
 import os
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 PACKAGE = "grasp_quality_node"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -13,7 +13,7 @@ CONFIG = os.path.relpath(os.path.join(HERE, "..", "..", "config"), HERE)
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=["grasp_quality", PACKAGE],
+    packages=find_packages(include=["grasp_quality", "grasp_quality.*", PACKAGE, PACKAGE + ".*"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from grasp_quality.closing import close_fingers
-from grasp_quality.collision import build_scene, link_distance, penetrating_links
-from grasp_quality.hand import full_joint_values, link_poses, load_hand
+from grasp_quality.contact.closing import close_fingers
+from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
+from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.model.hand_loader import load_hand
 
 HANDS = Path(__file__).resolve().parents[2] / "src" / "hand_description" / "hands"
 TOL = 1e-4

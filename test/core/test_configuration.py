@@ -4,10 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from grasp_quality.configuration import (HandConfiguration, joints_from_lists,
-                                         make_configuration, normalize_quaternion)
+from grasp_quality.geometry.transforms import normalize_quaternion
+from grasp_quality.model.configuration import (HandConfiguration, joints_from_lists,
+                                               make_configuration)
 from grasp_quality.errors import GraspInputError
-from grasp_quality.hand import load_hand
+from grasp_quality.model.hand_loader import load_hand
 
 
 URDF = """<?xml version="1.0"?>
@@ -215,7 +216,7 @@ def test_joints_from_lists_duplicates_and_bad_names():
 # ---------------------------------------------------------------------------- the Barrett hand
 @pytest.fixture(scope="module")
 def barrett():
-    from grasp_quality.models import load_hand_by_id
+    from grasp_quality.model.registry import load_hand_by_id
     return load_hand_by_id("barrett")
 
 

@@ -11,7 +11,7 @@ from trimesh.transformations import rotation_matrix
 
 from grasp_quality import (LINE, PLANE, POINT, ContactPatch, DroppedContact, GraspInputError,
                            box_shape, cylinder_shape, find_patches, sphere_shape)
-from grasp_quality.shapes import Shape
+from grasp_quality.model.shapes import Shape
 
 TOL = 1e-4
 GAP = 0.5 * TOL
@@ -457,7 +457,7 @@ def test_palm_flat_on_the_handset_side():
 # --- features --------------------------------------------------------------------------------
 
 def test_features_are_the_real_ones():
-    from grasp_quality.features import mesh_features
+    from grasp_quality.contact.features import mesh_features
     box = mesh_features(trimesh.creation.box(extents=(1, 2, 3)), convex=True)
     assert len(box.facet_normal) == 6 and len(box.edges) == 12 and len(box.corners) == 8
     assert box.edge_convex.all() and list(box.facet_loop_len) == [4] * 6

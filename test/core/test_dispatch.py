@@ -1,10 +1,10 @@
-"""The exactly-once dispatcher of the grid search (grasp_quality.dispatch): every point gets one
+"""The exactly-once dispatcher of the grid search (grasp_quality.experiments.dispatch): every point gets one
 result across servers that answer, answer late, lose requests or go away."""
 import random
 
 import pytest
 
-from grasp_quality.dispatch import Dispatcher
+from grasp_quality.experiments.dispatch import Dispatcher
 from grasp_quality.errors import GraspInputError
 
 

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from grasp_quality import GraspInputError, models
-from grasp_quality.collision import build_scene, link_distance
+from grasp_quality import GraspInputError
+from grasp_quality.model import registry
+from grasp_quality.contact.collision import build_scene, link_distance
 from grasp_quality.engine import COLLISION, OK, Engine, patch_point_contacts
 
 TOL = 1e-4
@@ -25,7 +26,7 @@ def engine():
 
 
 def test_palm_flat_quaternion_is_what_the_comment_says():
-    from grasp_quality.configuration import pose_matrix
+    from grasp_quality.geometry.transforms import pose_matrix
     R = pose_matrix((0, 0, 0), PALM_FLAT_Q)[:3, :3]
     assert np.allclose(R, np.column_stack([(0, -1, 0), (0, 0, 1), (-1, 0, 0)]))
 
@@ -93,8 +94,8 @@ def test_a_users_gripper_and_object_work_as_files_only(tmp_path, monkeypatch):
     (obj_dir / "block.yaml").write_text("mesh: block.stl\nmaterial: wood\nmass: 0.06\n")
     monkeypatch.setenv("GRASP_QUALITY_MODEL_PATH", os.pathsep.join([str(USER_MODELS),
                                                                     str(tmp_path)]))
-    models.clear_caches()
-    assert "jaw" in models.hand_ids() and "block" in models.object_ids()
+    registry.clear_caches()
+    assert "jaw" in registry.hand_ids() and "block" in registry.object_ids()
 
     engine = Engine(tolerance=TOL)
     # gripper base 2 mm below the block, jaws open across its 40 mm width (y)
@@ -112,7 +113,7 @@ def test_a_users_gripper_and_object_work_as_files_only(tmp_path, monkeypatch):
     with pytest.raises(GraspInputError, match="rubber|metal|wood"):
         Engine(tmp_path / "glass_only.yaml").evaluate("jaw", "block", (0, 0, -0.027),
                                                       (0, 0, 0, 1))
-    models.clear_caches()
+    registry.clear_caches()
 
 
 def test_a_grid_grasp_with_a_qhull_dupridge_is_still_scored(engine):

@@ -10,7 +10,8 @@ import pytest
 import trimesh
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.hand import full_joint_values, link_poses, load_hand
+from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.model.hand_loader import load_hand
 
 HANDS = Path(__file__).resolve().parents[2] / "src" / "hand_description" / "hands"
 BARRETT = (HANDS / "barrett" / "barrett.urdf", HANDS / "barrett" / "grasp_profile.yaml")

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.materials import FrictionTable, load_friction_table
+from grasp_quality.model.materials import FrictionTable, load_friction_table
 
 REPO = Path(__file__).resolve().parents[2]
 MATERIALS = REPO / "config" / "materials.yaml"

@@ -7,8 +7,8 @@ import pytest
 import trimesh
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.materials import load_friction_table
-from grasp_quality.objects import GraspObject, load_object
+from grasp_quality.model.materials import load_friction_table
+from grasp_quality.model.objects import GraspObject, load_object
 
 REPO = Path(__file__).resolve().parents[2]
 PHONE_DIR = REPO / "src" / "hand_description" / "objects" / "phone"

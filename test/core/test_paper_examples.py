@@ -1,13 +1,13 @@
 """The paper's example grasps (config/examples.yaml) through the Engine, in-process: the
-comparisons Miller & Allen draw must hold for our models (grasp_quality.paper.paper_checks), and
+comparisons Miller & Allen draw must hold for our models (grasp_quality.experiments.paper.paper_checks), and
 each preset must show the contacts the paper describes."""
 import numpy as np
 import pytest
 
-from grasp_quality import paper
+from grasp_quality.experiments import paper
 from grasp_quality.engine import Engine
-from grasp_quality.quality import evaluate_wrenches
-from grasp_quality.search import make_grid
+from grasp_quality.wrench_space.quality import evaluate_wrenches
+from grasp_quality.experiments.grid import make_grid
 
 CONFIG = paper._SOURCE_CONFIG.parent
 NAMES = ("grasp1", "figure3", "grasp2", "grasp3", "grasp4")

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import linprog
 from scipy.spatial import QhullError
 
-import grasp_quality.quality as quality
+import grasp_quality.wrench_space.quality as quality
 from grasp_quality import GraspInputError, QualityResult, evaluate_contacts, evaluate_wrenches
 
 CROSS = np.vstack([np.eye(6), -np.eye(6)])                       # conv{+-e_i}

@@ -1,11 +1,11 @@
-"""Pose grids of the grid search (grasp_quality.search); the dispatcher is in test_dispatch.py."""
+"""Pose grids of the grid search (grasp_quality.experiments.grid); the dispatcher is in test_dispatch.py."""
 import math
 
 import numpy as np
 import pytest
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.search import axis_values, grid_from_mapping, make_grid
+from grasp_quality.experiments.grid import axis_values, grid_from_mapping, make_grid
 
 # palm flat against the +x side of the handset (config/search.yaml): palm +z -> object -x,
 # palm +y -> object +z, palm +x -> object -y

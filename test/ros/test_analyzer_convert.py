@@ -4,6 +4,10 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+
+from grasp_quality.contact.patches import ContactPatch
+from grasp_quality.defaults import MAX_CONE_EDGES
+from grasp_quality.status import PatchType
 from geometry_msgs.msg import Pose
 from grasp_quality_msgs.msg import Contact, GraspRequest
 from grasp_quality_msgs.srv import EvaluateGrasp
@@ -11,7 +15,7 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.quality import evaluate_contacts
+from grasp_quality.wrench_space.quality import evaluate_contacts
 from grasp_quality_node import convert, markers
 
 pytestmark = pytest.mark.ros
@@ -22,8 +26,8 @@ R = 0.05      # its "max radius" (torque scale)
 
 def _patch(link, kind, vertices, normal, mu):
     v = np.asarray(vertices, dtype=float)
-    return SimpleNamespace(link=link, type=kind, vertices=v, position=v.mean(axis=0),
-                           normal=np.asarray(normal, dtype=float), mu=mu)
+    return ContactPatch(link=link, type=PatchType(kind), vertices=v, position=v.mean(axis=0),
+                        normal=np.asarray(normal, dtype=float), mu=mu)
 
 
 def _evaluation(mu=0.5, frictionless_link=None):
@@ -144,11 +148,11 @@ def test_bad_joint_lists_name_the_field(names, positions, words):
 
 def test_too_many_cone_edges_are_refused():
     with pytest.raises(GraspInputError, match="cone_edges"):
-        convert.request_inputs(EvaluateGrasp.Request(cone_edges=convert.MAX_CONE_EDGES + 1))
+        convert.request_inputs(EvaluateGrasp.Request(cone_edges=MAX_CONE_EDGES + 1))
 
 
 def test_topic_inputs_keep_settable_and_unknown_joints():
-    from grasp_quality.models import load_hand_by_id
+    from grasp_quality.model.registry import load_hand_by_id
     hand = load_hand_by_id("barrett")
     js = JointState(name=["spread", "f2_spread", "f1_proximal", "f1_distal", "thumb"],
                     position=[0.1, 0.1, 1.0, 1.0, 0.0])
@@ -162,7 +166,7 @@ def test_topic_inputs_keep_settable_and_unknown_joints():
 
 
 def test_topic_inputs_can_ignore_joints_the_hand_lacks():
-    from grasp_quality.models import load_hand_by_id
+    from grasp_quality.model.registry import load_hand_by_id
     hand = load_hand_by_id("barrett")
     js = JointState(name=["shoulder_pan", "spread", "f1_proximal", "elbow"],
                     position=[0.3, 0.1, 1.0, -1.2])
@@ -191,7 +195,7 @@ def test_request_message_copies_the_request():
 
 
 def test_pose_round_trip():
-    from grasp_quality.configuration import pose_matrix
+    from grasp_quality.geometry.transforms import pose_matrix
     pose = Pose()
     pose.position.x, pose.position.y, pose.position.z = 0.1, -0.2, 0.3
     q = np.array([0.1, -0.3, 0.5, 0.8])

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from grasp_quality import paper
+from grasp_quality.experiments import paper
 from grasp_quality.engine import Engine
 
 pytestmark = pytest.mark.ros
@@ -20,7 +20,7 @@ SCRIPT = """
 import json, sys
 sys.path.insert(0, {tools!r})
 import demo
-from grasp_quality import paper
+from grasp_quality.experiments import paper
 ex = paper.load_examples()["grasp1"]
 client = demo.ExampleClient({service!r})
 assert client.wait(30), "no service"

@@ -14,6 +14,8 @@ import time
 import xml.etree.ElementTree as ET
 
 import pytest
+
+from grasp_quality.defaults import MAX_CONE_EDGES
 import yaml
 
 import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
@@ -22,7 +24,7 @@ from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.search import make_grid  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
 from grasp_quality_node import bags, search_node  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -292,7 +294,7 @@ def test_bad_parameters_stop_the_node_with_a_message(launch_node, tmp_path):
 
 
 @pytest.mark.parametrize("params, words", [
-    ({"cone_edges": search_node.convert.MAX_CONE_EDGES + 1}, ["cone_edges", "17", "16"]),
+    ({"cone_edges": MAX_CONE_EDGES + 1}, ["cone_edges", "17", "16"]),
     ({"contact_tolerance": 0.0}, ["contact_tolerance", "> 0"]),
 ])
 def test_parameters_the_servers_would_refuse_stop_the_start(launch_node, tmp_path, params,

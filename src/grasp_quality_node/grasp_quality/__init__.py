@@ -3,21 +3,22 @@
 Plain functions and frozen dataclasses over numpy arrays; SI units, radians, named frames.
 See docs/design.md for the modules and the contracts between them.
 """
-from .errors import GraspInputError
-from .cones import friction_cone_edges
-from .wrenches import contact_wrenches
-from .quality import QualityResult, evaluate_contacts, evaluate_wrenches
-from .slices import Slice, slice_hull, standard_slices
-from .shapes import Shape, box_shape, cylinder_shape, mesh_shape, sphere_shape
-from .hand import Finger, Hand, Joint, Link, full_joint_values, link_poses, load_hand
-from .materials import FrictionTable, load_friction_table
-from .objects import GraspObject, load_object
-from .models import (hand_ids, hand_paths, load_hand_by_id, load_object_by_id, materials_path,
+from grasp_quality.errors import GraspInputError
+from grasp_quality.contact.friction import friction_cone_edges
+from grasp_quality.wrench_space.wrenches import contact_wrenches
+from grasp_quality.wrench_space.quality import QualityResult, evaluate_contacts, evaluate_wrenches
+from grasp_quality.wrench_space.slices import Slice, slice_hull, standard_slices
+from grasp_quality.model.shapes import Shape, box_shape, cylinder_shape, mesh_shape, sphere_shape
+from grasp_quality.model.hand import Finger, Hand, Joint, Link, full_joint_values, link_poses
+from grasp_quality.model.hand_loader import load_hand
+from grasp_quality.model.materials import FrictionTable, load_friction_table
+from grasp_quality.model.objects import GraspObject, load_object
+from grasp_quality.model.registry import (hand_ids, hand_paths, load_hand_by_id, load_object_by_id, materials_path,
                      object_ids, object_path)
-from .configuration import HandConfiguration, joints_from_lists, make_configuration
-from .contacts import LINE, PLANE, POINT, ContactPatch, DroppedContact, find_patches
-from .collision import CollisionScene, build_scene, link_distance, penetrating_links
-from .closing import FingerClosing, close_fingers
+from grasp_quality.model.configuration import HandConfiguration, joints_from_lists, make_configuration
+from grasp_quality.contact.patches import LINE, PLANE, POINT, ContactPatch, DroppedContact, find_patches
+from grasp_quality.contact.collision import CollisionScene, build_scene, link_distance, penetrating_links
+from grasp_quality.contact.closing import FingerClosing, close_fingers
 
 __all__ = [
     "GraspInputError",

@@ -4,28 +4,28 @@ The ROS topic path, the evaluate_grasp service and the grid search all call `Eng
 (Miller & Allen 1999: sections 3.1 to 3.3). Models are loaded by id from the installed model
 directories (see `models`) and cached with their collision scenes.
 """
-import math
 import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import models
-from .closing import close_fingers
-from .cones import check_edges
-from .collision import build_scene, link_distance, penetrating_links
-from .configuration import make_configuration
-from .contacts import ContactPatch, DroppedContact, find_patches
-from .errors import GraspInputError
-from .hand import full_joint_values, link_poses
-from .materials import load_friction_table
-from .quality import QualityResult, evaluate_contacts
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.model import registry
+from grasp_quality.contact.closing import close_fingers
+from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
+from grasp_quality.model.configuration import make_configuration
+from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_patches
+from grasp_quality.errors import GraspInputError
+from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.model.materials import load_friction_table
+from grasp_quality.status import PatchType, Status
+from grasp_quality.wrench_space.quality import QualityResult, evaluate_contacts
 
-#: Status of an evaluation that was scored.
-OK = "ok"
-#: Status of a configuration whose open hand penetrates the object (not scored).
-COLLISION = "collision"
+#: Status of an evaluation that was scored; of a configuration whose open hand penetrates the
+#: object (not scored).
+OK, COLLISION = Status.OK, Status.COLLISION
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +46,7 @@ class GraspEvaluation:
 
     hand: str
     object: str
-    status: str
+    status: Status
     message: str
     pose: np.ndarray
     joints: dict
@@ -56,7 +56,7 @@ class GraspEvaluation:
     quality: QualityResult | None = None
     torque_origin: np.ndarray | None = None
     max_radius: float = 0.0
-    cone_edges: int = 8
+    cone_edges: int = DEFAULT_CONE_EDGES
     colliding_links: tuple = ()
     timings: dict = field(default_factory=dict)
 
@@ -69,15 +69,12 @@ class Engine:
     Thread-safe: one evaluation at a time (the collision scenes hold mutable transforms).
     """
 
-    def __init__(self, materials_path=None, *, cone_edges=8, tolerance=1e-4):
-        self.materials_path = materials_path or models.materials_path()
+    def __init__(self, materials_path=None, *, cone_edges=DEFAULT_CONE_EDGES,
+                 tolerance=DEFAULT_CONTACT_TOLERANCE):
+        self.materials_path = materials_path or registry.materials_path()
         self.friction = load_friction_table(self.materials_path)
-        self.cone_edges = check_edges(cone_edges)
-        if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance)
-                and tolerance > 0):
-            raise GraspInputError(f"contact tolerance: {tolerance!r} must be a positive number "
-                                  "of metres")
-        self.tolerance = float(tolerance)
+        self.cone_edges = validate.cone_edges(cone_edges, capped=True)
+        self.tolerance = validate.tolerance(tolerance)
         self._scenes = {}
         self._lock = threading.Lock()
 
@@ -92,8 +89,8 @@ class Engine:
         """(Hand, GraspObject, CollisionScene); call with the lock held (the scene's fcl
         transforms change with every query). A model whose files changed is reloaded by
         `models`, and its scene rebuilt here."""
-        hand = models.load_hand_by_id(hand_id, self.materials_path)
-        obj = models.load_object_by_id(object_id, self.materials_path)
+        hand = registry.load_hand_by_id(hand_id, self.materials_path)
+        obj = registry.load_object_by_id(object_id, self.materials_path)
         key = (hand_id, object_id)
         cached = self._scenes.get(key)
         if cached is None or cached[0] is not hand or cached[1] is not obj:
@@ -127,7 +124,8 @@ class Engine:
         cone_edges : sides of the friction pyramids (None or 0: the engine's default).
         Raises GraspInputError (a ValueError) naming the bad field, joint or id.
         """
-        edges = self.cone_edges if cone_edges in (None, 0) else check_edges(cone_edges)
+        edges = (self.cone_edges if cone_edges in (None, 0)
+                 else validate.cone_edges(cone_edges, capped=True))
         with self._lock:
             return self._evaluate(hand_id, object_id, position, quaternion, joints or {},
                                   close, edges)
@@ -170,14 +168,25 @@ class Engine:
                                     torque_origin=obj.center_of_mass,
                                     max_radius=obj.max_radius, cone_edges=edges)
         _lap(timings, "quality", t)
-        counts = {kind: sum(p.type == kind for p in patches) for kind in ("point", "line", "plane")}
-        message = (f"{'force closure' if quality.force_closure else 'not force closure'}: "
-                   f"epsilon {quality.epsilon:.4g}, volume {quality.volume:.4g}, "
-                   + ", ".join(f"{n} {k}" for k, n in counts.items()) + " contacts"
-                   + (f" ({quality.reason})" if quality.reason else ""))
+        message = summary_line(quality, patches)
         return GraspEvaluation(status=OK, message=message, joints=q, link_poses=poses,
                                patches=tuple(patches), dropped=tuple(dropped), quality=quality,
                                timings=timings, **common)
+
+
+def patch_counts(patches) -> dict[PatchType, int]:
+    """{PatchType: how many of `patches` are of it}, in the order point, line, plane."""
+    return {kind: sum(p.type == kind for p in patches) for kind in PatchType}
+
+
+def summary_line(quality: QualityResult, patches) -> str:
+    """The one-line summary of a scored evaluation: verdict, epsilon, volume, patch counts and
+    the reason when not force closure (the service's message, the logs, the figures)."""
+    counts = patch_counts(patches)
+    return (f"{'force closure' if quality.force_closure else 'not force closure'}: "
+            f"epsilon {quality.epsilon:.4g}, volume {quality.volume:.4g}, "
+            + ", ".join(f"{n} {k}" for k, n in counts.items()) + " contacts"
+            + (f" ({quality.reason})" if quality.reason else ""))
 
 
 def patch_point_contacts(patches):
@@ -203,5 +212,6 @@ def _lap(timings, name, start):
     return now
 
 
-__all__ = ["Engine", "GraspEvaluation", "OK", "COLLISION", "patch_point_contacts",
+__all__ = ["Engine", "GraspEvaluation", "OK", "COLLISION", "patch_point_contacts", "patch_counts",
+           "summary_line",
            "ContactPatch", "DroppedContact"]

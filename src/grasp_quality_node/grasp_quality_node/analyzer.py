@@ -26,7 +26,7 @@ pose, a non-unit quaternion, unknown joints, joint values out of limits, names a
 different lengths) or a pose in collision is answered with success false and a message naming the
 problem; on the topic path it is logged as one warning, no grasp_quality or closed_joint_states
 is published, and the markers of the last good evaluation are deleted (once: they no longer
-apply). Requests name installed models by id only (grasp_quality.models refuses anything else),
+apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything else),
 never a path.
 
 Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
@@ -50,9 +50,12 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
-from grasp_quality import models
+from grasp_quality.model import registry
+from grasp_quality.defaults import (DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES,
+                                    MIN_CONE_EDGES)
 from grasp_quality.errors import GraspInputError
-from grasp_quality.slices import standard_slices
+from grasp_quality.status import Status
+from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
 
@@ -64,12 +67,13 @@ NODE_NAME = "grasp_analyzer"
 #: Parameters: name -> (default, read_only, description), declared by params.declare (a default
 #: of None is a string array without a default; unset means empty).
 PARAMETERS = {
-    "hand": ("barrett", False, "installed hand id evaluated on the topic path"),
-    "object": ("phone", False, "installed object id evaluated on the topic path"),
+    "hand": (DEFAULT_HAND, False, "installed hand id evaluated on the topic path"),
+    "object": (DEFAULT_OBJECT, False, "installed object id evaluated on the topic path"),
     "object_frame": ("object", False,
                      "frame id of the object frame: hand_pose must be in it; outputs carry it"),
-    "cone_edges": (8, True, "default sides of the friction pyramids (>= 3); a request's "
-                            "cone_edges 0 means this"),
+    "cone_edges": (DEFAULT_CONE_EDGES, True, f"default sides of the friction pyramids "
+                                           f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
+                                           "cone_edges 0 means this"),
     "close_fingers": (True, False, "topic path: true closes the fingers as in the paper, false "
                                    "evaluates the measured joints as given"),
     "ignore_unknown_joints": (False, False,
@@ -111,8 +115,8 @@ class GraspAnalyzer(Node):
             f"'{self.param('object_frame')}', cone_edges {self.engine.cone_edges}, "
             f"close_fingers {self.param('close_fingers')}, ignore_unknown_joints "
             f"{self.param('ignore_unknown_joints')}, max_rate {self.param('max_rate')} Hz; "
-            f"installed hands {', '.join(models.hand_ids())}; "
-            f"objects {', '.join(models.object_ids())}")
+            f"installed hands {', '.join(registry.hand_ids())}; "
+            f"objects {', '.join(registry.object_ids())}")
 
     # ---- set-up ---------------------------------------------------------------------------
     def param(self, name):
@@ -195,7 +199,7 @@ class GraspAnalyzer(Node):
                                 f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
                                 frame, stamp)
             return
-        if evaluation.status != "ok":
+        if evaluation.status != Status.OK:
             self._not_evaluated(f"topic input not evaluated: {evaluation.message}", frame, stamp)
             return
         try:

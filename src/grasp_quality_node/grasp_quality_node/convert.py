@@ -7,7 +7,7 @@ close=..., cone_edges=...)`):
   checks here: the core rejects NaN, infinite and non-unit input, naming the field.
 * `joint_dict(joint_state, field)`: sensor_msgs/JointState -> {name: position}; names and
   positions of different lengths, repeated or empty names -> GraspInputError naming `field`
-  (grasp_quality.configuration.joints_from_lists does the work).
+  (grasp_quality.model.configuration.joints_from_lists does the work).
 * `topic_inputs(pose, joint_state, hand, object, close=..., hand_model=..., ignore_unknown=...)`:
   the topic path's inputs (joints the caller cannot set left out; with `ignore_unknown`, joints
   the hand lacks too, listed in `GraspInputs.ignored`).
@@ -38,23 +38,18 @@ import numpy as np
 from geometry_msgs.msg import Point, Pose, Vector3
 from sensor_msgs.msg import JointState
 
-from grasp_quality.cones import friction_cone_edges
-from grasp_quality.configuration import joints_from_lists, matrix_to_quaternion
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES
+from grasp_quality.geometry.transforms import matrix_to_quaternion
+from grasp_quality.model.configuration import joints_from_lists
+from grasp_quality.engine import Status
 from grasp_quality.errors import GraspInputError
+from grasp_quality.status import PatchType
 from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
 
-#: Defaults of an empty request field (srv/EvaluateGrasp.srv).
-DEFAULT_HAND = "barrett"
-DEFAULT_OBJECT = "phone"
-
-#: Largest cone_edges a request may ask for. The 6-D hull's cost grows steeply with the number of
-#: edges (palm-flat Barrett grasp: 8 edges 0.18 s, 16 edges 0.29 s, 24 edges 1.1 s, 64 edges 52 s),
-#: and a request must not be able to wedge the server; at 16 sides the pyramid's inscribed
-#: radius is within 2 % of the cone's (cos(pi/16)).
-MAX_CONE_EDGES = 16
-
-#: Contact patch type of the core (grasp_quality.contacts) -> Contact.msg constant.
-CONTACT_TYPES = {"point": Contact.POINT, "line": Contact.LINE, "plane": Contact.PLANE}
+#: Contact patch type of the core (grasp_quality.status.PatchType) -> Contact.msg constant.
+CONTACT_TYPES = {PatchType.POINT: Contact.POINT, PatchType.LINE: Contact.LINE,
+                 PatchType.PLANE: Contact.PLANE}
 
 
 @dataclass(frozen=True)
@@ -99,7 +94,7 @@ def pose_from_arrays(position, quaternion):
 
 
 def joint_dict(joint_state, field_name="joints"):
-    """sensor_msgs/JointState -> {name: position} (grasp_quality.configuration.joints_from_lists).
+    """sensor_msgs/JointState -> {name: position} (grasp_quality.model.configuration.joints_from_lists).
 
     Raises GraspInputError naming `field_name` when names and positions differ in length, or a
     name is empty or repeated. velocity and effort are ignored.
@@ -119,9 +114,8 @@ def request_inputs(request):
     """EvaluateGrasp.Request (or GraspRequest) -> GraspInputs, request defaults applied."""
     position, quaternion = pose_arrays(request.hand_pose)
     edges = int(request.cone_edges)
-    if edges > MAX_CONE_EDGES:
-        raise GraspInputError(f"cone_edges: {edges} is more than {MAX_CONE_EDGES} (0 means the "
-                              f"server's default)")
+    if edges:
+        validate.cone_edges(edges, capped=True)
     return GraspInputs(hand=request.hand or DEFAULT_HAND,
                        object=request.object or DEFAULT_OBJECT,
                        position=position, quaternion=quaternion,
@@ -147,15 +141,14 @@ def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None,
     joints = joint_dict(joint_state, "joint_states")
     ignored = []
     if hand_model is not None:
-        closing = set(hand_model.closing_joints) if close else set()
+        settable = set(hand_model.caller_joints(as_given=not close))
         keep = {}
         for name, value in joints.items():
-            joint = hand_model.joints.get(name)
-            if joint is None and ignore_unknown:
-                ignored.append(name)
-                continue
-            if joint is not None and (not joint.movable or name in closing
-                                      or (close and joint.mimic is not None)):
+            if name not in hand_model.joints:
+                if ignore_unknown:
+                    ignored.append(name)
+                    continue
+            elif name not in settable:
                 continue
             keep[name] = value
         joints = keep
@@ -218,10 +211,9 @@ def contact_msg(patch, cone_edges):
     position = getattr(patch, "position", None)
     msg.position = point_msg(vertices.mean(axis=0) if position is None else position)
     msg.normal = vector_msg(normal)
-    if mu > 0.0:
+    if patch.transmits_friction:
         msg.edges_per_vertex = int(cone_edges)
-        edges = friction_cone_edges(np.repeat(normal[None], len(vertices), axis=0), mu,
-                                    int(cone_edges)).reshape(-1, 3)
+        edges = patch.cone_edges(int(cone_edges)).reshape(-1, 3)
     else:
         msg.edges_per_vertex = 1
         edges = np.repeat(normal[None] / np.linalg.norm(normal), len(vertices), axis=0)
@@ -243,7 +235,7 @@ def quality_msg(evaluation, frame_id, stamp=None):
         msg.header.stamp = stamp
     msg.hand_pose = pose_msg(ev.pose)
     msg.joint_state = joint_state_msg(ev.joints, stamp)
-    edges = int(getattr(ev, "cone_edges", 8) or 8)
+    edges = int(getattr(ev, "cone_edges", 0) or DEFAULT_CONE_EDGES)
     msg.cone_edges = edges
     msg.contacts = [contact_msg(p, edges) for p in ev.patches]
     msg.dropped = [f"{d.link}: {d.reason}" for d in ev.dropped]
@@ -274,7 +266,7 @@ def fill_response(response, evaluation, frame_id, stamp=None):
     hand pose is in collision; message is the engine's one-line summary (or why in collision).
     """
     response.quality = quality_msg(evaluation, frame_id, stamp)
-    response.success = evaluation.status == "ok"
+    response.success = evaluation.status == Status.OK
     response.message = str(evaluation.message)
     response.epsilon = response.quality.epsilon
     response.volume = response.quality.volume

@@ -40,8 +40,9 @@ from geometry_msgs.msg import Vector3
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from grasp_quality.cones import friction_cone_edges
-from grasp_quality.slices import standard_slices
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.status import PatchType
+from grasp_quality.wrench_space.slices import standard_slices
 
 from .convert import point_msg
 
@@ -51,7 +52,7 @@ NS_PYRAMIDS = "friction_pyramids"
 NS_WORST_FORCE = "worst_force"
 NS_WORST_TORQUE = "worst_torque"
 NS_SUMMARY = "summary"
-#: The slice namespaces: the names of grasp_quality.slices.standard_slices, in its order.
+#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its order.
 SLICE_NAMESPACES = ("force_at_zero_torque", "torque_at_zero_force",
                     "force_at_worst_torque", "torque_at_worst_force")
 
@@ -68,7 +69,8 @@ SLICE_SIZE = 1.0
 #: Contact point sphere diameter, metres.
 POINT_DIAMETER = 0.004
 
-_TYPE_COLORS = {"point": (1.0, 0.1, 0.1), "line": (1.0, 0.55, 0.0), "plane": (1.0, 0.9, 0.0)}
+_TYPE_COLORS = {PatchType.POINT: (1.0, 0.1, 0.1), PatchType.LINE: (1.0, 0.55, 0.0),
+                PatchType.PLANE: (1.0, 0.9, 0.0)}
 _SLICE_COLORS = {"force_at_zero_torque": (0.2, 0.6, 1.0), "torque_at_zero_force": (1.0, 0.4, 0.8),
                  "force_at_worst_torque": (0.2, 0.9, 0.6), "torque_at_worst_force": (0.9, 0.6, 1.0)}
 
@@ -89,7 +91,7 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
     r = float(getattr(ev, "max_radius", 0.0) or 0.0) or 0.1
     origin = getattr(ev, "torque_origin", None)
     origin = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
-    edges = int(getattr(ev, "cone_edges", 8) or 8)
+    edges = int(getattr(ev, "cone_edges", 0) or DEFAULT_CONE_EDGES)
     new = _Factory(frame_id, stamp)
     out = []
 
@@ -106,13 +108,13 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
 
     for i, patch in enumerate(ev.patches):
         v = np.asarray(patch.vertices, dtype=float).reshape(-1, 3)
-        if patch.type == "line" and len(v) >= 2:
+        if patch.type == PatchType.LINE and len(v) >= 2:
             m = new(NS_PATCHES, i, Marker.LINE_LIST, scale=(POINT_DIAMETER / 2, 0, 0),
-                    color=_color(_TYPE_COLORS["line"], 1.0))
+                    color=_color(_TYPE_COLORS[PatchType.LINE], 1.0))
             m.points = [point_msg(v[0]), point_msg(v[-1])]
             out.append(m)
-        elif patch.type == "plane" and len(v) >= 3:
-            m = new(NS_PATCHES, i, Marker.TRIANGLE_LIST, color=_color(_TYPE_COLORS["plane"], 0.8))
+        elif patch.type == PatchType.PLANE and len(v) >= 3:
+            m = new(NS_PATCHES, i, Marker.TRIANGLE_LIST, color=_color(_TYPE_COLORS[PatchType.PLANE], 0.8))
             tris = _polygon_triangles(v, np.asarray(patch.normal, float))
             m.points = [point_msg(p) for p in tris]
             out.append(m)
@@ -123,11 +125,11 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
         n = np.asarray(patch.normal, dtype=float)
         n = n / np.linalg.norm(n)
         mu = float(patch.mu)
-        if mu > 0.0:
-            f = friction_cone_edges(n[None], mu, edges)[0]          # (m, 3), unit normal part
+        if patch.transmits_friction:
+            pyramid = patch.cone_edges(edges)                       # (k, m, 3), unit normal part
             m = new(NS_PYRAMIDS, i, Marker.TRIANGLE_LIST, color=mu_color(mu))
             tris = []
-            for apex in v:
+            for apex, f in zip(v, pyramid):
                 base = apex - height * f                            # mirrored: out of the object
                 for j in range(edges):
                     tris += [apex, base[j], base[(j + 1) % edges]]

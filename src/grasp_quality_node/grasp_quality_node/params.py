@@ -24,17 +24,18 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from grasp_quality import models
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.model import registry
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 
-from . import convert
 
 #: The engine's parameters, the same in every node: name -> (default, read_only, description).
 ENGINE_PARAMETERS = {
     "materials_file": ("", True,
                        "friction table YAML; empty: the installed config/materials.yaml"),
-    "contact_tolerance": (1e-4, True, "contact distance tolerance, metres: a link this close "
+    "contact_tolerance": (DEFAULT_CONTACT_TOLERANCE, True, "contact distance tolerance, metres: a link this close "
                                       "to the object is in contact, one penetrating it deeper "
                                       "is in collision (the pre-check)"),
     "model_paths": (None, True, "extra model roots (each with hands/<id>/, objects/<id>/), "
@@ -55,8 +56,7 @@ def _is_float_list(default):
     return isinstance(default, list) and bool(default) and isinstance(default[0], float)
 
 
-def _is_number(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+_is_number = validate.is_number
 
 
 def declare(node, table):
@@ -99,7 +99,7 @@ def get(node, table, name):
 
 
 def add_model_paths(paths):
-    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH (grasp_quality.models).
+    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH (grasp_quality.model.registry).
 
     The variable is process-wide: every engine of this process (and any process it starts)
     sees the roots. Nodes call this once, at start, from their `model_paths` parameter; it is
@@ -107,11 +107,12 @@ def add_model_paths(paths):
     """
     roots = [str(p) for p in paths if p]
     if roots:
-        old = os.environ.get(models.MODEL_PATH_ENV, "")
-        os.environ[models.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
+        old = os.environ.get(registry.MODEL_PATH_ENV, "")
+        os.environ[registry.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
 
 
-def make_engine(*, hand, object_id, materials_file="", model_paths=(), tolerance=1e-4,
+def make_engine(*, hand, object_id, materials_file="", model_paths=(),
+                tolerance=DEFAULT_CONTACT_TOLERANCE,
                 cone_edges=None):
     """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
     start and the first evaluation is fast).
@@ -123,11 +124,17 @@ def make_engine(*, hand, object_id, materials_file="", model_paths=(), tolerance
       sides (None: the Engine's default).
     ConfigError names the parameter at fault.
     """
-    if not (_is_number(tolerance) and tolerance > 0):
-        raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)")
-    if cone_edges is not None and not 3 <= cone_edges <= convert.MAX_CONE_EDGES:
-        raise ConfigError(f"parameter cone_edges: {cone_edges} is not in 3..{convert.MAX_CONE_EDGES}"
-                          " (a pyramid needs 3 sides; more than the limit wedges the server)")
+    try:
+        validate.tolerance(tolerance)
+    except GraspInputError:
+        raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)") from None
+    if cone_edges is not None:
+        try:
+            validate.cone_edges(cone_edges, capped=True)
+        except GraspInputError:
+            raise ConfigError(f"parameter cone_edges: {cone_edges} is not in "
+                              f"{MIN_CONE_EDGES}..{MAX_CONE_EDGES} (a pyramid needs "
+                              f"{MIN_CONE_EDGES} sides; more than the limit wedges the server)") from None
     add_model_paths(model_paths)
     if materials_file and not os.path.isfile(materials_file):
         raise ConfigError(f"parameter materials_file: {materials_file}: no such file")

@@ -5,7 +5,7 @@
 
 What it does, in order:
 
-1. builds the pose grid from its parameters (grasp_quality.search.make_grid: a base pose, the
+1. builds the pose grid from its parameters (grasp_quality.experiments.grid.make_grid: a base pose, the
    varied coordinates among x, y, z with ranges and steps, offsets along the object frame's axes
    or the hand's own);
 2. pre-checks every grid point in-process with `Engine.precheck` (the same core code the
@@ -17,7 +17,7 @@ What it does, in order:
    disappears from the graph, is re-sent (to another server when one is free) up to `retries`
    times. A lost request is forgotten at once (removed from the client's pending requests, so
    none pile up): an answer that still comes for it is dropped by rclpy, the retry covers the
-   point. So no point is lost and none is recorded twice (grasp_quality.dispatch.Dispatcher);
+   point. So no point is lost and none is recorded twice (grasp_quality.experiments.dispatch.Dispatcher);
 4. writes every point, as soon as it is settled, to an MCAP bag (topic `search_records`,
    grasp_quality_msgs/SearchRecord with its GraspRequest and GraspQuality; plus
    `search_progress` and `best_grasp`), and publishes the same on those topics (progress and best
@@ -54,9 +54,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 
-from grasp_quality.dispatch import Dispatcher
+from grasp_quality.experiments.dispatch import Dispatcher
+from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES, MIN_CONE_EDGES
 from grasp_quality.errors import GraspInputError
-from grasp_quality.search import make_grid
+from grasp_quality.status import RecordStatus, Status
+from grasp_quality.experiments.grid import make_grid
 from grasp_quality_msgs.msg import SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
 
@@ -65,7 +67,7 @@ from .params import ConfigError
 
 NODE_NAME = "grasp_search"
 
-EVALUATED, COLLISION, ERROR = "evaluated", "collision", "error"
+EVALUATED, COLLISION, ERROR = RecordStatus.EVALUATED, RecordStatus.COLLISION, RecordStatus.ERROR
 
 # The paper's search (config/search.yaml explains the numbers): palm flat against the +x side of
 # the handset, palm +z (approach) along object -x, palm +y along object +z; spread 0; y and z on
@@ -76,8 +78,8 @@ PAPER_BASE_ORIENTATION = [0.5, -0.5, -0.5, 0.5]
 #: name -> (default, read_only, description), declared by params.declare (None: a string array
 #: declared by type, unset: [])
 PARAMETERS = {
-    "hand": ("barrett", True, "installed hand id"),
-    "object": ("phone", True, "installed object id"),
+    "hand": (DEFAULT_HAND, True, "installed hand id"),
+    "object": (DEFAULT_OBJECT, True, "installed object id"),
     "object_frame": ("object", True, "frame id of the object frame in the records' headers"),
     "base_position": (PAPER_BASE_POSITION, True,
                       "hand base link position in the object frame at grid offset 0, metres"),
@@ -95,7 +97,7 @@ PARAMETERS = {
     "joint_positions": ([0.0], True, "their values, radians or metres (same order)"),
     "close_fingers": (True, True, "true: the servers close the fingers (the paper); false: "
                                   "evaluate the joints as given"),
-    "cone_edges": (0, True, f"sides of the friction pyramids, 3 to {convert.MAX_CONE_EDGES} "
+    "cone_edges": (0, True, f"sides of the friction pyramids, {MIN_CONE_EDGES} to {MAX_CONE_EDGES} "
                             f"(the servers refuse more); 0: the servers' default"),
     "precheck": (True, True, "skip points whose open hand penetrates the object "
                              "(Engine.precheck); false sends every point"),
@@ -144,9 +146,9 @@ class GraspSearch(Node):
         except (TypeError, AssertionError) as exc:
             raise ConfigError(f"joint_names / joint_positions: {exc}") from None
         edges = p("cone_edges")
-        if edges != 0 and not 3 <= edges <= convert.MAX_CONE_EDGES:
+        if edges != 0 and not MIN_CONE_EDGES <= edges <= MAX_CONE_EDGES:
             raise ConfigError(f"parameter cone_edges: {edges} must be 0 (the servers' default) "
-                              f"or 3 to {convert.MAX_CONE_EDGES} (the servers refuse more)")
+                              f"or {MIN_CONE_EDGES} to {MAX_CONE_EDGES} (the servers refuse more)")
         self.close_fingers = p("close_fingers")
         # the pre-check's engine: friction table and models as the servers', the contact
         # tolerance of `contact_tolerance` (the servers' default is the same 1e-4 m)
@@ -355,7 +357,7 @@ class GraspSearch(Node):
         response = future.result()
         if response.success:
             status, message = EVALUATED, ""
-        elif response.quality.status == "collision":
+        elif response.quality.status == Status.COLLISION:
             status, message = COLLISION, response.message
         else:
             status, message = ERROR, response.message

@@ -45,12 +45,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import GraspInputError
-from .features import MeshFeatures, mesh_features
-from .polygons import (clip_polygon, clip_segment, closest_on_triangles, convex_hull_2d, cross,
+from grasp_quality import validate
+from grasp_quality.contact.friction import friction_cone_edges
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.errors import GraspInputError
+from grasp_quality.contact.features import MeshFeatures, mesh_features
+from grasp_quality.model.shapes import MESH, SPHERE
+from grasp_quality.geometry.polygons import (clip_polygon, clip_segment, closest_on_triangles, convex_hull_2d, cross,
                        distance_to_patch, plane_basis, unit, width_and_axis)
+from grasp_quality.status import PatchType
 
-POINT, LINE, PLANE = "point", "line", "plane"
+POINT, LINE, PLANE = PatchType.POINT, PatchType.LINE, PatchType.PLANE
 
 #: faces (and an edge and a face) closer than this to parallel (rad) are in contact as a whole
 PARALLEL_ANGLE = math.radians(1.0)
@@ -79,11 +84,22 @@ class ContactPatch:
     normal (3,) unit, into the object; mu: static friction coefficient.
     """
     link: str
-    type: str
+    type: PatchType
     vertices: np.ndarray
     position: np.ndarray
     normal: np.ndarray
     mu: float
+
+    def cone_edges(self, edges: int = DEFAULT_CONE_EDGES) -> np.ndarray:
+        """(k, m, 3) the friction pyramid's edge forces at each of the k vertices (unit normal
+        component; a frictionless patch repeats its normal m times). See `contact.friction`."""
+        normals = np.repeat(self.normal[None], len(self.vertices), axis=0)
+        return friction_cone_edges(normals, self.mu, edges)
+
+    @property
+    def transmits_friction(self) -> bool:
+        """False for a frictionless patch, whose pyramid is its normal alone."""
+        return self.mu > 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +111,8 @@ class DroppedContact:
     reason: str
 
 
-def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu, tolerance=1e-4,
+def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu,
+                 tolerance=DEFAULT_CONTACT_TOLERANCE,
                  narrow_width=NARROW_PLANE_WIDTH):
     """Contact patches of one link on the object (see the module docstring).
 
@@ -111,8 +128,7 @@ def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu, tol
     pose = np.asarray(link_pose_in_object, dtype=float)
     if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
         raise GraspInputError(f"link {link_name!r}: link_pose_in_object must be a finite 4x4")
-    if not (math.isfinite(tolerance) and tolerance > 0):
-        raise GraspInputError(f"tolerance must be positive and finite, got {tolerance!r}")
+    tolerance = validate.tolerance(tolerance)
     if not (math.isfinite(mu) and mu >= 0):
         raise GraspInputError(f"link {link_name!r}: mu must be finite and >= 0, got {mu!r}")
     if not (math.isfinite(narrow_width) and narrow_width >= 0):
@@ -122,9 +138,9 @@ def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu, tol
                    float(narrow_width))
     for i, shape in enumerate(shapes):
         frame = pose @ np.asarray(shape.origin, dtype=float)
-        if shape.kind == "sphere":
+        if shape.kind == SPHERE:
             _sphere(ctx, frame[:3, 3], float(shape.radius), obj)
-        elif shape.kind == "mesh" and shape.mesh is not None:
+        elif shape.kind == MESH and shape.mesh is not None:
             _mesh(ctx, mesh_features(shape.mesh, convex=True), frame, obj)
         else:
             raise GraspInputError(f"link {link_name!r}: shape {i} has kind {shape.kind!r} "

@@ -1,4 +1,4 @@
-"""The installed models, known by id: hands, objects and the friction table.
+"""Where the installed models are: model roots, the files of a hand or object id, the friction table.
 
 A model root holds
 
@@ -24,13 +24,11 @@ share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else <repo>
 from __future__ import annotations
 
 import os
-import re
 from functools import lru_cache
 from pathlib import Path
 
-from .errors import GraspInputError
-
-ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")  # whole string (fullmatch): no trailing newline
+from grasp_quality.errors import GraspInputError
+from grasp_quality.validate import ID_PATTERN
 
 MODEL_PATH_ENV = "GRASP_QUALITY_MODEL_PATH"
 MATERIALS_ENV = "GRASP_QUALITY_MATERIALS"
@@ -38,9 +36,9 @@ PROFILE_NAME = "grasp_profile.yaml"
 
 _HERE = Path(__file__).resolve()
 #: <repo>/src/hand_description when running from the source tree (may not exist when installed)
-SOURCE_MODEL_ROOT = _HERE.parents[2] / "hand_description"
+SOURCE_MODEL_ROOT = _HERE.parents[3] / "hand_description"
 #: <repo>/config/materials.yaml when running from the source tree
-SOURCE_MATERIALS = _HERE.parents[3] / "config" / "materials.yaml"
+SOURCE_MATERIALS = _HERE.parents[4] / "config" / "materials.yaml"
 
 
 def _env_dirs(name: str) -> list[Path]:
@@ -154,56 +152,3 @@ def materials_path() -> Path:
         return SOURCE_MATERIALS
     raise GraspInputError(f"no friction table found: set {MATERIALS_ENV}, install "
                           f"grasp_quality_node, or run from the source tree")
-
-
-def _stamp(*paths: Path) -> tuple:
-    """Cache key part that changes when a file changes."""
-    out = []
-    for p in paths:
-        st = p.stat()
-        out.append((str(p), st.st_mtime_ns, st.st_size))
-    return tuple(out)
-
-
-def load_hand_by_id(hand_id: str, materials: Path | None = None):
-    """The hand `hand_id` (a `grasp_quality.hand.Hand`), loaded once and cached; its link
-    materials are checked against the friction table `materials` (default: the one in use)."""
-    urdf, profile = hand_paths(hand_id)
-    mats = Path(materials) if materials else materials_path()
-    return _load_hand_cached(hand_id, urdf, profile, mats, _stamp(urdf, profile, mats))
-
-
-def load_object_by_id(object_id: str, materials: Path | None = None):
-    """The object `object_id` (a `grasp_quality.objects.GraspObject`), loaded once and cached;
-    its material is checked against the friction table `materials` (default: the one in use)."""
-    path = object_path(object_id)
-    mats = Path(materials) if materials else materials_path()
-    return _load_object_cached(object_id, path, mats, _stamp(path, mats))
-
-
-@lru_cache(maxsize=32)
-def _load_hand_cached(hand_id, urdf, profile, mats, _stamp):
-    from .hand import load_hand  # lazy: hand.py pulls in yourdfpy
-    from .materials import load_friction_table
-    hand = load_hand(urdf, profile, friction_table=load_friction_table(mats))
-    if hand.id != hand_id:
-        raise GraspInputError(f"{profile}: id '{hand.id}' differs from its directory "
-                              f"name '{hand_id}' (the id requests use)")
-    return hand
-
-
-@lru_cache(maxsize=32)
-def _load_object_cached(object_id, path, mats, _stamp):
-    from .materials import load_friction_table
-    from .objects import load_object
-    obj = load_object(path, friction_table=load_friction_table(mats))
-    if obj.id != object_id:
-        raise GraspInputError(f"{path}: id '{obj.id}' differs from its directory name "
-                              f"'{object_id}' (the id requests use)")
-    return obj
-
-
-def clear_caches() -> None:
-    """Forget the loaded models (for tests, or after editing model files in place)."""
-    _load_hand_cached.cache_clear()
-    _load_object_cached.cache_clear()

@@ -20,16 +20,16 @@ Conventions other modules rely on:
 """
 import numpy as np
 
-from .errors import GraspInputError
-from .polygons import cross
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.polygons import cross
+from grasp_quality.validate import as_finite_array, cone_edges, friction
 
 #: Normals shorter than this (before normalisation) are rejected.
 MIN_NORMAL_LENGTH = 1e-9
-#: A pyramid needs at least three edges to have an interior.
-MIN_CONE_EDGES = 3
 
 
-def friction_cone_edges(normals, mu, edges=8):
+def friction_cone_edges(normals, mu, edges=DEFAULT_CONE_EDGES):
     """Edge forces of each contact's inscribed friction pyramid.
 
     Parameters
@@ -48,7 +48,7 @@ def friction_cone_edges(normals, mu, edges=8):
       contacts repeat their normal ``m`` times.
     """
     n = as_finite_array("normals", normals, (None, 3))
-    return cone_edges_unchecked(n, check_mu(mu, len(n)), check_edges(edges))
+    return cone_edges_unchecked(n, friction(mu, len(n)), cone_edges(edges))
 
 
 def cone_edges_unchecked(normals, mu, edges):
@@ -64,18 +64,6 @@ def cone_edges_unchecked(normals, mu, edges):
     return n[:, None, :] + mu[:, None, None] * ring
 
 
-def check_mu(mu, count, name="mu"):
-    """``mu`` (scalar or (count,)) as a validated (count,) float array of coefficients >= 0."""
-    mu = as_finite_array(name, mu, ())
-    if mu.ndim == 0:
-        mu = np.full(count, float(mu))
-    elif mu.shape != (count,):
-        raise GraspInputError(f"{name}: expected a scalar or shape ({count},), got {mu.shape}")
-    if (mu < 0).any():
-        raise GraspInputError(f"{name}: friction coefficients must be >= 0, got min {mu.min()}")
-    return mu
-
-
 def tangent_basis(normals):
     """Deterministic tangents ``t1, t2``, each (n, 3) unit, with ``(t1, t2, n)`` right-handed.
 
@@ -85,32 +73,3 @@ def tangent_basis(normals):
     t1 = cross(normals, axis)
     t1 /= np.sqrt(np.einsum("ij,ij->i", t1, t1))[:, None]
     return t1, cross(normals, t1)
-
-
-def as_finite_array(name, value, shape):
-    """``value`` as a float array of ``shape`` (None = any length; ``()`` also accepts 1-D).
-
-    Empty input of any shape becomes the empty array of ``shape`` with length 0. Raises
-    :class:`GraspInputError` naming ``name`` for non-numeric, mis-shaped, NaN or infinite input.
-    """
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise GraspInputError(f"{name}: not a numeric array ({exc})") from None
-    if shape == ():
-        if a.ndim > 1:
-            raise GraspInputError(f"{name}: expected a scalar or 1-D array, got shape {a.shape}")
-    elif a.size == 0 and shape[0] is None and a.ndim != len(shape):
-        a = a.reshape((0,) + tuple(s or 0 for s in shape[1:]))
-    elif a.ndim != len(shape) or any(s is not None and s != t for s, t in zip(shape, a.shape)):
-        want = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
-        raise GraspInputError(f"{name}: expected shape {want}, got {a.shape}")
-    if not np.isfinite(a).all():
-        raise GraspInputError(f"{name}: contains NaN or infinite values")
-    return a
-
-
-def check_edges(edges):
-    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or edges < MIN_CONE_EDGES:
-        raise GraspInputError(f"cone_edges: expected an integer >= {MIN_CONE_EDGES}, got {edges!r}")
-    return int(edges)

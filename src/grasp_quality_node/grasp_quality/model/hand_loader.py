@@ -1,244 +1,25 @@
-"""Hand descriptions: a URDF (parsed with yourdfpy) plus a grasp profile (YAML) beside it.
+"""Reading a hand from its files: the URDF (parsed with yourdfpy) and the grasp profile.
 
-The URDF gives links with collision geometry (box, cylinder, sphere, mesh), joints with origins,
-axes, limits and `<mimic joint= multiplier= offset=>` couplings (value = multiplier * leader +
-offset). The grasp profile names what a URDF cannot:
-
-    id: myhand                 # optional; defaults to the profile's directory name
-    base_link: palm            # the link whose pose in the object frame is the hand pose
-    palm_link: palm            # the palm (a contact link like the others; informative)
-    default_material: rubber   # optional; for links not listed under `materials`
-    fingers:                   # each finger: its joints base to tip
-      - name: f1
-        joints: [spread, f1_proximal, f1_distal]
-        closing_joint: f1_proximal   # the joint closing moves (the others are set by callers
-                                     # or follow it as mimic joints)
-        breakaway: true        # the joint after the closing joint that mimics it keeps
-                               # closing alone when the links before it are stopped
-    materials: {palm: rubber, f1_proximal: rubber}
-
-Forward kinematics (`link_poses`) is our own: a product of the joints' fixed origins and their
-motion (rotation about the axis for revolute/continuous, translation along it for prismatic), in
-the base link's frame. Every error names the file and the element at fault.
+`load_hand` composes a few readers, each of one part of the files: `_read_urdf` (well-formed
+XML, then yourdfpy), `_read_profile` (a YAML mapping), `_read_joints` (joints, limits, mimic
+couplings), `_read_links` (collision shapes and materials) and `_read_fingers` (the profile's
+fingers, checked against the joints). The file format is described in `grasp_quality.model.hand`.
+Every error names the file and the element at fault.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
-import trimesh
 import yaml
 
-from .errors import GraspInputError
-from .shapes import Shape, box_shape, cylinder_shape, load_mesh, mesh_shape, sphere_shape
-
-MOVABLE_TYPES = ("revolute", "continuous", "prismatic")
-SUPPORTED_TYPES = MOVABLE_TYPES + ("fixed",)
-
-
-@dataclass(frozen=True, eq=False)
-class Link:
-    name: str
-    shapes: tuple[Shape, ...]
-    material: str
-
-
-@dataclass(frozen=True, eq=False)
-class Joint:
-    name: str
-    type: str                 # 'revolute' | 'continuous' | 'prismatic' | 'fixed'
-    parent: str
-    child: str
-    origin: np.ndarray        # (4, 4) child frame at zero joint value, in the parent frame
-    axis: np.ndarray          # (3,) unit, in the joint (child) frame
-    lower: float
-    upper: float
-    mimic: tuple[str, float, float] | None = None   # (leader, multiplier, offset)
-
-    @property
-    def movable(self) -> bool:
-        return self.type in MOVABLE_TYPES
-
-    @cached_property
-    def _terms(self) -> np.ndarray:
-        """(3, 16): origin @ motion(q) = [1, f(q), g(q)] @ terms (flattened 4x4), with
-        Rodrigues for revolute joints (f = sin q, g = 1 - cos q) and f = q, g = 0 for prismatic
-        ones; precomputed for fast kinematics."""
-        O = np.array(self.origin, dtype=float)
-        Q1 = np.zeros((4, 4))
-        Q2 = np.zeros((4, 4))
-        if self.type in ("revolute", "continuous"):
-            x, y, z = self.axis
-            K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-            Q1[:3, :3] = O[:3, :3] @ K
-            Q2[:3, :3] = O[:3, :3] @ (K @ K)
-        elif self.type == "prismatic":
-            Q1[:3, 3] = O[:3, :3] @ self.axis
-        return np.stack([O.ravel(), Q1.ravel(), Q2.ravel()])
-
-    def transform(self, q: float) -> np.ndarray:
-        """origin @ motion(q): the child frame in the parent frame."""
-        if self.type in ("revolute", "continuous"):
-            c = (1.0, math.sin(q), 1.0 - math.cos(q))
-        elif self.type == "prismatic":
-            c = (1.0, q, 0.0)
-        else:
-            return self.origin
-        return (np.array(c) @ self._terms).reshape(4, 4)
-
-
-@dataclass(frozen=True, eq=False)
-class Finger:
-    name: str
-    joints: tuple[str, ...]   # base to tip, as in the profile
-    closing_joint: str
-    breakaway: bool
-    links: tuple[str, ...]    # links moved by the closing joint, base to tip
-
-
-@dataclass(frozen=True, eq=False)
-class Hand:
-    id: str
-    base_link: str
-    palm_link: str
-    links: Mapping[str, Link]
-    joints: Mapping[str, Joint]
-    fingers: tuple[Finger, ...]
-    urdf: Path
-    profile: Path
-
-    # ---- derived, cached (frozen dataclass without slots: cached_property works) ----
-    @cached_property
-    def joint_order(self) -> tuple[str, ...]:
-        """Every joint, parents before children (breadth first from the base link)."""
-        children: dict[str, list[str]] = {}
-        for j in self.joints.values():
-            children.setdefault(j.parent, []).append(j.name)
-        order, frontier = [], [self.base_link]
-        while frontier:
-            nxt = []
-            for link in frontier:
-                for jn in children.get(link, ()):
-                    order.append(jn)
-                    nxt.append(self.joints[jn].child)
-            frontier = nxt
-        return tuple(order)
-
-    @cached_property
-    def parent_joint(self) -> Mapping[str, str]:
-        """link -> the joint whose child it is (the base link has none)."""
-        return MappingProxyType({j.child: j.name for j in self.joints.values()})
-
-    @cached_property
-    def movable_joints(self) -> tuple[str, ...]:
-        return tuple(n for n in self.joint_order if self.joints[n].movable)
-
-    @cached_property
-    def active_joints(self) -> tuple[str, ...]:
-        """Movable joints that are not mimic joints."""
-        return tuple(n for n in self.movable_joints if self.joints[n].mimic is None)
-
-    @cached_property
-    def closing_joints(self) -> tuple[str, ...]:
-        return tuple(f.closing_joint for f in self.fingers)
-
-    @cached_property
-    def settable_joints(self) -> tuple[str, ...]:
-        """Active joints that are not closing joints: the ones a caller sets."""
-        closing = set(self.closing_joints)
-        return tuple(n for n in self.active_joints if n not in closing)
-
-    @cached_property
-    def finger_by_name(self) -> Mapping[str, Finger]:
-        return MappingProxyType({f.name: f for f in self.fingers})
-
-    def subtree_links(self, joint_name: str) -> tuple[str, ...]:
-        """The links moved by a joint's own motion (its child and below), base to tip."""
-        return _subtree(self.joints, self.joints[joint_name].child)
-
-    def followers(self, joint_name: str) -> tuple[str, ...]:
-        """Mimic joints whose value depends (transitively) on `joint_name`, in joint order."""
-        follow = _followers(self.joints, joint_name)
-        return tuple(n for n in self.movable_joints if n in follow)
-
-    def open_values(self) -> dict[str, float]:
-        """Each closing joint at its lower limit (the open hand)."""
-        return {n: self.joints[n].lower for n in self.closing_joints}
-
-
-# ----------------------------------------------------------------------------------------------
-# kinematics
-
-def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> dict[str, float]:
-    """A value for every movable joint, in `hand.movable_joints` order.
-
-    Joints named in `values` take that value (a mimic joint named there overrides its
-    coupling: breakaway sets distal joints this way). Closing joints not named take their lower
-    limit (the open hand), other active joints 0 clipped to their limits; mimic joints not named
-    follow their leader: multiplier * leader + offset.
-    """
-    values = {} if values is None else values
-    for name, v in values.items():
-        j = hand.joints.get(name)
-        if j is None or not j.movable:
-            raise GraspInputError(
-                f"joint '{name}' is not a movable joint of hand '{hand.id}' ({hand.urdf}); "
-                f"movable joints: {', '.join(hand.movable_joints)}")
-        if not math.isfinite(float(v)):
-            raise GraspInputError(f"joint '{name}' of hand '{hand.id}': value {v} is not finite")
-    out: dict[str, float] = {}
-    closing = set(hand.closing_joints)
-
-    def value(name: str, depth: int = 0) -> float:
-        if name in out:
-            return out[name]
-        j = hand.joints[name]
-        if name in values:
-            v = float(values[name])
-        elif j.mimic is not None:
-            lead, mult, off = j.mimic
-            v = mult * value(lead, depth + 1) + off
-        elif name in closing:
-            v = j.lower
-        else:
-            v = min(max(0.0, j.lower), j.upper)
-        out[name] = v
-        return v
-
-    for n in hand.movable_joints:
-        value(n)
-    return out
-
-
-def link_poses(hand: Hand, joint_values: Mapping[str, float]) -> dict[str, np.ndarray]:
-    """link -> (4, 4) pose in the base link frame. `joint_values` must hold every movable joint
-    (see `full_joint_values`); missing ones are completed by it."""
-    if any(n not in joint_values for n in hand.movable_joints):
-        joint_values = full_joint_values(hand, joint_values)
-    poses = {hand.base_link: np.eye(4)}
-    for n in hand.joint_order:
-        j = hand.joints[n]
-        poses[j.child] = poses[j.parent] @ j.transform(joint_values.get(n, 0.0))
-    return poses
-
-
-# ----------------------------------------------------------------------------------------------
-# loading
-
-def _subtree(joints: Mapping[str, Joint], root_link: str) -> tuple[str, ...]:
-    children: dict[str, list[str]] = {}
-    for j in joints.values():
-        children.setdefault(j.parent, []).append(j.child)
-    out, frontier = [], [root_link]
-    while frontier:
-        out.extend(frontier)
-        frontier = [c for link in frontier for c in children.get(link, ())]
-    return tuple(out)
+from grasp_quality.errors import GraspInputError
+from grasp_quality.model.hand import (MOVABLE_TYPES, SUPPORTED_TYPES, Finger, Hand, Joint, Link,
+                                      _followers, _subtree)
+from grasp_quality.model.shapes import (Shape, box_shape, cylinder_shape, load_mesh, mesh_shape,
+                                        sphere_shape)
 
 
 def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
@@ -311,16 +92,40 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
     `friction_table`: a `FrictionTable` (or any collection of material names); when given, every
     link's material must be known to it.
     """
-    import yourdfpy  # local: keeps `import grasp_quality` light
-
     urdf_path, profile_path = Path(urdf_path), Path(profile_path)
     if not urdf_path.is_file():
         raise GraspInputError(f"hand URDF {urdf_path} does not exist")
     if not profile_path.is_file():
         raise GraspInputError(f"grasp profile {profile_path} does not exist")
+    robot = _read_urdf(urdf_path)
+    prof = _read_profile(profile_path)
+    ylinks = {}
+    for yl in robot.links:
+        if yl.name in ylinks:
+            raise GraspInputError(f"{urdf_path}: link '{yl.name}' defined twice")
+        ylinks[yl.name] = yl
+    joints = _read_joints(robot, ylinks, urdf_path)
+    base_link = _profile_link(prof, "base_link", ylinks, profile_path, urdf_path)
+    palm_link = _profile_link(prof, "palm_link", ylinks, profile_path, urdf_path,
+                              required=False) or base_link
+    below = set(_subtree(joints, base_link))
+    outside = [ln for ln in ylinks if ln not in below]
+    if outside:
+        raise GraspInputError(f"{profile_path}: base_link '{base_link}': links "
+                              f"{', '.join(outside)} of {urdf_path} are not below it")
+    links = _read_links(ylinks, prof, _known_materials(friction_table), profile_path, urdf_path)
+    fingers = _read_fingers(prof, joints, profile_path, urdf_path)
+    hid = str(prof.get("id") or profile_path.resolve().parent.name)
+    return Hand(hid, base_link, palm_link, MappingProxyType(links), MappingProxyType(joints),
+                fingers, urdf_path, profile_path)
 
-    try:  # yourdfpy recovers from malformed XML silently: refuse it first
-        from lxml import etree
+
+def _read_urdf(urdf_path: Path):
+    """The yourdfpy robot of a well-formed URDF (yourdfpy recovers from malformed XML silently:
+    lxml refuses it first)."""
+    import yourdfpy  # local: keeps `import grasp_quality` light
+    from lxml import etree
+    try:
         etree.parse(str(urdf_path))
     except Exception as e:  # noqa: BLE001
         raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
@@ -330,8 +135,11 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
                                    load_collision_meshes=False)
     except Exception as e:  # noqa: BLE001 - lxml / yourdfpy parse errors
         raise GraspInputError(f"{urdf_path}: cannot parse URDF: {e}") from e
-    robot = model.robot
+    return model.robot
 
+
+def _read_profile(profile_path: Path) -> dict:
+    """The grasp profile as a mapping."""
     try:
         with open(profile_path) as fh:
             prof = yaml.safe_load(fh)
@@ -339,13 +147,11 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
         raise GraspInputError(f"{profile_path}: cannot read grasp profile YAML: {e}") from e
     if not isinstance(prof, dict):
         raise GraspInputError(f"{profile_path}: the grasp profile must be a YAML mapping")
+    return prof
 
-    # ---- URDF links and joints ----
-    ylinks = {}
-    for yl in robot.links:
-        if yl.name in ylinks:
-            raise GraspInputError(f"{urdf_path}: link '{yl.name}' defined twice")
-        ylinks[yl.name] = yl
+
+def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
+    """The URDF's joints: types, links, axes, limits and mimic couplings, checked."""
     joints: dict[str, Joint] = {}
     for yj in robot.joints:
         where = f"{urdf_path}: joint '{yj.name}'"
@@ -411,27 +217,25 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
                                   f"('{child_of[j.child]}', '{j.name}')")
         child_of[j.child] = j.name
 
-    # ---- profile: base and palm ----
-    def prof_link(key: str, required: bool = True):
-        ln = prof.get(key)
-        if ln is None:
-            if required:
-                raise GraspInputError(f"{profile_path}: missing '{key}'")
-            return None
-        if ln not in ylinks:
-            raise GraspInputError(f"{profile_path}: {key} '{ln}' is not a link of {urdf_path}")
-        return str(ln)
+    return joints
 
-    base_link = prof_link("base_link")
-    palm_link = prof_link("palm_link", required=False) or base_link
-    below = set(_subtree(joints, base_link))
-    outside = [ln for ln in ylinks if ln not in below]
-    if outside:
-        raise GraspInputError(f"{profile_path}: base_link '{base_link}': links "
-                              f"{', '.join(outside)} of {urdf_path} are not below it")
 
+def _profile_link(prof: dict, key: str, ylinks: dict, profile_path: Path, urdf_path: Path,
+                  required: bool = True) -> str | None:
+    ln = prof.get(key)
+    if ln is None:
+        if required:
+            raise GraspInputError(f"{profile_path}: missing '{key}'")
+        return None
+    if ln not in ylinks:
+        raise GraspInputError(f"{profile_path}: {key} '{ln}' is not a link of {urdf_path}")
+    return str(ln)
+
+
+def _read_links(ylinks: dict, prof: dict, known, profile_path: Path,
+                urdf_path: Path) -> dict[str, Link]:
+    """Every link with its collision shapes and its material (the profile's, or its default)."""
     # ---- materials ----
-    known = _known_materials(friction_table)
     mats = prof.get("materials") or {}
     if not isinstance(mats, dict):
         raise GraspInputError(f"{profile_path}: 'materials' must be a mapping link -> material")
@@ -454,7 +258,12 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
             _check_material(mat, known, f"{profile_path}: materials: link '{name}'")
         links[name] = Link(name, shapes, mat)
 
-    # ---- fingers ----
+    return links
+
+
+def _read_fingers(prof: dict, joints: dict[str, Joint], profile_path: Path,
+                  urdf_path: Path) -> tuple[Finger, ...]:
+    """The profile's fingers: joint chains, closing joints, breakaway, the links they move."""
     fsrc = prof.get("fingers")
     if not isinstance(fsrc, list) or not fsrc:
         raise GraspInputError(f"{profile_path}: 'fingers' must be a non-empty list")
@@ -516,16 +325,4 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
         raise GraspInputError(f"{profile_path}: closing joint(s) {', '.join(sorted(dup))} "
                               f"shared by two fingers")
 
-    hid = str(prof.get("id") or profile_path.resolve().parent.name)
-    return Hand(hid, base_link, palm_link, MappingProxyType(links), MappingProxyType(joints),
-                tuple(fingers), urdf_path, profile_path)
-
-
-def _followers(joints: Mapping[str, Joint], lead: str) -> set[str]:
-    out, frontier = set(), {lead}
-    while frontier:
-        nxt = {j.name for j in joints.values()
-               if j.mimic is not None and j.mimic[0] in frontier and j.name not in out}
-        out |= nxt
-        frontier = nxt
-    return out
+    return tuple(fingers)

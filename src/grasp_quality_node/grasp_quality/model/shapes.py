@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from .errors import GraspInputError
+from grasp_quality.errors import GraspInputError
 
 MESH, SPHERE = "mesh", "sphere"
 

@@ -17,7 +17,7 @@ centres. For the Barrett hand the base link *is* the palm, with its origin at th
 Points are numbered row-major in the order the coordinates are given (the last varies fastest,
 as numpy.ndindex); index, values and pose of a point depend only on the grid's definition.
 
-Which server evaluates which point, and the retries, are grasp_quality.dispatch.
+Which server evaluates which point, and the retries, are grasp_quality.experiments.dispatch.
 """
 from __future__ import annotations
 
@@ -27,8 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .configuration import normalize_quaternion, quaternion_to_matrix
-from .errors import GraspInputError
+from grasp_quality.geometry.transforms import normalize_quaternion, quaternion_to_matrix
+from grasp_quality.defaults import MAX_GRID_POINTS
+from grasp_quality.errors import GraspInputError
 
 #: names of the coordinates a grid can vary
 COORDINATES = ("x", "y", "z")
@@ -37,7 +38,7 @@ FRAMES = ("object", "hand")
 #: a range end within this fraction of a step of the grid still belongs to the grid
 STEP_SLACK = 1e-6
 #: refuse grids larger than this (a typo in a step should not start a year-long search)
-MAX_POINTS = 1_000_000
+MAX_POINTS = MAX_GRID_POINTS
 
 
 @dataclass(frozen=True)

@@ -38,9 +38,11 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
-from .cones import friction_cone_edges
-from .hand import full_joint_values, link_poses as hand_link_poses
-from .slices import standard_slices
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.engine import patch_counts
+from grasp_quality.status import PatchType, Status
+from grasp_quality.model.hand import full_joint_values, link_poses as hand_link_poses
+from grasp_quality.wrench_space.slices import standard_slices
 
 MM = 1000.0                         # figures of the hand and handset are drawn in millimetres
 PYRAMID_HEIGHT_MM = 9.0             # height of a drawn friction pyramid (unit normal force)
@@ -220,26 +222,25 @@ def draw_grasp(ax, evaluation, hand, obj, *, initial=None, cones=True, worst=Tru
 
 
 def _draw_pyramids(ax, evaluation, hand):
-    edges = int(getattr(evaluation, "cone_edges", 8) or 8)
+    edges = int(getattr(evaluation, "cone_edges", 0) or DEFAULT_CONE_EDGES)
     for patch in evaluation.patches:
         verts = np.asarray(patch.vertices, dtype=float)
         color = link_color(hand, patch.link)
         dark = tuple(0.6 * np.asarray(color))
-        f = friction_cone_edges(np.repeat(np.asarray(patch.normal, float)[None], len(verts), 0),
-                                float(patch.mu), edges)
+        f = patch.cone_edges(edges)
         for v, fe in zip(verts * MM, f):
             tips = v - PYRAMID_HEIGHT_MM * fe            # inverted: opening out of the object
             sides = [[v, tips[j], tips[(j + 1) % edges]] for j in range(edges)]
             ax.add_collection3d(Poly3DCollection(sides, facecolors=[(*color, 0.55)],
                                                  edgecolors=[(*dark, 0.9)], linewidths=0.5))
-        loop = verts * MM if patch.type != "plane" else np.vstack([verts, verts[:1]]) * MM
+        loop = verts * MM if patch.type != PatchType.PLANE else np.vstack([verts, verts[:1]]) * MM
         ax.plot(*loop.T, color=dark, lw=2.0, marker="o", ms=2.5,
                 label=f"{patch.link}: {patch.type} (mu {patch.mu:g})")
 
 
 def contact_summary(patches):
     """'2 plane, 4 line, 0 point' style counts of the contact types."""
-    counts = {k: sum(p.type == k for p in patches) for k in ("point", "line", "plane")}
+    counts = patch_counts(patches)
     return ", ".join(f"{n} {k}" for k, n in counts.items())
 
 
@@ -472,7 +473,7 @@ def quality_surface_figure(path, positions, epsilon, status, *, obj=None, best=N
         for tri in m.vertices[m.faces[side]] * MM:
             ax2.fill(tri[:, a], tri[:, b], color=OBJECT_COLOR, lw=0)
         ax2.add_collection(_outline(m, face_axis, a, b))
-    coll = status == "collision"
+    coll = status == Status.COLLISION
     ax2.scatter(u[coll], v[coll], marker="x", color="0.45", s=22, label="open hand in collision")
     other = ~valid & ~coll
     if other.any():
@@ -561,7 +562,7 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
     mapping with 'positions' (n, 3), 'epsilon' (n,), 'status' (n,) and optionally 'best'
     (index) of the grid search's records.
     """
-    from . import models
+    from grasp_quality.model import registry
     out_dir = Path(out_dir)
     written = []
     cut = {name: {s.name: s for s in standard_slices(ev.quality)}
@@ -570,7 +571,7 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
 
     def parts(name):
         ev = evaluations[name]
-        return ev, models.load_hand_by_id(ev.hand), models.load_object_by_id(ev.object)
+        return ev, registry.load_hand_by_id(ev.hand), registry.load_object_by_id(ev.object)
 
     def have(*names):
         return all(n in evaluations for n in names)
@@ -621,7 +622,7 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
               "figure 4: hull 2 as forces at zero torque and torques at zero force",
               caption=_caption(ev), size=(12.4, 6.0))
     if grid is not None:
-        obj = models.load_object_by_id(next(iter(evaluations.values())).object) \
+        obj = registry.load_object_by_id(next(iter(evaluations.values())).object) \
             if evaluations else None
         n_valid = int(np.sum(np.asarray(grid["status"]) == "evaluated"))
         written.append((quality_surface_figure(

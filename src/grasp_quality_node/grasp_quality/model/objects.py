@@ -23,9 +23,9 @@ import numpy as np
 import trimesh
 import yaml
 
-from .errors import GraspInputError
-from .models import ID_PATTERN  # one id rule for requests and files
-from .shapes import load_mesh
+from grasp_quality.errors import GraspInputError
+from grasp_quality.validate import ID_PATTERN
+from grasp_quality.model.shapes import load_mesh
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume

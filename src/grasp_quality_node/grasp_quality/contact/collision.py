@@ -22,8 +22,9 @@ import fcl
 import numpy as np
 import trimesh
 
-from .hand import Hand
-from .shapes import SPHERE, Shape
+from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.model.hand import Hand
+from grasp_quality.model.shapes import SPHERE, Shape
 
 #: fcl reports touching/intersecting pairs as 0 (sometimes a denormal); below this is 0
 ZERO_DISTANCE = 1e-12
@@ -152,7 +153,7 @@ def _penetration_depth(scene: CollisionScene, e: _ShapeObj) -> float:
 
 
 def penetrating_links(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray], *,
-                      tolerance: float = 1e-4) -> list[str]:
+                      tolerance: float = DEFAULT_CONTACT_TOLERANCE) -> list[str]:
     """Links that penetrate the object (the pre-check of the paper's grid search).
 
     A link penetrates when a shape intersects the object deeper than `tolerance` (a shape

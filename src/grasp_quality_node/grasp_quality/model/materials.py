@@ -22,7 +22,9 @@ from types import MappingProxyType
 
 import yaml
 
-from .errors import GraspInputError
+from grasp_quality.errors import GraspInputError
+from grasp_quality.model.locations import materials_path
+from grasp_quality.validate import coefficient as _coefficient
 
 #: tolerance when a pair is given in both orders
 _AGREE_TOL = 1e-12
@@ -88,23 +90,13 @@ class FrictionTable:
         return cls(materials, MappingProxyType(coef), source)
 
 
-def _coefficient(value, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise GraspInputError(f"{where}: mu must be a number, got {value!r}")
-    mu = float(value)
-    if not math.isfinite(mu) or mu < 0:
-        raise GraspInputError(f"{where}: mu must be finite and >= 0, got {value!r}")
-    return mu
-
-
 def load_friction_table(path=None) -> FrictionTable:
     """Load (once: cached per file and modification time) the friction table at `path`.
 
-    path None: the installed table (`grasp_quality.models.materials_path()`).
+    path None: the installed table (`grasp_quality.model.registry.materials_path()`).
     Raises GraspInputError naming the file for an unreadable or invalid table.
     """
     if path is None:
-        from .models import materials_path
         path = materials_path()
     path = Path(path)
     try:

@@ -7,9 +7,9 @@ vertex (GraspIt's ``computeDefaultMaxRadius``, the paper's lambda = 1 / r), whic
 """
 import numpy as np
 
-from .cones import as_finite_array
-from .polygons import cross
-from .errors import GraspInputError
+from grasp_quality.geometry.polygons import cross
+from grasp_quality.errors import GraspInputError
+from grasp_quality.validate import as_finite_array, radius
 
 
 def contact_wrenches(points, edges, torque_origin, max_radius):
@@ -37,7 +37,7 @@ def contact_wrenches(points, edges, torque_origin, max_radius):
     if len(f) != len(p):
         raise GraspInputError(f"edges: {len(f)} contacts but points has {len(p)}")
     origin = as_finite_array("torque_origin", torque_origin, (3,))
-    return wrenches_unchecked(p, f, origin, check_radius(max_radius))
+    return wrenches_unchecked(p, f, origin, radius(max_radius))
 
 
 def wrenches_unchecked(points, edges, torque_origin, max_radius):
@@ -45,11 +45,3 @@ def wrenches_unchecked(points, edges, torque_origin, max_radius):
     d = (points - torque_origin)[:, None, :]
     torque = cross(d, edges) / max_radius
     return np.concatenate([edges, torque], axis=2).reshape(-1, 6)
-
-
-def check_radius(max_radius):
-    """``max_radius`` as a positive finite float, else :class:`GraspInputError`."""
-    r = as_finite_array("max_radius", max_radius, ())
-    if r.ndim != 0 or not r > 0:
-        raise GraspInputError(f"max_radius: expected a positive scalar, got {max_radius!r}")
-    return float(r)

@@ -22,12 +22,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .errors import GraspInputError
+from grasp_quality.defaults import JOINT_LIMIT_SLACK
+from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.transforms import matrix_to_quaternion, pose_matrix
 
-#: |norm - 1| above this rejects a quaternion
-QUATERNION_NORM_TOL = 1e-6
-#: slack on joint limits (radians or metres); values within it are clipped to the limit
-JOINT_LIMIT_SLACK = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class HandConfiguration:
@@ -48,55 +46,6 @@ class HandConfiguration:
         return matrix_to_quaternion(self.pose[:3, :3])
 
 
-def _vector(value, n: int, field: str) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise GraspInputError(f"{field} must be {n} numbers, got {value!r}") from e
-    if v.shape != (n,):
-        raise GraspInputError(f"{field} must be {n} numbers, got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise GraspInputError(f"{field} {v.tolist()} has NaN or infinite components")
-    return v
-
-
-def quaternion_to_matrix(q) -> np.ndarray:
-    """(3, 3) rotation matrix of the unit quaternion q = (x, y, z, w)."""
-    x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation matrix -> (4,) unit quaternion (x, y, z, w), with w >= 0."""
-    from scipy.spatial.transform import Rotation
-    q = Rotation.from_matrix(R).as_quat()  # (x, y, z, w)
-    return -q if q[3] < 0 else q
-
-
-def normalize_quaternion(quaternion, field: str = "quaternion") -> np.ndarray:
-    """(4,) the unit quaternion (x, y, z, w); GraspInputError when its norm differs from 1 by
-    more than QUATERNION_NORM_TOL (a zero quaternion included) or it is not finite."""
-    q = _vector(quaternion, 4, f"{field} (x, y, z, w)")
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > QUATERNION_NORM_TOL:
-        raise GraspInputError(
-            f"{field} (x, y, z, w) {q.tolist()} has norm {norm:.9g}: it must be unit length "
-            f"within {QUATERNION_NORM_TOL:g}")
-    return q / norm
-
-
-def pose_matrix(position, quaternion) -> np.ndarray:
-    """(4, 4) homogeneous pose from position (3,) m and unit quaternion (x, y, z, w)."""
-    T = np.eye(4)
-    T[:3, :3] = quaternion_to_matrix(normalize_quaternion(quaternion))
-    T[:3, 3] = _vector(position, 3, "position")
-    return T
-
-
 def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[str, float]:
     """{name: value} from parallel lists (as in sensor_msgs/JointState); GraspInputError when
     the lengths differ, a name is repeated or not a string."""
@@ -114,20 +63,9 @@ def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[
     return out
 
 
-def _settable(hand, closing: set[str], allow_closing: bool) -> list[str]:
-    out = []
-    for name, j in hand.joints.items():
-        if not j.movable:
-            continue
-        if (name in closing or j.mimic is not None) and not allow_closing:
-            continue
-        out.append(name)
-    return out
-
-
 def make_configuration(hand, position, quaternion, joints: Mapping[str, float] | None = None,
                        *, allow_closing: bool = False) -> HandConfiguration:
-    """Validate and build a configuration of `hand` (a `grasp_quality.hand.Hand`).
+    """Validate and build a configuration of `hand` (a `grasp_quality.model.hand.Hand`).
 
     position: (3,) m, the hand base link origin in the object frame.
     quaternion: (4,) (x, y, z, w), the base link orientation in the object frame; unit within
@@ -144,7 +82,7 @@ def make_configuration(hand, position, quaternion, joints: Mapping[str, float] |
     closing = set(hand.closing_joints)
     values: dict[str, float] = {}
     for name, value in (joints or {}).items():
-        settable = ", ".join(_settable(hand, closing, allow_closing)) or "(none)"
+        settable = ", ".join(hand.caller_joints(as_given=allow_closing)) or "(none)"
         j = hand.joints.get(name) if isinstance(name, str) else None
         if j is None:
             raise GraspInputError(f"hand '{hid}' has no joint {name!r}; settable joints: "

@@ -17,7 +17,7 @@ import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .polygons import convex_hull_2d, plane_basis, unit
+from grasp_quality.geometry.polygons import convex_hull_2d, plane_basis, unit
 
 #: adjacent triangles closer than this (rad) to coplanar are one facet
 COPLANAR_ANGLE = 1e-3
@@ -69,7 +69,7 @@ class MeshFeatures:
 def mesh_features(mesh: trimesh.Trimesh, convex: bool = False) -> MeshFeatures:
     """The (cached) features of `mesh`; with `convex`, of its convex hull unless it is convex
     already, with the facet polygons."""
-    key = ("grasp_quality.features", bool(convex))
+    key = ("grasp_quality.contact.features", bool(convex))
     cached = mesh._cache[key]
     if cached is None:
         source = mesh if not convex or mesh.is_convex else mesh.convex_hull

@@ -24,9 +24,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .cones import check_edges, as_finite_array, check_mu, cone_edges_unchecked
-from .errors import GraspInputError
-from .wrenches import check_radius, wrenches_unchecked
+from grasp_quality.contact.friction import cone_edges_unchecked
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.errors import GraspInputError
+from grasp_quality import validate
+from grasp_quality.validate import as_finite_array
+from grasp_quality.wrench_space.wrenches import wrenches_unchecked
 
 #: Origin must lie this far (times the largest wrench norm) inside every facet for force closure.
 FORCE_CLOSURE_TOL = 1e-9
@@ -81,7 +84,7 @@ def evaluate_wrenches(wrenches):
 
 
 def evaluate_contacts(points, normals, friction, *, torque_origin=(0.0, 0.0, 0.0), max_radius=None,
-                      cone_edges=8):
+                      cone_edges=DEFAULT_CONE_EDGES):
     """Quality of a grasp given by its point contacts.
 
     Parameters
@@ -110,11 +113,12 @@ def evaluate_contacts(points, normals, friction, *, torque_origin=(0.0, 0.0, 0.0
     if len(n) != len(p):
         raise GraspInputError(f"normals: {len(n)} rows but points has {len(p)}")
     origin = as_finite_array("torque_origin", torque_origin, (3,))
-    edges = cone_edges_unchecked(n, check_mu(friction, len(n), "friction"), check_edges(cone_edges))
+    edges = cone_edges_unchecked(n, validate.friction(friction, len(n), "friction"),
+                                 validate.cone_edges(cone_edges))
     if max_radius is None:
         d2 = np.einsum("ij,ij->i", p - origin, p - origin)
         max_radius = float(np.sqrt(d2.max(initial=0.0))) or 1.0
-    return _evaluate(wrenches_unchecked(p, edges, origin, check_radius(max_radius)), "no contacts")
+    return _evaluate(wrenches_unchecked(p, edges, origin, validate.radius(max_radius)), "no contacts")
 
 
 def _evaluate(w, empty_reason):

@@ -3,7 +3,7 @@
 `Dispatcher` (no ROS here) decides which grid point goes to which server, retries the requests of
 a server that stops answering and guarantees that each point gets exactly one result, however
 late or duplicated the answers are. The grid search node (grasp_quality_node.search_node) drives
-it with its service clients; the pose grid itself is grasp_quality.search.
+it with its service clients; the pose grid itself is grasp_quality.experiments.grid.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-from .errors import GraspInputError
+from grasp_quality.errors import GraspInputError
 
 
 @dataclass

@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 from scipy.optimize import linprog
 
-from .errors import GraspInputError
+from grasp_quality.errors import GraspInputError
 
 #: The paper's Table 1: grasp -> (epsilon, volume).
 PAPER_TABLE = {"grasp1": (0.258, 0.849), "grasp2": (0.197, 0.113), "grasp3": (0.335, 1.09),
@@ -41,7 +41,7 @@ WELL_BELOW = 0.5
 #: A hull force component counts as zero below this (times the largest wrench norm).
 ZERO_FORCE_RTOL = 1e-9
 
-_SOURCE_CONFIG = Path(__file__).resolve().parents[3] / "config" / "examples.yaml"
+_SOURCE_CONFIG = Path(__file__).resolve().parents[4] / "config" / "examples.yaml"
 
 
 @dataclass(frozen=True, eq=False)

@@ -42,19 +42,23 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from .collision import ZERO_DISTANCE, CollisionScene, build_scene, link_distance
-from .errors import GraspInputError
-from .hand import Finger, Hand, full_joint_values, link_poses
-from .shapes import SPHERE
+from grasp_quality.contact.collision import ZERO_DISTANCE, CollisionScene, build_scene, link_distance
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.errors import GraspInputError
+from grasp_quality.model.hand import Finger, Hand, full_joint_values, link_poses
+from grasp_quality.model.shapes import SPHERE
+from grasp_quality.status import FingerStatus
 
-CONTACT, LIMIT, BLOCKED, STALLED = "contact", "limit", "blocked", "stalled"
+CONTACT, LIMIT, BLOCKED, STALLED = (FingerStatus.CONTACT, FingerStatus.LIMIT, FingerStatus.BLOCKED,
+                                    FingerStatus.STALLED)
 MAX_STEPS = 400          # advancement + bisection samples per phase (a safety net)
 
 
 @dataclass(frozen=True)
 class FingerClosing:
     finger: str
-    status: str                          # 'contact' | 'limit' | 'blocked' | 'stalled'
+    status: FingerStatus
     closing_joint: str
     closing_value: float                 # final value of the closing joint
     touching: tuple[str, ...]            # links within tolerance of the object at the end
@@ -283,28 +287,9 @@ def _advance(sw, t, D, step, t_end, tolerance, overshoot):
                 lo = mid
 
 
-def _coupled_joint(hand: Hand, finger: Finger) -> str | None:
-    """The breakaway joint: the first joint after the closing joint that mimics it."""
-    follow = set(hand.followers(finger.closing_joint))
-    after = finger.joints[finger.joints.index(finger.closing_joint) + 1:]
-    for jn in after:
-        if jn in follow:
-            return jn
-    return None
-
-
-def _subtree_moving(hand: Hand, joint: str) -> tuple[str, ...]:
-    links = list(hand.subtree_links(joint))
-    for f in hand.followers(joint):
-        for ln in hand.subtree_links(f):
-            if ln not in links:
-                links.append(ln)
-    return tuple(links)
-
-
 def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndarray,
                   joint_values: Mapping[str, float], scene: CollisionScene | None = None, *,
-                  tolerance: float = 1e-4, overshoot: float | None = None
+                  tolerance: float = DEFAULT_CONTACT_TOLERANCE, overshoot: float | None = None
                   ) -> tuple[dict[str, float], dict[str, FingerClosing]]:
     """Close every finger of `hand` (base at `pose`, 4x4 in the object frame) onto the object.
 
@@ -313,8 +298,7 @@ def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndar
     built from `object_mesh` when None. Returns (every movable joint's final value,
     {finger name: FingerClosing}).
     """
-    if not tolerance > 0:
-        raise GraspInputError(f"closing tolerance must be positive, got {tolerance}")
+    tolerance = validate.tolerance(tolerance, "closing tolerance")
     if scene is None:
         if object_mesh is None:
             raise GraspInputError("close_fingers needs an object mesh or a collision scene")
@@ -341,9 +325,9 @@ def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndar
         values = full_joint_values(hand, {**_explicit(hand, values), f.closing_joint: t})
         final_d = dict(D)
         broke = False
-        coupled = _coupled_joint(hand, f) if f.breakaway else None
+        coupled = hand.coupled_joint(f) if f.breakaway else None
         if coupled is not None and status in (CONTACT, BLOCKED):
-            sub = set(_subtree_moving(hand, coupled))
+            sub = set(hand.moved_links(coupled))
             touching = [ln for ln, d in D.items() if d <= tolerance]
             if touching and not any(ln in sub for ln in touching):
                 # breakaway: the coupled joint closes alone from its coupled value

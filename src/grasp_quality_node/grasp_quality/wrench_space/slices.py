@@ -15,8 +15,8 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
-from .cones import as_finite_array
-from .errors import GraspInputError
+from grasp_quality.errors import GraspInputError
+from grasp_quality.validate import as_finite_array
 
 #: Slices whose largest inscribed ball is smaller than this (times the largest wrench norm) are empty.
 SLICE_MIN_RADIUS = 1e-9

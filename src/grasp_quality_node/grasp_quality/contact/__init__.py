@@ -1,0 +1,1 @@
+"""Contact: collision queries, closing the fingers, mesh features, contact patches and their friction cones."""

@@ -1,0 +1,1 @@
+"""Geometry helpers: planar polygons, segments and triangles (no grasp notions)."""

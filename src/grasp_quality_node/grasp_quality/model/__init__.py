@@ -1,0 +1,1 @@
+"""The models: shapes, hands (URDF + grasp profile), objects, materials, the registry of installed ids, configurations."""

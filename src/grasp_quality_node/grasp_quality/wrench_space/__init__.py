@@ -1,0 +1,1 @@
+"""The grasp wrench space: contact wrenches, the hull and its quality measures, slices."""
