@@ -18,6 +18,7 @@ grasps of config/examples.yaml through the same service; no figures. Printed:
 Needs the built workspace (bash tools/setup.sh). Its own ROS domain (unless ROS_DOMAIN_ID is
 set), localhost only; the bag goes to a temporary directory.
 """
+
 import os
 import pathlib
 import platform
@@ -31,11 +32,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import demo  # noqa: E402  (sets the ROS isolation before rclpy loads)
 
-from grasp_quality.experiments import paper  # noqa: E402
 from grasp_quality.engine import Engine  # noqa: E402
+from grasp_quality.experiments import paper  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
 
-TARGET_SECONDS = 5.0        # the paper's 82-position grid, wall time
+TARGET_SECONDS = 5.0  # the paper's 82-position grid, wall time
 
 
 def search_params():
@@ -47,18 +48,28 @@ def in_process_phases(records, examples):
     """Engine.evaluate of the grid's evaluated points and the examples, in this process:
     (phase -> seconds summed, evaluations, seconds of the whole loop)."""
     p = search_params()
-    grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
-                     p["grid.minimum"], p["grid.maximum"], p["grid.step"],
-                     frame=p.get("grid.frame", "object"))
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        p["grid.minimum"],
+        p["grid.maximum"],
+        p["grid.step"],
+        frame=p.get("grid.frame", "object"),
+    )
     joints = dict(zip(p["joint_names"], (float(v) for v in p["joint_positions"])))
     engine = Engine()
     engine.load(p["hand"], p["object"])
     for ex in examples.values():
         engine.load(ex.hand, ex.object)
-    jobs = [(p["hand"], p["object"], grid[r["index"]].position, grid[r["index"]].quaternion,
-             joints) for r in records if r["status"] == "evaluated"]
-    jobs += [(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
-             for ex in examples.values()]
+    jobs = [
+        (p["hand"], p["object"], grid[r["index"]].position, grid[r["index"]].quaternion, joints)
+        for r in records
+        if r["status"] == "evaluated"
+    ]
+    jobs += [
+        (ex.hand, ex.object, ex.position, ex.quaternion, ex.joints) for ex in examples.values()
+    ]
     phases = {}
     t = time.perf_counter()
     for job in jobs:
@@ -73,9 +84,12 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
     first one's service): a dict of the measurements."""
     out = {"servers": servers}
     t0 = time.perf_counter()
-    analyzers = [demo.AnalyzerProcess(scratch / f"analyzer{k}.log",
-                                      namespace=f"bench{k}" if servers > 1 else "")
-                 for k in range(servers)]
+    analyzers = [
+        demo.AnalyzerProcess(
+            scratch / f"analyzer{k}.log", namespace=f"bench{k}" if servers > 1 else ""
+        )
+        for k in range(servers)
+    ]
     names = [a.service for a in analyzers]
     client = None
     try:
@@ -85,14 +99,14 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
         out["setup"] = time.perf_counter() - t0
         bag = scratch / f"bag{servers}"
         code, out["process"], output, lines = demo.run_search(
-            bag, scratch / f"search{servers}.log", services=names)
+            bag, scratch / f"search{servers}.log", services=names
+        )
         out["timeline"] = demo.search_timeline(lines)
         if code != 0:
             raise demo.DemoError(f"grasp_search exited with {code}:\n{output[-2000:]}")
         out["calls"] = []
         for ex in examples.values() if with_examples else ():
-            response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion,
-                                        ex.joints)
+            response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
             if not response.success:
                 raise demo.DemoError(f"{ex.name}: {response.message}")
             out["calls"].append((ex.name, rtt, response.quality.compute_time))
@@ -104,8 +118,9 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
     out["records"] = demo.read_search_bag(bag)
     own = demo.search_wall_time(output)
     if not own or own[2] is None:
-        raise demo.DemoError("the search node's summary has no wall time or evaluation phase:\n"
-                             + output[-2000:])
+        raise demo.DemoError(
+            "the search node's summary has no wall time or evaluation phase:\n" + output[-2000:]
+        )
     out["wall"], out["precheck"], out["phase"] = own
     evaluated = [r for r in out["records"] if r["status"] == "evaluated"]
     out["evaluated"] = len(evaluated)
@@ -128,39 +143,56 @@ def main():
     def share(x):
         return f"{x:7.3f} s  {100 * x / engine_total:5.1f} %"
 
-    print(f"bench_demo: the `make demo` workload on {platform.node()} ({os.cpu_count()} cores, "
-          f"Python {platform.python_version()})")
-    print(f"  workload: the grid of config/search.yaml ({len(records)} points, "
-          f"{one['evaluated']} valid and evaluated, {len(records) - one['evaluated']} skipped by "
-          f"the pre-check) + {len(examples)} example grasps through evaluate_grasp")
-    print(f"  set-up: analyzer start until its service is up {one['setup']:.2f} s (1 server), "
-          f"{two['setup']:.2f} s (2 servers)")
+    print(
+        f"bench_demo: the `make demo` workload on {platform.node()} ({os.cpu_count()} cores, "
+        f"Python {platform.python_version()})"
+    )
+    print(
+        f"  workload: the grid of config/search.yaml ({len(records)} points, "
+        f"{one['evaluated']} valid and evaluated, {len(records) - one['evaluated']} skipped by "
+        f"the pre-check) + {len(examples)} example grasps through evaluate_grasp"
+    )
+    print(
+        f"  set-up: analyzer start until its service is up {one['setup']:.2f} s (1 server), "
+        f"{two['setup']:.2f} s (2 servers)"
+    )
     print()
-    print(f"Engine phases (in-process Engine.evaluate of the same {n_jobs} configurations, "
-          "summed):")
-    print(f"  closing and contacts  {share(phases.get('closing', 0) + phases.get('contacts', 0))}"
-          f"   (closing {phases.get('closing', 0):.3f} s, contacts "
-          f"{phases.get('contacts', 0):.3f} s)")
+    print(
+        f"Engine phases (in-process Engine.evaluate of the same {n_jobs} configurations, summed):"
+    )
+    print(
+        f"  closing and contacts  {share(phases.get('closing', 0) + phases.get('contacts', 0))}"
+        f"   (closing {phases.get('closing', 0):.3f} s, contacts "
+        f"{phases.get('contacts', 0):.3f} s)"
+    )
     print(f"  quality               {share(phases.get('quality', 0))}")
     other = engine_total - sum(phases.get(k, 0) for k in ("closing", "contacts", "quality"))
     print(f"  configuration + pre-check {other:5.3f} s  {100 * other / engine_total:5.1f} %")
-    print(f"  engine total          {engine_total:7.3f} s  ({1000 * engine_total / n_jobs:.1f} ms "
-          "per configuration)")
+    print(
+        f"  engine total          {engine_total:7.3f} s  ({1000 * engine_total / n_jobs:.1f} ms "
+        "per configuration)"
+    )
     print()
     print("ROS overhead (service round trip minus the server's engine time):")
     calls = one["calls"]
     overhead = [rtt - engine for _, rtt, engine in calls]
-    print(f"  examples: {len(calls)} calls, round trips {sum(c[1] for c in calls):.3f} s, server "
-          f"engine {sum(c[2] for c in calls):.3f} s -> overhead {sum(overhead):.3f} s (median "
-          f"{1000 * statistics.median(overhead):.1f} ms per call)")
+    print(
+        f"  examples: {len(calls)} calls, round trips {sum(c[1] for c in calls):.3f} s, server "
+        f"engine {sum(c[2] for c in calls):.3f} s -> overhead {sum(overhead):.3f} s (median "
+        f"{1000 * statistics.median(overhead):.1f} ms per call)"
+    )
     for name, rtt, engine in calls:
-        print(f"    {name:<8} round trip {1000 * rtt:7.1f} ms, engine {1000 * engine:7.1f} ms, "
-              f"overhead {1000 * (rtt - engine):6.1f} ms")
+        print(
+            f"    {name:<8} round trip {1000 * rtt:7.1f} ms, engine {1000 * engine:7.1f} ms, "
+            f"overhead {1000 * (rtt - engine):6.1f} ms"
+        )
     grid_overhead = one["phase"] - one["engine"]
-    print(f"  grid, 1 server: evaluation phase {one['phase']:.2f} s (first request to last "
-          f"answer) - server engine {one['engine']:.2f} s = {grid_overhead:.2f} s for "
-          f"{one['evaluated']} requests ({1000 * grid_overhead / max(one['evaluated'], 1):.1f} ms "
-          "each)")
+    print(
+        f"  grid, 1 server: evaluation phase {one['phase']:.2f} s (first request to last "
+        f"answer) - server engine {one['engine']:.2f} s = {grid_overhead:.2f} s for "
+        f"{one['evaluated']} requests ({1000 * grid_overhead / max(one['evaluated'], 1):.1f} ms "
+        "each)"
+    )
     print()
     print("Grid search wall time (the search node's process, from its log and summary):")
     per_paper = paper.PAPER_SEARCH_SECONDS / paper.PAPER_GRID_VALID
@@ -176,22 +208,30 @@ def main():
         projected = fixed + paper.PAPER_GRID_VALID / rate
         ok = projected < TARGET_SECONDS
         status = 0 if ok else status
-        print(f"  {run['servers']} server{'s' if run['servers'] > 1 else ''}: start-up (imports, "
-              f"models, bag) {start:.2f} s + pre-check {run['precheck']:.2f} s + waiting for "
-              f"the server{'s' if run['servers'] > 1 else ''} (discovery) {waiting:.2f} s + "
-              f"evaluation {run['phase']:.2f} s + exit {exit_:.2f} s = {run['process']:.2f} s "
-              f"(the node's own wall time {run['wall']:.2f} s)")
-        print(f"     {run['evaluated']} positions evaluated at {rate:.1f} positions/s; "
-              f"{len(run['records']) / run['process']:.1f} grid points/s over the whole process "
-              f"({len(run['records'])} points, pre-checked collisions included)")
-        print(f"     the paper's {paper.PAPER_GRID_VALID} positions: "
-              f"{paper.PAPER_GRID_VALID / rate:.2f} s of evaluation + this run's "
-              f"{fixed:.2f} s of fixed costs = {projected:.2f} s wall (target < "
-              f"{TARGET_SECONDS:g} s: {'PASS' if ok else 'FAIL'})")
-        print(f"     speed-up over the paper (1 h 28 min for {paper.PAPER_GRID_VALID} positions, "
-              f"on 1999 hardware): {per_paper * rate:,.0f} x per position "
-              f"({per_paper:.1f} s vs {1000 / rate:.0f} ms), "
-              f"{paper.PAPER_SEARCH_SECONDS / projected:,.0f} x for the whole 82-position search")
+        print(
+            f"  {run['servers']} server{'s' if run['servers'] > 1 else ''}: start-up (imports, "
+            f"models, bag) {start:.2f} s + pre-check {run['precheck']:.2f} s + waiting for "
+            f"the server{'s' if run['servers'] > 1 else ''} (discovery) {waiting:.2f} s + "
+            f"evaluation {run['phase']:.2f} s + exit {exit_:.2f} s = {run['process']:.2f} s "
+            f"(the node's own wall time {run['wall']:.2f} s)"
+        )
+        print(
+            f"     {run['evaluated']} positions evaluated at {rate:.1f} positions/s; "
+            f"{len(run['records']) / run['process']:.1f} grid points/s over the whole process "
+            f"({len(run['records'])} points, pre-checked collisions included)"
+        )
+        print(
+            f"     the paper's {paper.PAPER_GRID_VALID} positions: "
+            f"{paper.PAPER_GRID_VALID / rate:.2f} s of evaluation + this run's "
+            f"{fixed:.2f} s of fixed costs = {projected:.2f} s wall (target < "
+            f"{TARGET_SECONDS:g} s: {'PASS' if ok else 'FAIL'})"
+        )
+        print(
+            f"     speed-up over the paper (1 h 28 min for {paper.PAPER_GRID_VALID} positions, "
+            f"on 1999 hardware): {per_paper * rate:,.0f} x per position "
+            f"({per_paper:.1f} s vs {1000 / rate:.0f} ms), "
+            f"{paper.PAPER_SEARCH_SECONDS / projected:,.0f} x for the whole 82-position search"
+        )
     return status
 
 

@@ -8,6 +8,7 @@ implementation of the paper's measures can skip). The paper took 64 s per grasp 
 
     bash tools/in_env.sh python bench/bench_engine.py [--repeats N]
 """
+
 import argparse
 import os
 import platform
@@ -20,9 +21,9 @@ from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
 from grasp_quality.engine import OK, Engine  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
 from grasp_quality.experiments.paper import search_params  # noqa: E402
 from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "search.yaml"
 PAPER_S_PER_GRASP = (88 * 60) / 82
@@ -30,8 +31,15 @@ PAPER_S_PER_GRASP = (88 * 60) / 82
 
 def grid_points():
     p = search_params(CONFIG)
-    grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
-                     p["grid.minimum"], p["grid.maximum"], p["grid.step"], frame=p["grid.frame"])
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        p["grid.minimum"],
+        p["grid.maximum"],
+        p["grid.step"],
+        frame=p["grid.frame"],
+    )
     return grid, dict(zip(p["joint_names"], p["joint_positions"]))
 
 
@@ -41,8 +49,9 @@ def main():
     args = parser.parse_args()
     engine = Engine()
     grid, joints = grid_points()
-    points = [g for g in grid
-              if not engine.precheck("barrett", "phone", g.position, g.quaternion, joints)]
+    points = [
+        g for g in grid if not engine.precheck("barrett", "phone", g.position, g.quaternion, joints)
+    ]
     engine.evaluate("barrett", "phone", points[0].position, points[0].quaternion, joints)  # warm
     total, closing_contacts, quality, hull = [], [], [], []
     for _ in range(args.repeats):
@@ -58,18 +67,30 @@ def main():
                 ConvexHull(ev.quality.wrenches, qhull_options=QHULL_OPTIONS)
                 hull.append(time.perf_counter() - t)
     ms = lambda xs: 1e3 * statistics.median(xs)  # noqa: E731
-    print(f"python {platform.python_version()}, {os.cpu_count()} cpus, {len(points)} grid grasps "
-          f"(of {len(grid)} points; the rest in collision) x {args.repeats} repeats, one thread")
-    print(f"  whole evaluate, median        {ms(total):7.1f} ms per grasp  (target <= 50 ms: "
-          f"{'met' if ms(total) <= 50 else 'NOT met'})")
-    print(f"  closing + contacts, median    {ms(closing_contacts):7.1f} ms "
-          f"({100 * sum(closing_contacts) / sum(total):.0f} % of the total)")
-    print(f"  quality (hull + measures)     {ms(quality):7.1f} ms "
-          f"({100 * sum(quality) / sum(total):.0f} % of the total)")
-    print(f"  baseline: bare ConvexHull     {ms(hull):7.1f} ms; evaluate / hull = "
-          f"{statistics.median(total) / statistics.median(hull):.2f}")
-    print(f"  the paper: {PAPER_S_PER_GRASP:.0f} s per grasp on 1999 hardware -> speed-up "
-          f"{PAPER_S_PER_GRASP / statistics.median(total):.0f} x")
+    print(
+        f"python {platform.python_version()}, {os.cpu_count()} cpus, {len(points)} grid grasps "
+        f"(of {len(grid)} points; the rest in collision) x {args.repeats} repeats, one thread"
+    )
+    print(
+        f"  whole evaluate, median        {ms(total):7.1f} ms per grasp  (target <= 50 ms: "
+        f"{'met' if ms(total) <= 50 else 'NOT met'})"
+    )
+    print(
+        f"  closing + contacts, median    {ms(closing_contacts):7.1f} ms "
+        f"({100 * sum(closing_contacts) / sum(total):.0f} % of the total)"
+    )
+    print(
+        f"  quality (hull + measures)     {ms(quality):7.1f} ms "
+        f"({100 * sum(quality) / sum(total):.0f} % of the total)"
+    )
+    print(
+        f"  baseline: bare ConvexHull     {ms(hull):7.1f} ms; evaluate / hull = "
+        f"{statistics.median(total) / statistics.median(hull):.2f}"
+    )
+    print(
+        f"  the paper: {PAPER_S_PER_GRASP:.0f} s per grasp on 1999 hardware -> speed-up "
+        f"{PAPER_S_PER_GRASP / statistics.median(total):.0f} x"
+    )
 
 
 if __name__ == "__main__":

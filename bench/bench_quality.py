@@ -9,6 +9,7 @@ print the medians and their ratio. Target: ratio <= 1.2 at 10 contacts.
 
 ``--check`` exits with status 1 when the 10-contact ratio exceeds the target.
 """
+
 import argparse
 import os
 import platform
@@ -34,18 +35,26 @@ TARGET = 1.2
 def main(argv=None):
     args = parse(argv)
     rng = np.random.default_rng(args.seed)
-    print(f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"{os.cpu_count()} cpus, {args.repeats} repeats, mu {MU}, {EDGES} edges")
-    print(f"{'contacts':>8} {'wrenches':>8} {'facets':>7} {'hull ms':>9} {'evaluate ms':>11} {'ratio':>6} {'fc':>3}")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"{os.cpu_count()} cpus, {args.repeats} repeats, mu {MU}, {EDGES} edges"
+    )
+    print(
+        f"{'contacts':>8} {'wrenches':>8} {'facets':>7} {'hull ms':>9} {'evaluate ms':>11} {'ratio':>6} {'fc':>3}"
+    )
     ratios = {}
     for n in CONTACTS:
         points = sphere_points(n) @ random_rotation(rng).T
         hull_s, eval_s, result = measure(points, -points, args.repeats)
         ratios[n] = eval_s / hull_s
-        print(f"{n:>8} {len(result.wrenches):>8} {len(result.equations):>7} {hull_s * 1e3:>9.3f} "
-              f"{eval_s * 1e3:>11.3f} {ratios[n]:>6.3f} {'yes' if result.force_closure else 'no':>3}")
+        print(
+            f"{n:>8} {len(result.wrenches):>8} {len(result.equations):>7} {hull_s * 1e3:>9.3f} "
+            f"{eval_s * 1e3:>11.3f} {ratios[n]:>6.3f} {'yes' if result.force_closure else 'no':>3}"
+        )
     ok = ratios[10] <= TARGET
-    print(f"ratio at 10 contacts {ratios[10]:.3f} (target <= {TARGET}): {'met' if ok else 'NOT met'}")
+    print(
+        f"ratio at 10 contacts {ratios[10]:.3f} (target <= {TARGET}): {'met' if ok else 'NOT met'}"
+    )
     return 0 if ok or not args.check else 1
 
 
@@ -55,7 +64,7 @@ def measure(points, normals, repeats):
     wrenches = np.array(result.wrenches)
     hull_t, eval_t = [], []
     for i in range(repeats + 2):
-        for which in ((0, 1) if i % 2 else (1, 0)):
+        for which in (0, 1) if i % 2 else (1, 0):
             t0 = time.perf_counter()
             if which == 0:
                 ConvexHull(wrenches, qhull_options=QHULL_OPTIONS)

@@ -15,6 +15,7 @@
 
 Needs the built workspace (bash tools/setup.sh). Uses its own ROS domain, localhost only.
 """
+
 import argparse
 import os
 import pathlib
@@ -35,19 +36,22 @@ os.environ.pop("ROS_LOCALHOST_ONLY", None)
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 import yaml  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from grasp_quality_node import convert  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SEARCH_YAML = ROOT / "config" / "search.yaml"
 ANALYZER_YAML = ROOT / "config" / "analyzer.yaml"
-OFFSET = (0.03, 0.0)                       # the configuration of part 1 (a force-closure grasp)
+OFFSET = (0.03, 0.0)  # the configuration of part 1 (a force-closure grasp)
 #: part 2's grid: offsets y over the whole face, z over the band where the hand is clear
-GRID = {"grid.minimum": [-0.105, 0.0], "grid.maximum": [0.105, 0.015],
-        "grid.step": [0.0075, 0.0075]}
+GRID = {
+    "grid.minimum": [-0.105, 0.0],
+    "grid.maximum": [0.105, 0.015],
+    "grid.step": [0.0075, 0.0075],
+}
 
 
 def executable(name):
@@ -59,10 +63,14 @@ def executable(name):
 
 
 def start(argv, log):
-    return subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            start_new_session=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1",
-                                     RCUTILS_COLORIZED_OUTPUT="0"))
+    return subprocess.Popen(
+        argv,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+        env=dict(os.environ, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0"),
+    )
 
 
 def stop(proc):
@@ -82,8 +90,15 @@ def search_params():
 
 def configuration():
     p = search_params()
-    point = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"], OFFSET,
-                      OFFSET, p["grid.step"], frame=p["grid.frame"])[0]
+    point = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        OFFSET,
+        OFFSET,
+        p["grid.step"],
+        frame=p["grid.frame"],
+    )[0]
     return point, dict(zip(p["joint_names"], p["joint_positions"]))
 
 
@@ -117,17 +132,21 @@ def round_trip(node, client, repeats):
     point, joints = configuration()
     engine = Engine()
     request = EvaluateGrasp.Request(hand="barrett", object="phone")
-    request.hand_pose.position.x, request.hand_pose.position.y, request.hand_pose.position.z = \
-        map(float, point.position)
-    (request.hand_pose.orientation.x, request.hand_pose.orientation.y,
-     request.hand_pose.orientation.z, request.hand_pose.orientation.w) = map(float,
-                                                                            point.quaternion)
+    request.hand_pose.position.x, request.hand_pose.position.y, request.hand_pose.position.z = map(
+        float, point.position
+    )
+    (
+        request.hand_pose.orientation.x,
+        request.hand_pose.orientation.y,
+        request.hand_pose.orientation.z,
+        request.hand_pose.orientation.w,
+    ) = map(float, point.quaternion)
     request.joints.name, request.joints.position = list(joints), list(map(float, joints.values()))
 
     def local():
         return engine.evaluate("barrett", "phone", point.position, point.quaternion, joints)
 
-    for _ in range(3):                       # warm-up: model loading, caches
+    for _ in range(3):  # warm-up: model loading, caches
         local()
         call(node, client, request)
     t_local, t_convert, t_rpc, t_server = [], [], [], []
@@ -145,32 +164,42 @@ def round_trip(node, client, repeats):
         if not response.success or abs(response.epsilon - ev.quality.epsilon) > 1e-9:
             raise SystemExit(f"server and engine disagree: {response.message} vs {ev.message}")
         eps = response.epsilon
-    print(f"\n1. evaluate_grasp round trip vs in-process Engine.evaluate: barrett on phone, grid "
-          f"point y={OFFSET[0]:+.3f} z={OFFSET[1]:+.3f} (epsilon {eps:.4f}, "
-          f"{len(ev.patches)} contact patches), fingers closed, {repeats} calls each, "
-          f"interleaved")
+    print(
+        f"\n1. evaluate_grasp round trip vs in-process Engine.evaluate: barrett on phone, grid "
+        f"point y={OFFSET[0]:+.3f} z={OFFSET[1]:+.3f} (epsilon {eps:.4f}, "
+        f"{len(ev.patches)} contact patches), fingers closed, {repeats} calls each, "
+        f"interleaved"
+    )
     print(f"   {'':44s} {'median ms':>9} {'p90 ms':>8}")
-    rows = [("in-process Engine.evaluate", t_local),
-            ("in-process evaluate + GraspQuality message", t_convert),
-            ("server engine time (quality.compute_time)", t_server),
-            ("evaluate_grasp round trip (other process)", t_rpc)]
+    rows = [
+        ("in-process Engine.evaluate", t_local),
+        ("in-process evaluate + GraspQuality message", t_convert),
+        ("server engine time (quality.compute_time)", t_server),
+        ("evaluate_grasp round trip (other process)", t_rpc),
+    ]
     for name, values in rows:
         print(f"   {name:44s} {ms(values):9.2f} {p90(values):8.2f}")
     print(f"   {'round trip - in-process evaluate':44s} {ms(t_rpc) - ms(t_local):9.2f}")
     print(f"   overhead ratio (round trip / in-process, medians): {ms(t_rpc) / ms(t_local):.3f}")
 
 
-_SPIN = "import time\nt = time.perf_counter()\ns = 0\nfor i in range(3 * 10**6): s += i\n" \
-        "print(time.perf_counter() - t)"
+_SPIN = (
+    "import time\nt = time.perf_counter()\ns = 0\nfor i in range(3 * 10**6): s += i\n"
+    "print(time.perf_counter() - t)"
+)
 
 
 def parallelism():
     """Throughput of 2 CPU-bound processes at once relative to 1 (2.0 on 2 idle cores; less
     when other work shares the machine): the ceiling of the 2-server speed-up."""
+
     def run(n):
-        procs = [subprocess.Popen([sys.executable, "-c", _SPIN], stdout=subprocess.PIPE,
-                                  text=True) for _ in range(n)]
+        procs = [
+            subprocess.Popen([sys.executable, "-c", _SPIN], stdout=subprocess.PIPE, text=True)
+            for _ in range(n)
+        ]
         return [float(p.communicate()[0]) for p in procs]
+
     one = statistics.median(run(1) + run(1) + run(1))
     two = statistics.median(run(2) + run(2))
     return 2 * one / two
@@ -178,22 +207,43 @@ def parallelism():
 
 def grid_search(names, in_flight, tmp, tag):
     bag = pathlib.Path(tmp) / f"bag_{tag}"
-    argv = [executable("grasp_search"), "--ros-args", "--params-file", str(SEARCH_YAML),
-            "-p", "services:=[" + ", ".join(f'"{n}"' for n in names) + "]",
-            "-p", f"in_flight:={in_flight}", "-p", f"bag_path:={bag}"]
+    argv = [
+        executable("grasp_search"),
+        "--ros-args",
+        "--params-file",
+        str(SEARCH_YAML),
+        "-p",
+        "services:=[" + ", ".join(f'"{n}"' for n in names) + "]",
+        "-p",
+        f"in_flight:={in_flight}",
+        "-p",
+        f"bag_path:={bag}",
+    ]
     for key, value in GRID.items():
         argv += ["-p", f"{key}:=[{', '.join(repr(float(v)) for v in value)}]"]
     t = time.monotonic()
-    out = subprocess.run(argv, capture_output=True, text=True, timeout=600,
-                         env=dict(os.environ, RCUTILS_COLORIZED_OUTPUT="0")).stdout
+    out = subprocess.run(
+        argv,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=dict(os.environ, RCUTILS_COLORIZED_OUTPUT="0"),
+    ).stdout
     wall = time.monotonic() - t
     m_points = re.search(r"points (\d+): valid (\d+) .* evaluated (\d+), errors (\d+)", out)
     m_phase = re.search(r"evaluation phase ([\d.]+) s .*: ([\d.]+) answers/s", out)
     if not (m_points and m_phase):
         raise SystemExit(f"grasp_search summary not found:\n{out}")
     points, valid, evaluated, errors = map(int, m_points.groups())
-    return {"points": points, "valid": valid, "evaluated": evaluated, "errors": errors,
-            "phase": float(m_phase.group(1)), "rate": float(m_phase.group(2)), "wall": wall}
+    return {
+        "points": points,
+        "valid": valid,
+        "evaluated": evaluated,
+        "errors": errors,
+        "phase": float(m_phase.group(1)),
+        "rate": float(m_phase.group(2)),
+        "wall": wall,
+    }
 
 
 def main(argv=None):
@@ -201,9 +251,11 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=30, help="calls per timing of part 1")
     ap.add_argument("--no-grid", action="store_true", help="skip part 2")
     args = ap.parse_args(argv)
-    print(f"python {platform.python_version()}, {os.cpu_count()} cpus, ROS_DOMAIN_ID "
-          f"{os.environ['ROS_DOMAIN_ID']} (localhost), Fast DDS, rclpy "
-          f"{getattr(rclpy, '__version__', 'jazzy')}")
+    print(
+        f"python {platform.python_version()}, {os.cpu_count()} cpus, ROS_DOMAIN_ID "
+        f"{os.environ['ROS_DOMAIN_ID']} (localhost), Fast DDS, rclpy "
+        f"{getattr(rclpy, '__version__', 'jazzy')}"
+    )
     logs = tempfile.TemporaryDirectory()
     servers = []
     rclpy.init()
@@ -211,8 +263,19 @@ def main(argv=None):
     try:
         for ns in ("/bench_a", "/bench_b"):
             log = open(pathlib.Path(logs.name) / f"{ns.strip('/')}.log", "wb")
-            servers.append(start([executable("grasp_analyzer"), "--ros-args", "-r",
-                                  f"__ns:={ns}", "--params-file", str(ANALYZER_YAML)], log))
+            servers.append(
+                start(
+                    [
+                        executable("grasp_analyzer"),
+                        "--ros-args",
+                        "-r",
+                        f"__ns:={ns}",
+                        "--params-file",
+                        str(ANALYZER_YAML),
+                    ],
+                    log,
+                )
+            )
         names = ["/bench_a/evaluate_grasp", "/bench_b/evaluate_grasp"]
         clients = [node.create_client(EvaluateGrasp, n) for n in names]
         for c in clients:
@@ -220,27 +283,37 @@ def main(argv=None):
         round_trip(node, clients[0], args.repeats)
         if args.no_grid:
             return 0
-        runs = [("1 server", names[:1], 1), ("1 server", names[:1], 2),
-                ("2 servers", names, 2)]
+        runs = [("1 server", names[:1], 1), ("1 server", names[:1], 2), ("2 servers", names, 2)]
         results = []
         for k, (label, used, in_flight) in enumerate(runs):
-            results.append((label, len(used), in_flight,
-                            grid_search(used, in_flight, logs.name, k)))
+            results.append(
+                (label, len(used), in_flight, grid_search(used, in_flight, logs.name, k))
+            )
         ceiling = parallelism()
         r0 = results[0][3]
-        print(f"\n2. grid points per second, grasp_search node against separate server "
-              f"processes: {r0['points']} points ({r0['valid']} clear after the pre-check), "
-              f"y and z steps {GRID['grid.step'][0] * 1e3:g} mm")
-        print(f"   {'servers':>7} {'in flight':>9} {'evaluated':>9} {'phase s':>8} "
-              f"{'answers/s':>9} {'speed-up':>8} {'wall s':>7}")
+        print(
+            f"\n2. grid points per second, grasp_search node against separate server "
+            f"processes: {r0['points']} points ({r0['valid']} clear after the pre-check), "
+            f"y and z steps {GRID['grid.step'][0] * 1e3:g} mm"
+        )
+        print(
+            f"   {'servers':>7} {'in flight':>9} {'evaluated':>9} {'phase s':>8} "
+            f"{'answers/s':>9} {'speed-up':>8} {'wall s':>7}"
+        )
         base = results[1][3]["rate"]
         for label, n, in_flight, r in results:
-            print(f"   {n:7d} {in_flight:9d} {r['evaluated']:9d} {r['phase']:8.2f} "
-                  f"{r['rate']:9.2f} {r['rate'] / base:8.2f} {r['wall']:7.1f}")
-        print("   speed-up relative to 1 server with 2 in flight; "
-              f"{os.cpu_count()} cpus shared by the servers, the search node and DDS")
-        print(f"   machine check: 2 CPU-bound processes at once run {ceiling:.2f}x the throughput "
-              f"of one (2.00 on two idle cores): the ceiling of the 2-server speed-up now")
+            print(
+                f"   {n:7d} {in_flight:9d} {r['evaluated']:9d} {r['phase']:8.2f} "
+                f"{r['rate']:9.2f} {r['rate'] / base:8.2f} {r['wall']:7.1f}"
+            )
+        print(
+            "   speed-up relative to 1 server with 2 in flight; "
+            f"{os.cpu_count()} cpus shared by the servers, the search node and DDS"
+        )
+        print(
+            f"   machine check: 2 CPU-bound processes at once run {ceiling:.2f}x the throughput "
+            f"of one (2.00 on two idle cores): the ceiling of the 2-server speed-up now"
+        )
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

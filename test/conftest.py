@@ -2,6 +2,7 @@
 
 Set before anything imports rclpy; child processes (the nodes under test) inherit it.
 """
+
 import os
 
 os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))

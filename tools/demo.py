@@ -21,6 +21,7 @@ demo could not run (a node did not start, a request failed).
 
 bench/bench_demo.py imports the pieces below (AnalyzerProcess, run_search, ExampleClient, ...).
 """
+
 from __future__ import annotations
 
 import os
@@ -48,17 +49,17 @@ def isolate_ros():
     os.environ.setdefault("PYTHONUNBUFFERED", "1")
 
 
-isolate_ros()                       # before rclpy is imported anywhere
+isolate_ros()  # before rclpy is imported anywhere
 
-import numpy as np                  # noqa: E402
+import numpy as np  # noqa: E402
 
-from grasp_quality.model import registry
+from grasp_quality.contact.patches import ContactPatch  # noqa: E402
+from grasp_quality.engine import GraspEvaluation, patch_point_contacts  # noqa: E402
 from grasp_quality.experiments import paper  # noqa: E402
-from grasp_quality.geometry.transforms import pose_matrix   # noqa: E402
-from grasp_quality.contact.patches import ContactPatch   # noqa: E402
-from grasp_quality.engine import GraspEvaluation, patch_point_contacts   # noqa: E402
-from grasp_quality.model.hand import full_joint_values, link_poses   # noqa: E402
-from grasp_quality.wrench_space.quality import evaluate_contacts   # noqa: E402
+from grasp_quality.geometry.transforms import pose_matrix  # noqa: E402
+from grasp_quality.model import registry
+from grasp_quality.model.hand import full_joint_values, link_poses  # noqa: E402
+from grasp_quality.wrench_space.quality import evaluate_contacts  # noqa: E402
 
 
 class DemoError(RuntimeError):
@@ -86,8 +87,13 @@ class AnalyzerProcess:
         argv = [str(executable("grasp_analyzer")), "--ros-args", "--params-file", str(params_file)]
         if namespace:
             argv += ["-r", f"__ns:={self.service.rsplit('/', 1)[0]}"]
-        self.popen = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
+        self.popen = subprocess.Popen(
+            argv,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
 
     def alive(self):
         return self.popen.poll() is None
@@ -112,21 +118,34 @@ class AnalyzerProcess:
         return self.popen.returncode
 
 
-def run_search(bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=300.0,
-               services=None):
+def run_search(
+    bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=300.0, services=None
+):
     """Run the grasp_search node to completion.
 
     services : evaluate_grasp service names (None: the params file's).
     Returns (exit code, seconds, its output, [(seconds since the start, line)] as the lines
     arrived).
     """
-    argv = [str(executable("grasp_search")), "--ros-args", "--params-file", str(params_file),
-            "-p", f"bag_path:={bag_path}"]
+    argv = [
+        str(executable("grasp_search")),
+        "--ros-args",
+        "--params-file",
+        str(params_file),
+        "-p",
+        f"bag_path:={bag_path}",
+    ]
     if services:
         argv += ["-p", "services:=[" + ", ".join(f'"{s}"' for s in services) + "]"]
     t = time.perf_counter()
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, text=True, bufsize=1)
+    proc = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        text=True,
+        bufsize=1,
+    )
     lines = []
     try:
         for line in proc.stdout:
@@ -137,7 +156,7 @@ def run_search(bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=3
     except subprocess.TimeoutExpired:
         raise DemoError(f"grasp_search did not finish within {timeout:g} s") from None
     finally:
-        if proc.poll() is None:           # interrupted or timed out: let it close its bag
+        if proc.poll() is None:  # interrupted or timed out: let it close its bag
             proc.send_signal(signal.SIGINT)
             try:
                 proc.wait(10.0)
@@ -154,10 +173,15 @@ def search_timeline(lines):
     """Seconds since the process start at which the search node logged its start (models
     loaded), its pre-check result and its summary (the search done), from `run_search`'s lines;
     None for one not found."""
+
     def first(pattern):
         return next((t for t, text in lines if re.search(pattern, text)), None)
-    return {"started": first(r"\]: \w+ on \w+: "), "prechecked": first(r"\]: pre-check: "),
-            "finished": first(r"^grasp_search: ")}
+
+    return {
+        "started": first(r"\]: \w+ on \w+: "),
+        "prechecked": first(r"\]: pre-check: "),
+        "finished": first(r"^grasp_search: "),
+    }
 
 
 def search_wall_time(output):
@@ -176,8 +200,10 @@ class ExampleClient:
 
     def __init__(self, service="/evaluate_grasp"):
         import rclpy
+
         from grasp_quality_msgs.srv import EvaluateGrasp
         from grasp_quality_node.params import service_qos
+
         self.rclpy = rclpy
         rclpy.init()
         self.node = rclpy.create_node("paper_demo")
@@ -188,6 +214,7 @@ class ExampleClient:
         """Wait until this client's service (and the other `services`) are discovered: True;
         False when an analyzer process died or time ran out."""
         from grasp_quality_msgs.srv import EvaluateGrasp
+
         clients = [self.client] + [self.node.create_client(EvaluateGrasp, s) for s in services]
         end = time.monotonic() + timeout
         try:
@@ -204,6 +231,7 @@ class ExampleClient:
     def call(self, hand, object_id, position, quaternion, joints, timeout=60.0):
         """(response, round trip seconds) of one request (fingers closed as in the paper)."""
         from sensor_msgs.msg import JointState
+
         req = self.request_type(hand=hand, object=object_id, as_given=False, cone_edges=0)
         p, q = req.hand_pose.position, req.hand_pose.orientation
         p.x, p.y, p.z = (float(v) for v in position)
@@ -228,6 +256,7 @@ def evaluation_from_response(response):
     from the message; link poses from the hand model; the wrench space recomputed from the
     contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own computation)."""
     from grasp_quality_node.convert import CONTACT_TYPES, pose_arrays
+
     types = {v: k for k, v in CONTACT_TYPES.items()}
     gq = response.quality
     hand = registry.load_hand_by_id(gq.hand)
@@ -237,18 +266,38 @@ def evaluation_from_response(response):
     patches = []
     for c in gq.contacts:
         vertices = np.array([[v.x, v.y, v.z] for v in c.vertices])
-        patches.append(ContactPatch(link=c.link, type=types[c.type], vertices=vertices,
-                                    position=np.array([c.position.x, c.position.y, c.position.z]),
-                                    normal=np.array([c.normal.x, c.normal.y, c.normal.z]),
-                                    mu=float(c.friction)))
+        patches.append(
+            ContactPatch(
+                link=c.link,
+                type=types[c.type],
+                vertices=vertices,
+                position=np.array([c.position.x, c.position.y, c.position.z]),
+                normal=np.array([c.normal.x, c.normal.y, c.normal.z]),
+                mu=float(c.friction),
+            )
+        )
     origin = np.array([gq.torque_origin.x, gq.torque_origin.y, gq.torque_origin.z])
-    quality = evaluate_contacts(*patch_point_contacts(patches), torque_origin=origin,
-                                max_radius=gq.max_radius, cone_edges=int(gq.cone_edges))
-    return GraspEvaluation(hand=gq.hand, object=gq.object, status=gq.status,
-                           message=response.message, pose=pose, joints=joints, link_poses=poses,
-                           patches=tuple(patches), quality=quality, torque_origin=origin,
-                           max_radius=gq.max_radius, cone_edges=int(gq.cone_edges),
-                           timings={"server": float(gq.compute_time)})
+    quality = evaluate_contacts(
+        *patch_point_contacts(patches),
+        torque_origin=origin,
+        max_radius=gq.max_radius,
+        cone_edges=int(gq.cone_edges),
+    )
+    return GraspEvaluation(
+        hand=gq.hand,
+        object=gq.object,
+        status=gq.status,
+        message=response.message,
+        pose=pose,
+        joints=joints,
+        link_poses=poses,
+        patches=tuple(patches),
+        quality=quality,
+        torque_origin=origin,
+        max_radius=gq.max_radius,
+        cone_edges=int(gq.cone_edges),
+        timings={"server": float(gq.compute_time)},
+    )
 
 
 def read_search_bag(bag_path):
@@ -256,7 +305,9 @@ def read_search_bag(bag_path):
     status, message, position (3,), quaternion (4,), force_closure, epsilon, volume,
     compute_time, ordered by index."""
     from rosbags.rosbag2 import Reader
+
     from grasp_quality_node.bags import typestore
+
     store = typestore()
     out = []
     with Reader(bag_path) as reader:
@@ -264,27 +315,40 @@ def read_search_bag(bag_path):
         for conn, _stamp, raw in reader.messages(connections=conns):
             rec = store.deserialize_cdr(raw, conn.msgtype)
             p, q = rec.hand_pose.position, rec.hand_pose.orientation
-            out.append({"index": int(rec.index), "values": [float(v) for v in rec.values],
-                        "status": rec.status, "message": rec.message,
-                        "position": np.array([p.x, p.y, p.z]),
-                        "quaternion": np.array([q.x, q.y, q.z, q.w]),
-                        "force_closure": bool(rec.quality.force_closure),
-                        "epsilon": float(rec.quality.epsilon),
-                        "volume": float(rec.quality.volume),
-                        "compute_time": float(rec.quality.compute_time)})
+            out.append(
+                {
+                    "index": int(rec.index),
+                    "values": [float(v) for v in rec.values],
+                    "status": rec.status,
+                    "message": rec.message,
+                    "position": np.array([p.x, p.y, p.z]),
+                    "quaternion": np.array([q.x, q.y, q.z, q.w]),
+                    "force_closure": bool(rec.quality.force_closure),
+                    "epsilon": float(rec.quality.epsilon),
+                    "volume": float(rec.quality.volume),
+                    "compute_time": float(rec.quality.compute_time),
+                }
+            )
     return sorted(out, key=lambda r: r["index"])
 
 
 def grid_summary(records):
     """Counts and the best record (highest epsilon, then volume) of the search records."""
     evaluated = [r for r in records if r["status"] == "evaluated"]
-    best = max((r for r in evaluated if r["force_closure"]),
-               key=lambda r: (r["epsilon"], r["volume"]), default=None)
-    return {"points": len(records), "valid": sum(r["status"] != "collision" for r in records),
-            "collision": sum(r["status"] == "collision" for r in records),
-            "errors": sum(r["status"] == "error" for r in records),
-            "evaluated": len(evaluated),
-            "force_closure": sum(r["force_closure"] for r in evaluated), "best": best}
+    best = max(
+        (r for r in evaluated if r["force_closure"]),
+        key=lambda r: (r["epsilon"], r["volume"]),
+        default=None,
+    )
+    return {
+        "points": len(records),
+        "valid": sum(r["status"] != "collision" for r in records),
+        "collision": sum(r["status"] == "collision" for r in records),
+        "errors": sum(r["status"] == "error" for r in records),
+        "evaluated": len(evaluated),
+        "force_closure": sum(r["force_closure"] for r in evaluated),
+        "best": best,
+    }
 
 
 def preset_matches(record, example, tol=1e-9):
@@ -293,8 +357,10 @@ def preset_matches(record, example, tol=1e-9):
         return False
     q1, q2 = record["quaternion"], np.asarray(example.quaternion, float)
     q2 = q2 / np.linalg.norm(q2)
-    return bool(np.allclose(record["position"], example.position, atol=tol)
-                and min(np.abs(q1 - q2).max(), np.abs(q1 + q2).max()) < 1e-6)
+    return bool(
+        np.allclose(record["position"], example.position, atol=tol)
+        and min(np.abs(q1 - q2).max(), np.abs(q1 + q2).max()) < 1e-6
+    )
 
 
 # ------------------------------------------------------------------------------------ table
@@ -302,22 +368,33 @@ def contact_counts(patches):
     return tuple(sum(p.type == k for p in patches) for k in ("point", "line", "plane"))
 
 
-def format_table(examples, evaluations, checks, ranking, grid, grid_ok, times, figures, bag,
-                 search_line=""):
+def format_table(
+    examples, evaluations, checks, ranking, grid, grid_ok, times, figures, bag, search_line=""
+):
     """The demo's report as text."""
     lines = []
     add = lines.append
-    add("Miller & Allen, \"Examples of 3D Grasp Quality Computations\" (ICRA 1999): the example "
-        "grasps of section 4")
-    add("Our hand and handset models are our own, not the paper's (link shapes, the handset "
-        "mesh), so epsilon and volume")
-    add("differ from its Table 1; the comparisons the paper draws must hold (below). Torque "
-        "scale r = max radius of the")
-    add("handset from its centre of gravity; 8-sided friction pyramids; sum of normal forces "
-        "<= 1 (the paper's choices).")
+    add(
+        'Miller & Allen, "Examples of 3D Grasp Quality Computations" (ICRA 1999): the example '
+        "grasps of section 4"
+    )
+    add(
+        "Our hand and handset models are our own, not the paper's (link shapes, the handset "
+        "mesh), so epsilon and volume"
+    )
+    add(
+        "differ from its Table 1; the comparisons the paper draws must hold (below). Torque "
+        "scale r = max radius of the"
+    )
+    add(
+        "handset from its centre of gravity; 8-sided friction pyramids; sum of normal forces "
+        "<= 1 (the paper's choices)."
+    )
     add("")
-    head = (f"{'grasp':<30} {'hand':<8} {'force closure':<13} {'epsilon':>8} {'volume':>8}   "
-            f"{'contacts point/line/plane':<25}  {'paper epsilon':>13} {'paper volume':>12}")
+    head = (
+        f"{'grasp':<30} {'hand':<8} {'force closure':<13} {'epsilon':>8} {'volume':>8}   "
+        f"{'contacts point/line/plane':<25}  {'paper epsilon':>13} {'paper volume':>12}"
+    )
     add(head)
     add("-" * len(head))
     for name, ex in examples.items():
@@ -325,43 +402,68 @@ def format_table(examples, evaluations, checks, ranking, grid, grid_ok, times, f
         q = ev.quality
         pts, lns, pls = contact_counts(ev.patches)
         paper_eps, paper_vol = ex.paper if ex.paper else (None, None)
-        add(f"{ex.label:<30} {ex.hand:<8} {'yes' if q.force_closure else 'no':<13} "
+        add(
+            f"{ex.label:<30} {ex.hand:<8} {'yes' if q.force_closure else 'no':<13} "
             f"{q.epsilon:>8.4f} {q.volume:>8.4f}   {f'{pts} / {lns} / {pls}':<25}  "
-            + (f"{paper_eps:>13.4g} {paper_vol:>12.4g}" if paper_eps is not None
-               else f"{'-':>13} {'-':>12}"))
-    add("(The paper's Table 1 lists grasps 1 to 4; the unstable grip of its figure 3 has no "
-        "row there.)")
+            + (
+                f"{paper_eps:>13.4g} {paper_vol:>12.4g}"
+                if paper_eps is not None
+                else f"{'-':>13} {'-':>12}"
+            )
+        )
+    add(
+        "(The paper's Table 1 lists grasps 1 to 4; the unstable grip of its figure 3 has no "
+        "row there.)"
+    )
     add("")
     add("Comparisons that must hold (grasp_quality.experiments.paper.paper_checks):")
     for c in checks:
         add(f"  {'PASS' if c.passed else 'FAIL'}  {c.name}: {c.detail}")
-    add(f"  {'PASS' if grid_ok else 'FAIL'}  grasp 3 is the best point of the grid search: "
-        + (f"grid best at {_pos(grid['best']['position'])}, preset at "
-           f"{_pos(examples['grasp3'].position)}" if grid["best"] else "no force-closure point"))
+    add(
+        f"  {'PASS' if grid_ok else 'FAIL'}  grasp 3 is the best point of the grid search: "
+        + (
+            f"grid best at {_pos(grid['best']['position'])}, preset at "
+            f"{_pos(examples['grasp3'].position)}"
+            if grid["best"]
+            else "no force-closure point"
+        )
+    )
     same, by_eps, by_vol = ranking
-    add("Reported, not checked: volume ranks the grasps as epsilon does? "
-        + ("yes" if same else "no") + f" (epsilon: {_order(by_eps)}; volume: {_order(by_vol)}; "
-        "the paper: yes, 3 > 1 > 2 > 4)")
+    add(
+        "Reported, not checked: volume ranks the grasps as epsilon does? "
+        + ("yes" if same else "no")
+        + f" (epsilon: {_order(by_eps)}; volume: {_order(by_vol)}; "
+        "the paper: yes, 3 > 1 > 2 > 4)"
+    )
     add("")
     best = grid["best"]
-    add(f"Grid search (config/search.yaml): {grid['points']} grid points, {grid['valid']} valid "
+    add(
+        f"Grid search (config/search.yaml): {grid['points']} grid points, {grid['valid']} valid "
         f"(the open hand clear of the handset; the paper had {paper.PAPER_GRID_VALID}), "
         f"{grid['collision']} in collision, {grid['errors']} errors; {grid['evaluated']} "
-        f"evaluated, {grid['force_closure']} force closure")
+        f"evaluated, {grid['force_closure']} force closure"
+    )
     if best:
-        add(f"  best: epsilon {best['epsilon']:.4f}, volume {best['volume']:.4f} at grid point "
-            f"{best['index']} (offsets " + ", ".join(f"{v * 1000:+.0f} mm" for v in best["values"])
-            + f"), palm centre {_pos(best['position'])}")
+        add(
+            f"  best: epsilon {best['epsilon']:.4f}, volume {best['volume']:.4f} at grid point "
+            f"{best['index']} (offsets "
+            + ", ".join(f"{v * 1000:+.0f} mm" for v in best["values"])
+            + f"), palm centre {_pos(best['position'])}"
+        )
     if search_line:
         add(f"  {search_line}")
     add(f"  bag: {bag} (rosbags / any MCAP reader)")
     add("")
-    add(f"Wall time: set-up {times['setup']:.1f} s (analyzer node start until its service "
+    add(
+        f"Wall time: set-up {times['setup']:.1f} s (analyzer node start until its service "
         f"is up), work {times['work']:.1f} s = grid search {times['search']:.1f} s + "
         f"{len(examples)} example grasps through the service {times['examples']:.2f} s + "
-        f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s")
-    add(f"  (the paper's grid search: {paper.PAPER_SEARCH_SECONDS / 60:.0f} min for "
-        f"{paper.PAPER_GRID_VALID} positions on 1999 hardware)")
+        f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
+    )
+    add(
+        f"  (the paper's grid search: {paper.PAPER_SEARCH_SECONDS / 60:.0f} min for "
+        f"{paper.PAPER_GRID_VALID} positions on 1999 hardware)"
+    )
     add("")
     add(f"Figures ({_rel(FIGURES)}/):")
     for path, what in figures:
@@ -387,23 +489,28 @@ def _rel(path):
 # ------------------------------------------------------------------------------------ main
 def main():
     from grasp_quality import figures as figs
+
     t0 = time.perf_counter()
     OUT.mkdir(parents=True, exist_ok=True)
     FIGURES.mkdir(parents=True, exist_ok=True)
     examples = paper.load_examples(CONFIG / "examples.yaml")
-    bag = BAGS / "paper_grid"          # the demo's own bag, replaced on every run
+    bag = BAGS / "paper_grid"  # the demo's own bag, replaced on every run
     if bag.exists():
         shutil.rmtree(bag)
-    print(f"demo: ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery "
-          f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; starting grasp_analyzer ...",
-          flush=True)
+    print(
+        f"demo: ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery "
+        f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; starting grasp_analyzer ...",
+        flush=True,
+    )
     analyzer = AnalyzerProcess(OUT / "demo_analyzer.log")
     client = None
     try:
         client = ExampleClient()
         if not client.wait(60.0, [analyzer]):
-            raise DemoError("grasp_analyzer did not offer evaluate_grasp within 60 s:\n"
-                            + analyzer.output()[-3000:])
+            raise DemoError(
+                "grasp_analyzer did not offer evaluate_grasp within 60 s:\n"
+                + analyzer.output()[-3000:]
+            )
         t_setup = time.perf_counter()
 
         print(f"demo: grid search (config/search.yaml), bag {_rel(bag)} ...", flush=True)
@@ -417,14 +524,19 @@ def main():
         for name, ex in examples.items():
             response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
             if not response.success:
-                raise DemoError(f"{name} ({ex.label}): evaluate_grasp answered success false: "
-                                f"{response.message}")
+                raise DemoError(
+                    f"{name} ({ex.label}): evaluate_grasp answered success false: "
+                    f"{response.message}"
+                )
             ev = evaluation_from_response(response)
-            if abs(ev.quality.epsilon - response.epsilon) > 1e-9 or \
-                    abs(ev.quality.volume - response.volume) > 1e-9 * max(1.0, response.volume):
-                raise DemoError(f"{name}: the wrench space rebuilt from the response's contacts "
-                                f"(epsilon {ev.quality.epsilon}) differs from the server's "
-                                f"({response.epsilon})")
+            if abs(ev.quality.epsilon - response.epsilon) > 1e-9 or abs(
+                ev.quality.volume - response.volume
+            ) > 1e-9 * max(1.0, response.volume):
+                raise DemoError(
+                    f"{name}: the wrench space rebuilt from the response's contacts "
+                    f"(epsilon {ev.quality.epsilon}) differs from the server's "
+                    f"({response.epsilon})"
+                )
             evaluations[name], answers[name] = ev, (response, rtt)
         t_examples = time.perf_counter()
     finally:
@@ -432,8 +544,10 @@ def main():
             client.close()
         code = analyzer.stop()
     if code not in (0, -signal.SIGINT):
-        print(f"demo: warning: grasp_analyzer exited with {code} (log {_rel(analyzer.log_path)})",
-              file=sys.stderr)
+        print(
+            f"demo: warning: grasp_analyzer exited with {code} (log {_rel(analyzer.log_path)})",
+            file=sys.stderr,
+        )
 
     records = read_search_bag(bag)
     grid = grid_summary(records)
@@ -441,24 +555,48 @@ def main():
     qualities = {n: ev.quality for n, ev in evaluations.items()}
     checks = paper.paper_checks(qualities)
     ranking = paper.volume_ranking(qualities)
-    grid_data = {"positions": np.array([r["position"] for r in records]),
-                 "epsilon": np.array([r["epsilon"] for r in records]),
-                 "status": np.array([r["status"] for r in records]),
-                 "best": None if grid["best"] is None else
-                 [r["index"] for r in records].index(grid["best"]["index"])}
+    grid_data = {
+        "positions": np.array([r["position"] for r in records]),
+        "epsilon": np.array([r["epsilon"] for r in records]),
+        "status": np.array([r["status"] for r in records]),
+        "best": None
+        if grid["best"] is None
+        else [r["index"] for r in records].index(grid["best"]["index"]),
+    }
     print("demo: figures ...", flush=True)
     written = figs.paper_figures(FIGURES, evaluations, examples, grid=grid_data)
     t_end = time.perf_counter()
     own = search_wall_time(search_out)
-    search_line = (f"search node: wall time {own[0]:.2f} s (pre-check {own[1]:.2f} s"
-                   + (f", evaluation phase {own[2]:.2f} s" if own[2] else "")
-                   + f") for {grid['evaluated']} evaluated points; process {search_seconds:.2f} s "
-                   "including its start-up") if own else ""
-    times = {"setup": t_setup - t0, "search": t_search - t_setup,
-             "examples": t_examples - t_search, "report": t_end - t_examples,
-             "work": t_end - t_setup, "total": t_end - t0}
-    table = format_table(examples, evaluations, checks, ranking, grid, grid_ok, times, written,
-                         _rel(bag), search_line)
+    search_line = (
+        (
+            f"search node: wall time {own[0]:.2f} s (pre-check {own[1]:.2f} s"
+            + (f", evaluation phase {own[2]:.2f} s" if own[2] else "")
+            + f") for {grid['evaluated']} evaluated points; process {search_seconds:.2f} s "
+            "including its start-up"
+        )
+        if own
+        else ""
+    )
+    times = {
+        "setup": t_setup - t0,
+        "search": t_search - t_setup,
+        "examples": t_examples - t_search,
+        "report": t_end - t_examples,
+        "work": t_end - t_setup,
+        "total": t_end - t0,
+    }
+    table = format_table(
+        examples,
+        evaluations,
+        checks,
+        ranking,
+        grid,
+        grid_ok,
+        times,
+        written,
+        _rel(bag),
+        search_line,
+    )
     print()
     print(table)
     (OUT / "demo_table.txt").write_text(table + "\n")

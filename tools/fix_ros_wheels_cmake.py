@@ -5,6 +5,7 @@ builder's `/opt/python/cpXY-cpXY/include/pythonX.Y` and its numpy include direct
 interface package against them fails ("includes non-existent path") until they are rewritten.
 Usage: python fix_ros_wheels_cmake.py VENV   (idempotent)
 """
+
 import pathlib
 import re
 import sys
@@ -17,7 +18,9 @@ def main(venv):
     include = sysconfig.get_paths()["include"]
     numpy_include = numpy.get_include()
     py_inc = re.compile(r"/opt/python/cp\d+-cp\d+t?/include/python\d+\.\d+t?")
-    np_inc = re.compile(r"/opt/python/cp\d+-cp\d+t?/lib/python\d+\.\d+t?/site-packages/numpy/_core/include")
+    np_inc = re.compile(
+        r"/opt/python/cp\d+-cp\d+t?/lib/python\d+\.\d+t?/site-packages/numpy/_core/include"
+    )
     changed = 0
     for path in pathlib.Path(venv, "share").rglob("*__rosidl_generator_pyExport*.cmake"):
         text = path.read_text()

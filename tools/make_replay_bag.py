@@ -34,6 +34,7 @@ Regenerate after any change to the hand or object models, the friction table, th
 (test/ros/test_replay.py) then fails and says which message differs; --check says whether the
 committed bag is still what the code produces.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,14 +48,14 @@ import numpy as np
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.append(str(ROOT / "src" / "grasp_quality_node"))   # after install/ (in_env.sh)
+sys.path.append(str(ROOT / "src" / "grasp_quality_node"))  # after install/ (in_env.sh)
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from grasp_quality.model import registry  # noqa: E402
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.model import registry  # noqa: E402
 from grasp_quality_node import bags, convert  # noqa: E402
 
 OUT = ROOT / "bags" / "replay"
@@ -64,11 +65,19 @@ HAND, OBJECT, FRAME = "barrett", "phone", "object"
 TOPICS = {"pose": "/hand_pose", "joints": "/joint_states", "quality": "/grasp_quality"}
 
 #: grasp_analyzer parameters of the recording (written to bags/replay/analyzer.yaml)
-ANALYZER = {"hand": HAND, "object": OBJECT, "object_frame": FRAME, "close_fingers": False,
-            "max_rate": 10.0, "cone_edges": 8, "contact_tolerance": 1e-4, "materials_file": ""}
+ANALYZER = {
+    "hand": HAND,
+    "object": OBJECT,
+    "object_frame": FRAME,
+    "close_fingers": False,
+    "max_rate": 10.0,
+    "cone_edges": 8,
+    "contact_tolerance": 1e-4,
+    "materials_file": "",
+}
 
-APPROACH_STEPS = 8          # poses, 5 mm apart, the last one touching
-APPROACH_STEP = 0.005       # m along +x (the palm normal points to -x)
+APPROACH_STEPS = 8  # poses, 5 mm apart, the last one touching
+APPROACH_STEP = 0.005  # m along +x (the palm normal points to -x)
 #: closing: all proximal joints move at one speed (as the Barrett's motors do) and each stops at
 #: its contact value; steps at these fractions of the first finger's contact value, then at each
 #: finger's contact value in turn (so the fingers touch one after another)
@@ -84,8 +93,15 @@ ABS_TOL, REL_TOL = 1e-9, 1e-6
 def final_pose():
     params = yaml.safe_load((ROOT / "config" / "search.yaml").read_text())
     (p,) = [v["ros__parameters"] for v in params.values()]
-    grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
-                     FINAL_OFFSET, FINAL_OFFSET, p["grid.step"], frame=p["grid.frame"])
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        FINAL_OFFSET,
+        FINAL_OFFSET,
+        p["grid.step"],
+        frame=p["grid.frame"],
+    )
     point = grid[0]
     return point.position, point.quaternion, dict(zip(p["joint_names"], p["joint_positions"]))
 
@@ -104,7 +120,7 @@ def stream(engine):
         for name, q in proximal.items():
             values[name] = min(max(angle, hand.joints[name].lower), q)
         full = {}
-        for name, joint in hand.joints.items():      # every movable joint, as a hand reports
+        for name, joint in hand.joints.items():  # every movable joint, as a hand reports
             if not joint.movable:
                 continue
             if joint.mimic is not None:
@@ -147,20 +163,26 @@ def expected_answers(engine, inputs):
             joints = msg
         if pose is None or joints is None:
             continue
-        inputs_ = convert.topic_inputs(pose.pose, joints, HAND, OBJECT,
-                                       close=ANALYZER["close_fingers"], hand_model=hand)
+        inputs_ = convert.topic_inputs(
+            pose.pose, joints, HAND, OBJECT, close=ANALYZER["close_fingers"], hand_model=hand
+        )
         evaluation = inputs_.call(engine)
         if evaluation.status != "ok":
-            raise SystemExit(f"input {i} ({topic}) is not evaluable ({evaluation.message}): the "
-                             f"analyzer would publish nothing; change the stream")
-        stamp = pose.header.stamp        # the analyzer's rule: the pose's stamp when set
+            raise SystemExit(
+                f"input {i} ({topic}) is not evaluable ({evaluation.message}): the "
+                f"analyzer would publish nothing; change the stream"
+            )
+        stamp = pose.header.stamp  # the analyzer's rule: the pose's stamp when set
         answers.append((i, convert.quality_msg(evaluation, FRAME, stamp)))
     return answers
 
 
 def write(out_dir):
-    engine = Engine(ANALYZER["materials_file"] or None, cone_edges=ANALYZER["cone_edges"],
-                    tolerance=ANALYZER["contact_tolerance"])
+    engine = Engine(
+        ANALYZER["materials_file"] or None,
+        cone_edges=ANALYZER["cone_edges"],
+        tolerance=ANALYZER["contact_tolerance"],
+    )
     inputs = stream(engine)
     answers = dict(expected_answers(engine, inputs))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -176,7 +198,8 @@ def write(out_dir):
     (out_dir / PARAMS_NAME).write_text(
         "# grasp_analyzer parameters the replay bag's expected answers were computed with\n"
         "# (written by tools/make_replay_bag.py; test/ros/test_replay.py starts the analyzer\n"
-        "# with this file).\n" + yaml.safe_dump(params, sort_keys=False))
+        "# with this file).\n" + yaml.safe_dump(params, sort_keys=False)
+    )
     return inputs, answers
 
 
@@ -184,9 +207,14 @@ def read(bag_dir):
     """[(topic, rclpy message, log time)] of a replay bag (rosbags -> CDR -> rclpy)."""
     from rclpy.serialization import deserialize_message
     from rosbags.highlevel import AnyReader
+
     from grasp_quality_msgs.msg import GraspQuality
-    types = {TOPICS["pose"]: PoseStamped, TOPICS["joints"]: JointState,
-             TOPICS["quality"]: GraspQuality}
+
+    types = {
+        TOPICS["pose"]: PoseStamped,
+        TOPICS["joints"]: JointState,
+        TOPICS["quality"]: GraspQuality,
+    }
     store = bags.typestore()
     out = []
     with AnyReader([pathlib.Path(bag_dir)], default_typestore=store) as reader:
@@ -212,8 +240,11 @@ def differences(got, want, where="grasp_quality"):
     for name in ("status", "force_closure", "hand", "object", "cone_edges"):
         if getattr(got, name) != getattr(want, name):
             out.append(f"{where}.{name}: {getattr(got, name)!r} != {getattr(want, name)!r}")
-    if (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id) != \
-            (want.header.stamp.sec, want.header.stamp.nanosec, want.header.frame_id):
+    if (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id) != (
+        want.header.stamp.sec,
+        want.header.stamp.nanosec,
+        want.header.frame_id,
+    ):
         out.append(f"{where}.header: {got.header} != {want.header}")
     kinds = lambda m: [(c.link, c.type, len(c.vertices)) for c in m.contacts]  # noqa: E731
     if kinds(got) != kinds(want):
@@ -221,11 +252,16 @@ def differences(got, want, where="grasp_quality"):
     if len(got.dropped) != len(want.dropped):
         out.append(f"{where}.dropped: {list(got.dropped)} != {list(want.dropped)}")
     if list(got.joint_state.name) != list(want.joint_state.name) or not np.allclose(
-            got.joint_state.position, want.joint_state.position, rtol=0, atol=1e-12):
+        got.joint_state.position, want.joint_state.position, rtol=0, atol=1e-12
+    ):
         out.append(f"{where}.joint_state differs")
     gp, wp = got.hand_pose, want.hand_pose
-    if not np.allclose([gp.position.x, gp.position.y, gp.position.z],
-                       [wp.position.x, wp.position.y, wp.position.z], rtol=0, atol=1e-12):
+    if not np.allclose(
+        [gp.position.x, gp.position.y, gp.position.z],
+        [wp.position.x, wp.position.y, wp.position.z],
+        rtol=0,
+        atol=1e-12,
+    ):
         out.append(f"{where}.hand_pose differs")
     return out
 
@@ -233,8 +269,11 @@ def differences(got, want, where="grasp_quality"):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=pathlib.Path, default=OUT, help="output directory")
-    ap.add_argument("--check", action="store_true",
-                    help="compare the bag in --out with a fresh one; exit 1 when they differ")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="compare the bag in --out with a fresh one; exit 1 when they differ",
+    )
     args = ap.parse_args(argv)
     if args.check:
         with tempfile.TemporaryDirectory() as tmp:
@@ -249,8 +288,10 @@ def main(argv=None):
                 if topic == TOPICS["quality"]:
                     problems += differences(b, a, f"message {k} {topic}")
         if problems:
-            print("replay bag is stale: regenerate it with tools/make_replay_bag.py\n  "
-                  + "\n  ".join(problems))
+            print(
+                "replay bag is stale: regenerate it with tools/make_replay_bag.py\n  "
+                + "\n  ".join(problems)
+            )
             return 1
         print(f"replay bag {args.out / BAG_NAME} is up to date ({len(fresh)} messages)")
         return 0
@@ -258,20 +299,27 @@ def main(argv=None):
     print(f"wrote {args.out / BAG_NAME}: {len(inputs)} inputs, {len(answers)} expected answers")
     for i, (topic, _msg, t) in enumerate(inputs):
         q = answers.get(i)
-        what = "(no answer: a pose is needed too)" if q is None else (
-            f"{len(q.contacts)} contacts {sorted(c.link for c in q.contacts)}, force closure "
-            f"{q.force_closure}, epsilon {q.epsilon:.4f}, volume {q.volume:.4f}")
+        what = (
+            "(no answer: a pose is needed too)"
+            if q is None
+            else (
+                f"{len(q.contacts)} contacts {sorted(c.link for c in q.contacts)}, force closure "
+                f"{q.force_closure}, epsilon {q.epsilon:.4f}, volume {q.volume:.4f}"
+            )
+        )
         print(f"  {(t - START_NS) / 1e9:4.1f} s {topic:14s} {what}")
     return 0
 
 
 def _stamp(ns):
     from builtin_interfaces.msg import Time
+
     return Time(sec=int(ns // 10**9), nanosec=int(ns % 10**9))
 
 
 def _matrix(position, quaternion):
     from grasp_quality.geometry.transforms import pose_matrix
+
     return pose_matrix(position, quaternion)
 
 

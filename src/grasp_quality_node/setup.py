@@ -1,6 +1,7 @@
 """ament_python package: the core library grasp_quality and the ROS layer grasp_quality_node."""
-from glob import glob
+
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 

@@ -1,4 +1,5 @@
 """Closing (section 3.2) and the penetration pre-check, with real fcl geometry."""
+
 from __future__ import annotations
 
 import math
@@ -67,22 +68,26 @@ def _check_closed(hand, scene, pose, values, info, tol=TOL):
 def test_barrett_closes_on_a_box(barrett, spread):
     box = trimesh.creation.box((0.06, 0.06, 0.1))
     scene = build_scene(barrett, box)
-    pose = _hand_pose(z=-0.05 - 0.013)      # palm face 13 mm below the box, approach +z
+    pose = _hand_pose(z=-0.05 - 0.013)  # palm face 13 mm below the box, approach +z
     before = scene.queries
     values, info = close_fingers(barrett, box, pose, {"spread": spread}, scene, tolerance=TOL)
     queries = scene.queries - before
     _check_closed(barrett, scene, pose, values, info)
-    assert {f: i.status for f, i in info.items()} == {"f1": "contact", "f2": "contact",
-                                                       "f3": "contact"}
+    assert {f: i.status for f, i in info.items()} == {
+        "f1": "contact",
+        "f2": "contact",
+        "f3": "contact",
+    }
     for i in info.values():
         assert any(0 < i.distances[ln] <= TOL for ln in i.touching)
     assert values["spread"] == spread and values["f2_spread"] == pytest.approx(spread)
     # coupled distal joints (no breakaway here: the distal links touch first)
     for f in ("f1", "f2", "f3"):
         if not info[f].breakaway:
-            assert values[f"{f}_distal"] == pytest.approx(values[f"{f}_proximal"] / 3
-                                                          + math.radians(40))
-    assert queries < 200          # a few tens of distance queries per grasp
+            assert values[f"{f}_distal"] == pytest.approx(
+                values[f"{f}_proximal"] / 3 + math.radians(40)
+            )
+    assert queries < 200  # a few tens of distance queries per grasp
 
 
 def test_barrett_closes_on_a_rotated_offset_box(barrett):
@@ -90,8 +95,9 @@ def test_barrett_closes_on_a_rotated_offset_box(barrett):
     scene = build_scene(barrett, box)
     R = trimesh.transformations.rotation_matrix(0.25, [1, 0.3, 0])[:3, :3]
     pose = _hand_pose(z=-0.026 - 0.045, y=0.01, x=-0.005, rot=R)
-    assert penetrating_links(scene, _poses_in_object(barrett, pose, full_joint_values(barrett)))\
-        == []
+    assert (
+        penetrating_links(scene, _poses_in_object(barrett, pose, full_joint_values(barrett))) == []
+    )
     values, info = close_fingers(barrett, box, pose, {"spread": 0.4}, scene)
     _check_closed(barrett, scene, pose, values, info)
     assert any(i.status == "contact" for i in info.values())
@@ -111,8 +117,9 @@ def test_breakaway_proximal_blocked_distal_continues(barrett):
         assert f"{f}_proximal" in fi.touching
         coupled = values[f"{f}_proximal"] / 3 + math.radians(40)
         assert values[f"{f}_distal"] > coupled + math.radians(5)
-        assert f"{f}_distal" in fi.touching or \
-            values[f"{f}_distal"] == pytest.approx(barrett.joints[f"{f}_distal"].upper)
+        assert f"{f}_distal" in fi.touching or values[f"{f}_distal"] == pytest.approx(
+            barrett.joints[f"{f}_distal"].upper
+        )
     # the proximal stopped well before its limit
     assert values["f1_proximal"] < math.radians(60)
 
@@ -129,13 +136,13 @@ def test_no_breakaway_when_the_distal_touches_first(barrett):
 def test_finger_touching_nothing_ends_at_limit(barrett):
     tiny = trimesh.creation.box((0.01, 0.01, 0.01))
     scene = build_scene(barrett, tiny)
-    pose = _hand_pose(z=-0.3)               # far below the object
+    pose = _hand_pose(z=-0.3)  # far below the object
     values, info = close_fingers(barrett, tiny, pose, {"spread": 1.0}, scene)
     for f in barrett.fingers:
         assert info[f.name].status == "limit" and info[f.name].at_limit
         assert info[f.name].touching == ()
         assert values[f.closing_joint] == pytest.approx(barrett.joints[f.closing_joint].upper)
-        assert info[f.name].samples <= 5   # the whole sweep is certified free in a few steps
+        assert info[f.name].samples <= 5  # the whole sweep is certified free in a few steps
 
 
 def test_thin_sheet_is_not_tunnelled(barrett):
@@ -149,7 +156,7 @@ def test_thin_sheet_is_not_tunnelled(barrett):
     for f in ("f1", "f2", "f3"):
         assert info[f].status == "contact"
         tip = poses[f"{f}_distal"] @ [0.055, 0, 0, 1]
-        assert tip[2] < 0                    # below the sheet (object frame z = 0)
+        assert tip[2] < 0  # below the sheet (object frame z = 0)
 
 
 def test_open_values_default_to_lower_limits(barrett):
@@ -187,8 +194,9 @@ def test_precheck_touching_is_not_penetrating(barrett):
     assert link_distance(scene, "palm", poses["palm"]) == 0.0
     assert penetrating_links(scene, poses, tolerance=TOL) == []
     # 1 mm deeper it penetrates
-    poses = _poses_in_object(barrett, _hand_pose(z=-0.024),
-                             full_joint_values(barrett, {"spread": 0.0}))
+    poses = _poses_in_object(
+        barrett, _hand_pose(z=-0.024), full_joint_values(barrett, {"spread": 0.0})
+    )
     assert "palm" in penetrating_links(scene, poses, tolerance=TOL)
 
 
@@ -203,7 +211,7 @@ def test_precheck_link_wholly_inside_the_object(barrett):
 
 def test_precheck_object_wholly_inside_a_link(barrett):
     pebble = trimesh.creation.icosphere(subdivisions=1, radius=0.002)
-    pebble.apply_translation([0, 0, -0.005])       # inside the palm plate
+    pebble.apply_translation([0, 0, -0.005])  # inside the palm plate
     scene = build_scene(barrett, pebble)
     poses = _poses_in_object(barrett, _hand_pose(), full_joint_values(barrett))
     assert penetrating_links(scene, poses) == ["palm"]
@@ -234,9 +242,9 @@ JAW = Path(__file__).resolve().parents[1] / "data" / "models" / "hands" / "jaw"
 def test_parallel_jaw_gripper_closes_on_a_box():
     hand = load_hand(JAW / "jaw.urdf", JAW / "grasp_profile.yaml")
     assert hand.links["base"].material == "metal"
-    box = trimesh.creation.box((0.03, 0.04, 0.05))         # 40 mm between the jaws
+    box = trimesh.creation.box((0.03, 0.04, 0.05))  # 40 mm between the jaws
     scene = build_scene(hand, box)
-    pose = _hand_pose(z=-0.025 - 0.002)                      # base 2 mm below the box
+    pose = _hand_pose(z=-0.025 - 0.002)  # base 2 mm below the box
     values, info = close_fingers(hand, box, pose, {}, scene)
     _check_closed(hand, scene, pose, values, info)
     # inner jaw faces at |y| = 0.065 - q - 0.005 = 0.02 within the tolerance

@@ -1,4 +1,5 @@
 """Friction cone edges and contact wrenches: closed-form values and input errors."""
+
 import numpy as np
 import pytest
 
@@ -41,7 +42,9 @@ def test_deterministic_basis_known_values():
     f = friction_cone_edges([[0, 0, 1]], 0.5, edges=4)
     expected = [[0, 0.5, 1], [-0.5, 0, 1], [0, -0.5, 1], [0.5, 0, 1]]
     np.testing.assert_allclose(f[0], expected, rtol=0, atol=1e-15)
-    np.testing.assert_array_equal(friction_cone_edges(NORMALS, 0.3), friction_cone_edges(NORMALS, 0.3))
+    np.testing.assert_array_equal(
+        friction_cone_edges(NORMALS, 0.3), friction_cone_edges(NORMALS, 0.3)
+    )
 
 
 def test_frictionless_contact_repeats_its_normal():
@@ -57,16 +60,19 @@ def test_per_contact_mu_and_normalised_normals():
     np.testing.assert_allclose(np.linalg.norm(f[1] - [0, 1, 0], axis=1), 0.7, atol=1e-15)
 
 
-@pytest.mark.parametrize("normals, mu, edges, match", [
-    ([[0, 0, np.nan]], 0.5, 8, "normals: contains NaN"),
-    ([[0, 0, 1]], np.inf, 8, "mu: contains NaN or infinite"),
-    ([[0, 0, 1]], -0.1, 8, "mu: friction coefficients must be >= 0"),
-    ([[0, 0, 1]], [0.1, 0.2], 8, r"mu: expected a scalar or shape \(1,\)"),
-    ([[0, 0, 0]], 0.5, 8, "normals: normal 0 has length"),
-    ([0, 0, 1], 0.5, 8, r"normals: expected shape \(k, 3\)"),
-    ([[0, 0, 1]], 0.5, 2, "cone_edges"),
-    ([[0, 0, 1]], 0.5, 8.0, "cone_edges"),
-])
+@pytest.mark.parametrize(
+    "normals, mu, edges, match",
+    [
+        ([[0, 0, np.nan]], 0.5, 8, "normals: contains NaN"),
+        ([[0, 0, 1]], np.inf, 8, "mu: contains NaN or infinite"),
+        ([[0, 0, 1]], -0.1, 8, "mu: friction coefficients must be >= 0"),
+        ([[0, 0, 1]], [0.1, 0.2], 8, r"mu: expected a scalar or shape \(1,\)"),
+        ([[0, 0, 0]], 0.5, 8, "normals: normal 0 has length"),
+        ([0, 0, 1], 0.5, 8, r"normals: expected shape \(k, 3\)"),
+        ([[0, 0, 1]], 0.5, 2, "cone_edges"),
+        ([[0, 0, 1]], 0.5, 8.0, "cone_edges"),
+    ],
+)
 def test_cone_input_errors(normals, mu, edges, match):
     with pytest.raises(GraspInputError, match=match):
         friction_cone_edges(normals, mu, edges)
@@ -83,23 +89,31 @@ def test_contact_wrenches_values_and_grouping():
         for j in range(4):
             row = w[4 * i + j]
             np.testing.assert_array_equal(row[:3], edges[i, j])
-            np.testing.assert_allclose(row[3:], np.cross(points[i] - origin, edges[i, j]) / 4.0,
-                                       rtol=0, atol=1e-15)
+            np.testing.assert_allclose(
+                row[3:], np.cross(points[i] - origin, edges[i, j]) / 4.0, rtol=0, atol=1e-15
+            )
     # hand-computed: contact 0, edge 0 = (-1, 0, 0) + 0.5 * t1 with t1 = n x y = (0, 0, -1)
     np.testing.assert_allclose(w[0], [-1, 0, -0.5, 0, 2.0 / 4, 0], atol=1e-15)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(max_radius=0.0), "max_radius"),
-    (dict(max_radius=-1.0), "max_radius"),
-    (dict(max_radius=np.nan), "max_radius"),
-    (dict(torque_origin=[0, 0]), "torque_origin"),
-    (dict(points=[[0, 0, 1], [0, 0, 2]]), "edges: 1 contacts but points has 2"),
-    (dict(points=[[0, np.inf, 1]]), "points: contains NaN"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(max_radius=0.0), "max_radius"),
+        (dict(max_radius=-1.0), "max_radius"),
+        (dict(max_radius=np.nan), "max_radius"),
+        (dict(torque_origin=[0, 0]), "torque_origin"),
+        (dict(points=[[0, 0, 1], [0, 0, 2]]), "edges: 1 contacts but points has 2"),
+        (dict(points=[[0, np.inf, 1]]), "points: contains NaN"),
+    ],
+)
 def test_contact_wrench_input_errors(kwargs, match):
-    args = dict(points=[[0, 0, 1]], edges=friction_cone_edges([[0, 0, -1]], 0.5),
-                torque_origin=[0, 0, 0], max_radius=1.0)
+    args = dict(
+        points=[[0, 0, 1]],
+        edges=friction_cone_edges([[0, 0, -1]], 0.5),
+        torque_origin=[0, 0, 0],
+        max_radius=1.0,
+    )
     args.update(kwargs)
     with pytest.raises(GraspInputError, match=match):
         contact_wrenches(**args)

@@ -1,15 +1,18 @@
 """Hand configurations: pose from position + quaternion, validated caller-set joints."""
+
 import math
 
 import numpy as np
 import pytest
 
-from grasp_quality.geometry.transforms import normalize_quaternion
-from grasp_quality.model.configuration import (HandConfiguration, joints_from_lists,
-                                               make_configuration)
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.transforms import normalize_quaternion
+from grasp_quality.model.configuration import (
+    HandConfiguration,
+    joints_from_lists,
+    make_configuration,
+)
 from grasp_quality.model.hand_loader import load_hand
-
 
 URDF = """<?xml version="1.0"?>
 <robot name="tiny">
@@ -73,10 +76,10 @@ def test_identity(hand):
 
 def test_quaternion_is_x_y_z_w(hand):
     h = math.sqrt(0.5)
-    c = make_configuration(hand, (0, 0, 0), (0, 0, h, h), None)   # +90 deg about z
+    c = make_configuration(hand, (0, 0, 0), (0, 0, h, h), None)  # +90 deg about z
     np.testing.assert_allclose(c.pose[:3, :3], [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-15)
     np.testing.assert_allclose(c.quaternion, (0, 0, h, h), atol=1e-12)
-    c = make_configuration(hand, (0, 0, 0), (1, 0, 0, 0), None)   # 180 deg about x
+    c = make_configuration(hand, (0, 0, 0), (1, 0, 0, 0), None)  # 180 deg about x
     np.testing.assert_allclose(c.pose[:3, :3], np.diag([1, -1, -1]), atol=1e-15)
 
 
@@ -95,28 +98,41 @@ def test_quaternion_within_tolerance_is_normalised(hand):
     c = make_configuration(hand, (0, 0, 0), q, {})
     np.testing.assert_allclose(c.pose[:3, :3], np.eye(3), atol=1e-15)
     assert normalize_quaternion(q)[3] == 1.0
-    assert np.linalg.norm(normalize_quaternion((0.6, 0.8 * (1 - 5e-7), 0, 0))) == \
-        pytest.approx(1.0, abs=1e-15)
+    assert np.linalg.norm(normalize_quaternion((0.6, 0.8 * (1 - 5e-7), 0, 0))) == pytest.approx(
+        1.0, abs=1e-15
+    )
 
 
-@pytest.mark.parametrize("q", [(0, 0, 0, 1 + 2e-6), (0, 0, 0, 1 - 2e-6), (0, 0, 0, 0),
-                               (1, 1, 1, 1), (0, 0, 0, 2), (0.5, 0.5, 0.5, 0.5 + 1e-5)])
+@pytest.mark.parametrize(
+    "q",
+    [
+        (0, 0, 0, 1 + 2e-6),
+        (0, 0, 0, 1 - 2e-6),
+        (0, 0, 0, 0),
+        (1, 1, 1, 1),
+        (0, 0, 0, 2),
+        (0.5, 0.5, 0.5, 0.5 + 1e-5),
+    ],
+)
 def test_non_unit_quaternion_is_rejected(hand, q):
     with pytest.raises(GraspInputError, match="quaternion.*norm"):
         make_configuration(hand, (0, 0, 0), q, {})
 
 
-@pytest.mark.parametrize("position, quaternion, field", [
-    ((math.nan, 0, 0), IDENTITY_Q, "position"),
-    ((0, math.inf, 0), IDENTITY_Q, "position"),
-    ((0, 0), IDENTITY_Q, "position"),
-    ((0, 0, 0, 0), IDENTITY_Q, "position"),
-    (("a", 0, 0), IDENTITY_Q, "position"),
-    ((0, 0, 0), (0, 0, math.nan, 1), "quaternion"),
-    ((0, 0, 0), (0, 0, 0, -math.inf), "quaternion"),
-    ((0, 0, 0), (0, 0, 1), "quaternion"),
-    ((0, 0, 0), None, "quaternion"),
-])
+@pytest.mark.parametrize(
+    "position, quaternion, field",
+    [
+        ((math.nan, 0, 0), IDENTITY_Q, "position"),
+        ((0, math.inf, 0), IDENTITY_Q, "position"),
+        ((0, 0), IDENTITY_Q, "position"),
+        ((0, 0, 0, 0), IDENTITY_Q, "position"),
+        (("a", 0, 0), IDENTITY_Q, "position"),
+        ((0, 0, 0), (0, 0, math.nan, 1), "quaternion"),
+        ((0, 0, 0), (0, 0, 0, -math.inf), "quaternion"),
+        ((0, 0, 0), (0, 0, 1), "quaternion"),
+        ((0, 0, 0), None, "quaternion"),
+    ],
+)
 def test_bad_position_or_quaternion(hand, position, quaternion, field):
     with pytest.raises(GraspInputError, match=field):
         make_configuration(hand, position, quaternion, {})
@@ -166,8 +182,9 @@ def test_closing_joint_only_when_evaluating_as_given(hand):
     assert c.joints["proximal"] == 1.0
 
 
-@pytest.mark.parametrize("name, value", [("spread", -0.6), ("spread", 1.0 + 1e-6),
-                                         ("slide", -1e-3), ("slide", 0.03)])
+@pytest.mark.parametrize(
+    "name, value", [("spread", -0.6), ("spread", 1.0 + 1e-6), ("slide", -1e-3), ("slide", 0.03)]
+)
 def test_values_outside_limits_name_joint_value_and_limits(hand, name, value):
     with pytest.raises(GraspInputError) as e:
         make_configuration(hand, (0, 0, 0), IDENTITY_Q, {name: value})
@@ -178,8 +195,7 @@ def test_values_outside_limits_name_joint_value_and_limits(hand, name, value):
 
 
 def test_limit_slack_clips(hand):
-    c = make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"spread": 1.0 + 5e-10,
-                                                        "slide": -5e-10})
+    c = make_configuration(hand, (0, 0, 0), IDENTITY_Q, {"spread": 1.0 + 5e-10, "slide": -5e-10})
     assert c.joints["spread"] == 1.0 and c.joints["slide"] == 0.0
 
 
@@ -217,6 +233,7 @@ def test_joints_from_lists_duplicates_and_bad_names():
 @pytest.fixture(scope="module")
 def barrett():
     from grasp_quality.model.registry import load_hand_by_id
+
     return load_hand_by_id("barrett")
 
 

@@ -1,5 +1,6 @@
 """Contact location (section 3.3.1) on real geometry: trimesh meshes placed at a gap of half the
 tolerance, the gap checked independently with python-fcl."""
+
 import math
 from pathlib import Path
 
@@ -9,13 +10,23 @@ import pytest
 import trimesh
 from trimesh.transformations import rotation_matrix
 
-from grasp_quality import (LINE, PLANE, POINT, ContactPatch, DroppedContact, GraspInputError,
-                           box_shape, cylinder_shape, find_patches, sphere_shape)
+from grasp_quality import (
+    LINE,
+    PLANE,
+    POINT,
+    ContactPatch,
+    DroppedContact,
+    GraspInputError,
+    box_shape,
+    cylinder_shape,
+    find_patches,
+    sphere_shape,
+)
 from grasp_quality.model.shapes import Shape
 
 TOL = 1e-4
 GAP = 0.5 * TOL
-A = 0.02                                   # half side of the cube object
+A = 0.02  # half side of the cube object
 CUBE = trimesh.creation.box(extents=(2 * A, 2 * A, 2 * A))
 MU = 0.7
 PHONE = Path(__file__).resolve().parents[2] / "src/hand_description/objects/phone/phone.stl"
@@ -79,6 +90,7 @@ FACE_X = [[A, y, z] for y in (-A, A) for z in (-A, A)]
 
 # --- plane contacts ------------------------------------------------------------------------
 
+
 def test_box_squeezed_between_two_plates():
     normals = []
     for sign in (-1, 1):
@@ -102,7 +114,7 @@ def test_two_plates_as_shapes_of_one_link():
     shapes = [Shape("mesh", tl, left.mesh), Shape("mesh", tr, right.mesh)]
     patches, dropped = find(shapes, pose())
     assert dropped == [] and [p.type for p in patches] == [PLANE, PLANE]
-    assert patches[0].position[0] < 0 < patches[1].position[0]      # sorted by position
+    assert patches[0].position[0] < 0 < patches[1].position[0]  # sorted by position
     np.testing.assert_allclose(patches[0].normal, [1, 0, 0], atol=1e-12)
     np.testing.assert_allclose(patches[1].normal, [-1, 0, 0], atol=1e-12)
 
@@ -118,7 +130,7 @@ def _polygon_area(points, normal):
 
 def test_partial_overlap_gives_the_clipped_rectangle():
     shape = box_shape((0.02, 0.02, 0.01))
-    T = pose(t=(0.015, 0.012, A + GAP + 0.005))   # face x in [.005, .025], y in [.002, .022]
+    T = pose(t=(0.015, 0.012, A + GAP + 0.005))  # face x in [.005, .025], y in [.002, .022]
     patches, dropped = find([shape], T)
     assert dropped == [] and len(patches) == 1 and patches[0].type == PLANE
     same_points(patches[0].vertices, [[x, y, A] for x in (0.005, A) for y in (0.002, A)])
@@ -136,8 +148,8 @@ def test_partial_overlap_rotated_square_gives_the_intersection_polygon():
     assert dropped == [] and len(patches) == 1
     p = patches[0]
     assert p.type == PLANE
-    local = (p.vertices[:, :2] - centre) @ R[:2, :2]      # vertices in the link square's frame
-    assert np.all(np.abs(local) <= half + 1e-9)           # inside the link face
+    local = (p.vertices[:, :2] - centre) @ R[:2, :2]  # vertices in the link square's frame
+    assert np.all(np.abs(local) <= half + 1e-9)  # inside the link face
     assert np.all(np.abs(p.vertices[:, :2]) <= A + 1e-9)  # inside the object face
     np.testing.assert_allclose(p.vertices[:, 2], A, atol=1e-12)
     same_points(p.vertices[np.all(np.isclose(np.abs(p.vertices), A), axis=1)], [[A, A, A]])
@@ -145,8 +157,7 @@ def test_partial_overlap_rotated_square_gives_the_intersection_polygon():
     rng = np.random.default_rng(0)
     pts = rng.uniform(-A, A, size=(200_000, 2))
     inside = np.all(np.abs((pts - centre) @ R[:2, :2]) <= half, axis=1)
-    assert _polygon_area(p.vertices, p.normal) == pytest.approx(inside.mean() * 4 * A * A,
-                                                                rel=0.02)
+    assert _polygon_area(p.vertices, p.normal) == pytest.approx(inside.mean() * 4 * A * A, rel=0.02)
 
 
 def tilted_plate(degrees):
@@ -165,12 +176,16 @@ def test_face_tilted_within_the_angle_tolerance_is_a_plane_clipped_to_the_tolera
     patches, dropped = find([shape], T)
     assert dropped == [] and [p.type for p in patches] == [PLANE]
     width = (TOL - GAP) / math.tan(math.radians(0.5))
-    same_points(patches[0].vertices, [[x, y, A] for x in (x_low - width, x_low)
-                                      for y in (-0.015, 0.015)], atol=1e-8)
+    same_points(
+        patches[0].vertices,
+        [[x, y, A] for x in (x_low - width, x_low) for y in (-0.015, 0.015)],
+        atol=1e-8,
+    )
     np.testing.assert_allclose(patches[0].normal, [0, 0, -1], atol=1e-12)
 
 
 # --- point and line contacts ---------------------------------------------------------------
+
 
 def test_sphere_on_a_face_is_a_point_with_the_face_normal():
     r = 0.01
@@ -226,12 +241,16 @@ def test_narrow_width_zero_keeps_the_thin_facet_a_plane():
     r, length = 0.01, 0.03
     R = rot([0, 1, 0], 90) @ rot([0, 0, 1], 180.0 / 24)
     T = pose(R, (0.0, 0.0, A + GAP + r * math.cos(math.pi / 24)))
-    patches, _ = find_patches("link", [cylinder_shape(r, length)], T, CUBE, mu=MU,
-                              tolerance=TOL, narrow_width=0.0)
+    patches, _ = find_patches(
+        "link", [cylinder_shape(r, length)], T, CUBE, mu=MU, tolerance=TOL, narrow_width=0.0
+    )
     assert [p.type for p in patches] == [PLANE] and len(patches[0].vertices) == 4
-    half = r * math.sin(math.pi / 24)                  # half the facet's width
-    same_points(patches[0].vertices, [[x, y, A] for x in (-length / 2, length / 2)
-                                      for y in (-half, half)], atol=1e-9)
+    half = r * math.sin(math.pi / 24)  # half the facet's width
+    same_points(
+        patches[0].vertices,
+        [[x, y, A] for x in (-length / 2, length / 2) for y in (-half, half)],
+        atol=1e-9,
+    )
 
 
 def test_face_tilted_beyond_the_angle_tolerance_is_a_line_at_its_low_edge():
@@ -245,10 +264,10 @@ def test_face_tilted_beyond_the_angle_tolerance_is_a_line_at_its_low_edge():
 
 def test_object_edge_on_a_link_face_is_a_line_with_the_link_face_normal():
     ridge = CUBE.copy()
-    ridge.apply_transform(pose(rot([0, 1, 0], 45)))       # top is an edge along y at z = A*sqrt2
+    ridge.apply_transform(pose(rot([0, 1, 0], 45)))  # top is an edge along y at z = A*sqrt2
     top = A * math.sqrt(2)
     shape = box_shape((0.06, 0.03, 0.01))
-    T = pose(t=(0.0, 0.01, top + GAP + 0.005))              # face y in [-0.005, 0.025]
+    T = pose(t=(0.0, 0.01, top + GAP + 0.005))  # face y in [-0.005, 0.025]
     patches, dropped = find([shape], T, obj=ridge)
     assert dropped == [] and [p.type for p in patches] == [LINE]
     same_points(patches[0].vertices, [[0, -0.005, top], [0, A, top]], atol=1e-9)
@@ -260,7 +279,7 @@ def test_object_corner_on_a_link_face_is_a_point_with_the_link_face_normal():
     tip.apply_transform(pose(trimesh.geometry.align_vectors([1, 1, 1], [0, 0, 1])[:3, :3]))
     top = A * math.sqrt(3)
     shape = box_shape((0.03, 0.03, 0.01))
-    R = rot([0, 0, 1], 10)                                # link face rotated: generic
+    R = rot([0, 0, 1], 10)  # link face rotated: generic
     T = pose(R, (0.003, 0.0, top + GAP + 0.005))
     patches, dropped = find([shape], T, obj=tip)
     assert dropped == [] and [p.type for p in patches] == [POINT]
@@ -277,16 +296,16 @@ def _edge_across_edge(nu, phi_deg, gap=GAP, y=0.004):
     u_l = math.cos(phi) * np.array([0.0, 1.0, 0.0]) + math.sin(phi) * w
     into = -nu
     side = unit(np.cross(into, u_l))
-    n1, n2 = (into + side) / math.sqrt(2), (into - side) / math.sqrt(2)   # link face normals
+    n1, n2 = (into + side) / math.sqrt(2), (into - side) / math.sqrt(2)  # link face normals
     R = np.column_stack([n1, n2, np.cross(n1, n2)])
-    h = np.array([0.005, 0.005, 0.0])                     # the link edge x = y = +h, along z
+    h = np.array([0.005, 0.005, 0.0])  # the link edge x = y = +h, along z
     c_o = np.array([A, y, A])
     shape = box_shape((0.01, 0.01, 0.04))
     return shape, pose(R, c_o + gap * nu - R @ h), c_o, u_l
 
 
 def test_two_crossing_edges_give_a_point_with_the_cross_product_normal():
-    nu = [1, 0, 2]                                        # not the faces' bisector
+    nu = [1, 0, 2]  # not the faces' bisector
     shape, T, c_o, u_l = _edge_across_edge(nu, 60)
     assert fcl_gap(shape, T) == pytest.approx(GAP, rel=1e-6)
     patches, dropped = find([shape], T)
@@ -294,7 +313,7 @@ def test_two_crossing_edges_give_a_point_with_the_cross_product_normal():
     p = patches[0]
     np.testing.assert_allclose(p.vertices[0], c_o, atol=1e-9)
     expected = unit(np.cross(u_l, [0, 1, 0]))
-    expected *= -np.sign(expected @ [1, 0, 1])            # into the object
+    expected *= -np.sign(expected @ [1, 0, 1])  # into the object
     np.testing.assert_allclose(p.normal, expected, atol=1e-9)
     np.testing.assert_allclose(p.normal, -unit(nu), atol=1e-9)
     assert abs(p.normal @ [0, 0, 1]) < 0.95 and abs(p.normal @ [1, 0, 0]) < 0.95
@@ -331,7 +350,7 @@ def test_vertex_on_a_vertex_is_dropped():
 
 
 def test_object_corner_on_a_link_edge_is_dropped():
-    shape, T, _, _ = _edge_across_edge([1, 0, 1], 90, y=A)   # crossing over the cube's corner
+    shape, T, _, _ = _edge_across_edge([1, 0, 1], 90, y=A)  # crossing over the cube's corner
     assert fcl_gap(shape, T) == pytest.approx(GAP, rel=1e-6)
     patches, dropped = find([shape], T)
     assert patches == [] and len(dropped) == 1
@@ -340,7 +359,7 @@ def test_object_corner_on_a_link_edge_is_dropped():
 
 
 def test_parallel_edges_touching_are_dropped():
-    shape, T, _, u_l = _edge_across_edge([1, 0, 2], 0)     # the link edge along the cube's edge
+    shape, T, _, u_l = _edge_across_edge([1, 0, 2], 0)  # the link edge along the cube's edge
     np.testing.assert_allclose(u_l, [0, 1, 0], atol=1e-12)
     assert fcl_gap(shape, T) == pytest.approx(GAP, rel=1e-6)
     patches, dropped = find([shape], T)
@@ -351,12 +370,16 @@ def test_parallel_edges_touching_are_dropped():
 
 # --- nothing -------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("make", [
-    lambda: (box_shape((0.005, 0.06, 0.06)), pose(t=(A + 2 * TOL + 0.0025, 0, 0))),
-    lambda: (sphere_shape(0.01), pose(t=(0, 0, A + 0.01 + 2 * TOL))),
-    lambda: _edge_across_edge([1, 0, 2], 60, gap=2 * TOL)[:2],
-    lambda: _corner_towards([A, 0.003, A], [1, 0, 1], 20, gap=2 * TOL),
-])
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: (box_shape((0.005, 0.06, 0.06)), pose(t=(A + 2 * TOL + 0.0025, 0, 0))),
+        lambda: (sphere_shape(0.01), pose(t=(0, 0, A + 0.01 + 2 * TOL))),
+        lambda: _edge_across_edge([1, 0, 2], 60, gap=2 * TOL)[:2],
+        lambda: _corner_towards([A, 0.003, A], [1, 0, 1], 20, gap=2 * TOL),
+    ],
+)
 def test_a_link_farther_than_the_tolerance_touches_nothing(make):
     shape, T = make()
     assert find([shape], T) == ([], [])
@@ -367,6 +390,7 @@ def test_a_link_far_away_is_cheap_and_empty():
 
 
 # --- non-convex object ---------------------------------------------------------------------
+
 
 def l_prism(cm=0.01, height=0.01):
     """An L-shaped prism: [0,4]x[0,1] united with [0,1]x[0,4] (cm), z in [0, height]."""
@@ -390,41 +414,55 @@ L_PRISM = l_prism()
 def test_non_convex_link_in_the_inner_corner_touches_both_walls():
     cm = 0.01
     shape = box_shape((2 * cm - GAP, 2 * cm - GAP, 0.6 * cm))
-    T = pose(t=(2 * cm + GAP / 2, 2 * cm + GAP / 2, 0.5 * cm))   # x, y in [1 cm + GAP, 3 cm]
+    T = pose(t=(2 * cm + GAP / 2, 2 * cm + GAP / 2, 0.5 * cm))  # x, y in [1 cm + GAP, 3 cm]
     assert fcl_gap(shape, T, L_PRISM) == pytest.approx(GAP, rel=1e-6)
     patches, dropped = find([shape], T, obj=L_PRISM)
     assert dropped == [] and [p.type for p in patches] == [PLANE, PLANE]
     by_normal = {tuple(np.round(p.normal, 9)): p for p in patches}
     assert set(by_normal) == {(-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)}
     lo, hi = cm + GAP, 3 * cm
-    same_points(by_normal[(-1.0, 0.0, 0.0)].vertices,
-                [[cm, y, z] for y in (lo, hi) for z in (0.2 * cm, 0.8 * cm)])
-    same_points(by_normal[(0.0, -1.0, 0.0)].vertices,
-                [[x, cm, z] for x in (lo, hi) for z in (0.2 * cm, 0.8 * cm)])
+    same_points(
+        by_normal[(-1.0, 0.0, 0.0)].vertices,
+        [[cm, y, z] for y in (lo, hi) for z in (0.2 * cm, 0.8 * cm)],
+    )
+    same_points(
+        by_normal[(0.0, -1.0, 0.0)].vertices,
+        [[x, cm, z] for x in (lo, hi) for z in (0.2 * cm, 0.8 * cm)],
+    )
 
 
 def test_non_convex_top_face_gives_the_hull_of_the_l_shaped_region():
     cm = 0.01
     shape = box_shape((2.8 * cm, 2.8 * cm, 0.5 * cm))
-    T = pose(t=(1.6 * cm, 1.6 * cm, cm + GAP + 0.25 * cm))        # face x, y in [0.2, 3] cm
+    T = pose(t=(1.6 * cm, 1.6 * cm, cm + GAP + 0.25 * cm))  # face x, y in [0.2, 3] cm
     patches, dropped = find([shape], T, obj=L_PRISM)
     assert dropped == [] and [p.type for p in patches] == [PLANE]
-    same_points(patches[0].vertices, [[0.2 * cm, 0.2 * cm, cm], [3 * cm, 0.2 * cm, cm],
-                                      [3 * cm, cm, cm], [cm, 3 * cm, cm], [0.2 * cm, 3 * cm, cm]])
+    same_points(
+        patches[0].vertices,
+        [
+            [0.2 * cm, 0.2 * cm, cm],
+            [3 * cm, 0.2 * cm, cm],
+            [3 * cm, cm, cm],
+            [cm, 3 * cm, cm],
+            [0.2 * cm, 3 * cm, cm],
+        ],
+    )
     np.testing.assert_allclose(patches[0].normal, [0, 0, -1], atol=1e-12)
 
 
 def test_non_convex_top_face_two_independent_regions():
     cm = 0.01
-    shape = box_shape((4 * cm, 0.4 * cm, 0.5 * cm))           # a strip along x + y = 2.6 cm
+    shape = box_shape((4 * cm, 0.4 * cm, 0.5 * cm))  # a strip along x + y = 2.6 cm
     T = pose(rot([0, 0, 1], -45), (1.3 * cm, 1.3 * cm, cm + GAP + 0.25 * cm))
     patches, dropped = find([shape], T, obj=L_PRISM)
     assert dropped == [] and [p.type for p in patches] == [PLANE, PLANE]
-    arms = sorted((bool(np.all(p.vertices[:, 0] <= cm + 1e-9)),
-                   bool(np.all(p.vertices[:, 1] <= cm + 1e-9))) for p in patches)
-    assert arms == [(False, True), (True, False)]           # one piece on each arm
+    arms = sorted(
+        (bool(np.all(p.vertices[:, 0] <= cm + 1e-9)), bool(np.all(p.vertices[:, 1] <= cm + 1e-9)))
+        for p in patches
+    )
+    assert arms == [(False, True), (True, False)]  # one piece on each arm
     for p in patches:
-        s = p.vertices[:, 0] + p.vertices[:, 1]               # inside the strip
+        s = p.vertices[:, 0] + p.vertices[:, 1]  # inside the strip
         assert np.all(np.abs(s - 2.6 * cm) <= 0.2 * math.sqrt(2) * cm + 1e-9)
 
 
@@ -434,8 +472,7 @@ def test_sphere_in_the_inner_corner_touches_both_walls():
     patches, dropped = find([sphere_shape(r, origin=pose(t=c))], pose(), obj=L_PRISM)
     assert dropped == [] and [p.type for p in patches] == [POINT, POINT]
     same_points([p.vertices[0] for p in patches], [[cm, c[1], c[2]], [c[0], cm, c[2]]])
-    assert {tuple(np.round(p.normal, 12)) for p in patches} == {(-1.0, 0.0, 0.0),
-                                                                (0.0, -1.0, 0.0)}
+    assert {tuple(np.round(p.normal, 12)) for p in patches} == {(-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)}
 
 
 def test_palm_flat_on_the_handset_side():
@@ -450,14 +487,16 @@ def test_palm_flat_on_the_handset_side():
     np.testing.assert_allclose(p.vertices[:, 0], side, atol=1e-12)
     assert np.all(np.abs(p.vertices[:, 1:]) <= 0.04 + 1e-12)
     _, dist, _ = trimesh.proximity.closest_point(phone, p.vertices)
-    np.testing.assert_allclose(dist, 0.0, atol=1e-9)        # on the handset's surface
+    np.testing.assert_allclose(dist, 0.0, atol=1e-9)  # on the handset's surface
     assert len(p.vertices) >= 4
 
 
 # --- features --------------------------------------------------------------------------------
 
+
 def test_features_are_the_real_ones():
     from grasp_quality.contact.features import mesh_features
+
     box = mesh_features(trimesh.creation.box(extents=(1, 2, 3)), convex=True)
     assert len(box.facet_normal) == 6 and len(box.edges) == 12 and len(box.corners) == 8
     assert box.edge_convex.all() and list(box.facet_loop_len) == [4] * 6
@@ -465,16 +504,20 @@ def test_features_are_the_real_ones():
     assert len(cyl.facet_normal) == 26 and len(cyl.edges) == 72 and len(cyl.corners) == 48
     ell = mesh_features(L_PRISM)
     assert len(ell.facet_normal) == 8 and len(ell.edges) == 18
-    assert (~ell.edge_convex).sum() == 1                 # the inner vertical edge
-    assert ell.facet_convex.sum() == 6                   # the two L caps are not convex
+    assert (~ell.edge_convex).sum() == 1  # the inner vertical edge
+    assert ell.facet_convex.sum() == 6  # the two L caps are not convex
 
 
 # --- contract ------------------------------------------------------------------------------
 
+
 def test_results_are_deterministic_and_read_only():
     (left, tl), (right, tr) = plate(-1), plate(1)
-    shapes = [Shape("mesh", tr, right.mesh), Shape("mesh", tl, left.mesh),
-              sphere_shape(0.005, origin=pose(t=(0, 0, A + 0.005 + GAP)))]
+    shapes = [
+        Shape("mesh", tr, right.mesh),
+        Shape("mesh", tl, left.mesh),
+        sphere_shape(0.005, origin=pose(t=(0, 0, A + 0.005 + GAP))),
+    ]
     a, _ = find(shapes, pose())
     b, _ = find(shapes[::-1], pose())
     assert [p.type for p in a] == [POINT, PLANE, PLANE]
@@ -492,16 +535,20 @@ class _Odd:
     kind, origin, mesh, radius = "capsule", np.eye(4), None, 0.0
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(tolerance=0.0), "tolerance"),
-    (dict(tolerance=float("nan")), "tolerance"),
-    (dict(mu=-1.0), "mu"),
-    (dict(pose=np.eye(3)), "4x4"),
-    (dict(shapes=[_Odd()]), "capsule"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(tolerance=0.0), "tolerance"),
+        (dict(tolerance=float("nan")), "tolerance"),
+        (dict(mu=-1.0), "mu"),
+        (dict(pose=np.eye(3)), "4x4"),
+        (dict(shapes=[_Odd()]), "capsule"),
+    ],
+)
 def test_bad_input_is_named(kwargs, match):
     args = dict(shapes=[sphere_shape(0.01)], pose=np.eye(4), mu=MU, tolerance=TOL)
     args.update(kwargs)
     with pytest.raises(GraspInputError, match=match):
-        find_patches("finger", args["shapes"], args["pose"], CUBE, mu=args["mu"],
-                     tolerance=args["tolerance"])
+        find_patches(
+            "finger", args["shapes"], args["pose"], CUBE, mu=args["mu"], tolerance=args["tolerance"]
+        )

@@ -1,5 +1,6 @@
 """Hand descriptions: the Barrett URDF against a direct DH computation, the DLR model, and the
 errors of bad descriptions (each names the file and the element)."""
+
 from __future__ import annotations
 
 import math
@@ -21,20 +22,38 @@ DLR = (HANDS / "dlr" / "dlr.urdf", HANDS / "dlr" / "grasp_profile.yaml")
 # ------------------------------------------------------------------ an independent DH computation
 def _rx(deg):
     t = math.radians(deg)
-    return np.array([[1, 0, 0, 0], [0, math.cos(t), -math.sin(t), 0],
-                     [0, math.sin(t), math.cos(t), 0], [0, 0, 0, 1.0]])
+    return np.array(
+        [
+            [1, 0, 0, 0],
+            [0, math.cos(t), -math.sin(t), 0],
+            [0, math.sin(t), math.cos(t), 0],
+            [0, 0, 0, 1.0],
+        ]
+    )
 
 
 def _ry(deg):
     t = math.radians(deg)
-    return np.array([[math.cos(t), 0, math.sin(t), 0], [0, 1, 0, 0],
-                     [-math.sin(t), 0, math.cos(t), 0], [0, 0, 0, 1.0]])
+    return np.array(
+        [
+            [math.cos(t), 0, math.sin(t), 0],
+            [0, 1, 0, 0],
+            [-math.sin(t), 0, math.cos(t), 0],
+            [0, 0, 0, 1.0],
+        ]
+    )
 
 
 def _rz(deg):
     t = math.radians(deg)
-    return np.array([[math.cos(t), -math.sin(t), 0, 0], [math.sin(t), math.cos(t), 0, 0],
-                     [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    return np.array(
+        [
+            [math.cos(t), -math.sin(t), 0, 0],
+            [math.sin(t), math.cos(t), 0, 0],
+            [0, 0, 1, 0],
+            [0, 0, 0, 1.0],
+        ]
+    )
 
 
 def _tr(x, y, z):
@@ -72,11 +91,16 @@ def dlr():
     return load_hand(*DLR)
 
 
-@pytest.mark.parametrize("spread,prox", [(0, 0), (0, 60), (30, 45), (90, 140), (180, 10),
-                                         (137.5, 77.7)])
+@pytest.mark.parametrize(
+    "spread,prox", [(0, 0), (0, 60), (30, 45), (90, 140), (180, 10), (137.5, 77.7)]
+)
 def test_barrett_fingertips_match_dh(barrett, spread, prox):
-    values = {"spread": math.radians(spread), "f1_proximal": math.radians(prox),
-              "f2_proximal": math.radians(prox * 0.5), "f3_proximal": math.radians(prox)}
+    values = {
+        "spread": math.radians(spread),
+        "f1_proximal": math.radians(prox),
+        "f2_proximal": math.radians(prox * 0.5),
+        "f3_proximal": math.radians(prox),
+    }
     full = full_joint_values(barrett, values)
     # the mimic joints follow: f2_spread = spread, distal = proximal / 3 + 40 deg
     assert full["f2_spread"] == pytest.approx(full["spread"])
@@ -84,8 +108,11 @@ def test_barrett_fingertips_match_dh(barrett, spread, prox):
     assert full["f2_distal"] == pytest.approx(math.radians(prox * 0.5 / 3 + 40))
     poses = link_poses(barrett, full)
     tip = np.array([0.055, 0, 0, 1.0])
-    for finger, link, p in ((1, "f1_distal", prox), (2, "f2_distal", prox * 0.5),
-                            (3, "f3_distal", prox)):
+    for finger, link, p in (
+        (1, "f1_distal", prox),
+        (2, "f2_distal", prox * 0.5),
+        (3, "f3_distal", prox),
+    ):
         got = (poses[link] @ tip)[:3] * 1000.0
         want = barrett_tip_dh(finger, spread, p)
         np.testing.assert_allclose(got, want, atol=1e-6, err_msg=f"finger {finger}")
@@ -93,8 +120,11 @@ def test_barrett_fingertips_match_dh(barrett, spread, prox):
 
 def test_barrett_broken_away_distal_matches_dh(barrett):
     # breakaway: the distal joint given explicitly, away from its coupling
-    values = {"spread": math.radians(20), "f1_proximal": math.radians(30),
-              "f1_distal": math.radians(75)}
+    values = {
+        "spread": math.radians(20),
+        "f1_proximal": math.radians(30),
+        "f1_distal": math.radians(75),
+    }
     poses = link_poses(barrett, full_joint_values(barrett, values))
     got = (poses["f1_distal"] @ [0.055, 0, 0, 1.0])[:3] * 1000.0
     np.testing.assert_allclose(got, barrett_tip_dh(1, 20, 30, distal_deg=75), atol=1e-6)
@@ -115,32 +145,51 @@ def test_barrett_palm_frame_convention(barrett):
     assert not inside_palm([0, 0, 0.001])
     # closing moves the fingertips toward +z, fingers 1, 2 on +y and finger 3 on -y at spread 0
     open_ = link_poses(barrett, full_joint_values(barrett, {}))
-    closed = link_poses(barrett, full_joint_values(
-        barrett, {n: math.radians(60) for n in ("f1_proximal", "f2_proximal", "f3_proximal")}))
+    closed = link_poses(
+        barrett,
+        full_joint_values(
+            barrett, {n: math.radians(60) for n in ("f1_proximal", "f2_proximal", "f3_proximal")}
+        ),
+    )
     for ln in ("f1_distal", "f2_distal", "f3_distal"):
         z0 = (open_[ln] @ [0.055, 0, 0, 1])[2]
         z1 = (closed[ln] @ [0.055, 0, 0, 1])[2]
         assert z1 > z0 > 0
     assert (open_["f1_distal"] @ [0.055, 0, 0, 1])[1] > 0.1
     assert (open_["f3_distal"] @ [0.055, 0, 0, 1])[1] < -0.1
-    assert (open_["f1_distal"] @ [0.055, 0, 0, 1])[0] > 0 > (open_["f2_distal"] @ [0.055, 0, 0, 1])[0]
+    assert (
+        (open_["f1_distal"] @ [0.055, 0, 0, 1])[0] > 0 > (open_["f2_distal"] @ [0.055, 0, 0, 1])[0]
+    )
 
 
 def test_barrett_description(barrett):
     assert barrett.base_link == "palm" and barrett.palm_link == "palm"
-    assert set(barrett.links) == {"palm", "f1_knuckle", "f1_proximal", "f1_distal", "f2_knuckle",
-                                  "f2_proximal", "f2_distal", "f3_proximal", "f3_distal"}
+    assert set(barrett.links) == {
+        "palm",
+        "f1_knuckle",
+        "f1_proximal",
+        "f1_distal",
+        "f2_knuckle",
+        "f2_proximal",
+        "f2_distal",
+        "f3_proximal",
+        "f3_distal",
+    }
     assert all(link.material == "rubber" for link in barrett.links.values())
     assert barrett.settable_joints == ("spread",)
-    assert [f.closing_joint for f in barrett.fingers] == ["f1_proximal", "f2_proximal",
-                                                           "f3_proximal"]
+    assert [f.closing_joint for f in barrett.fingers] == [
+        "f1_proximal",
+        "f2_proximal",
+        "f3_proximal",
+    ]
     assert all(f.breakaway for f in barrett.fingers)
     j = barrett.joints
     assert (j["spread"].lower, j["spread"].upper) == pytest.approx((0.0, math.pi))
     assert j["f2_spread"].mimic == ("spread", 1.0, 0.0)
     for f in ("f1", "f2", "f3"):
         assert (j[f"{f}_proximal"].lower, j[f"{f}_proximal"].upper) == pytest.approx(
-            (0.0, math.radians(140)))
+            (0.0, math.radians(140))
+        )
         lead, mult, off = j[f"{f}_distal"].mimic
         assert lead == f"{f}_proximal" and mult == pytest.approx(1 / 3)
         assert off == pytest.approx(math.radians(40))
@@ -161,20 +210,26 @@ def test_dlr_model(dlr):
         n = f.name
         assert f.joints == (f"{n}_j1", f"{n}_j2", f"{n}_j3", f"{n}_j4")
         assert f.closing_joint == f"{n}_j3"
-        assert dlr.joints[f"{n}_j4"].mimic == (f"{n}_j3", pytest.approx(1.047619),
-                                               pytest.approx(math.pi / 2))
+        assert dlr.joints[f"{n}_j4"].mimic == (
+            f"{n}_j3",
+            pytest.approx(1.047619),
+            pytest.approx(math.pi / 2),
+        )
         assert dlr.links[f"{n}_proximal"].material == "metal"
         assert dlr.links[f"{n}_medial"].material == "metal"
         assert dlr.links[f"{n}_distal"].material == "rubber"
         assert "sphere" in [s.kind for s in dlr.links[f"{n}_distal"].shapes]
         assert (dlr.joints[f"{n}_j3"].lower, dlr.joints[f"{n}_j3"].upper) == pytest.approx(
-            (0.0, math.radians(100)))
+            (0.0, math.radians(100))
+        )
         assert (dlr.joints[f"{n}_j1"].lower, dlr.joints[f"{n}_j1"].upper) == pytest.approx(
-            (math.radians(-20), math.radians(70)))
+            (math.radians(-20), math.radians(70))
+        )
     assert dlr.links["palm"].material == "metal"
-    assert len(dlr.links["palm"].shapes) >= 3          # faceted palm
-    assert set(dlr.settable_joints) == {f"{f}_j{k}" for f in ("thumb", "fore", "middle", "ring")
-                                        for k in (1, 2)}
+    assert len(dlr.links["palm"].shapes) >= 3  # faceted palm
+    assert set(dlr.settable_joints) == {
+        f"{f}_j{k}" for f in ("thumb", "fore", "middle", "ring") for k in (1, 2)
+    }
     # the mimic ratio is respected by the kinematics
     full = full_joint_values(dlr, {"middle_j3": 0.6})
     assert full["middle_j4"] == pytest.approx(1.047619 * 0.6 + math.pi / 2)
@@ -219,13 +274,19 @@ materials: {{base: metal, finger: {material}}}
 """
 
 
-def _write(tmp_path, geometry='<box size="0.01 0.01 0.04"/>', child="finger", palm="base",
-           joint="slide", closing="slide", material="rubber"):
+def _write(
+    tmp_path,
+    geometry='<box size="0.01 0.01 0.04"/>',
+    child="finger",
+    palm="base",
+    joint="slide",
+    closing="slide",
+    material="rubber",
+):
     urdf = tmp_path / "mini.urdf"
     prof = tmp_path / "grasp_profile.yaml"
     urdf.write_text(GOOD_URDF.format(geometry=geometry, child=child))
-    prof.write_text(GOOD_PROFILE.format(palm=palm, joint=joint, closing=closing,
-                                        material=material))
+    prof.write_text(GOOD_PROFILE.format(palm=palm, joint=joint, closing=closing, material=material))
     return urdf, prof
 
 
@@ -235,11 +296,14 @@ def test_minimal_description_loads(tmp_path):
     assert hand.fingers[0].links == ("finger",)
 
 
-@pytest.mark.parametrize("change, file, names", [
-    (dict(joint="slide, elbow"), "profile", ["'elbow'"]),            # profile joint not in URDF
-    (dict(child="fingr"), "urdf", ["'fingr'", "'slide'"]),           # joint's child link missing
-    (dict(palm="hand_palm"), "profile", ["'hand_palm'"]),            # profile link not in URDF
-])
+@pytest.mark.parametrize(
+    "change, file, names",
+    [
+        (dict(joint="slide, elbow"), "profile", ["'elbow'"]),  # profile joint not in URDF
+        (dict(child="fingr"), "urdf", ["'fingr'", "'slide'"]),  # joint's child link missing
+        (dict(palm="hand_palm"), "profile", ["'hand_palm'"]),  # profile link not in URDF
+    ],
+)
 def test_description_errors_name_the_file_and_the_element(tmp_path, change, file, names):
     urdf, prof = _write(tmp_path, **change)
     with pytest.raises(GraspInputError) as e:
@@ -275,7 +339,7 @@ def test_mesh_geometry_relative_to_urdf(tmp_path):
 
 def test_unknown_material(tmp_path):
     urdf, prof = _write(tmp_path, material="unobtainium")
-    load_hand(urdf, prof)                         # without a table any name is accepted
+    load_hand(urdf, prof)  # without a table any name is accepted
     with pytest.raises(GraspInputError) as e:
         load_hand(urdf, prof, friction_table=["metal", "rubber"])
     assert str(prof) in str(e.value) and "'finger'" in str(e.value)

@@ -1,4 +1,5 @@
 """The friction table: GraspIt's static coefficients, symmetric, validated."""
+
 import itertools
 from pathlib import Path
 
@@ -11,14 +12,26 @@ REPO = Path(__file__).resolve().parents[2]
 MATERIALS = REPO / "config" / "materials.yaml"
 
 GRASPIT = {  # reference-models.md, upper triangle
-    ("glass", "glass"): 0.2, ("glass", "metal"): 0.2, ("glass", "plastic"): 0.2,
-    ("glass", "wood"): 0.3, ("glass", "rubber"): 1.0, ("glass", "stone"): 0.3,
-    ("metal", "metal"): 0.2, ("metal", "plastic"): 0.2, ("metal", "wood"): 0.3,
-    ("metal", "rubber"): 1.0, ("metal", "stone"): 0.4,
-    ("plastic", "plastic"): 0.3, ("plastic", "wood"): 0.4, ("plastic", "rubber"): 1.0,
+    ("glass", "glass"): 0.2,
+    ("glass", "metal"): 0.2,
+    ("glass", "plastic"): 0.2,
+    ("glass", "wood"): 0.3,
+    ("glass", "rubber"): 1.0,
+    ("glass", "stone"): 0.3,
+    ("metal", "metal"): 0.2,
+    ("metal", "plastic"): 0.2,
+    ("metal", "wood"): 0.3,
+    ("metal", "rubber"): 1.0,
+    ("metal", "stone"): 0.4,
+    ("plastic", "plastic"): 0.3,
+    ("plastic", "wood"): 0.4,
+    ("plastic", "rubber"): 1.0,
     ("plastic", "stone"): 0.4,
-    ("wood", "wood"): 0.4, ("wood", "rubber"): 1.0, ("wood", "stone"): 0.6,
-    ("rubber", "rubber"): 2.0, ("rubber", "stone"): 1.5,
+    ("wood", "wood"): 0.4,
+    ("wood", "rubber"): 1.0,
+    ("wood", "stone"): 0.6,
+    ("rubber", "rubber"): 2.0,
+    ("rubber", "stone"): 1.5,
     ("stone", "stone"): 0.7,
 }
 
@@ -29,8 +42,15 @@ def table() -> FrictionTable:
 
 
 def test_materials(table):
-    assert set(table.materials) == {"frictionless", "glass", "metal", "plastic", "wood",
-                                    "rubber", "stone"}
+    assert set(table.materials) == {
+        "frictionless",
+        "glass",
+        "metal",
+        "plastic",
+        "wood",
+        "rubber",
+        "stone",
+    }
     assert "rubber" in table and "unobtainium" not in table
 
 
@@ -45,8 +65,8 @@ def test_symmetric(table):
 
 
 def test_paper_pairs(table):
-    assert table.mu("rubber", "plastic") == 1.0   # large cones (Barrett pads on the handset)
-    assert table.mu("metal", "plastic") == 0.2    # small cones (DLR palm on the handset)
+    assert table.mu("rubber", "plastic") == 1.0  # large cones (Barrett pads on the handset)
+    assert table.mu("metal", "plastic") == 0.2  # small cones (DLR palm on the handset)
 
 
 def test_frictionless(table):
@@ -95,18 +115,21 @@ def test_pair_in_both_orders_must_agree(tmp_path):
         load_friction_table(bad)
 
 
-@pytest.mark.parametrize("text, what", [
-    ("static_friction:\n  a: {a: -0.1}\n", ">= 0"),
-    ("static_friction:\n  a: {a: .nan}\n", ">= 0"),
-    ("static_friction:\n  a: {a: lots}\n", "number"),
-    ("static_friction:\n  a: {a: true}\n", "number"),
-    ("static_friction:\n  a: {a: 1, b: 1}\n", "b / b"),           # incomplete table
-    ("static_friction:\n  a: {a: 1, a: 2}\n", "repeated"),        # duplicate key in a row
-    ("static_friction:\n  a: 0.3\n", "mapping"),
-    ("static_friction: {}\n", "mapping"),
-    ("friction: {a: {a: 1}}\n", "static_friction"),
-    ("static_friction: [unclosed\n", "cannot read"),
-])
+@pytest.mark.parametrize(
+    "text, what",
+    [
+        ("static_friction:\n  a: {a: -0.1}\n", ">= 0"),
+        ("static_friction:\n  a: {a: .nan}\n", ">= 0"),
+        ("static_friction:\n  a: {a: lots}\n", "number"),
+        ("static_friction:\n  a: {a: true}\n", "number"),
+        ("static_friction:\n  a: {a: 1, b: 1}\n", "b / b"),  # incomplete table
+        ("static_friction:\n  a: {a: 1, a: 2}\n", "repeated"),  # duplicate key in a row
+        ("static_friction:\n  a: 0.3\n", "mapping"),
+        ("static_friction: {}\n", "mapping"),
+        ("friction: {a: {a: 1}}\n", "static_friction"),
+        ("static_friction: [unclosed\n", "cannot read"),
+    ],
+)
 def test_invalid_files_are_rejected_naming_the_file(tmp_path, text, what):
     p = _write(tmp_path, text)
     with pytest.raises(GraspInputError) as e:

@@ -1,12 +1,13 @@
 """The model registry: ids, search roots, safety of ids, caching."""
+
 import os
 from pathlib import Path
 
 import pytest
 import trimesh
 
-from grasp_quality.model import locations, registry
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model import locations, registry
 
 REPO = Path(__file__).resolve().parents[2]
 SOURCE_ROOT = REPO / "src" / "hand_description"
@@ -23,8 +24,9 @@ def _user_object(root: Path, oid: str, material="wood", size=0.05):
     d = root / "objects" / oid
     d.mkdir(parents=True)
     trimesh.creation.box((size, size, size)).export(d / f"{oid}.stl")
-    (d / f"{oid}.yaml").write_text(f"id: {oid}\nmesh: {oid}.stl\nmaterial: {material}\n"
-                                   f"density: 700\n")
+    (d / f"{oid}.yaml").write_text(
+        f"id: {oid}\nmesh: {oid}.stl\nmaterial: {material}\ndensity: 700\n"
+    )
     return d / f"{oid}.yaml"
 
 
@@ -46,7 +48,7 @@ def test_shipped_hands_are_listed(hid):
     assert urdf == d / f"{hid}.urdf" and profile == d / "grasp_profile.yaml"
     hand = registry.load_hand_by_id(hid)
     assert hand.id == hid
-    assert registry.load_hand_by_id(hid) is hand       # cached
+    assert registry.load_hand_by_id(hid) is hand  # cached
 
 
 def test_load_object_by_id_is_cached():
@@ -67,11 +69,31 @@ def test_unknown_ids_list_the_known_ids():
         assert hid in str(e.value)
 
 
-@pytest.mark.parametrize("bad", ["../etc/passwd", "/etc/passwd", "phone/../phone", "phone.yaml",
-                                 "", " phone", "phone\n", "..", ".", "a b", None, 3, ["phone"]])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "../etc/passwd",
+        "/etc/passwd",
+        "phone/../phone",
+        "phone.yaml",
+        "",
+        " phone",
+        "phone\n",
+        "..",
+        ".",
+        "a b",
+        None,
+        3,
+        ["phone"],
+    ],
+)
 def test_ids_that_are_not_ids_are_rejected(bad):
-    for f in (registry.object_path, registry.load_object_by_id, registry.hand_paths,
-              registry.load_hand_by_id):
+    for f in (
+        registry.object_path,
+        registry.load_object_by_id,
+        registry.hand_paths,
+        registry.load_hand_by_id,
+    ):
         with pytest.raises(GraspInputError) as e:
             f(bad)
         assert "phone" in str(e.value) or "hand" in str(e.value)
@@ -88,12 +110,14 @@ def test_a_directory_without_the_model_files_is_not_an_id(tmp_path, monkeypatch)
 
 def test_model_path_adds_a_user_object(tmp_path, monkeypatch):
     _user_object(tmp_path / "mine", "block")
-    monkeypatch.setenv(registry.MODEL_PATH_ENV,
-                       os.pathsep.join([str(tmp_path / "missing"), str(tmp_path / "mine")]))
+    monkeypatch.setenv(
+        registry.MODEL_PATH_ENV,
+        os.pathsep.join([str(tmp_path / "missing"), str(tmp_path / "mine")]),
+    )
     assert {"block", "phone"} <= set(registry.object_ids())
     obj = registry.load_object_by_id("block")
     assert obj.material == "wood"
-    assert obj.mass == pytest.approx(700 * 0.05 ** 3)
+    assert obj.mass == pytest.approx(700 * 0.05**3)
     assert obj.source == tmp_path / "mine" / "objects" / "block" / "block.yaml"
     monkeypatch.delenv(registry.MODEL_PATH_ENV)
     assert "block" not in registry.object_ids()

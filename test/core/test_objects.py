@@ -1,4 +1,5 @@
 """Objects: the shipped handset mesh and the checks of load_object."""
+
 import importlib.util
 from pathlib import Path
 
@@ -49,7 +50,7 @@ def test_phone_dimensions_match_the_published_handset(phone):
     assert ext[0] == pytest.approx(57, abs=1.5)
     assert ext[1] == pytest.approx(203, abs=6.0)
     assert ext[2] == pytest.approx(52, abs=2.0)
-    assert ext[1] > ext[2] > ext[0] - 5       # long along y
+    assert ext[1] > ext[2] > ext[0] - 5  # long along y
     assert phone.volume * 1e6 == pytest.approx(382, rel=0.03)
     assert phone.volume * 1e6 == pytest.approx(374.16, abs=0.05)
 
@@ -59,7 +60,7 @@ def test_phone_material_mass_density(phone):
     assert phone.material == "plastic"
     assert phone.mass == pytest.approx(0.5)
     assert phone.density == pytest.approx(phone.mass / phone.volume)
-    assert 1000 < phone.density < 1500       # kg/m^3: a solid plastic handset
+    assert 1000 < phone.density < 1500  # kg/m^3: a solid plastic handset
     assert phone.source == PHONE_YAML
 
 
@@ -72,17 +73,21 @@ def test_phone_frame_origin_is_the_centre_of_gravity(phone):
 def test_phone_max_radius(phone):
     d = np.linalg.norm(phone.mesh.vertices - phone.center_of_mass, axis=1)
     assert phone.max_radius == pytest.approx(d.max())
-    assert phone.max_radius == pytest.approx(0.1087, abs=5e-4)   # m
+    assert phone.max_radius == pytest.approx(0.1087, abs=5e-4)  # m
 
 
 def test_phone_looks_like_a_handset(phone):
     """Ear piece (+y) and mouth piece (-y) protrude below the handle (-z) at the two ends."""
     m = phone.mesh
-    pts = np.array([[0, 0.0, 0.0],        # handle
-                    [0, 0.0, -0.015],     # below the handle: empty
-                    [0, 0.065, -0.015],   # ear piece
-                    [0, -0.075, -0.015],  # mouth piece
-                    [0, 0.0, 0.03]])      # above the back: empty
+    pts = np.array(
+        [
+            [0, 0.0, 0.0],  # handle
+            [0, 0.0, -0.015],  # below the handle: empty
+            [0, 0.065, -0.015],  # ear piece
+            [0, -0.075, -0.015],  # mouth piece
+            [0, 0.0, 0.03],
+        ]
+    )  # above the back: empty
     assert m.contains(pts).tolist() == [True, False, True, True, False]
     assert m.vertices[:, 1].max() > 0.09 and m.vertices[:, 1].min() < -0.10
 
@@ -94,7 +99,7 @@ def test_phone_keeps_large_planar_faces(phone):
     assert len(m.vertices) == 24 and len(m.faces) == 44
     facets = [f for f in m.facets]
     assert len(facets) == 14
-    assert sorted(len(f) for f in facets)[-2:] == [10, 10]          # the two caps
+    assert sorted(len(f) for f in facets)[-2:] == [10, 10]  # the two caps
     caps = [f for f in facets if len(f) == 10]
     for f in caps:
         n = m.face_normals[f]
@@ -111,8 +116,9 @@ def test_generator_reproduces_the_committed_mesh():
     assert info["volume_m3"] == pytest.approx(fresh.volume, rel=1e-12)
     committed = trimesh.load(PHONE_DIR / "phone.stl", force="mesh")
     assert committed.volume == pytest.approx(fresh.volume, rel=1e-6)
-    np.testing.assert_allclose(np.sort(committed.vertices, axis=0),
-                               np.sort(fresh.vertices, axis=0), atol=1e-7)
+    np.testing.assert_allclose(
+        np.sort(committed.vertices, axis=0), np.sort(fresh.vertices, axis=0), atol=1e-7
+    )
     assert mod.main(["--check", "--out", str(PHONE_DIR / "phone.stl")]) == 0
 
 
@@ -135,7 +141,7 @@ def test_off_centre_object_centre_of_mass(tmp_path):
 
 
 def test_mass_and_density_must_agree(tmp_path):
-    box = trimesh.creation.box((0.1, 0.1, 0.1))   # 1e-3 m^3
+    box = trimesh.creation.box((0.1, 0.1, 0.1))  # 1e-3 m^3
     assert load_object(_write_obj(tmp_path, box, mass=1.0, density=1000)).mass == 1.0
     with pytest.raises(GraspInputError, match="thing.yaml.*disagree"):
         load_object(_write_obj(tmp_path, box, mass=2.0, density=1000))
@@ -170,7 +176,7 @@ def test_missing_mesh_file_error_names_the_file(tmp_path):
 
 def test_open_mesh_is_rejected(tmp_path):
     box = trimesh.creation.box((0.1, 0.1, 0.1))
-    box.update_faces(np.arange(len(box.faces)) != 0)   # drop one triangle: a hole
+    box.update_faces(np.arange(len(box.faces)) != 0)  # drop one triangle: a hole
     with pytest.raises(GraspInputError, match="thing.stl.*not watertight"):
         load_object(_write_obj(tmp_path, box))
 
@@ -193,25 +199,29 @@ def test_inconsistent_winding_is_rejected(tmp_path):
 
 def test_nan_vertices_are_rejected(tmp_path):
     (tmp_path / "thing.obj").write_text(
-        "v 0 0 0\nv 1 0 0\nv 0 nan 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+        "v 0 0 0\nv 1 0 0\nv 0 nan 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
     y = tmp_path / "thing.yaml"
     y.write_text("mesh: thing.obj\nmaterial: wood\nmass: 1\n")
     with pytest.raises(GraspInputError, match="thing.obj.*NaN"):
         load_object(y)
 
 
-@pytest.mark.parametrize("text, key", [
-    ("material: wood\nmass: 1\n", "mesh"),
-    ("mesh: thing.stl\nmass: 1\n", "material"),
-    ("mesh: thing.stl\nmaterial: wood\n", "mass"),
-    ("mesh: thing.stl\nmaterial: wood\nmass: -1\n", "mass"),
-    ("mesh: thing.stl\nmaterial: wood\nmass: .nan\n", "mass"),
-    ("mesh: thing.stl\nmaterial: wood\ndensity: abc\n", "density"),
-    ("mesh: thing.stl\nmaterial: wood\nmass: 1\nid: ../x\n", "id"),
-    ("mesh: thing.stl\nmaterial: wood\nmass: 1\ndensty: 3\n", "densty"),
-    ("- just a list\n", "mapping"),
-    ("mesh: [unclosed\n", "cannot read"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ("material: wood\nmass: 1\n", "mesh"),
+        ("mesh: thing.stl\nmass: 1\n", "material"),
+        ("mesh: thing.stl\nmaterial: wood\n", "mass"),
+        ("mesh: thing.stl\nmaterial: wood\nmass: -1\n", "mass"),
+        ("mesh: thing.stl\nmaterial: wood\nmass: .nan\n", "mass"),
+        ("mesh: thing.stl\nmaterial: wood\ndensity: abc\n", "density"),
+        ("mesh: thing.stl\nmaterial: wood\nmass: 1\nid: ../x\n", "id"),
+        ("mesh: thing.stl\nmaterial: wood\nmass: 1\ndensty: 3\n", "densty"),
+        ("- just a list\n", "mapping"),
+        ("mesh: [unclosed\n", "cannot read"),
+    ],
+)
 def test_bad_yaml_is_rejected_naming_file_and_key(tmp_path, text, key):
     trimesh.creation.box((0.1, 0.1, 0.1)).export(tmp_path / "thing.stl")
     y = tmp_path / "thing.yaml"
@@ -228,6 +238,6 @@ def test_missing_yaml_file(tmp_path):
 
 def test_unknown_material_is_rejected_with_a_table(tmp_path):
     y = _write_obj(tmp_path, trimesh.creation.box((0.1, 0.1, 0.1)), material="unobtainium")
-    assert load_object(y).material == "unobtainium"          # no table: not checked
+    assert load_object(y).material == "unobtainium"  # no table: not checked
     with pytest.raises(GraspInputError, match="thing.yaml.*unobtainium"):
         load_object(y, friction_table=load_friction_table(MATERIALS))

@@ -1,13 +1,14 @@
 """The paper's example grasps (config/examples.yaml) through the Engine, in-process: the
 comparisons Miller & Allen draw must hold for our models (grasp_quality.experiments.paper.paper_checks), and
 each preset must show the contacts the paper describes."""
+
 import numpy as np
 import pytest
 
-from grasp_quality.experiments import paper
 from grasp_quality.engine import Engine
-from grasp_quality.wrench_space.quality import evaluate_wrenches
+from grasp_quality.experiments import paper
 from grasp_quality.experiments.grid import make_grid
+from grasp_quality.wrench_space.quality import evaluate_wrenches
 
 CONFIG = paper._SOURCE_CONFIG.parent
 NAMES = ("grasp1", "figure3", "grasp2", "grasp3", "grasp4")
@@ -68,7 +69,7 @@ def test_contacts_as_the_paper_describes(evaluations):
     # grasp 2: three line contacts between the distal links and the side faces, no palm
     assert _links(g2) == ["f1_distal", "f2_distal", "f3_distal"] == _links(g2, "line")
     for p in g2.patches:
-        assert abs(abs(p.normal[0]) - 1.0) < 1e-9, p      # a side face x = +/-28 mm
+        assert abs(abs(p.normal[0]) - 1.0) < 1e-9, p  # a side face x = +/-28 mm
     # grasp 4: the curved palm along two lines, rounded fingertips at points on the other side
     assert _links(g4, "line") == ["palm", "palm"] and len(g4.patches) == 5
     tips = [p for p in g4.patches if p.type == "point"]
@@ -85,24 +86,36 @@ def test_grasp3_is_the_best_point_of_the_grid_search(engine, examples):
     """The grasp-3 preset is the grid point of config/search.yaml with the highest epsilon (the
     search the demo runs over ROS, here in-process)."""
     p = _search_params()
-    grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
-                     p["grid.minimum"], p["grid.maximum"], p["grid.step"],
-                     frame=p.get("grid.frame", "object"))
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        p["grid.minimum"],
+        p["grid.maximum"],
+        p["grid.step"],
+        frame=p.get("grid.frame", "object"),
+    )
     joints = dict(zip(p["joint_names"], (float(v) for v in p["joint_positions"])))
     best, best_key = None, (-1.0, -1.0)
     for point in grid:
         if engine.precheck(p["hand"], p["object"], point.position, point.quaternion, joints):
             continue
-        q = engine.evaluate(p["hand"], p["object"], point.position, point.quaternion,
-                            joints).quality
+        q = engine.evaluate(
+            p["hand"], p["object"], point.position, point.quaternion, joints
+        ).quality
         if q.force_closure and (q.epsilon, q.volume) > best_key:
             best, best_key = point, (q.epsilon, q.volume)
     ex = examples["grasp3"]
     assert best is not None
-    np.testing.assert_allclose(best.position, ex.position, atol=1e-9,
-                               err_msg=f"best grid point {best.values} (epsilon {best_key[0]:.4f})")
-    np.testing.assert_allclose(best.quaternion, ex.quaternion / np.linalg.norm(ex.quaternion),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        best.position,
+        ex.position,
+        atol=1e-9,
+        err_msg=f"best grid point {best.values} (epsilon {best_key[0]:.4f})",
+    )
+    np.testing.assert_allclose(
+        best.quaternion, ex.quaternion / np.linalg.norm(ex.quaternion), atol=1e-9
+    )
     assert joints == ex.joints
 
 
@@ -113,11 +126,20 @@ def _cube_grasp(scale=1.0):
 
 def test_checks_fail_when_the_comparisons_do_not_hold():
     good = _cube_grasp(1.0)
-    up_only = evaluate_wrenches(np.array([[0, 0, 1, 0, 0, 0], [0.5, 0, 1, 0, 0, 0],
-                                          [-0.5, 0, 1, 0, 0, 0], [0, 0.5, 1, 0, 0, 0]], float))
+    up_only = evaluate_wrenches(
+        np.array(
+            [[0, 0, 1, 0, 0, 0], [0.5, 0, 1, 0, 0, 0], [-0.5, 0, 1, 0, 0, 0], [0, 0.5, 1, 0, 0, 0]],
+            float,
+        )
+    )
     down_too = evaluate_wrenches(np.array([[0, 0, 1, 0, 0, 0], [0, 0, -0.2, 0, 0, 0]], float))
-    results = {"grasp1": _cube_grasp(0.5), "grasp2": _cube_grasp(0.6), "grasp3": good,
-               "figure3": up_only, "grasp4": _cube_grasp(0.4)}
+    results = {
+        "grasp1": _cube_grasp(0.5),
+        "grasp2": _cube_grasp(0.6),
+        "grasp3": good,
+        "figure3": up_only,
+        "grasp4": _cube_grasp(0.4),
+    }
     by_name = {c.name: c for c in paper.paper_checks(results)}
     assert by_name["grasp 1 beats grasp 2 (the palm helps)"].passed is False
     assert by_name["grasp 4 epsilon well below grasp 1's (< 0.5 x)"].passed is False
@@ -131,6 +153,7 @@ def test_checks_fail_when_the_comparisons_do_not_hold():
 
 
 def test_volume_ranking_is_reported():
-    same, by_eps, by_vol = paper.volume_ranking({"grasp1": _cube_grasp(0.5),
-                                                 "grasp2": _cube_grasp(0.7)})
+    same, by_eps, by_vol = paper.volume_ranking(
+        {"grasp1": _cube_grasp(0.5), "grasp2": _cube_grasp(0.7)}
+    )
     assert same and by_eps == by_vol == ["grasp2", "grasp1"]

@@ -1,4 +1,5 @@
 """Quality measures against closed-form hulls, invariances, degenerate sets and an independent LP."""
+
 import dataclasses
 import itertools
 import math
@@ -11,7 +12,7 @@ from scipy.spatial import QhullError
 import grasp_quality.wrench_space.quality as quality
 from grasp_quality import GraspInputError, QualityResult, evaluate_contacts, evaluate_wrenches
 
-CROSS = np.vstack([np.eye(6), -np.eye(6)])                       # conv{+-e_i}
+CROSS = np.vstack([np.eye(6), -np.eye(6)])  # conv{+-e_i}
 CUBE = np.array(list(itertools.product([-1.0, 1.0], repeat=6)))  # [-1, 1]^6
 TETRA = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]) / math.sqrt(3)
 
@@ -26,8 +27,13 @@ def ray_length(wrenches, u):
     """Independent LP: the largest t with t u in conv(wrenches)."""
     k = len(wrenches)
     a_eq = np.vstack([np.column_stack([wrenches.T, -u]), np.r_[np.ones(k), 0.0]])
-    lp = linprog(np.r_[np.zeros(k), -1.0], A_eq=a_eq, b_eq=np.r_[np.zeros(6), 1.0],
-                 bounds=[(0, None)] * (k + 1), method="highs")
+    lp = linprog(
+        np.r_[np.zeros(k), -1.0],
+        A_eq=a_eq,
+        b_eq=np.r_[np.zeros(6), 1.0],
+        bounds=[(0, None)] * (k + 1),
+        method="highs",
+    )
     assert lp.status == 0, lp.message
     return lp.x[-1]
 
@@ -36,7 +42,7 @@ def test_cross_polytope():
     r = evaluate_wrenches(CROSS)
     assert r.force_closure and r.reason == ""
     assert r.epsilon == pytest.approx(1 / math.sqrt(6), rel=1e-13)
-    assert r.volume == pytest.approx(2 ** 6 / math.factorial(6), rel=1e-12)
+    assert r.volume == pytest.approx(2**6 / math.factorial(6), rel=1e-12)
     # the nearest facet is one of the 64 facets sum(s_i x_i) = 1: worst wrench = s / 6
     np.testing.assert_allclose(np.abs(r.worst_wrench), 1 / 6, rtol=0, atol=1e-14)
     np.testing.assert_array_equal(r.worst_force, r.worst_wrench[:3])
@@ -66,7 +72,7 @@ def test_origin_on_boundary_is_not_force_closure():
     r = evaluate_wrenches(CROSS + np.eye(6)[0])  # the vertex -e_1 moves to the origin
     assert not r.force_closure and r.epsilon == 0.0
     assert "boundary" in r.reason
-    assert r.volume == pytest.approx(2 ** 6 / math.factorial(6), rel=1e-12)
+    assert r.volume == pytest.approx(2**6 / math.factorial(6), rel=1e-12)
 
 
 def unit_rows(v):
@@ -76,8 +82,9 @@ def unit_rows(v):
 
 def sphere_grasp(points=TETRA, mu=0.5, radius=1.0, centre=(0.0, 0.0, 0.0), **kwargs):
     centre = np.asarray(centre)
-    return evaluate_contacts(centre + radius * points, -points, mu, torque_origin=centre,
-                             max_radius=radius, **kwargs)
+    return evaluate_contacts(
+        centre + radius * points, -points, mu, torque_origin=centre, max_radius=radius, **kwargs
+    )
 
 
 def test_rotation_invariance():
@@ -94,7 +101,9 @@ def test_rotation_invariance():
         assert r.volume == pytest.approx(base.volume, rel=1e-11)
     # a map that is not a rotation of both parts changes epsilon (the test can fail)
     w = base.wrenches
-    assert evaluate_wrenches(np.hstack([w[:, :3], 2 * w[:, 3:]])).epsilon != pytest.approx(base.epsilon, rel=1e-3)
+    assert evaluate_wrenches(np.hstack([w[:, :3], 2 * w[:, 3:]])).epsilon != pytest.approx(
+        base.epsilon, rel=1e-3
+    )
 
 
 @pytest.mark.parametrize("s", [1e-3, 0.37, 250.0])
@@ -108,7 +117,8 @@ def test_scale_invariance(s):
     # default r = max |points - origin| scales too
     p = centre * s + 0.04 * s * TETRA
     assert evaluate_contacts(p, -TETRA, 0.5, torque_origin=centre * s).epsilon == pytest.approx(
-        base.epsilon, rel=1e-12)
+        base.epsilon, rel=1e-12
+    )
 
 
 def test_torque_scale_is_one_over_r():
@@ -119,14 +129,21 @@ def test_torque_scale_is_one_over_r():
     assert b.epsilon < a.epsilon * 0.99  # torques halved: the hull is thinner in torque
 
 
-@pytest.mark.parametrize("points, normals, mu, reason", [
-    ([[1, 0, 0], [-1, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 0.8, "rank 5 < 6"),   # two hard contacts
-    ([[0, 0, 1]], [[0, 0, -1]], 1.0, "rank 3 < 6"),                          # one contact
-    # four frictionless contacts in the xy plane, normals in the plane: only (fx, fy, tau_z)
-    ([[1, 0.3, 0], [-1, -0.3, 0], [0.3, 1, 0], [-0.3, -1, 0]],
-     [[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0]], 0.0, "rank 3 < 6"),
-    ([], [], 0.5, "no contacts"),
-])
+@pytest.mark.parametrize(
+    "points, normals, mu, reason",
+    [
+        ([[1, 0, 0], [-1, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 0.8, "rank 5 < 6"),  # two hard contacts
+        ([[0, 0, 1]], [[0, 0, -1]], 1.0, "rank 3 < 6"),  # one contact
+        # four frictionless contacts in the xy plane, normals in the plane: only (fx, fy, tau_z)
+        (
+            [[1, 0.3, 0], [-1, -0.3, 0], [0.3, 1, 0], [-0.3, -1, 0]],
+            [[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0]],
+            0.0,
+            "rank 3 < 6",
+        ),
+        ([], [], 0.5, "no contacts"),
+    ],
+)
 def test_degenerate_contact_sets(points, normals, mu, reason):
     r = evaluate_contacts(points, normals, mu)
     assert not r.force_closure and r.epsilon == 0.0 and r.volume == 0.0
@@ -154,15 +171,24 @@ def test_full_rank_one_sided_grasp_keeps_volume():
     assert r.volume > 1e-6 and "outside the hull" in r.reason
 
 
-@pytest.mark.parametrize("wrenches, reason", [
-    (np.zeros((0, 6)), "no wrenches"),
-    (CROSS[:6], "only 6 wrenches"),
-    (np.hstack([np.ones((10, 1)), np.vstack([np.eye(5), -np.eye(5)])]), "hyperplane"),  # flat, misses 0
-    (np.zeros((8, 6)), "rank 0 < 6"),
-    # two hard contacts perturbed far below the rank tolerance
-    (evaluate_contacts([[1, 0, 0], [-1, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 0.8).wrenches
-     + 1e-13 * np.random.default_rng(0).normal(size=(16, 6)), "rank 5 < 6"),
-])
+@pytest.mark.parametrize(
+    "wrenches, reason",
+    [
+        (np.zeros((0, 6)), "no wrenches"),
+        (CROSS[:6], "only 6 wrenches"),
+        (
+            np.hstack([np.ones((10, 1)), np.vstack([np.eye(5), -np.eye(5)])]),
+            "hyperplane",
+        ),  # flat, misses 0
+        (np.zeros((8, 6)), "rank 0 < 6"),
+        # two hard contacts perturbed far below the rank tolerance
+        (
+            evaluate_contacts([[1, 0, 0], [-1, 0, 0]], [[-1, 0, 0], [1, 0, 0]], 0.8).wrenches
+            + 1e-13 * np.random.default_rng(0).normal(size=(16, 6)),
+            "rank 5 < 6",
+        ),
+    ],
+)
 def test_degenerate_wrench_sets(wrenches, reason):
     r = evaluate_wrenches(wrenches)
     assert not r.force_closure and r.epsilon == 0.0 and r.volume == 0.0 and r.worst_wrench is None
@@ -172,19 +198,36 @@ def test_degenerate_wrench_sets(wrenches, reason):
 def test_qhull_error_becomes_degenerate_result(monkeypatch):
     def fail(points, **options):
         raise QhullError("QH6154 Qhull precision error: Initial simplex is flat\nmore")
+
     monkeypatch.setattr(quality, "ConvexHull", fail)
     r = evaluate_wrenches(CUBE)
     assert not r.force_closure and r.epsilon == 0.0 and r.volume == 0.0
-    assert r.reason == "not force closure: Qhull failed: QH6154 Qhull precision error: Initial simplex is flat"
+    assert (
+        r.reason
+        == "not force closure: Qhull failed: QH6154 Qhull precision error: Initial simplex is flat"
+    )
 
 
-@pytest.mark.parametrize("points, normals, mu, origin, radius", [
-    (TETRA, -TETRA, 0.5, (0, 0, 0), 1.0),                            # four contacts on a sphere
-    (np.vstack([np.eye(3), -np.eye(3)]), -np.vstack([np.eye(3), -np.eye(3)]),  # cube face centres
-     0.3, (0, 0, 0), math.sqrt(3)),
-    ([[1, 0, 0], [-0.5, 0.866, 0.0], [-0.5, -0.866, 0.0]],           # three on a sphere's equator
-     [[-1, 0, 0], [0.5, -0.866, 0.0], [0.5, 0.866, 0.0]], 0.6, (0, 0, 0), 1.0),
-])
+@pytest.mark.parametrize(
+    "points, normals, mu, origin, radius",
+    [
+        (TETRA, -TETRA, 0.5, (0, 0, 0), 1.0),  # four contacts on a sphere
+        (
+            np.vstack([np.eye(3), -np.eye(3)]),
+            -np.vstack([np.eye(3), -np.eye(3)]),  # cube face centres
+            0.3,
+            (0, 0, 0),
+            math.sqrt(3),
+        ),
+        (
+            [[1, 0, 0], [-0.5, 0.866, 0.0], [-0.5, -0.866, 0.0]],  # three on a sphere's equator
+            [[-1, 0, 0], [0.5, -0.866, 0.0], [0.5, 0.866, 0.0]],
+            0.6,
+            (0, 0, 0),
+            1.0,
+        ),
+    ],
+)
 def test_classic_force_closure_grasp_against_lp(points, normals, mu, origin, radius):
     r = evaluate_contacts(points, normals, mu, torque_origin=origin, max_radius=radius)
     assert r.force_closure and r.reason == ""
@@ -227,8 +270,8 @@ def test_rows_grouped_by_contact_in_input_order():
     r = evaluate_contacts(p, -p, 0.4, cone_edges=5, max_radius=2.0)
     assert r.wrenches.shape == (25, 6)
     for i in range(5):
-        alone = evaluate_contacts(p[i:i + 1], -p[i:i + 1], 0.4, cone_edges=5, max_radius=2.0)
-        np.testing.assert_array_equal(r.wrenches[5 * i:5 * i + 5], alone.wrenches)
+        alone = evaluate_contacts(p[i : i + 1], -p[i : i + 1], 0.4, cone_edges=5, max_radius=2.0)
+        np.testing.assert_array_equal(r.wrenches[5 * i : 5 * i + 5], alone.wrenches)
 
 
 def test_result_is_frozen_and_read_only():
@@ -244,21 +287,41 @@ def test_result_is_frozen_and_read_only():
     assert "epsilon=0.408" in repr(r) and "equations" not in repr(r)
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: evaluate_wrenches(np.full((8, 6), np.nan)), "wrenches: contains NaN or infinite"),
-    (lambda: evaluate_wrenches(np.ones((8, 5))), r"wrenches: expected shape \(k, 6\), got \(8, 5\)"),
-    (lambda: evaluate_wrenches("abc"), "wrenches: not a numeric array"),
-    (lambda: evaluate_contacts([[0, 0, np.nan]], [[0, 0, -1]], 0.5), "points: contains NaN"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, np.inf, -1]], 0.5), "normals: contains NaN"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], np.nan), "friction: contains NaN"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], [0.5, 0.5]), r"friction: expected a scalar or shape \(1,\)"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], -0.5), "friction: friction coefficients must be >= 0"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5, torque_origin=[0, np.nan, 0]),
-     "torque_origin: contains NaN"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5, max_radius=np.inf), "max_radius"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1], [0, 0, 1]], 0.5), "normals: 2 rows but points has 1"),
-    (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5, cone_edges=2), "cone_edges"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: evaluate_wrenches(np.full((8, 6), np.nan)), "wrenches: contains NaN or infinite"),
+        (
+            lambda: evaluate_wrenches(np.ones((8, 5))),
+            r"wrenches: expected shape \(k, 6\), got \(8, 5\)",
+        ),
+        (lambda: evaluate_wrenches("abc"), "wrenches: not a numeric array"),
+        (lambda: evaluate_contacts([[0, 0, np.nan]], [[0, 0, -1]], 0.5), "points: contains NaN"),
+        (lambda: evaluate_contacts([[0, 0, 1]], [[0, np.inf, -1]], 0.5), "normals: contains NaN"),
+        (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], np.nan), "friction: contains NaN"),
+        (
+            lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], [0.5, 0.5]),
+            r"friction: expected a scalar or shape \(1,\)",
+        ),
+        (
+            lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], -0.5),
+            "friction: friction coefficients must be >= 0",
+        ),
+        (
+            lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5, torque_origin=[0, np.nan, 0]),
+            "torque_origin: contains NaN",
+        ),
+        (
+            lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5, max_radius=np.inf),
+            "max_radius",
+        ),
+        (
+            lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1], [0, 0, 1]], 0.5),
+            "normals: 2 rows but points has 1",
+        ),
+        (lambda: evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5, cone_edges=2), "cone_edges"),
+    ],
+)
 def test_bad_input_raises_named_error(call, match):
     with pytest.raises(GraspInputError, match=match):
         call()

@@ -1,4 +1,5 @@
 """Pose grids of the grid search (grasp_quality.experiments.grid); the dispatcher is in test_dispatch.py."""
+
 import math
 
 import numpy as np
@@ -20,16 +21,19 @@ def test_axis_values_inclusive_and_exact():
     # a range end that float arithmetic puts a hair beyond the last step still counts
     assert len(axis_values(0.0, 0.3, 0.1)) == 4
     assert axis_values(-0.0, 0.0, 1.0) == (0.0,)
-    assert math.copysign(1, axis_values(-0.0, 0, 1)[0]) > 0          # no -0.0 in a grid
+    assert math.copysign(1, axis_values(-0.0, 0, 1)[0]) > 0  # no -0.0 in a grid
 
 
-@pytest.mark.parametrize("args, words", [
-    ((0.1, 0.0, 0.01), "below minimum"),
-    ((0.0, 0.1, 0.0), "step"),
-    ((0.0, 0.1, -0.01), "step"),
-    ((0.0, float("nan"), 0.01), "finite"),
-    ((0.0, 1e3, 1e-9), "exceed"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        ((0.1, 0.0, 0.01), "below minimum"),
+        ((0.0, 0.1, 0.0), "step"),
+        ((0.0, 0.1, -0.01), "step"),
+        ((0.0, float("nan"), 0.01), "finite"),
+        ((0.0, 1e3, 1e-9), "exceed"),
+    ],
+)
 def test_axis_values_rejects(args, words):
     with pytest.raises(GraspInputError, match=words):
         axis_values(*args, name="y")
@@ -37,22 +41,29 @@ def test_axis_values_rejects(args, words):
 
 def test_grid_is_row_major_and_deterministic():
     base = (0.02805, 0.0, 0.0)
-    g = make_grid(base, PALM_ON_X_SIDE, ["y", "z"], [-0.015, -0.015], [0.015, 0.015],
-                  [0.015, 0.015])
+    g = make_grid(
+        base, PALM_ON_X_SIDE, ["y", "z"], [-0.015, -0.015], [0.015, 0.015], [0.015, 0.015]
+    )
     assert g.shape == (3, 3) and len(g) == 9 and g.coordinates == ("y", "z")
     points = list(g)
     assert [p.index for p in points] == list(range(9))
-    assert [p.values for p in points][:4] == [(-0.015, -0.015), (-0.015, 0.0),
-                                              (-0.015, 0.015), (0.0, -0.015)]
+    assert [p.values for p in points][:4] == [
+        (-0.015, -0.015),
+        (-0.015, 0.0),
+        (-0.015, 0.015),
+        (0.0, -0.015),
+    ]
     for p in points:
         np.testing.assert_allclose(p.position, [0.02805, p.values[0], p.values[1]])
         np.testing.assert_allclose(p.quaternion, PALM_ON_X_SIDE)
         np.testing.assert_allclose(p.pose[:3, 3], p.position)
     # same definition, same points (and bit-identical numbers)
-    again = make_grid(base, PALM_ON_X_SIDE, ["y", "z"], [-0.015, -0.015], [0.015, 0.015],
-                      [0.015, 0.015])
-    assert [(p.values, p.position.tobytes()) for p in again] == \
-        [(p.values, p.position.tobytes()) for p in points]
+    again = make_grid(
+        base, PALM_ON_X_SIDE, ["y", "z"], [-0.015, -0.015], [0.015, 0.015], [0.015, 0.015]
+    )
+    assert [(p.values, p.position.tobytes()) for p in again] == [
+        (p.values, p.position.tobytes()) for p in points
+    ]
     assert g[8].values == (0.015, 0.015)
     with pytest.raises(IndexError):
         g[9]
@@ -76,8 +87,15 @@ def test_palm_orientation_of_the_shipped_search():
 
 
 def test_hand_frame_offsets_follow_the_base_orientation():
-    g = make_grid((0.02805, 0, 0), PALM_ON_X_SIDE, ["z", "y"], [-0.01, 0.0], [0.0, 0.02],
-                  [0.01, 0.02], frame="hand")
+    g = make_grid(
+        (0.02805, 0, 0),
+        PALM_ON_X_SIDE,
+        ["z", "y"],
+        [-0.01, 0.0],
+        [0.0, 0.02],
+        [0.01, 0.02],
+        frame="hand",
+    )
     # hand z (approach) is object -x: backing off by 1 cm moves the palm to +x
     first = g[0]
     assert first.values == (-0.01, 0.0)
@@ -87,19 +105,24 @@ def test_hand_frame_offsets_follow_the_base_orientation():
     assert "hand frame" in g.describe()
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    (dict(coordinates=["w"], minimum=[0], maximum=[1], step=[1]), "one of x, y, z"),
-    (dict(coordinates=["y", "y"], minimum=[0, 0], maximum=[1, 1], step=[1, 1]), "twice"),
-    (dict(coordinates=["y"], minimum=[0, 0], maximum=[1], step=[1]), "'minimum'"),
-    (dict(coordinates=["y"], minimum=[0], maximum=[1], step=[]), "'step'"),
-    (dict(position=(0, 0), coordinates=[]), "base position"),
-    (dict(position=(0, float("nan"), 0)), "base position"),
-    (dict(orientation=(0, 0, 0, 0)), "base orientation"),
-    (dict(orientation=(0, 0, 0, 2)), "norm"),
-    (dict(frame="palm"), "frame"),
-    (dict(coordinates=["x", "y", "z"], minimum=[0] * 3, maximum=[1] * 3, step=[0.001] * 3),
-     "exceeds"),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(coordinates=["w"], minimum=[0], maximum=[1], step=[1]), "one of x, y, z"),
+        (dict(coordinates=["y", "y"], minimum=[0, 0], maximum=[1, 1], step=[1, 1]), "twice"),
+        (dict(coordinates=["y"], minimum=[0, 0], maximum=[1], step=[1]), "'minimum'"),
+        (dict(coordinates=["y"], minimum=[0], maximum=[1], step=[]), "'step'"),
+        (dict(position=(0, 0), coordinates=[]), "base position"),
+        (dict(position=(0, float("nan"), 0)), "base position"),
+        (dict(orientation=(0, 0, 0, 0)), "base orientation"),
+        (dict(orientation=(0, 0, 0, 2)), "norm"),
+        (dict(frame="palm"), "frame"),
+        (
+            dict(coordinates=["x", "y", "z"], minimum=[0] * 3, maximum=[1] * 3, step=[0.001] * 3),
+            "exceeds",
+        ),
+    ],
+)
 def test_bad_grids_name_the_problem(kwargs, words):
     with pytest.raises(GraspInputError, match=words):
         grid_from_mapping(kwargs)
@@ -108,19 +131,26 @@ def test_bad_grids_name_the_problem(kwargs, words):
 # --------------------------------------------------------------- the shipped search vs the models
 def _shipped_search():
     import pathlib
+
     import yaml
+
     path = pathlib.Path(__file__).resolve().parents[2] / "config" / "search.yaml"
     (params,) = [v["ros__parameters"] for v in yaml.safe_load(path.read_text()).values()]
-    return params, make_grid(params["base_position"], params["base_orientation"],
-                             params["grid.coordinates"], params["grid.minimum"],
-                             params["grid.maximum"], params["grid.step"],
-                             frame=params["grid.frame"])
+    return params, make_grid(
+        params["base_position"],
+        params["base_orientation"],
+        params["grid.coordinates"],
+        params["grid.minimum"],
+        params["grid.maximum"],
+        params["grid.step"],
+        frame=params["grid.frame"],
+    )
 
 
 def test_shipped_search_is_the_papers():
     params, grid = _shipped_search()
     assert grid.coordinates == ("y", "z") and grid.frame == "object"
-    assert all(a.step == 0.015 for a in grid.axes)                   # 15 mm increments
+    assert all(a.step == 0.015 for a in grid.axes)  # 15 mm increments
     assert dict(zip(params["joint_names"], params["joint_positions"])) == {"spread": 0.0}
     np.testing.assert_allclose(params["base_orientation"], PALM_ON_X_SIDE)
     # every value in the file that a ROS double parameter reads is written as a float
@@ -134,6 +164,7 @@ def test_shipped_base_pose_puts_the_palm_flat_on_the_side_face():
     """At the base pose the open hand is clear of the handset, 0.2 mm closer the palm
     penetrates it: the palm face lies within the contact tolerance of the side face."""
     from grasp_quality.engine import Engine
+
     params, grid = _shipped_search()
     engine = Engine()
     joints = dict(zip(params["joint_names"], params["joint_positions"]))
@@ -141,6 +172,7 @@ def test_shipped_base_pose_puts_the_palm_flat_on_the_side_face():
     assert engine.precheck("barrett", "phone", base, grid.base_quaternion, joints) == ()
     closer = base - [0.0002, 0.0, 0.0]
     assert "palm" in engine.precheck("barrett", "phone", closer, grid.base_quaternion, joints)
-    clear = [p for p in grid
-             if not engine.precheck("barrett", "phone", p.position, p.quaternion, joints)]
+    clear = [
+        p for p in grid if not engine.precheck("barrett", "phone", p.position, p.quaternion, joints)
+    ]
     assert 10 <= len(clear) < len(grid)

@@ -1,11 +1,19 @@
 """3-D slices of closed-form hulls, empty slices and the four standard slices."""
+
 import itertools
 import math
 
 import numpy as np
 import pytest
 
-from grasp_quality import GraspInputError, Slice, evaluate_contacts, evaluate_wrenches, slice_hull, standard_slices
+from grasp_quality import (
+    GraspInputError,
+    Slice,
+    evaluate_contacts,
+    evaluate_wrenches,
+    slice_hull,
+    standard_slices,
+)
 
 CROSS = np.vstack([np.eye(6), -np.eye(6)])
 CUBE = np.array(list(itertools.product([-1.0, 1.0], repeat=6)))
@@ -22,7 +30,7 @@ def signed_volume(s):
 def assert_outward(s):
     v = s.vertices[s.triangles]
     normal = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    assert np.all(np.linalg.norm(normal, axis=1) > 1e-12)          # no degenerate triangles
+    assert np.all(np.linalg.norm(normal, axis=1) > 1e-12)  # no degenerate triangles
     away = np.einsum("ij,ij->i", normal, v.mean(axis=1) - s.vertices.mean(axis=0))
     assert np.all(away > 0)
 
@@ -32,8 +40,15 @@ def same_points(a, b):
     return sorted(map(tuple, a)) == sorted(map(tuple, b))
 
 
-@pytest.mark.parametrize("space, fixed", [("force", [0, 0, 0]), ("torque", [0, 0, 0]),
-                                          ("force", [0.5, -0.25, 0.9]), ("torque", [-1.0, 0, 0])])
+@pytest.mark.parametrize(
+    "space, fixed",
+    [
+        ("force", [0, 0, 0]),
+        ("torque", [0, 0, 0]),
+        ("force", [0.5, -0.25, 0.9]),
+        ("torque", [-1.0, 0, 0]),
+    ],
+)
 def test_cube_slice_is_the_3d_cube(space, fixed):
     s = slice_hull(evaluate_wrenches(CUBE), space, fixed)
     assert isinstance(s, Slice) and not s.empty and s.reason == ""
@@ -45,22 +60,27 @@ def test_cube_slice_is_the_3d_cube(space, fixed):
     assert_outward(s)
 
 
-@pytest.mark.parametrize("fixed, scale", [([0, 0, 0], 1.0), ([0.25, 0, 0], 0.75), ([0.1, -0.2, 0.3], 0.4)])
+@pytest.mark.parametrize(
+    "fixed, scale", [([0, 0, 0], 1.0), ([0.25, 0, 0], 0.75), ([0.1, -0.2, 0.3], 0.4)]
+)
 def test_cross_polytope_slice_is_an_octahedron(fixed, scale):
     s = slice_hull(evaluate_wrenches(CROSS), "force", fixed)
     assert not s.empty
     assert same_points(s.vertices, scale * np.vstack([np.eye(3), -np.eye(3)]))
     assert s.triangles.shape == (8, 3)
-    assert signed_volume(s) == pytest.approx(4 / 3 * scale ** 3, rel=1e-12)
+    assert signed_volume(s) == pytest.approx(4 / 3 * scale**3, rel=1e-12)
     assert_outward(s)
 
 
-@pytest.mark.parametrize("wrenches, space, fixed, reason", [
-    (CUBE, "force", [2.0, 0, 0], "lies outside the hull"),        # a facet's constant constraint
-    (CROSS, "force", [0.5, 0.5, 0.5], "lies outside the hull"),   # infeasible interior-point LP
-    (CROSS, "torque", [0, -3, 0], "lies outside the hull"),
-    (CROSS, "force", [1.0, 0, 0], "no interior"),                 # touches the hull in one point
-])
+@pytest.mark.parametrize(
+    "wrenches, space, fixed, reason",
+    [
+        (CUBE, "force", [2.0, 0, 0], "lies outside the hull"),  # a facet's constant constraint
+        (CROSS, "force", [0.5, 0.5, 0.5], "lies outside the hull"),  # infeasible interior-point LP
+        (CROSS, "torque", [0, -3, 0], "lies outside the hull"),
+        (CROSS, "force", [1.0, 0, 0], "no interior"),  # touches the hull in one point
+    ],
+)
 def test_slice_through_outside_point_is_empty(wrenches, space, fixed, reason):
     s = slice_hull(evaluate_wrenches(wrenches), space, fixed)
     assert s.empty and reason in s.reason
@@ -70,8 +90,12 @@ def test_slice_through_outside_point_is_empty(wrenches, space, fixed, reason):
 def test_standard_slices_of_a_grasp():
     r = evaluate_contacts(TETRA, -TETRA, 0.5, max_radius=1.0)
     slices = standard_slices(r)
-    assert [s.name for s in slices] == ["force_at_zero_torque", "torque_at_zero_force",
-                                        "force_at_worst_torque", "torque_at_worst_force"]
+    assert [s.name for s in slices] == [
+        "force_at_zero_torque",
+        "torque_at_zero_force",
+        "force_at_worst_torque",
+        "torque_at_worst_force",
+    ]
     assert [s.space for s in slices] == ["force", "torque", "force", "torque"]
     np.testing.assert_array_equal(slices[2].fixed, r.worst_torque)
     np.testing.assert_array_equal(slices[3].fixed, r.worst_force)
@@ -79,7 +103,9 @@ def test_standard_slices_of_a_grasp():
         assert not s.empty, s.reason
         assert_outward(s)
         # every slice vertex, put back into 6-D, lies in the hull and on its boundary
-        free, fixed = (slice(0, 3), slice(3, 6)) if s.space == "force" else (slice(3, 6), slice(0, 3))
+        free, fixed = (
+            (slice(0, 3), slice(3, 6)) if s.space == "force" else (slice(3, 6), slice(0, 3))
+        )
         x = np.zeros((len(s.vertices), 6))
         x[:, free], x[:, fixed] = s.vertices, s.fixed
         inside = x @ r.equations[:, :6].T + r.equations[:, 6]
@@ -98,7 +124,9 @@ def test_standard_slices_without_worst_wrench():
     force = translated[0]
     assert not force.empty
     assert same_points(force.vertices, CUBE3 + [3, 0, 0])  # [2, 4] x [-1, 1]^2 at tau = 0
-    assert translated[1].empty and "outside the hull" in translated[1].reason  # f1 = 0 not in [2, 4]
+    assert (
+        translated[1].empty and "outside the hull" in translated[1].reason
+    )  # f1 = 0 not in [2, 4]
     for s in translated[2:]:
         assert s.empty and "no worst-case wrench" in s.reason
     flat = standard_slices(evaluate_contacts([[0, 0, 1]], [[0, 0, -1]], 0.5))

@@ -29,6 +29,7 @@ namespace ``/gq_test``, its service up. Tests that need other parameters start t
 Every process inherits the environment, so the per-session ROS_DOMAIN_ID and
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST of test/conftest.py isolate it.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -40,7 +41,6 @@ import subprocess
 import time
 
 import pytest
-
 import rclpy
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -55,7 +55,7 @@ BARRETT_PHONE_GRASP = {
     "hand": "barrett",
     "object": "phone",
     "position": (0.0, 0.0, 0.0344),
-    "quaternion": (0.7071067811865476, 0.7071067811865476, 0.0, 0.0),   # (x, y, z, w)
+    "quaternion": (0.7071067811865476, 0.7071067811865476, 0.0, 0.0),  # (x, y, z, w)
     "joints": {"spread": 0.0},
 }
 
@@ -70,8 +70,10 @@ def find_executable(name, package=PACKAGE):
         path = prefix / "lib" / package / name
         if path.is_file() and os.access(path, os.X_OK):
             return path
-    pytest.fail(f"executable {package}/{name} not installed in AMENT_PREFIX_PATH "
-                f"(run `bash tools/setup.sh`)")
+    pytest.fail(
+        f"executable {package}/{name} not installed in AMENT_PREFIX_PATH "
+        f"(run `bash tools/setup.sh`)"
+    )
 
 
 def find_share(package=PACKAGE):
@@ -106,8 +108,14 @@ class NodeProcess:
         env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
         env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
         env.setdefault("PYTHONUNBUFFERED", "1")
-        self.popen = subprocess.Popen(self.argv, stdout=self._log, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, env=env, start_new_session=True)
+        self.popen = subprocess.Popen(
+            self.argv,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            start_new_session=True,
+        )
         self.returncode = None
 
     def name_of(self, relative):
@@ -134,8 +142,9 @@ class NodeProcess:
             if not self.alive:
                 break
             time.sleep(0.05)
-        raise AssertionError(f"{text!r} not in the output of {self.argv[0]} "
-                             f"(alive {self.alive}):\n{self.output()}")
+        raise AssertionError(
+            f"{text!r} not in the output of {self.argv[0]} (alive {self.alive}):\n{self.output()}"
+        )
 
     def signal(self, sig):
         if self.alive:
@@ -144,7 +153,11 @@ class NodeProcess:
     def stop(self, timeout=10.0):
         """SIGINT (Ctrl-C), then SIGTERM, then SIGKILL; returns the exit code."""
         if self.returncode is None:
-            for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            for sig, wait in (
+                (signal.SIGINT, timeout),
+                (signal.SIGTERM, 3.0),
+                (signal.SIGKILL, 3.0),
+            ):
                 try:
                     self.signal(sig)
                 except ProcessLookupError:
@@ -173,9 +186,19 @@ class NodeLauncher:
         self.log_dir = pathlib.Path(log_dir)
         self.processes = []
 
-    def __call__(self, executable="grasp_analyzer", *, package=PACKAGE, name=None,
-                 namespace=None, params=None, params_file=None, remap=None, args=(),
-                 log_level=None):
+    def __call__(
+        self,
+        executable="grasp_analyzer",
+        *,
+        package=PACKAGE,
+        name=None,
+        namespace=None,
+        params=None,
+        params_file=None,
+        remap=None,
+        args=(),
+        log_level=None,
+    ):
         """Start `package`'s console script `executable`.
 
         name / namespace: remap the node name (__node) and namespace (__ns);
@@ -233,6 +256,7 @@ class RosClient:
 
     def __init__(self):
         from rclpy.executors import SingleThreadedExecutor
+
         self.node = rclpy.create_node(f"test_client_{os.getpid()}")
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
@@ -268,11 +292,15 @@ class RosClient:
         deadline = time.monotonic() + timeout
         while not client.wait_for_service(timeout_sec=0.1):
             if proc is not None and not proc.alive:
-                raise AssertionError(f"{proc.argv[0]} exited ({proc.popen.returncode}) before "
-                                     f"serving {name}:\n{proc.output()}")
+                raise AssertionError(
+                    f"{proc.argv[0]} exited ({proc.popen.returncode}) before "
+                    f"serving {name}:\n{proc.output()}"
+                )
             if time.monotonic() > deadline:
-                raise AssertionError(f"service {name} not available after {timeout} s"
-                                     + (f":\n{proc.output()}" if proc is not None else ""))
+                raise AssertionError(
+                    f"service {name} not available after {timeout} s"
+                    + (f":\n{proc.output()}" if proc is not None else "")
+                )
         return client
 
     def call(self, client, request, timeout=30.0):
@@ -308,26 +336,39 @@ def ros():
 def analyzer(session_launcher, ros):
     """A grasp_analyzer with the shipped parameters in namespace /gq_test, its service up."""
     from grasp_quality_msgs.srv import EvaluateGrasp
-    proc = session_launcher("grasp_analyzer", namespace="/gq_test",
-                            params_file=CONFIG / "analyzer.yaml")
+
+    proc = session_launcher(
+        "grasp_analyzer", namespace="/gq_test", params_file=CONFIG / "analyzer.yaml"
+    )
     ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
     return proc
 
 
-def grasp_request(hand=None, object=None, position=None, quaternion=None, joints=None,
-                  as_given=False, cone_edges=0):
+def grasp_request(
+    hand=None,
+    object=None,
+    position=None,
+    quaternion=None,
+    joints=None,
+    as_given=False,
+    cone_edges=0,
+):
     """An EvaluateGrasp.Request; unset arguments come from BARRETT_PHONE_GRASP."""
     from grasp_quality_msgs.srv import EvaluateGrasp
+
     g = BARRETT_PHONE_GRASP
     req = EvaluateGrasp.Request()
     req.hand = g["hand"] if hand is None else hand
     req.object = g["object"] if object is None else object
-    fill_pose(req.hand_pose, g["position"] if position is None else position,
-              g["quaternion"] if quaternion is None else quaternion)
+    fill_pose(
+        req.hand_pose,
+        g["position"] if position is None else position,
+        g["quaternion"] if quaternion is None else quaternion,
+    )
     joints = g["joints"] if joints is None else joints
     if isinstance(joints, dict):
         req.joints.name, req.joints.position = list(joints), [float(v) for v in joints.values()]
-    else:                                   # (names, positions): may differ in length
+    else:  # (names, positions): may differ in length
         req.joints.name, req.joints.position = list(joints[0]), [float(v) for v in joints[1]]
     req.as_given = as_given
     req.cone_edges = cone_edges
@@ -336,8 +377,9 @@ def grasp_request(hand=None, object=None, position=None, quaternion=None, joints
 
 def fill_pose(pose, position, quaternion):
     pose.position.x, pose.position.y, pose.position.z = map(float, position)
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-     pose.orientation.w) = map(float, quaternion)
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) = map(
+        float, quaternion
+    )
     return pose
 
 

@@ -1,13 +1,18 @@
 """Every custom message round-trips through an MCAP bag: rclpy -> rosbags writer -> rosbags
 reader -> CDR -> rclpy deserialize, with the types registered from the package's .msg files."""
-import pytest
+
 
 import rclpy.serialization as rclpy_serialization  # noqa: E402
 from geometry_msgs.msg import Point, Vector3  # noqa: E402
-from grasp_quality_msgs.msg import (Contact, GraspQuality, GraspRequest,  # noqa: E402
-                                    SearchProgress, SearchRecord)
 from rosbags.highlevel import AnyReader  # noqa: E402
 
+from grasp_quality_msgs.msg import (
+    Contact,
+    GraspQuality,
+    GraspRequest,  # noqa: E402
+    SearchProgress,
+    SearchRecord,
+)
 from grasp_quality_node import bags  # noqa: E402
 
 
@@ -21,9 +26,19 @@ def _contact():
 
 
 def _quality():
-    q = GraspQuality(hand="barrett", object="phone", status="ok", force_closure=True,
-                     epsilon=0.25, volume=0.8, max_radius=0.105, cone_edges=8,
-                     compute_time=0.012, reason="", dropped=["f2_distal: vertex on edge"])
+    q = GraspQuality(
+        hand="barrett",
+        object="phone",
+        status="ok",
+        force_closure=True,
+        epsilon=0.25,
+        volume=0.8,
+        max_radius=0.105,
+        cone_edges=8,
+        compute_time=0.012,
+        reason="",
+        dropped=["f2_distal: vertex on edge"],
+    )
     q.header.frame_id = "phone"
     q.header.stamp.sec = 12
     q.hand_pose.position.x = 0.1
@@ -37,16 +52,27 @@ def _quality():
 
 
 def _messages():
-    record = SearchRecord(index=7, coordinates=["y", "z"], values=[0.015, -0.03],
-                          status="evaluated", server="/evaluate_grasp", quality=_quality())
+    record = SearchRecord(
+        index=7,
+        coordinates=["y", "z"],
+        values=[0.015, -0.03],
+        status="evaluated",
+        server="/evaluate_grasp",
+        quality=_quality(),
+    )
     record.hand_pose.orientation.w = 1.0
     record.request = GraspRequest(hand="barrett", object="phone", as_given=False, cone_edges=8)
     record.request.joints.name = ["spread"]
     record.request.joints.position = [0.3]
     record.request.hand_pose = record.hand_pose
     progress = SearchProgress(total=82, done=10, collisions=2, force_closure=5, best_epsilon=0.2)
-    return {"/contact": _contact(), "/quality": _quality(), "/record": record,
-            "/request": record.request, "/progress": progress}
+    return {
+        "/contact": _contact(),
+        "/quality": _quality(),
+        "/record": record,
+        "/request": record.request,
+        "/progress": progress,
+    }
 
 
 def _assert_same(a, b, path="msg"):
@@ -60,8 +86,11 @@ def _assert_same(a, b, path="msg"):
             for i, (x, y) in enumerate(zip(va, vb)):
                 _assert_same(x, y, f"{path}.{field}[{i}]")
         else:
-            assert list(va) == list(vb) if isinstance(va, (list, tuple)) or hasattr(va, "tolist") \
-                else va == vb, f"{path}.{field}: {va!r} != {vb!r}"
+            assert (
+                list(va) == list(vb)
+                if isinstance(va, (list, tuple)) or hasattr(va, "tolist")
+                else va == vb
+            ), f"{path}.{field}: {va!r} != {vb!r}"
 
 
 def test_every_custom_message_round_trips_through_mcap(tmp_path):
@@ -75,7 +104,7 @@ def test_every_custom_message_round_trips_through_mcap(tmp_path):
     seen = {}
     with AnyReader([path], default_typestore=bags.typestore()) as reader:
         for connection, stamp, raw in reader.messages():
-            decoded = reader.deserialize(raw, connection.msgtype)   # rosbags can read it ...
+            decoded = reader.deserialize(raw, connection.msgtype)  # rosbags can read it ...
             cdr = bags.typestore().serialize_cdr(decoded, connection.msgtype)
             cls = type(messages[connection.topic])
             seen[connection.topic] = rclpy_serialization.deserialize_message(bytes(cdr), cls)
@@ -87,6 +116,7 @@ def test_every_custom_message_round_trips_through_mcap(tmp_path):
 def test_registered_types_match_rosidl_hashes():
     """The bags carry the RIHS01 hashes that rosidl generated for the built interfaces."""
     import json
+
     store = bags.typestore()
     root = bags.interface_dir()
     files = sorted(root.glob("msg/*.json")) + sorted(root.glob("srv/*.json"))
@@ -117,8 +147,11 @@ def test_bags_open_in_an_independent_mcap_reader(tmp_path):
         reader = make_reader(stream)
         summary = reader.get_summary()
         schemas = {s.name: s for s in summary.schemas.values()}
-        topics = {c.topic: schemas_by_id for c in summary.channels.values()
-                  for schemas_by_id in [summary.schemas[c.schema_id].name]}
+        topics = {
+            c.topic: schemas_by_id
+            for c in summary.channels.values()
+            for schemas_by_id in [summary.schemas[c.schema_id].name]
+        }
         counts = {}
         for schema, channel, message in reader.iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1

@@ -1,6 +1,7 @@
 """The `evaluate_grasp` console script (the stand-in for `ros2 service call`) against a running
 analyzer in another process: it prints the answer as YAML; bad request text is refused, naming
 the fields."""
+
 import subprocess
 
 import pytest
@@ -18,13 +19,16 @@ def run(installed):
 
     def run(*args, timeout=60):
         return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=timeout)
+
     return run
 
 
 def test_cli_prints_the_answer_as_yaml(run, analyzer, barrett_grasp):
     z = barrett_grasp["position"][2]
-    request = (f"{{hand: barrett, object: phone, hand_pose: {{position: {{z: {z}}}, "
-               f"orientation: {QUATERNION}}}, joints: {{name: [spread], position: [0.0]}}}}")
+    request = (
+        f"{{hand: barrett, object: phone, hand_pose: {{position: {{z: {z}}}, "
+        f"orientation: {QUATERNION}}}, joints: {{name: [spread], position: [0.0]}}}}"
+    )
     done = run(request, "--service", analyzer.name_of("evaluate_grasp"), "--timeout", "20")
     assert done.returncode == 0, done.stdout + done.stderr
     answer = yaml.safe_load(done.stdout)
@@ -45,8 +49,12 @@ def test_cli_brief_and_a_failed_answer(run, analyzer):
 
 
 def test_cli_takes_the_ros2_service_call_arguments(run, analyzer):
-    done = run(analyzer.name_of("evaluate_grasp"), "grasp_quality_msgs/srv/EvaluateGrasp",
-               "{hand: no_such_hand}", "--brief")
+    done = run(
+        analyzer.name_of("evaluate_grasp"),
+        "grasp_quality_msgs/srv/EvaluateGrasp",
+        "{hand: no_such_hand}",
+        "--brief",
+    )
     assert done.returncode == 1 and "no_such_hand" in yaml.safe_load(done.stdout)["message"]
     done = run("/evaluate_grasp", "std_srvs/srv/Trigger", "{}")
     assert done.returncode == 2 and "EvaluateGrasp" in done.stderr
@@ -58,13 +66,16 @@ def test_cli_refuses_unknown_fields_naming_them(run):
     assert "hand_pose.positon" in done.stderr and "spred" in done.stderr
 
 
-@pytest.mark.parametrize("text, words", [
-    ("{cone_edges: -1}", ["cone_edges", "range"]),
-    ("{as_given: 1}", ["as_given", "boolean"]),
-    ("{hand_pose: {position: {x: abc}}}", ["hand_pose.position.x", "double"]),
-    ("{joints: {name: spread}}", ["joints.name", "list"]),
-    ("{hand: [", ["YAML"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("{cone_edges: -1}", ["cone_edges", "range"]),
+        ("{as_given: 1}", ["as_given", "boolean"]),
+        ("{hand_pose: {position: {x: abc}}}", ["hand_pose.position.x", "double"]),
+        ("{joints: {name: spread}}", ["joints.name", "list"]),
+        ("{hand: [", ["YAML"]),
+    ],
+)
 def test_cli_refuses_values_of_the_wrong_type(run, text, words):
     done = run(text)
     assert done.returncode == 2

@@ -1,6 +1,7 @@
 """`make demo`'s own service client (tools/demo.py ExampleClient), in a process of its own
 against a running grasp_analyzer: the answer for the grasp-1 preset equals the in-process
 engine's. (Catches the demo breaking on a change in the ROS layer it imports.)"""
+
 import json
 import os
 import pathlib
@@ -9,8 +10,8 @@ import sys
 
 import pytest
 
-from grasp_quality.experiments import paper
 from grasp_quality.engine import Engine
+from grasp_quality.experiments import paper
 
 pytestmark = pytest.mark.ros
 
@@ -32,8 +33,14 @@ print(json.dumps({{"success": response.success, "epsilon": response.epsilon,
 
 def test_demo_client_gets_the_engines_answer(analyzer):
     script = SCRIPT.format(tools=str(ROOT / "tools"), service=analyzer.name_of("evaluate_grasp"))
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=120, env=os.environ.copy(), cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=os.environ.copy(),
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr
     answer = json.loads(out.stdout.strip().splitlines()[-1])
     ex = paper.load_examples()["grasp1"]

@@ -10,6 +10,7 @@ must be one it declares (rclpy would silently ignore a misspelt one). Tags and a
 checked against the XML frontend's, so a ROS 1 style `type=` or a typo fails here, not on a
 robot. Python launch files are not supported by this test: write XML (or YAML).
 """
+
 import configparser
 import importlib
 import os
@@ -34,9 +35,24 @@ TAGS = {
     "arg": {"name", "default", "description"},
     "choice": {"value"},
     "let": {"name", "value"},
-    "node": {"pkg", "exec", "name", "namespace", "output", "args", "ros_args", "respawn",
-             "respawn_delay", "launch-prefix", "exec_name", "emulate_tty", "sigterm_timeout",
-             "sigkill_timeout", "cwd", "on_exit"},
+    "node": {
+        "pkg",
+        "exec",
+        "name",
+        "namespace",
+        "output",
+        "args",
+        "ros_args",
+        "respawn",
+        "respawn_delay",
+        "launch-prefix",
+        "exec_name",
+        "emulate_tty",
+        "sigterm_timeout",
+        "sigkill_timeout",
+        "cwd",
+        "on_exit",
+    },
     "param": {"name", "value", "from", "sep", "type", "allow_substs"},
     "remap": {"from", "to"},
     "env": {"name", "value"},
@@ -44,13 +60,28 @@ TAGS = {
     "group": {"scoped", "forwarding"},
     "push-ros-namespace": {"namespace"},
     "push_ros_namespace": {"namespace"},
-    "set_env": {"name", "value"}, "set-env": {"name", "value"},
-    "unset_env": {"name"}, "unset-env": {"name"},
-    "set_parameter": {"name", "value"}, "set-parameter": {"name", "value"},
-    "set_remap": {"from", "to"}, "set-remap": {"from", "to"},
-    "executable": {"cmd", "cwd", "name", "args", "shell", "output", "launch-prefix",
-                   "emulate_tty", "sigterm_timeout", "sigkill_timeout", "respawn",
-                   "respawn_delay"},
+    "set_env": {"name", "value"},
+    "set-env": {"name", "value"},
+    "unset_env": {"name"},
+    "unset-env": {"name"},
+    "set_parameter": {"name", "value"},
+    "set-parameter": {"name", "value"},
+    "set_remap": {"from", "to"},
+    "set-remap": {"from", "to"},
+    "executable": {
+        "cmd",
+        "cwd",
+        "name",
+        "args",
+        "shell",
+        "output",
+        "launch-prefix",
+        "emulate_tty",
+        "sigterm_timeout",
+        "sigkill_timeout",
+        "respawn",
+        "respawn_delay",
+    },
     "log": {"message"},
     "timer": {"period"},
 }
@@ -84,7 +115,7 @@ class LaunchChecker:
         self.path = path
         self.vars = {}
         self.errors = []
-        self.nodes = []            # (pkg, exec, name, namespace, [params files])
+        self.nodes = []  # (pkg, exec, name, namespace, [params files])
 
     def fail(self, text):
         self.errors.append(f"{self.path.name}: {text}")
@@ -92,11 +123,11 @@ class LaunchChecker:
     def resolve(self, text):
         if text is None:
             return None
-        for _ in range(20):                     # innermost substitutions first
+        for _ in range(20):  # innermost substitutions first
             m = _SUBST.search(text)
             if not m:
                 return text
-            text = text[:m.start()] + self._substitute(m.group(1).split()) + text[m.end():]
+            text = text[: m.start()] + self._substitute(m.group(1).split()) + text[m.end() :]
         self.fail(f"substitutions nest too deeply in {text!r}")
         return text
 
@@ -171,8 +202,15 @@ class LaunchChecker:
                     self.fail(f"<param from='{child.get('from')}'>: no file {path}")
                 else:
                     params.append(path)
-        self.nodes.append((pkg, exe, self.resolve(e.get("name")) or exe,
-                           self.resolve(e.get("namespace")) or "", params))
+        self.nodes.append(
+            (
+                pkg,
+                exe,
+                self.resolve(e.get("name")) or exe,
+                self.resolve(e.get("namespace")) or "",
+                params,
+            )
+        )
 
     def _tag_include(self, e):
         path = pathlib.Path(self.resolve(e.get("file", "")))
@@ -194,8 +232,10 @@ def _check_yaml_launch(checker, data):
         return
     for entry in data["launch"]:
         for tag, attrs in entry.items():
-            element = ET.Element(tag, {k: str(v) for k, v in (attrs or {}).items()
-                                       if not isinstance(v, (list, dict))})
+            element = ET.Element(
+                tag,
+                {k: str(v) for k, v in (attrs or {}).items() if not isinstance(v, (list, dict))},
+            )
             for key in ("param", "remap"):
                 for item in (attrs or {}).get(key, []) or []:
                     ET.SubElement(element, key, {k: str(v) for k, v in item.items()})
@@ -210,8 +250,9 @@ def check_launch_file(path):
         try:
             root = ET.parse(path).getroot()
         except ET.ParseError as exc:
-            checker.fail(f"not well-formed XML: {exc} (an XML comment may not contain '--', "
-                         f"e.g. --ros-args)")
+            checker.fail(
+                f"not well-formed XML: {exc} (an XML comment may not contain '--', e.g. --ros-args)"
+            )
             return checker
         if root.tag != "launch":
             checker.fail(f"root element is <{root.tag}>, not <launch>")
@@ -266,8 +307,10 @@ def check_params_file(checker, path, pkg, exe, name, namespace):
         if declared is not None:
             unknown = sorted(set(params) - set(declared))
             if unknown:
-                checker.fail(f"{path.name}: parameter(s) {', '.join(unknown)} are not declared "
-                             f"by {module_name} (declared: {', '.join(declared)})")
+                checker.fail(
+                    f"{path.name}: parameter(s) {', '.join(unknown)} are not declared "
+                    f"by {module_name} (declared: {', '.join(declared)})"
+                )
 
 
 def test_every_source_launch_file_is_installed_and_the_required_ones_exist():
@@ -275,15 +318,18 @@ def test_every_source_launch_file_is_installed_and_the_required_ones_exist():
     names = sorted(p.name for p in source)
     for required in REQUIRED:
         assert required in names, f"{required} missing from {SOURCE_LAUNCH}"
-    assert names == sorted(p.name for p in installed), \
+    assert names == sorted(p.name for p in installed), (
         "source and installed launch files differ: run `bash tools/setup.sh`"
+    )
     for src in source:
-        assert src.read_bytes() == (package_share(PACKAGE) / "launch" / src.name).read_bytes(), \
+        assert src.read_bytes() == (package_share(PACKAGE) / "launch" / src.name).read_bytes(), (
             f"installed {src.name} is stale: run `bash tools/setup.sh`"
+        )
 
 
-@pytest.mark.parametrize("name", sorted({p.name for group in launch_files() for p in group})
-                         or REQUIRED)
+@pytest.mark.parametrize(
+    "name", sorted({p.name for group in launch_files() for p in group}) or REQUIRED
+)
 def test_launch_file_names_only_what_is_installed(name):
     path = package_share(PACKAGE) / "launch" / name
     assert path.is_file(), f"{name} is not installed: run `bash tools/setup.sh`"
@@ -311,8 +357,13 @@ def test_the_checker_catches_mistakes(tmp_path):
       <node pkg="grasp_quality_node" exec="grasp_analyzer"><param from="$(var nope)"/></node>
     </launch>""")
     errors = "\n".join(check_launch_file(bad).errors)
-    for text in ("no_such_exec", "unknown attribute(s) type", "no_such_pkg", "nope.yaml",
-                 "$(var nope)"):
+    for text in (
+        "no_such_exec",
+        "unknown attribute(s) type",
+        "no_such_pkg",
+        "nope.yaml",
+        "$(var nope)",
+    ):
         assert text in errors, text
     params = tmp_path / "p.yaml"
     params.write_text("/**/grasp_analyzer:\n  ros__parameters: {hand: barrett, max_rte: 3.0}\n")

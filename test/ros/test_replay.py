@@ -13,18 +13,19 @@ counts and the number of dropped contacts exactly; final joints and pose to 1e-1
 When this fails after a change of the models, the engine or the messages that changes results
 on purpose, regenerate the bag: `bash tools/in_env.sh python tools/make_replay_bag.py`.
 """
+
 from __future__ import annotations
 
 import importlib.util
 import pathlib
 
 import pytest
-
 import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
 from geometry_msgs.msg import PoseStamped  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
 from grasp_quality_msgs.msg import GraspQuality  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -50,10 +51,10 @@ def test_replay_bag_is_small_and_complete():
     assert 20 <= len(messages) <= 60
     assert {replay.TOPICS["pose"], replay.TOPICS["joints"]} <= set(topics)
     n_in = sum(t != replay.TOPICS["quality"] for t in topics)
-    assert topics.count(replay.TOPICS["quality"]) == n_in - 1   # all but the very first input
+    assert topics.count(replay.TOPICS["quality"]) == n_in - 1  # all but the very first input
     answers = [m for t, m, _ in messages if t == replay.TOPICS["quality"]]
     counts = [len(q.contacts) for q in answers]
-    assert counts[0] == 0 and counts == sorted(counts) and counts[-1] >= 4   # approach, close
+    assert counts[0] == 0 and counts == sorted(counts) and counts[-1] >= 4  # approach, close
     assert answers[-1].force_closure and not answers[0].force_closure
     assert (BAG / "metadata.yaml").is_file()
     assert sum(p.stat().st_size for p in BAG.glob("*.mcap")) < 200_000
@@ -63,11 +64,12 @@ def test_replay_into_a_running_analyzer_gives_the_recorded_answers(launch_node, 
     messages = replay.read(BAG)
     proc = launch_node("grasp_analyzer", namespace="/replay", params_file=PARAMS)
     ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
-    publishers = {replay.TOPICS["pose"]: ros.publisher(PoseStamped, proc.name_of("hand_pose")),
-                  replay.TOPICS["joints"]: ros.publisher(JointState, proc.name_of("joint_states"))}
+    publishers = {
+        replay.TOPICS["pose"]: ros.publisher(PoseStamped, proc.name_of("hand_pose")),
+        replay.TOPICS["joints"]: ros.publisher(JointState, proc.name_of("joint_states")),
+    }
     got = []
-    sub = ros.node.create_subscription(GraspQuality, proc.name_of("grasp_quality"), got.append,
-                                       50)
+    sub = ros.node.create_subscription(GraspQuality, proc.name_of("grasp_quality"), got.append, 50)
     for pub in publishers.values():
         ros.wait_for_subscribers(pub)
     assert ros.spin_until(lambda: sub.get_publisher_count() >= 1, timeout=10)
@@ -84,14 +86,16 @@ def test_replay_into_a_running_analyzer_gives_the_recorded_answers(launch_node, 
         want = compared + 1
         assert ros.spin_until(lambda: len(got) >= want, timeout=15), (
             f"no answer to bag message {k - 1} ({messages[k - 1][0]}) within 15 s:\n"
-            + proc.output())
+            + proc.output()
+        )
         problems += replay.differences(got[compared], msg, f"answer {compared} (bag message {k})")
         compared += 1
-    ros.spin_for(0.5)                              # and nothing more than the answers
+    ros.spin_for(0.5)  # and nothing more than the answers
     assert len(got) == compared, f"{len(got) - compared} extra grasp_quality messages"
-    assert not problems, ("the analyzer's answers differ from the bag (regenerate it with "
-                          "tools/make_replay_bag.py if the change is meant):\n  "
-                          + "\n  ".join(problems))
+    assert not problems, (
+        "the analyzer's answers differ from the bag (regenerate it with "
+        "tools/make_replay_bag.py if the change is meant):\n  " + "\n  ".join(problems)
+    )
     ros.node.destroy_subscription(sub)
 
 

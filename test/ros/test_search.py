@@ -3,6 +3,7 @@ the MCAP bag it writes is read back with rosbags, every grid point in it exactly
 killed mid-search loses nothing; a server that stalls has its requests given up and its late
 answers dropped; a search killed itself leaves a recoverable bag.
 """
+
 from __future__ import annotations
 
 import collections
@@ -14,17 +15,15 @@ import time
 import xml.etree.ElementTree as ET
 
 import pytest
-
-from grasp_quality.defaults import MAX_CONE_EDGES
-import yaml
-
 import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
-from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
+import yaml
 from rosbags.highlevel import AnyReader  # noqa: E402
 
+from grasp_quality.defaults import MAX_CONE_EDGES
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
+from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from grasp_quality_node import bags, search_node  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -43,8 +42,11 @@ FINE = {**ROWS, "grid.step": [0.0075, 0.0075]}
 #: the same band at 5 mm steps along the handset: 129 points
 FINER = {**ROWS, "grid.step": [0.005, 0.0075]}
 #: one point, the palm 0.25 mm into the side face: in collision for a 0.1 mm contact tolerance
-INTO_THE_FACE = {"base_position": [0.02775, 0.0, 0.0], "grid.minimum": [0.0, 0.0],
-                 "grid.maximum": [0.0, 0.0]}
+INTO_THE_FACE = {
+    "base_position": [0.02775, 0.0, 0.0],
+    "grid.minimum": [0.0, 0.0],
+    "grid.maximum": [0.0, 0.0],
+}
 
 
 def read_bag(path):
@@ -61,11 +63,14 @@ def records_on_disk(bag):
     path = pathlib.Path(bag) / f"{pathlib.Path(bag).name}.mcap"
     try:
         channels, messages = bags.read_unfinished_mcap(path)
-    except (OSError, ValueError):                     # not created yet, or still empty
+    except (OSError, ValueError):  # not created yet, or still empty
         return []
     store = bags.typestore()
-    return [store.deserialize_cdr(data, channels[cid][1]) for cid, _t, data in messages
-            if channels[cid][0] == "/search_records"]
+    return [
+        store.deserialize_cdr(data, channels[cid][1])
+        for cid, _t, data in messages
+        if channels[cid][0] == "/search_records"
+    ]
 
 
 def wait_on_disk(bag, predicate, proc, timeout=30.0):
@@ -77,7 +82,7 @@ def wait_on_disk(bag, predicate, proc, timeout=30.0):
         if predicate(records):
             return records
         assert proc.alive, f"the search ended first:\n{log(proc)}"
-        time.sleep(0.05)            # each look re-reads the file: leave the CPU to the search
+        time.sleep(0.05)  # each look re-reads the file: leave the CPU to the search
     raise AssertionError(f"not in the bag within {timeout} s:\n{log(proc)}")
 
 
@@ -85,13 +90,23 @@ def expected_statuses(overrides):
     """index -> 'collision' or 'evaluated', from the core's pre-check of the same grid."""
     params = yaml.safe_load(SEARCH_YAML.read_text())["/**/grasp_search"]["ros__parameters"]
     p = {**params, **overrides}
-    grid = make_grid(p["base_position"], p["base_orientation"], p["grid.coordinates"],
-                     p["grid.minimum"], p["grid.maximum"], p["grid.step"], frame=p["grid.frame"])
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        p["grid.minimum"],
+        p["grid.maximum"],
+        p["grid.step"],
+        frame=p["grid.frame"],
+    )
     engine = Engine()
     joints = dict(zip(params["joint_names"], params["joint_positions"]))
-    return {p.index: "collision" if engine.precheck("barrett", "phone", p.position,
-                                                    p.quaternion, joints) else "evaluated"
-            for p in grid}
+    return {
+        p.index: "collision"
+        if engine.precheck("barrett", "phone", p.position, p.quaternion, joints)
+        else "evaluated"
+        for p in grid
+    }
 
 
 def log(proc):
@@ -100,14 +115,19 @@ def log(proc):
 
 
 def start_search(launch_node, bag, services, **params):
-    return launch_node("grasp_search", params_file=SEARCH_YAML,
-                       params={"services": services, "bag_path": str(bag), **params})
+    return launch_node(
+        "grasp_search",
+        params_file=SEARCH_YAML,
+        params={"services": services, "bag_path": str(bag), **params},
+    )
 
 
 def start_servers(launch_node, ros, namespaces):
     """grasp_analyzer servers in `namespaces`, their services up: (processes, service names)."""
-    servers = [launch_node("grasp_analyzer", namespace=ns, params_file=CONFIG / "analyzer.yaml")
-               for ns in namespaces]
+    servers = [
+        launch_node("grasp_analyzer", namespace=ns, params_file=CONFIG / "analyzer.yaml")
+        for ns in namespaces
+    ]
     names = [s.name_of("evaluate_grasp") for s in servers]
     for proc, name in zip(servers, names):
         ros.wait_for_service(EvaluateGrasp, name, proc=proc)
@@ -176,13 +196,14 @@ def test_two_servers_one_killed_mid_search_loses_nothing(launch_node, ros, tmp_p
     assert by_server[names[0]] > 0 and by_server[names[1]] > 0
     assert killed_at < len(records), "the kill came too late to matter"
     out = log(search)
-    assert "re-queued" in out, out                       # b's requests were retried ...
+    assert "re-queued" in out, out  # b's requests were retried ...
     lost = re.findall(re.escape(names[1]) + r" (\d+) answers, (\d+) lost", out)
-    assert lost and int(lost[-1][1]) >= 1, out            # ... on a (the summary says so)
+    assert lost and int(lost[-1][1]) >= 1, out  # ... on a (the summary says so)
 
 
 def test_a_stalled_server_has_its_requests_given_up_and_its_late_answers_dropped(
-        launch_node, ros, tmp_path):
+    launch_node, ros, tmp_path
+):
     servers, names = start_servers(launch_node, ros, ("/stall_a", "/stall_b"))
     bag = tmp_path / "stalled"
     search = start_search(launch_node, bag, names, request_timeout=1.0, **FINER)
@@ -215,8 +236,9 @@ def test_a_stalled_server_has_its_requests_given_up_and_its_late_answers_dropped
 def test_contact_tolerance_is_the_prechecks(analyzer, launch_node, tmp_path):
     service = analyzer.name_of("evaluate_grasp")
     tight = start_search(launch_node, tmp_path / "tight", [service], **INTO_THE_FACE)
-    loose = start_search(launch_node, tmp_path / "loose", [service], contact_tolerance=0.01,
-                         **INTO_THE_FACE)
+    loose = start_search(
+        launch_node, tmp_path / "loose", [service], contact_tolerance=0.01, **INTO_THE_FACE
+    )
     assert tight.wait(60) == 0, log(tight)
     assert loose.wait(60) == 0, log(loose)
     (by_precheck,) = read_bag(tmp_path / "tight")["/search_records"]
@@ -235,8 +257,7 @@ def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_
     seen = ros.subscribe(SearchRecord, "/search_records", qos=100)
     bag = tmp_path / "crash"
     proc = start_search(launch_node, bag, [analyzer.name_of("evaluate_grasp")], **FINE)
-    on_disk = wait_on_disk(bag, lambda recs: sum(r.status == "evaluated" for r in recs) >= 3,
-                           proc)
+    on_disk = wait_on_disk(bag, lambda recs: sum(r.status == "evaluated" for r in recs) >= 3, proc)
     ros.spin_for(0.2)
     proc.signal(signal.SIGKILL)
     proc.wait(10)
@@ -244,8 +265,8 @@ def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_
     assert (bag / "crash.mcap").stat().st_size > 0, log(proc)
     assert not (bag / "metadata.yaml").exists(), log(proc)
     with pytest.raises(Exception):
-        read_bag(bag)                                    # not readable as it is ...
-    dst, n = bags.recover_bag(bag)                # ... but recoverable
+        read_bag(bag)  # not readable as it is ...
+    dst, n = bags.recover_bag(bag)  # ... but recoverable
     assert dst == tmp_path / "crash_recovered" and n > 0
     records = read_bag(dst)["/search_records"]
     indices = [r.index for r in records]
@@ -259,12 +280,11 @@ def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_
 def test_search_interrupted_closes_its_bag(analyzer, launch_node, tmp_path):
     bag = tmp_path / "interrupted"
     proc = start_search(launch_node, bag, [analyzer.name_of("evaluate_grasp")], **FINE)
-    on_disk = wait_on_disk(bag, lambda recs: sum(r.status == "evaluated" for r in recs) >= 2,
-                           proc)
+    on_disk = wait_on_disk(bag, lambda recs: sum(r.status == "evaluated" for r in recs) >= 2, proc)
     proc.signal(signal.SIGINT)
     assert proc.wait(15) == 130, log(proc)
     assert "INTERRUPTED" in log(proc)
-    records = read_bag(bag)["/search_records"]           # a complete bag, readable as is
+    records = read_bag(bag)["/search_records"]  # a complete bag, readable as is
     indices = [r.index for r in records]
     assert len(indices) == len(set(indices)) and {r.index for r in on_disk} <= set(indices)
     assert len(indices) < 87
@@ -281,24 +301,24 @@ def test_no_server_gives_up_and_records_every_point(launch_node, tmp_path):
     assert sorted(r.index for r in records) == sorted(expected)
     for r in records:
         want = "collision" if expected[r.index] == "collision" else "error"
-        assert r.status == want and (want == "collision" or "no evaluate_grasp server"
-                                     in r.message)
+        assert r.status == want and (want == "collision" or "no evaluate_grasp server" in r.message)
     assert "ABORTED" in log(proc)
 
 
 def test_bad_parameters_stop_the_node_with_a_message(launch_node, tmp_path):
-    proc = start_search(launch_node, tmp_path / "bad", ["evaluate_grasp"],
-                        **{"grid.step": [0.015]})
+    proc = start_search(launch_node, tmp_path / "bad", ["evaluate_grasp"], **{"grid.step": [0.015]})
     assert proc.wait(30) == 1
     assert "cannot start" in log(proc) and "'step'" in log(proc)
 
 
-@pytest.mark.parametrize("params, words", [
-    ({"cone_edges": MAX_CONE_EDGES + 1}, ["cone_edges", "17", "16"]),
-    ({"contact_tolerance": 0.0}, ["contact_tolerance", "> 0"]),
-])
-def test_parameters_the_servers_would_refuse_stop_the_start(launch_node, tmp_path, params,
-                                                            words):
+@pytest.mark.parametrize(
+    "params, words",
+    [
+        ({"cone_edges": MAX_CONE_EDGES + 1}, ["cone_edges", "17", "16"]),
+        ({"contact_tolerance": 0.0}, ["contact_tolerance", "> 0"]),
+    ],
+)
+def test_parameters_the_servers_would_refuse_stop_the_start(launch_node, tmp_path, params, words):
     proc = start_search(launch_node, tmp_path / "refused", ["evaluate_grasp"], **params)
     assert proc.wait(30) == 1
     out = log(proc)
@@ -326,8 +346,9 @@ def test_launch_file_names_what_is_installed():
     args = {a.get("name"): a.get("default") for a in root.iter("arg")}
     default = args["params_file"].replace("$(find-pkg-share grasp_quality_node)", str(share))
     assert pathlib.Path(default).is_file()
-    assert yaml.safe_load(pathlib.Path(default).read_text()) == \
-        yaml.safe_load(SEARCH_YAML.read_text())
+    assert yaml.safe_load(pathlib.Path(default).read_text()) == yaml.safe_load(
+        SEARCH_YAML.read_text()
+    )
     for param in node.iter("param"):
         if param.get("from"):
             assert param.get("from") == "$(var params_file)"

@@ -1,9 +1,11 @@
 """evaluate_grasp across processes: the installed grasp_analyzer in its own process, a client
 here. A Barrett grasp of the handset gets epsilon and volume; every bad request gets success false
 with a message naming the problem, and the next good request is answered."""
+
 import math
 
 import pytest
+
 from grasp_quality_msgs.msg import Contact
 from grasp_quality_msgs.srv import EvaluateGrasp
 
@@ -19,8 +21,11 @@ def _assert_good(response):
     assert response.success, response.message
     assert response.force_closure and response.epsilon > 0.0 and response.volume > 0.0
     q = response.quality
-    assert (q.epsilon, q.volume, q.force_closure) == \
-        (response.epsilon, response.volume, response.force_closure)
+    assert (q.epsilon, q.volume, q.force_closure) == (
+        response.epsilon,
+        response.volume,
+        response.force_closure,
+    )
 
 
 def test_barrett_grasp_of_the_phone_gets_epsilon_and_volume(ros, client, make_request):
@@ -29,15 +34,16 @@ def test_barrett_grasp_of_the_phone_gets_epsilon_and_volume(ros, client, make_re
     assert "force closure" in response.message
     q = response.quality
     assert (q.hand, q.object, q.status, q.header.frame_id) == ("barrett", "phone", "ok", "object")
-    assert q.contacts and all(c.type in (Contact.POINT, Contact.LINE, Contact.PLANE)
-                              for c in q.contacts)
+    assert q.contacts and all(
+        c.type in (Contact.POINT, Contact.LINE, Contact.PLANE) for c in q.contacts
+    )
     assert all(len(c.cone_edges) == c.edges_per_vertex * len(c.vertices) for c in q.contacts)
     assert q.cone_edges == 8 and q.max_radius > 0.09 and q.compute_time > 0
     names = list(q.joint_state.name)
     for joint in ("spread", "f1_proximal", "f2_proximal", "f3_proximal", "f1_distal"):
         assert joint in names
     closed = dict(zip(names, q.joint_state.position))
-    assert closed["f1_proximal"] > 0.1 and closed["f3_proximal"] > 0.1    # the fingers closed
+    assert closed["f1_proximal"] > 0.1 and closed["f3_proximal"] > 0.1  # the fingers closed
     assert q.hand_pose.position.z == pytest.approx(make_request().hand_pose.position.z)
 
 
@@ -83,8 +89,10 @@ BAD_REQUESTS = {
     "value out of limits": (dict(joints={"spread": 4.0}), ["spread", "limits"]),
     "negative value out of limits": (dict(joints={"spread": -0.5}), ["spread", "limits"]),
     "NaN joint value": (dict(joints={"spread": NAN}), ["spread", "not finite"]),
-    "names and positions differ in length": (dict(joints=(["spread"], [])),
-                                             ["joints", "same length"]),
+    "names and positions differ in length": (
+        dict(joints=(["spread"], [])),
+        ["joints", "same length"],
+    ),
     "more positions than names": (dict(joints=([], [0.1, 0.2])), ["joints", "same length"]),
     "repeated joint": (dict(joints=(["spread", "spread"], [0.1, 0.1])), ["spread", "twice"]),
     "hand pose in collision": (dict(position=(0.0, 0.0, 0.0)), ["collision"]),
@@ -94,8 +102,9 @@ BAD_REQUESTS = {
 
 
 @pytest.mark.parametrize("case", list(BAD_REQUESTS))
-def test_bad_request_fails_naming_the_problem_and_the_next_is_answered(ros, client, analyzer,
-                                                                       make_request, case):
+def test_bad_request_fails_naming_the_problem_and_the_next_is_answered(
+    ros, client, analyzer, make_request, case
+):
     fields, words = BAD_REQUESTS[case]
     response = ros.call(client, make_request(**fields))
     assert not response.success, f"{case}: {response.message}"

@@ -3,6 +3,7 @@
 The core, the nodes, the command-line tools, the launch defaults and the tests import these
 names; nothing else writes the numbers down.
 """
+
 from __future__ import annotations
 
 #: Sides of a friction pyramid when a caller gives none (the paper's figures use 8).

@@ -4,6 +4,7 @@ The ROS topic path, the evaluate_grasp service and the grid search all call `Eng
 (Miller & Allen 1999: sections 3.1 to 3.3). Models are loaded by id from the installed model
 directories (see `models`) and cached with their collision scenes.
 """
+
 import threading
 import time
 from dataclasses import dataclass, field
@@ -11,13 +12,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
-from grasp_quality.model import registry
 from grasp_quality.contact.closing import close_fingers
 from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
-from grasp_quality.model.configuration import make_configuration
 from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_patches
-from grasp_quality.errors import GraspInputError
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.model import registry
+from grasp_quality.model.configuration import make_configuration
 from grasp_quality.model.hand import full_joint_values, link_poses
 from grasp_quality.model.materials import load_friction_table
 from grasp_quality.status import PatchType, Status
@@ -69,8 +69,13 @@ class Engine:
     Thread-safe: one evaluation at a time (the collision scenes hold mutable transforms).
     """
 
-    def __init__(self, materials_path=None, *, cone_edges=DEFAULT_CONE_EDGES,
-                 tolerance=DEFAULT_CONTACT_TOLERANCE):
+    def __init__(
+        self,
+        materials_path=None,
+        *,
+        cone_edges=DEFAULT_CONE_EDGES,
+        tolerance=DEFAULT_CONTACT_TOLERANCE,
+    ):
         self.materials_path = materials_path or registry.materials_path()
         self.friction = load_friction_table(self.materials_path)
         self.cone_edges = validate.cone_edges(cone_edges, capped=True)
@@ -94,7 +99,7 @@ class Engine:
         key = (hand_id, object_id)
         cached = self._scenes.get(key)
         if cached is None or cached[0] is not hand or cached[1] is not obj:
-            for link in hand.links.values():     # an unknown pair fails here, naming both
+            for link in hand.links.values():  # an unknown pair fails here, naming both
                 self.friction.mu(link.material, obj.material)
             self._scenes[key] = (hand, obj, build_scene(hand, obj.mesh))
         return self._scenes[key]
@@ -104,16 +109,18 @@ class Engine:
         with self._lock:
             hand, _, scene = self._models(hand_id, object_id)
             config = make_configuration(hand, position, quaternion, joints or {})
-            return self._colliding(hand, scene, config.pose,
-                                   full_joint_values(hand, config.joints))[1]
+            return self._colliding(
+                hand, scene, config.pose, full_joint_values(hand, config.joints)
+            )[1]
 
     def _colliding(self, hand, scene, pose, q):
         """(link poses in the object frame, links penetrating the object) at joints q."""
         poses = _in_object(pose, link_poses(hand, q))
         return poses, tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
 
-    def evaluate(self, hand_id, object_id, position, quaternion, joints=None, *, close=True,
-                 cone_edges=None):
+    def evaluate(
+        self, hand_id, object_id, position, quaternion, joints=None, *, close=True, cone_edges=None
+    ):
         """Evaluate one configuration.
 
         position : (3,) hand base link position in the object frame, metres.
@@ -124,11 +131,15 @@ class Engine:
         cone_edges : sides of the friction pyramids (None or 0: the engine's default).
         Raises GraspInputError (a ValueError) naming the bad field, joint or id.
         """
-        edges = (self.cone_edges if cone_edges in (None, 0)
-                 else validate.cone_edges(cone_edges, capped=True))
+        edges = (
+            self.cone_edges
+            if cone_edges in (None, 0)
+            else validate.cone_edges(cone_edges, capped=True)
+        )
         with self._lock:
-            return self._evaluate(hand_id, object_id, position, quaternion, joints or {},
-                                  close, edges)
+            return self._evaluate(
+                hand_id, object_id, position, quaternion, joints or {}, close, edges
+            )
 
     def _evaluate(self, hand_id, object_id, position, quaternion, joints, close, edges):
         timings = {}
@@ -140,14 +151,26 @@ class Engine:
 
         poses, colliding = self._colliding(hand, scene, config.pose, q)
         t = _lap(timings, "precheck", t)
-        common = dict(hand=hand_id, object=object_id, pose=config.pose,
-                      torque_origin=obj.center_of_mass, max_radius=obj.max_radius,
-                      cone_edges=edges)
+        common = dict(
+            hand=hand_id,
+            object=object_id,
+            pose=config.pose,
+            torque_origin=obj.center_of_mass,
+            max_radius=obj.max_radius,
+            cone_edges=edges,
+        )
         if colliding:
-            return GraspEvaluation(status=COLLISION, joints=q, link_poses=poses,
-                                   message="hand pose in collision: " + ", ".join(colliding)
-                                   + " penetrate(s) the object", colliding_links=colliding,
-                                   timings=timings, **common)
+            return GraspEvaluation(
+                status=COLLISION,
+                joints=q,
+                link_poses=poses,
+                message="hand pose in collision: "
+                + ", ".join(colliding)
+                + " penetrate(s) the object",
+                colliding_links=colliding,
+                timings=timings,
+                **common,
+            )
         if close:
             q, _ = close_fingers(hand, obj.mesh, config.pose, q, scene, tolerance=self.tolerance)
             poses = _in_object(config.pose, link_poses(hand, q))
@@ -157,21 +180,37 @@ class Engine:
         for name, link in hand.links.items():
             if not link.shapes or link_distance(scene, name, poses[name]) > self.tolerance:
                 continue
-            found, lost = find_patches(name, link.shapes, poses[name], obj.mesh,
-                                       mu=self.friction.mu(link.material, obj.material),
-                                       tolerance=self.tolerance)
+            found, lost = find_patches(
+                name,
+                link.shapes,
+                poses[name],
+                obj.mesh,
+                mu=self.friction.mu(link.material, obj.material),
+                tolerance=self.tolerance,
+            )
             patches += found
             dropped += lost
         t = _lap(timings, "contacts", t)
 
-        quality = evaluate_contacts(*patch_point_contacts(patches),
-                                    torque_origin=obj.center_of_mass,
-                                    max_radius=obj.max_radius, cone_edges=edges)
+        quality = evaluate_contacts(
+            *patch_point_contacts(patches),
+            torque_origin=obj.center_of_mass,
+            max_radius=obj.max_radius,
+            cone_edges=edges,
+        )
         _lap(timings, "quality", t)
         message = summary_line(quality, patches)
-        return GraspEvaluation(status=OK, message=message, joints=q, link_poses=poses,
-                               patches=tuple(patches), dropped=tuple(dropped), quality=quality,
-                               timings=timings, **common)
+        return GraspEvaluation(
+            status=OK,
+            message=message,
+            joints=q,
+            link_poses=poses,
+            patches=tuple(patches),
+            dropped=tuple(dropped),
+            quality=quality,
+            timings=timings,
+            **common,
+        )
 
 
 def patch_counts(patches) -> dict[PatchType, int]:
@@ -183,10 +222,13 @@ def summary_line(quality: QualityResult, patches) -> str:
     """The one-line summary of a scored evaluation: verdict, epsilon, volume, patch counts and
     the reason when not force closure (the service's message, the logs, the figures)."""
     counts = patch_counts(patches)
-    return (f"{'force closure' if quality.force_closure else 'not force closure'}: "
-            f"epsilon {quality.epsilon:.4g}, volume {quality.volume:.4g}, "
-            + ", ".join(f"{n} {k}" for k, n in counts.items()) + " contacts"
-            + (f" ({quality.reason})" if quality.reason else ""))
+    return (
+        f"{'force closure' if quality.force_closure else 'not force closure'}: "
+        f"epsilon {quality.epsilon:.4g}, volume {quality.volume:.4g}, "
+        + ", ".join(f"{n} {k}" for k, n in counts.items())
+        + " contacts"
+        + (f" ({quality.reason})" if quality.reason else "")
+    )
 
 
 def patch_point_contacts(patches):
@@ -212,6 +254,14 @@ def _lap(timings, name, start):
     return now
 
 
-__all__ = ["Engine", "GraspEvaluation", "OK", "COLLISION", "patch_point_contacts", "patch_counts",
-           "summary_line",
-           "ContactPatch", "DroppedContact"]
+__all__ = [
+    "Engine",
+    "GraspEvaluation",
+    "OK",
+    "COLLISION",
+    "patch_point_contacts",
+    "patch_counts",
+    "summary_line",
+    "ContactPatch",
+    "DroppedContact",
+]

@@ -3,6 +3,7 @@
 `Status` is an engine evaluation's, `PatchType` a contact patch's, `FingerStatus` how a finger's
 closing ended and `RecordStatus` a search record's. Messages carry the words (`str(member)`).
 """
+
 from __future__ import annotations
 
 from enum import StrEnum
@@ -11,33 +12,33 @@ from enum import StrEnum
 class Status(StrEnum):
     """Outcome of `Engine.evaluate`."""
 
-    OK = "ok"                    # scored (force closure or not)
-    COLLISION = "collision"      # the open hand penetrates the object: not scored
+    OK = "ok"  # scored (force closure or not)
+    COLLISION = "collision"  # the open hand penetrates the object: not scored
 
 
 class PatchType(StrEnum):
     """Kind of a contact patch (Miller & Allen 1999, section 3.3.1)."""
 
-    POINT = "point"              # one vertex
-    LINE = "line"                # two end points
-    PLANE = "plane"              # the corners of a convex polygon
+    POINT = "point"  # one vertex
+    LINE = "line"  # two end points
+    PLANE = "plane"  # the corners of a convex polygon
 
 
 class FingerStatus(StrEnum):
     """How closing one finger ended."""
 
-    CONTACT = "contact"          # a link it moves touches the object
-    LIMIT = "limit"              # the closing joint reached its far limit touching nothing
-    BLOCKED = "blocked"          # touching already at its open value
-    STALLED = "stalled"          # the search's safety net of samples ran out
+    CONTACT = "contact"  # a link it moves touches the object
+    LIMIT = "limit"  # the closing joint reached its far limit touching nothing
+    BLOCKED = "blocked"  # touching already at its open value
+    STALLED = "stalled"  # the search's safety net of samples ran out
 
 
 class RecordStatus(StrEnum):
     """Outcome of one grid point of a search."""
 
-    EVALUATED = "evaluated"      # a server scored it
-    COLLISION = "collision"      # the open hand penetrates the object (pre-check or server)
-    ERROR = "error"              # refused, or no server answered
+    EVALUATED = "evaluated"  # a server scored it
+    COLLISION = "collision"  # the open hand penetrates the object (pre-check or server)
+    ERROR = "error"  # refused, or no server answered
 
 
 __all__ = ["Status", "PatchType", "FingerStatus", "RecordStatus"]

@@ -2,6 +2,7 @@
 `GraspInputError` whose message names the field. The core, the nodes and the tools use these;
 none writes its own.
 """
+
 from __future__ import annotations
 
 import math
@@ -55,8 +56,12 @@ def as_finite_array(name: str, value, shape) -> np.ndarray:
     elif a.size == 0 and shape[0] is None and a.ndim != len(shape):
         a = a.reshape((0,) + tuple(s or 0 for s in shape[1:]))
     elif a.ndim != len(shape) or any(s is not None and s != t for s, t in zip(shape, a.shape)):
-        want = ("(" + ", ".join("k" if s is None else str(s) for s in shape)
-                + ("," if len(shape) == 1 else "") + ")")
+        want = (
+            "("
+            + ", ".join("k" if s is None else str(s) for s in shape)
+            + ("," if len(shape) == 1 else "")
+            + ")"
+        )
         raise GraspInputError(f"{name}: expected shape {want}, got {a.shape}")
     if not np.isfinite(a).all():
         raise GraspInputError(f"{name}: contains NaN or infinite values")
@@ -79,13 +84,17 @@ def vector(value, n: int, name: str) -> np.ndarray:
 def cone_edges(edges, *, capped: bool = False) -> int:
     """Sides of a friction pyramid: an int >= MIN_CONE_EDGES (and <= MAX_CONE_EDGES when
     `capped`, as every engine request is)."""
-    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) \
-            or edges < MIN_CONE_EDGES:
-        raise GraspInputError(f"cone_edges: expected an integer >= {MIN_CONE_EDGES}, "
-                              f"got {edges!r}")
+    if (
+        isinstance(edges, bool)
+        or not isinstance(edges, (int, np.integer))
+        or edges < MIN_CONE_EDGES
+    ):
+        raise GraspInputError(f"cone_edges: expected an integer >= {MIN_CONE_EDGES}, got {edges!r}")
     if capped and edges > MAX_CONE_EDGES:
-        raise GraspInputError(f"cone_edges: {edges} is more than {MAX_CONE_EDGES} (the hull's "
-                              f"cost grows steeply with the sides; 0 means the default)")
+        raise GraspInputError(
+            f"cone_edges: {edges} is more than {MAX_CONE_EDGES} (the hull's "
+            f"cost grows steeply with the sides; 0 means the default)"
+        )
     return int(edges)
 
 

@@ -37,6 +37,7 @@ unknown id is rejected with the reason and the parameter keeps its value.
 No algorithm lives here: every callback converts messages (convert.py), calls Engine.evaluate
 and publishes the conversions of its result.
 """
+
 from __future__ import annotations
 
 import sys
@@ -50,10 +51,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
-from grasp_quality.model import registry
-from grasp_quality.defaults import (DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES,
-                                    MIN_CONE_EDGES)
+from grasp_quality.defaults import (
+    DEFAULT_CONE_EDGES,
+    DEFAULT_HAND,
+    DEFAULT_OBJECT,
+    MAX_CONE_EDGES,
+    MIN_CONE_EDGES,
+)
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model import registry
 from grasp_quality.status import Status
 from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
@@ -69,21 +75,34 @@ NODE_NAME = "grasp_analyzer"
 PARAMETERS = {
     "hand": (DEFAULT_HAND, False, "installed hand id evaluated on the topic path"),
     "object": (DEFAULT_OBJECT, False, "installed object id evaluated on the topic path"),
-    "object_frame": ("object", False,
-                     "frame id of the object frame: hand_pose must be in it; outputs carry it"),
-    "cone_edges": (DEFAULT_CONE_EDGES, True, f"default sides of the friction pyramids "
-                                           f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
-                                           "cone_edges 0 means this"),
-    "close_fingers": (True, False, "topic path: true closes the fingers as in the paper, false "
-                                   "evaluates the measured joints as given"),
-    "ignore_unknown_joints": (False, False,
-                              "topic path: false refuses joint_states naming joints the hand "
-                              "lacks; true leaves them out (one warning naming them), e.g. a "
-                              "robot's /joint_states with its arm joints"),
+    "object_frame": (
+        "object",
+        False,
+        "frame id of the object frame: hand_pose must be in it; outputs carry it",
+    ),
+    "cone_edges": (
+        DEFAULT_CONE_EDGES,
+        True,
+        f"default sides of the friction pyramids "
+        f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
+        "cone_edges 0 means this",
+    ),
+    "close_fingers": (
+        True,
+        False,
+        "topic path: true closes the fingers as in the paper, false "
+        "evaluates the measured joints as given",
+    ),
+    "ignore_unknown_joints": (
+        False,
+        False,
+        "topic path: false refuses joint_states naming joints the hand "
+        "lacks; true leaves them out (one warning naming them), e.g. a "
+        "robot's /joint_states with its arm joints",
+    ),
     "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
-    **params.ENGINE_PARAMETERS,     # materials_file, contact_tolerance, model_paths
+    **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance, model_paths
 }
-
 
 
 class GraspAnalyzer(Node):
@@ -91,11 +110,11 @@ class GraspAnalyzer(Node):
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         self.engine = self._make_engine()
-        self._pose = None            # latest PoseStamped in the object frame
-        self._joints = None          # latest JointState
-        self._evaluated = None       # input_key() of the last evaluated pair
+        self._pose = None  # latest PoseStamped in the object frame
+        self._joints = None  # latest JointState
+        self._evaluated = None  # input_key() of the last evaluated pair
         self._last_warning = None
-        self._ignored_joints = ()    # joint names last warned about as ignored
+        self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
 
         self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
@@ -105,8 +124,9 @@ class GraspAnalyzer(Node):
         # behind a stream faster than max_rate
         self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
         self.create_subscription(JointState, "joint_states", self._on_joints, 1)
-        self.create_service(EvaluateGrasp, "evaluate_grasp", self._on_evaluate,
-                            qos_profile=params.service_qos())
+        self.create_service(
+            EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
+        )
         self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -116,7 +136,8 @@ class GraspAnalyzer(Node):
             f"close_fingers {self.param('close_fingers')}, ignore_unknown_joints "
             f"{self.param('ignore_unknown_joints')}, max_rate {self.param('max_rate')} Hz; "
             f"installed hands {', '.join(registry.hand_ids())}; "
-            f"objects {', '.join(registry.object_ids())}")
+            f"objects {', '.join(registry.object_ids())}"
+        )
 
     # ---- set-up ---------------------------------------------------------------------------
     def param(self, name):
@@ -127,11 +148,14 @@ class GraspAnalyzer(Node):
         rate = self.param("max_rate")
         if not rate > 0:
             raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
-        return params.make_engine(hand=self.param("hand"), object_id=self.param("object"),
-                                  materials_file=self.param("materials_file"),
-                                  model_paths=self.param("model_paths"),
-                                  tolerance=self.param("contact_tolerance"),
-                                  cone_edges=self.param("cone_edges"))
+        return params.make_engine(
+            hand=self.param("hand"),
+            object_id=self.param("object"),
+            materials_file=self.param("materials_file"),
+            model_paths=self.param("model_paths"),
+            tolerance=self.param("contact_tolerance"),
+            cone_edges=self.param("cone_edges"),
+        )
 
     def _check_parameters(self, parameters):
         """Before a runtime change is applied: a new hand or object must load (engine.load, the
@@ -151,15 +175,17 @@ class GraspAnalyzer(Node):
         return SetParametersResult(successful=True)
 
     def _on_parameters_set(self, parameters):
-        self._evaluated = None        # re-evaluate the latest pair with the new settings
-        self._ignored_joints = ()     # and warn again about joints it leaves out
+        self._evaluated = None  # re-evaluate the latest pair with the new settings
+        self._ignored_joints = ()  # and warn again about joints it leaves out
 
     # ---- topic path -----------------------------------------------------------------------
     def _on_pose(self, msg):
         frame = self.param("object_frame")
         if msg.header.frame_id and msg.header.frame_id != frame:
-            self._warn(f"hand_pose in frame '{msg.header.frame_id}', expected the object frame "
-                       f"'{frame}' (no transform is done): pose ignored")
+            self._warn(
+                f"hand_pose in frame '{msg.header.frame_id}', expected the object frame "
+                f"'{frame}' (no transform is done): pose ignored"
+            )
             return
         self._pose = msg
 
@@ -170,10 +196,15 @@ class GraspAnalyzer(Node):
         """What identifies the latest pair: both stamps, the pose and the joints (as text, so
         that a NaN equals itself). A re-sent identical pair is not evaluated again."""
         p, q, j = self._pose.pose.position, self._pose.pose.orientation, self._joints
-        return repr(((self._pose.header.stamp.sec, self._pose.header.stamp.nanosec),
-                     (p.x, p.y, p.z, q.x, q.y, q.z, q.w),
-                     (j.header.stamp.sec, j.header.stamp.nanosec), list(j.name),
-                     [float(v) for v in j.position]))
+        return repr(
+            (
+                (self._pose.header.stamp.sec, self._pose.header.stamp.nanosec),
+                (p.x, p.y, p.z, q.x, q.y, q.z, q.w),
+                (j.header.stamp.sec, j.header.stamp.nanosec),
+                list(j.name),
+                [float(v) for v in j.position],
+            )
+        )
 
     def _on_timer(self):
         if self._pose is None or self._joints is None:
@@ -186,38 +217,55 @@ class GraspAnalyzer(Node):
         frame = self.param("object_frame")
         stamp = self._input_stamp()
         try:
-            inputs = convert.topic_inputs(self._pose.pose, self._joints, hand, obj, close=close,
-                                          hand_model=self.engine.load(hand, obj)[0],
-                                          ignore_unknown=self.param("ignore_unknown_joints"))
+            inputs = convert.topic_inputs(
+                self._pose.pose,
+                self._joints,
+                hand,
+                obj,
+                close=close,
+                hand_model=self.engine.load(hand, obj)[0],
+                ignore_unknown=self.param("ignore_unknown_joints"),
+            )
             self._warn_ignored(inputs.ignored, hand)
             evaluation = inputs.call(self.engine)
         except GraspInputError as exc:
             self._not_evaluated(f"topic input not evaluated: {exc}", frame, stamp)
             return
         except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
-            self._not_evaluated(f"topic input not evaluated: internal error "
-                                f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
-                                frame, stamp)
+            self._not_evaluated(
+                f"topic input not evaluated: internal error "
+                f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
+                frame,
+                stamp,
+            )
             return
         if evaluation.status != Status.OK:
             self._not_evaluated(f"topic input not evaluated: {evaluation.message}", frame, stamp)
             return
         try:
-            quality, joints = (convert.quality_msg(evaluation, frame, stamp),
-                               convert.joint_state_msg(evaluation.joints, stamp))
+            quality, joints = (
+                convert.quality_msg(evaluation, frame, stamp),
+                convert.joint_state_msg(evaluation.joints, stamp),
+            )
         except Exception as exc:  # noqa: BLE001 - a conversion bug must not stop the node
-            self._not_evaluated(f"topic input not converted: internal error "
-                                f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
-                                frame, stamp)
+            self._not_evaluated(
+                f"topic input not converted: internal error "
+                f"{type(exc).__name__}: {exc}\n" + traceback.format_exc(),
+                frame,
+                stamp,
+            )
             return
         self._last_warning = None
         self.quality_pub.publish(quality)
         self.joints_pub.publish(joints)
         if self.markers_pub.get_subscription_count() == 0:
-            return                    # the slices cost more than the evaluation: only on demand
+            return  # the slices cost more than the evaluation: only on demand
         try:
-            slices = standard_slices(evaluation.quality) if evaluation.quality.equations is not None \
+            slices = (
+                standard_slices(evaluation.quality)
+                if evaluation.quality.equations is not None
                 else None
+            )
             found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
@@ -244,7 +292,8 @@ class GraspAnalyzer(Node):
             self._ignored_joints = tuple(names)
             self.get_logger().warning(
                 f"joint_states: ignoring joints hand '{hand}' does not have: "
-                f"{', '.join(names)} (ignore_unknown_joints)")
+                f"{', '.join(names)} (ignore_unknown_joints)"
+            )
 
     def _input_stamp(self):
         for msg in (self._pose, self._joints):
@@ -265,8 +314,9 @@ class GraspAnalyzer(Node):
     def _on_evaluate(self, request, response):
         try:
             evaluation = convert.request_inputs(request).call(self.engine)
-            convert.fill_response(response, evaluation, self.param("object_frame"),
-                                  self.get_clock().now().to_msg())
+            convert.fill_response(
+                response, evaluation, self.param("object_frame"), self.get_clock().now().to_msg()
+            )
         except GraspInputError as exc:
             self.get_logger().info(f"evaluate_grasp refused: {exc}")
             return convert.error_response(response, str(exc))

@@ -5,6 +5,7 @@ share/grasp_quality_msgs, or the source tree before a build), so the bags carry 
 definitions and RIHS01 hashes that rosidl generates: `ros2 bag`, Foxglove and any MCAP reader
 open them.
 """
+
 import array
 import functools
 import os
@@ -121,7 +122,9 @@ class BagWriter:
         """Write one rclpy message at `stamp_ns` (int nanoseconds) on `topic`."""
         name = ros_type_name(msg)
         if topic not in self._connections:
-            self._connections[topic] = self._writer.add_connection(topic, name, typestore=self.store)
+            self._connections[topic] = self._writer.add_connection(
+                topic, name, typestore=self.store
+            )
         self._writer.write(self._connections[topic], int(stamp_ns), serialize(msg, self.store))
         # put the message on disk now (rosbags 0.11 MCAP storage: close the chunk, flush);
         # test/ros/test_search.py kills a search and checks that its records survive
@@ -152,7 +155,7 @@ def read_unfinished_mcap(path):
                 elif isinstance(record, Message):
                     messages.append((record.channel_id, record.log_time, bytes(record.data)))
         except (McapError, EOFError, ValueError, struct.error):
-            pass                                    # the torn tail of a killed writer
+            pass  # the torn tail of a killed writer
     if not channels:
         raise ValueError(f"{path}: no readable MCAP records")
     return channels, messages
@@ -170,12 +173,15 @@ def recover_bag(src, dst=None):
     if not files:
         raise FileNotFoundError(f"{src}: no .mcap file")
     channels, messages = read_unfinished_mcap(files[0])
-    dst = pathlib.Path(dst) if dst else files[0].parent.with_name(files[0].parent.name
-                                                                   + "_recovered")
+    dst = (
+        pathlib.Path(dst) if dst else files[0].parent.with_name(files[0].parent.name + "_recovered")
+    )
     store = typestore()
     with Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = {cid: writer.add_connection(topic, msgtype, typestore=store)
-                 for cid, (topic, msgtype) in channels.items()}
+        conns = {
+            cid: writer.add_connection(topic, msgtype, typestore=store)
+            for cid, (topic, msgtype) in channels.items()
+        }
         for cid, stamp, data in messages:
             writer.write(conns[cid], stamp, data)
     return dst, len(messages)

@@ -18,6 +18,7 @@ identity pose). Unknown fields, and values of the wrong type, are refused, namin
 Exit status: 0 answered with success true, 1 answered with success false, 2 bad request text,
 3 no service within --timeout or no answer within --timeout.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,10 +34,19 @@ SERVICE = "evaluate_grasp"
 TYPE = "grasp_quality_msgs/srv/EvaluateGrasp"
 
 #: integer types and their ranges (Jazzy's generated setters do not check by default)
-_INTS = {"byte": (0, 255), "octet": (0, 255), "char": (0, 255), "uint8": (0, 255),
-         "int8": (-2**7, 2**7 - 1), "int16": (-2**15, 2**15 - 1), "uint16": (0, 2**16 - 1),
-         "int32": (-2**31, 2**31 - 1), "uint32": (0, 2**32 - 1), "int64": (-2**63, 2**63 - 1),
-         "uint64": (0, 2**64 - 1)}
+_INTS = {
+    "byte": (0, 255),
+    "octet": (0, 255),
+    "char": (0, 255),
+    "uint8": (0, 255),
+    "int8": (-(2**7), 2**7 - 1),
+    "int16": (-(2**15), 2**15 - 1),
+    "uint16": (0, 2**16 - 1),
+    "int32": (-(2**31), 2**31 - 1),
+    "uint32": (0, 2**32 - 1),
+    "int64": (-(2**63), 2**63 - 1),
+    "uint64": (0, 2**64 - 1),
+}
 _FLOATS = {"float", "double", "float32", "float64", "long double"}
 
 
@@ -71,15 +81,19 @@ def set_fields(msg, data, path, errors):
     unknown = [str(k) for k in data if k not in fields]
     if unknown:
         names = ", ".join(path + k for k in unknown)
-        errors.append(f"unknown field(s) {names} (fields of {_type_name(msg)}: "
-                      f"{', '.join(fields)})")
+        errors.append(
+            f"unknown field(s) {names} (fields of {_type_name(msg)}: {', '.join(fields)})"
+        )
     for name, value in data.items():
         if name not in fields:
             continue
         where = path + name
         try:
-            setattr(msg, name, _value(getattr(msg, name), fields[name], slots[name], value,
-                                      where, errors))
+            setattr(
+                msg,
+                name,
+                _value(getattr(msg, name), fields[name], slots[name], value, where, errors),
+            )
         except _Skip:
             pass
         except (AssertionError, TypeError, ValueError, OverflowError) as exc:
@@ -100,7 +114,7 @@ def _value(current, type_text, slot, value, where, errors):
             raise _Skip
         return current
     element = getattr(slot, "value_type", None)
-    if element is not None:                       # sequence or array
+    if element is not None:  # sequence or array
         if not isinstance(value, (list, tuple)):
             errors.append(f"{where}: expected a list ({type_text}), got {value!r}")
             raise _Skip
@@ -140,7 +154,7 @@ def _primitive(kind, value, where, errors):
 
 def _primitive_name(slot):
     name = getattr(slot, "typename", None)
-    if name is None:                              # BoundedString, UnboundedString, ...
+    if name is None:  # BoundedString, UnboundedString, ...
         name = "wstring" if "WString" in type(slot).__name__ else "string"
     return name
 
@@ -174,8 +188,9 @@ def to_plain(msg):
 
 def to_yaml(msg, flow=False):
     """YAML text of a message: block style (as `ros2 topic echo`), or one flow-style line."""
-    return yaml.safe_dump(to_plain(msg), sort_keys=False, default_flow_style=flow,
-                          width=10**9 if flow else 100)
+    return yaml.safe_dump(
+        to_plain(msg), sort_keys=False, default_flow_style=flow, width=10**9 if flow else 100
+    )
 
 
 def main(argv=None):
@@ -186,23 +201,36 @@ def main(argv=None):
 
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(
-        prog="evaluate_grasp", description="Call an evaluate_grasp service "
+        prog="evaluate_grasp",
+        description="Call an evaluate_grasp service "
         "(grasp_quality_msgs/srv/EvaluateGrasp) with a YAML request and print the response as "
-        "YAML, like `ros2 service call`.")
-    parser.add_argument("values", nargs="*", default=[],
-                        help="the request as YAML, e.g. \"{hand: barrett, object: phone, "
-                             "hand_pose: {position: {x: 0.1}}}\" (default: {}); or, as in ros2 "
-                             "service call, SERVICE TYPE VALUES")
+        "YAML, like `ros2 service call`.",
+    )
+    parser.add_argument(
+        "values",
+        nargs="*",
+        default=[],
+        help='the request as YAML, e.g. "{hand: barrett, object: phone, '
+        'hand_pose: {position: {x: 0.1}}}" (default: {}); or, as in ros2 '
+        "service call, SERVICE TYPE VALUES",
+    )
     parser.add_argument("--service", default=None, help=f"service name (default: {SERVICE})")
-    parser.add_argument("--timeout", type=float, default=10.0,
-                        help="seconds to wait for the service, and then for the answer (10)")
-    parser.add_argument("--brief", action="store_true",
-                        help="print success, message, epsilon, volume and force_closure only")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        help="seconds to wait for the service, and then for the answer (10)",
+    )
+    parser.add_argument(
+        "--brief",
+        action="store_true",
+        help="print success, message, epsilon, volume and force_closure only",
+    )
     args = parser.parse_args(remove_ros_args(argv)[1:])
     service, text = args.service or SERVICE, "{}"
     if len(args.values) == 1:
         text = args.values[0]
-    elif len(args.values) in (2, 3):            # ros2 service call SERVICE TYPE [VALUES]
+    elif len(args.values) in (2, 3):  # ros2 service call SERVICE TYPE [VALUES]
         service = args.values[0]
         if args.values[1] not in (TYPE, TYPE.replace("/srv/", "/")):
             parser.error(f"service type {args.values[1]!r}: this command calls {TYPE} only")
@@ -224,21 +252,26 @@ def main(argv=None):
         client = node.create_client(EvaluateGrasp, service)
         print(f"waiting for service {client.srv_name} to become available...", file=sys.stderr)
         if not client.wait_for_service(timeout_sec=args.timeout):
-            print(f"evaluate_grasp: service {client.srv_name} not available after "
-                  f"{args.timeout:g} s", file=sys.stderr)
+            print(
+                f"evaluate_grasp: service {client.srv_name} not available after {args.timeout:g} s",
+                file=sys.stderr,
+            )
             return 3
-        print("requester: making request: " + to_yaml(request, flow=True).strip(),
-              file=sys.stderr)
+        print("requester: making request: " + to_yaml(request, flow=True).strip(), file=sys.stderr)
         future = client.call_async(request)
         rclpy.spin_until_future_complete(node, future, timeout_sec=args.timeout)
         if not future.done():
-            print(f"evaluate_grasp: no answer from {client.srv_name} within {args.timeout:g} s",
-                  file=sys.stderr)
+            print(
+                f"evaluate_grasp: no answer from {client.srv_name} within {args.timeout:g} s",
+                file=sys.stderr,
+            )
             return 3
         response = future.result()
         if args.brief:
-            out = {k: to_plain(getattr(response, k))
-                   for k in ("success", "message", "epsilon", "volume", "force_closure")}
+            out = {
+                k: to_plain(getattr(response, k))
+                for k in ("success", "message", "epsilon", "volume", "force_closure")
+            }
             sys.stdout.write(yaml.safe_dump(out, sort_keys=False, width=100))
         else:
             sys.stdout.write(to_yaml(response))

@@ -29,6 +29,7 @@ Core results -> messages:
   matrix -> quaternion); `pose_from_arrays(position, quaternion)`: the inverse of `pose_arrays`.
 * `point_msg(v)` / `vector_msg(v)`: a 3-vector -> geometry_msgs/Point / Vector3 (markers.py too).
 """
+
 from __future__ import annotations
 
 import copy
@@ -39,17 +40,20 @@ from geometry_msgs.msg import Point, Pose, Vector3
 from sensor_msgs.msg import JointState
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES
-from grasp_quality.geometry.transforms import matrix_to_quaternion
-from grasp_quality.model.configuration import joints_from_lists
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT
 from grasp_quality.engine import Status
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.transforms import matrix_to_quaternion
+from grasp_quality.model.configuration import joints_from_lists
 from grasp_quality.status import PatchType
 from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
 
 #: Contact patch type of the core (grasp_quality.status.PatchType) -> Contact.msg constant.
-CONTACT_TYPES = {PatchType.POINT: Contact.POINT, PatchType.LINE: Contact.LINE,
-                 PatchType.PLANE: Contact.PLANE}
+CONTACT_TYPES = {
+    PatchType.POINT: Contact.POINT,
+    PatchType.LINE: Contact.LINE,
+    PatchType.PLANE: Contact.PLANE,
+}
 
 
 @dataclass(frozen=True)
@@ -65,22 +69,29 @@ class GraspInputs:
     quaternion: np.ndarray
     joints: dict = field(default_factory=dict)
     close: bool = True
-    cone_edges: int | None = None    # None: the engine's default
-    ignored: tuple = ()              # joint names left out: the hand lacks them (topic_inputs)
+    cone_edges: int | None = None  # None: the engine's default
+    ignored: tuple = ()  # joint names left out: the hand lacks them (topic_inputs)
 
     def call(self, engine):
-        return engine.evaluate(self.hand, self.object, self.position, self.quaternion,
-                               self.joints, close=self.close, cone_edges=self.cone_edges)
+        return engine.evaluate(
+            self.hand,
+            self.object,
+            self.position,
+            self.quaternion,
+            self.joints,
+            close=self.close,
+            cone_edges=self.cone_edges,
+        )
 
 
 # ---------------------------------------------------------------------------------------------
 # messages -> core inputs
 
+
 def pose_arrays(pose):
     """geometry_msgs/Pose -> (position (3,), quaternion (4,) as (x, y, z, w)), floats as given."""
     p, q = pose.position, pose.orientation
-    return (np.array([p.x, p.y, p.z], dtype=float),
-            np.array([q.x, q.y, q.z, q.w], dtype=float))
+    return (np.array([p.x, p.y, p.z], dtype=float), np.array([q.x, q.y, q.z, q.w], dtype=float))
 
 
 def pose_from_arrays(position, quaternion):
@@ -88,8 +99,9 @@ def pose_from_arrays(position, quaternion):
     inverse of `pose_arrays`; no normalisation)."""
     pose = Pose()
     pose.position = point_msg(position)
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-     pose.orientation.w) = (float(v) for v in quaternion)
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) = (
+        float(v) for v in quaternion
+    )
     return pose
 
 
@@ -100,10 +112,11 @@ def joint_dict(joint_state, field_name="joints"):
     name is empty or repeated. velocity and effort are ignored.
     """
     names, positions = list(joint_state.name), [float(v) for v in joint_state.position]
-    if len(names) != len(positions):      # the message's own fields, named
+    if len(names) != len(positions):  # the message's own fields, named
         raise GraspInputError(
             f"{field_name}: {len(names)} names {names} but {len(positions)} positions: "
-            f"{field_name}.name and {field_name}.position must have the same length")
+            f"{field_name}.name and {field_name}.position must have the same length"
+        )
     try:
         return joints_from_lists(names, positions)
     except GraspInputError as exc:
@@ -116,16 +129,20 @@ def request_inputs(request):
     edges = int(request.cone_edges)
     if edges:
         validate.cone_edges(edges, capped=True)
-    return GraspInputs(hand=request.hand or DEFAULT_HAND,
-                       object=request.object or DEFAULT_OBJECT,
-                       position=position, quaternion=quaternion,
-                       joints=joint_dict(request.joints, "joints"),
-                       close=not request.as_given,
-                       cone_edges=edges or None)
+    return GraspInputs(
+        hand=request.hand or DEFAULT_HAND,
+        object=request.object or DEFAULT_OBJECT,
+        position=position,
+        quaternion=quaternion,
+        joints=joint_dict(request.joints, "joints"),
+        close=not request.as_given,
+        cone_edges=edges or None,
+    )
 
 
-def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None,
-                 ignore_unknown=False):
+def topic_inputs(
+    pose, joint_state, hand, object_id, *, close, hand_model=None, ignore_unknown=False
+):
     """Inputs for the topic path: the latest hand pose (geometry_msgs/Pose) and measured
     joint_states.
 
@@ -152,35 +169,52 @@ def topic_inputs(pose, joint_state, hand, object_id, *, close, hand_model=None,
                 continue
             keep[name] = value
         joints = keep
-    return GraspInputs(hand=hand, object=object_id, position=position, quaternion=quaternion,
-                       joints=joints, close=close, ignored=tuple(ignored))
+    return GraspInputs(
+        hand=hand,
+        object=object_id,
+        position=position,
+        quaternion=quaternion,
+        joints=joints,
+        close=close,
+        ignored=tuple(ignored),
+    )
 
 
 def request_msg(request):
     """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
-    return GraspRequest(hand=request.hand, object=request.object,
-                        hand_pose=copy.deepcopy(request.hand_pose),
-                        joints=copy.deepcopy(request.joints), as_given=request.as_given,
-                        cone_edges=request.cone_edges)
+    return GraspRequest(
+        hand=request.hand,
+        object=request.object,
+        hand_pose=copy.deepcopy(request.hand_pose),
+        joints=copy.deepcopy(request.joints),
+        as_given=request.as_given,
+        cone_edges=request.cone_edges,
+    )
 
 
 def evaluate_request(record):
     """grasp_quality_msgs/GraspRequest -> EvaluateGrasp.Request (to send a recorded request)."""
     from grasp_quality_msgs.srv import EvaluateGrasp
-    return EvaluateGrasp.Request(hand=record.hand, object=record.object,
-                                 hand_pose=copy.deepcopy(record.hand_pose),
-                                 joints=copy.deepcopy(record.joints), as_given=record.as_given,
-                                 cone_edges=record.cone_edges)
+
+    return EvaluateGrasp.Request(
+        hand=record.hand,
+        object=record.object,
+        hand_pose=copy.deepcopy(record.hand_pose),
+        joints=copy.deepcopy(record.joints),
+        as_given=record.as_given,
+        cone_edges=record.cone_edges,
+    )
 
 
 # ---------------------------------------------------------------------------------------------
 # core results -> messages
 
+
 def pose_msg(matrix):
     """(4, 4) homogeneous matrix -> geometry_msgs/Pose (quaternion with w >= 0, by the core's
     matrix_to_quaternion)."""
     T = np.asarray(matrix, dtype=float)
-    return pose_from_arrays(T[:3, 3], matrix_to_quaternion(T[:3, :3]) + 0.0)   # no -0.0
+    return pose_from_arrays(T[:3, 3], matrix_to_quaternion(T[:3, :3]) + 0.0)  # no -0.0
 
 
 def joint_state_msg(joints, stamp=None):
@@ -206,7 +240,9 @@ def contact_msg(patch, cone_edges):
     try:
         msg.type = CONTACT_TYPES[patch.type]
     except KeyError:
-        raise GraspInputError(f"contact on {patch.link}: unknown patch type {patch.type!r}") from None
+        raise GraspInputError(
+            f"contact on {patch.link}: unknown patch type {patch.type!r}"
+        ) from None
     msg.vertices = [point_msg(v) for v in vertices]
     position = getattr(patch, "position", None)
     msg.position = point_msg(vertices.mean(axis=0) if position is None else position)

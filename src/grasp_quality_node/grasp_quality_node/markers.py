@@ -30,6 +30,7 @@ Markers that no longer apply are deleted by `MarkerTracker`: the first array it 
 with DELETEALL (clearing an earlier run's markers), every later one deletes the (namespace, id)
 pairs of the previous array that the new one lacks.
 """
+
 from __future__ import annotations
 
 import colorsys
@@ -53,8 +54,12 @@ NS_WORST_FORCE = "worst_force"
 NS_WORST_TORQUE = "worst_torque"
 NS_SUMMARY = "summary"
 #: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its order.
-SLICE_NAMESPACES = ("force_at_zero_torque", "torque_at_zero_force",
-                    "force_at_worst_torque", "torque_at_worst_force")
+SLICE_NAMESPACES = (
+    "force_at_zero_torque",
+    "torque_at_zero_force",
+    "force_at_worst_torque",
+    "torque_at_worst_force",
+)
 
 #: mu at and above which a pyramid is drawn fully red.
 MU_COLOR_MAX = 1.5
@@ -69,10 +74,17 @@ SLICE_SIZE = 1.0
 #: Contact point sphere diameter, metres.
 POINT_DIAMETER = 0.004
 
-_TYPE_COLORS = {PatchType.POINT: (1.0, 0.1, 0.1), PatchType.LINE: (1.0, 0.55, 0.0),
-                PatchType.PLANE: (1.0, 0.9, 0.0)}
-_SLICE_COLORS = {"force_at_zero_torque": (0.2, 0.6, 1.0), "torque_at_zero_force": (1.0, 0.4, 0.8),
-                 "force_at_worst_torque": (0.2, 0.9, 0.6), "torque_at_worst_force": (0.9, 0.6, 1.0)}
+_TYPE_COLORS = {
+    PatchType.POINT: (1.0, 0.1, 0.1),
+    PatchType.LINE: (1.0, 0.55, 0.0),
+    PatchType.PLANE: (1.0, 0.9, 0.0),
+}
+_SLICE_COLORS = {
+    "force_at_zero_torque": (0.2, 0.6, 1.0),
+    "torque_at_zero_force": (1.0, 0.4, 0.8),
+    "force_at_worst_torque": (0.2, 0.9, 0.6),
+    "torque_at_worst_force": (0.9, 0.6, 1.0),
+}
 
 
 def mu_color(mu, alpha=0.6):
@@ -109,12 +121,22 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
     for i, patch in enumerate(ev.patches):
         v = np.asarray(patch.vertices, dtype=float).reshape(-1, 3)
         if patch.type == PatchType.LINE and len(v) >= 2:
-            m = new(NS_PATCHES, i, Marker.LINE_LIST, scale=(POINT_DIAMETER / 2, 0, 0),
-                    color=_color(_TYPE_COLORS[PatchType.LINE], 1.0))
+            m = new(
+                NS_PATCHES,
+                i,
+                Marker.LINE_LIST,
+                scale=(POINT_DIAMETER / 2, 0, 0),
+                color=_color(_TYPE_COLORS[PatchType.LINE], 1.0),
+            )
             m.points = [point_msg(v[0]), point_msg(v[-1])]
             out.append(m)
         elif patch.type == PatchType.PLANE and len(v) >= 3:
-            m = new(NS_PATCHES, i, Marker.TRIANGLE_LIST, color=_color(_TYPE_COLORS[PatchType.PLANE], 0.8))
+            m = new(
+                NS_PATCHES,
+                i,
+                Marker.TRIANGLE_LIST,
+                color=_color(_TYPE_COLORS[PatchType.PLANE], 0.8),
+            )
             tris = _polygon_triangles(v, np.asarray(patch.normal, float))
             m.points = [point_msg(p) for p in tris]
             out.append(m)
@@ -126,25 +148,32 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
         n = n / np.linalg.norm(n)
         mu = float(patch.mu)
         if patch.transmits_friction:
-            pyramid = patch.cone_edges(edges)                       # (k, m, 3), unit normal part
+            pyramid = patch.cone_edges(edges)  # (k, m, 3), unit normal part
             m = new(NS_PYRAMIDS, i, Marker.TRIANGLE_LIST, color=mu_color(mu))
             tris = []
             for apex, f in zip(v, pyramid):
-                base = apex - height * f                            # mirrored: out of the object
+                base = apex - height * f  # mirrored: out of the object
                 for j in range(edges):
                     tris += [apex, base[j], base[(j + 1) % edges]]
             m.points = [point_msg(p) for p in tris]
         else:
-            m = new(NS_PYRAMIDS, i, Marker.LINE_LIST, scale=(POINT_DIAMETER / 2, 0, 0),
-                    color=mu_color(0.0, 1.0))
+            m = new(
+                NS_PYRAMIDS,
+                i,
+                Marker.LINE_LIST,
+                scale=(POINT_DIAMETER / 2, 0, 0),
+                color=mu_color(0.0, 1.0),
+            )
             m.points = [point_msg(p) for apex in v for p in (apex, apex - height * n)]
         out.append(m)
 
     q = ev.quality
     if q is not None and q.worst_wrench is not None:
         w = np.asarray(q.worst_wrench, dtype=float)
-        for ns, part, rgb in ((NS_WORST_FORCE, w[:3], (1.0, 0.5, 0.0)),
-                              (NS_WORST_TORQUE, w[3:], (0.8, 0.0, 1.0))):
+        for ns, part, rgb in (
+            (NS_WORST_FORCE, w[:3], (1.0, 0.5, 0.0)),
+            (NS_WORST_TORQUE, w[3:], (0.8, 0.0, 1.0)),
+        ):
             norm = float(np.linalg.norm(part))
             if norm <= 1e-12:
                 continue
@@ -152,8 +181,9 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
             m.points = [point_msg(origin), point_msg(origin + ARROW_LENGTH * r * part / norm)]
             out.append(m)
 
-    m = new(NS_SUMMARY, 0, Marker.TEXT_VIEW_FACING, scale=(0, 0, 0.12 * r),
-            color=_color((1, 1, 1), 1.0))
+    m = new(
+        NS_SUMMARY, 0, Marker.TEXT_VIEW_FACING, scale=(0, 0, 0.12 * r), color=_color((1, 1, 1), 1.0)
+    )
     m.pose.position = point_msg(origin + [0.0, 0.0, 1.3 * r])
     m.text = summary_text(ev)
     out.append(m)
@@ -166,14 +196,21 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
 def slice_markers(slices, r, origin, new):
     """Markers of the four slices beside the object (see the module docstring)."""
     out = []
-    reach = max((float(np.max(np.linalg.norm(s.vertices, axis=1)))
-                 for s in slices if not s.empty and len(s.vertices)), default=0.0)
+    reach = max(
+        (
+            float(np.max(np.linalg.norm(s.vertices, axis=1)))
+            for s in slices
+            if not s.empty and len(s.vertices)
+        ),
+        default=0.0,
+    )
     scale = SLICE_SIZE * r / reach if reach > 0 else 0.0
     for k, s in enumerate(slices):
         centre = origin + [(k + 1) * SLICE_SPACING * r, 0.0, 0.0]
         rgb = _SLICE_COLORS.get(s.name, (0.7, 0.7, 0.7))
-        label = new(s.name, 2, Marker.TEXT_VIEW_FACING, scale=(0, 0, 0.08 * r),
-                    color=_color((1, 1, 1), 1.0))
+        label = new(
+            s.name, 2, Marker.TEXT_VIEW_FACING, scale=(0, 0, 0.08 * r), color=_color((1, 1, 1), 1.0)
+        )
         label.pose.position = point_msg(centre + [0.0, 0.0, (SLICE_SIZE + 0.3) * r])
         if s.empty or not len(s.triangles):
             label.text = f"{s.name}: empty ({s.reason})"
@@ -248,7 +285,7 @@ class _Factory:
         m.pose.orientation.w = 1.0
         m.scale = Vector3(x=float(scale[0]), y=float(scale[1]), z=float(scale[2]))
         m.color = color or _color((1, 1, 1), 1.0)
-        m.lifetime = Duration()          # forever: replaced or deleted by the next array
+        m.lifetime = Duration()  # forever: replaced or deleted by the next array
         m.frame_locked = False
         return m
 

@@ -14,33 +14,43 @@ write ``5`` for ``5.0``; `get` turns them back into floats (and refuses anything
 `ENGINE_PARAMETERS` are the entries both nodes declare for their engine (friction table,
 contact tolerance, extra model roots).
 """
+
 from __future__ import annotations
 
 import os
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              ParameterUninitializedException)
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterUninitializedException,
+)
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MIN_CONE_EDGES
-from grasp_quality.model import registry
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
-
+from grasp_quality.model import registry
 
 #: The engine's parameters, the same in every node: name -> (default, read_only, description).
 ENGINE_PARAMETERS = {
-    "materials_file": ("", True,
-                       "friction table YAML; empty: the installed config/materials.yaml"),
-    "contact_tolerance": (DEFAULT_CONTACT_TOLERANCE, True, "contact distance tolerance, metres: a link this close "
-                                      "to the object is in contact, one penetrating it deeper "
-                                      "is in collision (the pre-check)"),
-    "model_paths": (None, True, "extra model roots (each with hands/<id>/, objects/<id>/), "
-                                "searched before the installed ones (set at start, for the "
-                                "whole process)"),
+    "materials_file": ("", True, "friction table YAML; empty: the installed config/materials.yaml"),
+    "contact_tolerance": (
+        DEFAULT_CONTACT_TOLERANCE,
+        True,
+        "contact distance tolerance, metres: a link this close "
+        "to the object is in contact, one penetrating it deeper "
+        "is in collision (the pre-check)",
+    ),
+    "model_paths": (
+        None,
+        True,
+        "extra model roots (each with hands/<id>/, objects/<id>/), "
+        "searched before the installed ones (set at start, for the "
+        "whole process)",
+    ),
 }
 
 
@@ -65,13 +75,16 @@ def declare(node, table):
     for name, (default, read_only, text) in table.items():
         try:
             if default is None:
-                descriptor = ParameterDescriptor(description=text, read_only=read_only,
-                                                 type=ParameterType.PARAMETER_STRING_ARRAY)
+                descriptor = ParameterDescriptor(
+                    description=text, read_only=read_only, type=ParameterType.PARAMETER_STRING_ARRAY
+                )
                 node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
             else:
                 descriptor = ParameterDescriptor(
-                    description=text, read_only=read_only,
-                    dynamic_typing=_is_float(default) or _is_float_list(default))
+                    description=text,
+                    read_only=read_only,
+                    dynamic_typing=_is_float(default) or _is_float_list(default),
+                )
                 node.declare_parameter(name, default, descriptor)
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             kind = "string array" if default is None else type(default).__name__
@@ -111,9 +124,15 @@ def add_model_paths(paths):
         os.environ[registry.MODEL_PATH_ENV] = os.pathsep.join(roots + ([old] if old else []))
 
 
-def make_engine(*, hand, object_id, materials_file="", model_paths=(),
-                tolerance=DEFAULT_CONTACT_TOLERANCE,
-                cone_edges=None):
+def make_engine(
+    *,
+    hand,
+    object_id,
+    materials_file="",
+    model_paths=(),
+    tolerance=DEFAULT_CONTACT_TOLERANCE,
+    cone_edges=None,
+):
     """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
     start and the first evaluation is fast).
 
@@ -127,14 +146,18 @@ def make_engine(*, hand, object_id, materials_file="", model_paths=(),
     try:
         validate.tolerance(tolerance)
     except GraspInputError:
-        raise ConfigError(f"parameter contact_tolerance: {tolerance} must be > 0 (metres)") from None
+        raise ConfigError(
+            f"parameter contact_tolerance: {tolerance} must be > 0 (metres)"
+        ) from None
     if cone_edges is not None:
         try:
             validate.cone_edges(cone_edges, capped=True)
         except GraspInputError:
-            raise ConfigError(f"parameter cone_edges: {cone_edges} is not in "
-                              f"{MIN_CONE_EDGES}..{MAX_CONE_EDGES} (a pyramid needs "
-                              f"{MIN_CONE_EDGES} sides; more than the limit wedges the server)") from None
+            raise ConfigError(
+                f"parameter cone_edges: {cone_edges} is not in "
+                f"{MIN_CONE_EDGES}..{MAX_CONE_EDGES} (a pyramid needs "
+                f"{MIN_CONE_EDGES} sides; more than the limit wedges the server)"
+            ) from None
     add_model_paths(model_paths)
     if materials_file and not os.path.isfile(materials_file):
         raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
@@ -157,5 +180,9 @@ SERVICE_QUEUE_DEPTH = 1000
 
 def service_qos():
     """QoS of evaluate_grasp (server and clients): reliable, volatile, SERVICE_QUEUE_DEPTH deep."""
-    return QoSProfile(depth=SERVICE_QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    return QoSProfile(
+        depth=SERVICE_QUEUE_DEPTH,
+        history=HistoryPolicy.KEEP_LAST,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )

@@ -26,6 +26,7 @@ bounding box).
 
 Run:  python3 src/hand_description/scripts/make_barrett_urdf.py   (rewrites the URDF)
 """
+
 from __future__ import annotations
 
 import math
@@ -89,60 +90,78 @@ def box_xml(frame: np.ndarray, lo_mm, hi_mm, indent: str = "    ") -> str:
     """A box spanning lo..hi (mm) along the axes of `frame` (4x4, in the URDF link frame)."""
     lo, hi = np.asarray(lo_mm, float) * MM, np.asarray(hi_mm, float) * MM
     T = frame @ trans(*((lo + hi) / 2))
-    return (f"{indent}<collision>{origin_xml(T)}<geometry><box size=\"{fmt(hi - lo)}\"/>"
-            f"</geometry></collision>")
+    return (
+        f'{indent}<collision>{origin_xml(T)}<geometry><box size="{fmt(hi - lo)}"/>'
+        f"</geometry></collision>"
+    )
 
 
 def cylinder_xml(frame: np.ndarray, centre_mm, radius_mm, length_mm, indent="    ") -> str:
     T = frame @ trans(*(np.asarray(centre_mm, float) * MM))
-    return (f"{indent}<collision>{origin_xml(T)}<geometry><cylinder radius=\"{radius_mm * MM:.12g}\" "
-            f"length=\"{length_mm * MM:.12g}\"/></geometry></collision>")
+    return (
+        f'{indent}<collision>{origin_xml(T)}<geometry><cylinder radius="{radius_mm * MM:.12g}" '
+        f'length="{length_mm * MM:.12g}"/></geometry></collision>'
+    )
 
 
 def sphere_xml(frame: np.ndarray, centre_mm, radius_mm, indent="    ") -> str:
     T = frame @ trans(*(np.asarray(centre_mm, float) * MM))
-    return (f"{indent}<collision>{origin_xml(T)}<geometry><sphere radius=\"{radius_mm * MM:.12g}\"/>"
-            f"</geometry></collision>")
+    return (
+        f'{indent}<collision>{origin_xml(T)}<geometry><sphere radius="{radius_mm * MM:.12g}"/>'
+        f"</geometry></collision>"
+    )
 
 
 def link_xml(name: str, collisions: list[str], comment: str = "") -> str:
     c = f"  <!-- {comment} -->\n" if comment else ""
     body = "\n".join(collisions)
-    return f'{c}  <link name="{name}">\n{body}\n  </link>' if collisions else \
-        f'{c}  <link name="{name}"/>'
+    return (
+        f'{c}  <link name="{name}">\n{body}\n  </link>'
+        if collisions
+        else f'{c}  <link name="{name}"/>'
+    )
 
 
-def joint_xml(name, parent, child, T, lower, upper, mimic=None, effort=5.0, velocity=1.0,
-              comment="") -> str:
+def joint_xml(
+    name, parent, child, T, lower, upper, mimic=None, effort=5.0, velocity=1.0, comment=""
+) -> str:
     c = f"  <!-- {comment} -->\n" if comment else ""
     m = ""
     if mimic is not None:
-        m = (f'\n    <mimic joint="{mimic[0]}" multiplier="{mimic[1]:.16g}" '
-             f'offset="{mimic[2]:.16g}"/>')
-    return (f'{c}  <joint name="{name}" type="revolute">\n'
-            f'    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
-            f'    {origin_xml(T)}\n    <axis xyz="0 0 1"/>\n'
-            f'    <limit lower="{lower:.16g}" upper="{upper:.16g}" effort="{effort}" '
-            f'velocity="{velocity}"/>{m}\n  </joint>')
+        m = (
+            f'\n    <mimic joint="{mimic[0]}" multiplier="{mimic[1]:.16g}" '
+            f'offset="{mimic[2]:.16g}"/>'
+        )
+    return (
+        f'{c}  <joint name="{name}" type="revolute">\n'
+        f'    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
+        f'    {origin_xml(T)}\n    <axis xyz="0 0 1"/>\n'
+        f'    <limit lower="{lower:.16g}" upper="{upper:.16g}" effort="{effort}" '
+        f'velocity="{velocity}"/>{m}\n  </joint>'
+    )
 
 
 # ---------------------------------------------------------------------------- the Barrett data
-SPREAD = (0.0, 180.0)          # deg, J1 (d0) of fingers 1 and 2
-PROXIMAL = (0.0, 140.0)        # deg, Barrett's own range (GraspIt: 0..144)
-DISTAL_OFFSET = 40.0           # deg, DH theta3 = d/3 + 40
+SPREAD = (0.0, 180.0)  # deg, J1 (d0) of fingers 1 and 2
+PROXIMAL = (0.0, 140.0)  # deg, Barrett's own range (GraspIt: 0..144)
+DISTAL_OFFSET = 40.0  # deg, DH theta3 = d/3 + 40
 COUPLING = 1.0 / 3.0
-DISTAL = (DISTAL_OFFSET, DISTAL_OFFSET + 48.0)   # deg: 40 + 144/3 (Barrett: distal 0..48)
+DISTAL = (DISTAL_OFFSET, DISTAL_OFFSET + 48.0)  # deg: 40 + 144/3 (Barrett: distal 0..48)
 
 # boxes in each GraspIt link frame (DH frame after Tx(a) Rx(alpha)), mm: (lo, hi)
-KNUCKLE_BOXES = [((-61.9, -33.5, -12.4), (14.4, -8.8, 12.4)),     # lower housing
-                 ((-16.0, -8.8, -12.4), (14.4, 12.5, 12.4))]      # raised part at the joint
+KNUCKLE_BOXES = [
+    ((-61.9, -33.5, -12.4), (14.4, -8.8, 12.4)),  # lower housing
+    ((-16.0, -8.8, -12.4), (14.4, 12.5, 12.4)),
+]  # raised part at the joint
 PROXIMAL_BOX = ((-84.0, -11.8, -9.5), (7.7, 15.0, 9.4))
 DISTAL_BOX = ((-65.5, -9.1, -11.5), (2.0, 10.7, 11.5))
 # palm (palm frame), mm
-PALM_BOXES = [((-44.3, -26.5, -9.8), (44.3, 26.5, 0.0)),          # palm plate, face at z = 0
-              ((-12.4, -64.4, -34.5), (12.4, 11.9, -9.8)),        # central column
-              ((-12.4, -64.4, -9.8), (12.4, -34.0, 11.5))]        # finger 3 knuckle housing
-PALM_BODY = ((0.0, 0.0, -58.7), 44.5, 48.4)                       # cylinder: centre, r, length
+PALM_BOXES = [
+    ((-44.3, -26.5, -9.8), (44.3, 26.5, 0.0)),  # palm plate, face at z = 0
+    ((-12.4, -64.4, -34.5), (12.4, 11.9, -9.8)),  # central column
+    ((-12.4, -64.4, -9.8), (12.4, -34.0, 11.5)),
+]  # finger 3 knuckle housing
+PALM_BODY = ((0.0, 0.0, -58.7), 44.5, 48.4)  # cylinder: centre, r, length
 
 BASES = {  # finger: (base transform in the palm frame, knuckle alpha or None for finger 3)
     "f1": (trans(25 * MM, 0, -1 * MM) @ rot("y", 180), -90.0),
@@ -153,55 +172,90 @@ BASES = {  # finger: (base transform in the palm frame, knuckle alpha or None fo
 
 def build() -> str:
     parts = []
-    parts.append(link_xml(
-        "palm",
-        [box_xml(np.eye(4), lo, hi) for lo, hi in PALM_BOXES]
-        + [cylinder_xml(np.eye(4), PALM_BODY[0], PALM_BODY[1], PALM_BODY[2])],
-        "palm frame: origin at the centre of the palm face, +z = approach direction out of the "
-        "face; x, y as GraspIt's Barrett palm (fingers 1, 2 at x = +/-25 mm, finger 3 at "
-        "y = -50 mm)"))
+    parts.append(
+        link_xml(
+            "palm",
+            [box_xml(np.eye(4), lo, hi) for lo, hi in PALM_BOXES]
+            + [cylinder_xml(np.eye(4), PALM_BODY[0], PALM_BODY[1], PALM_BODY[2])],
+            "palm frame: origin at the centre of the palm face, +z = approach direction out of the "
+            "face; x, y as GraspIt's Barrett palm (fingers 1, 2 at x = +/-25 mm, finger 3 at "
+            "y = -50 mm)",
+        )
+    )
     for f, (base, alpha1) in BASES.items():
         if alpha1 is not None:
             # spread joint: Rz(d0 + 90) at the finger base; knuckle frame on the spread axis
             mimic = None if f == "f1" else ("spread", 1.0, 0.0)
             name = "spread" if f == "f1" else "f2_spread"
-            parts.append(joint_xml(
-                name, "palm", f"{f}_knuckle", base @ rot("z", 90.0), SPREAD[0] * DEG,
-                SPREAD[1] * DEG, mimic,
-                comment=("finger 1 spread, 0..180 deg, set by callers" if f == "f1" else
-                         "finger 2 spread: mimics `spread` (synchronous, mirrored by the base)")))
-            gk = dh_tail(50.0, alpha1)                 # GraspIt link1 frame in the knuckle frame
-            parts.append(link_xml(f"{f}_knuckle",
-                                  [box_xml(gk, lo, hi) for lo, hi in KNUCKLE_BOXES]))
+            parts.append(
+                joint_xml(
+                    name,
+                    "palm",
+                    f"{f}_knuckle",
+                    base @ rot("z", 90.0),
+                    SPREAD[0] * DEG,
+                    SPREAD[1] * DEG,
+                    mimic,
+                    comment=(
+                        "finger 1 spread, 0..180 deg, set by callers"
+                        if f == "f1"
+                        else "finger 2 spread: mimics `spread` (synchronous, mirrored by the base)"
+                    ),
+                )
+            )
+            gk = dh_tail(50.0, alpha1)  # GraspIt link1 frame in the knuckle frame
+            parts.append(
+                link_xml(f"{f}_knuckle", [box_xml(gk, lo, hi) for lo, hi in KNUCKLE_BOXES])
+            )
             prox_parent, prox_origin = f"{f}_knuckle", gk @ rot("z", 5.0)
         else:
             prox_parent, prox_origin = "palm", base @ rot("z", 5.0)
-        parts.append(joint_xml(
-            f"{f}_proximal", prox_parent, f"{f}_proximal", prox_origin,
-            PROXIMAL[0] * DEG, PROXIMAL[1] * DEG,
-            comment=f"{f} proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); closing "
-                    f"joint"))
+        parts.append(
+            joint_xml(
+                f"{f}_proximal",
+                prox_parent,
+                f"{f}_proximal",
+                prox_origin,
+                PROXIMAL[0] * DEG,
+                PROXIMAL[1] * DEG,
+                comment=f"{f} proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); closing "
+                f"joint",
+            )
+        )
         gp = dh_tail(70.0, 0.0)
         parts.append(link_xml(f"{f}_proximal", [box_xml(gp, *PROXIMAL_BOX)]))
-        parts.append(joint_xml(
-            f"{f}_distal", f"{f}_proximal", f"{f}_distal", gp, DISTAL[0] * DEG, DISTAL[1] * DEG,
-            (f"{f}_proximal", COUPLING, DISTAL_OFFSET * DEG),
-            comment=f"{f} distal: q = q_proximal / 3 + 40 deg (= DH theta3); breakaway lets it "
-                    f"close alone up to 88 deg"))
+        parts.append(
+            joint_xml(
+                f"{f}_distal",
+                f"{f}_proximal",
+                f"{f}_distal",
+                gp,
+                DISTAL[0] * DEG,
+                DISTAL[1] * DEG,
+                (f"{f}_proximal", COUPLING, DISTAL_OFFSET * DEG),
+                comment=f"{f} distal: q = q_proximal / 3 + 40 deg (= DH theta3); breakaway lets it "
+                f"close alone up to 88 deg",
+            )
+        )
         gd = dh_tail(55.0, 0.0)
-        parts.append(link_xml(f"{f}_distal", [box_xml(gd, *DISTAL_BOX)],
-                              "fingertip: (0.055, 0, 0) in this frame"))
+        parts.append(
+            link_xml(
+                f"{f}_distal", [box_xml(gd, *DISTAL_BOX)], "fingertip: (0.055, 0, 0) in this frame"
+            )
+        )
     return urdf_document("barrett", __doc__, "make_barrett_urdf.py", parts)
 
 
 def urdf_document(robot: str, doc: str, script: str, parts: list[str]) -> str:
     """The URDF text: a header comment (the generator's docstring up to "Run:") and the parts."""
-    header = doc.split("Run:")[0].strip().replace("--", "-")   # "--" is not allowed in XML comments
-    return ('<?xml version="1.0"?>\n'
-            f"<!-- GENERATED by src/hand_description/scripts/{script}: edit that, "
-            "not this file.\n"
-            f"{header}\n-->\n"
-            f'<robot name="{robot}">\n' + "\n".join(parts) + "\n</robot>\n")
+    header = doc.split("Run:")[0].strip().replace("--", "-")  # "--" is not allowed in XML comments
+    return (
+        '<?xml version="1.0"?>\n'
+        f"<!-- GENERATED by src/hand_description/scripts/{script}: edit that, "
+        "not this file.\n"
+        f"{header}\n-->\n"
+        f'<robot name="{robot}">\n' + "\n".join(parts) + "\n</robot>\n"
+    )
 
 
 def main():

@@ -28,9 +28,9 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
 
 Run:  python3 src/hand_description/scripts/make_dlr_urdf.py   (rewrites hands/dlr/dlr.urdf)
 """
+
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -38,16 +38,25 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from make_barrett_urdf import (DEG, MM, box_xml, dh_tail, joint_xml, link_xml, rot,  # noqa: E402
-                               sphere_xml, trans, urdf_document)
+from make_barrett_urdf import (
+    DEG,
+    MM,
+    box_xml,
+    dh_tail,
+    joint_xml,
+    link_xml,
+    rot,  # noqa: E402
+    sphere_xml,
+    trans,
+    urdf_document,
+)
 
 OUT = HERE.parent / "hands" / "dlr" / "dlr.urdf"
 
 COUPLING = 1.047619
 J4_OFFSET = 90.0
 J1 = (-20.0, 70.0)
-J2 = {"thumb": (-30.0, 30.0), "fore": (-30.0, 10.0), "middle": (-30.0, 30.0),
-      "ring": (-10.0, 30.0)}
+J2 = {"thumb": (-30.0, 30.0), "fore": (-30.0, 10.0), "middle": (-30.0, 30.0), "ring": (-10.0, 30.0)}
 J3 = (0.0, 100.0)
 J4 = (J4_OFFSET, J4_OFFSET + 104.7619048)
 BASES = {
@@ -79,37 +88,78 @@ def palm_collisions() -> list[str]:
         c = target - (R @ inner_edge_local)[:3]
         frame = trans(*(c * MM)) @ R
         out.append(box_xml(frame, (-half_t, -75.0, -half_w), (half_t, 75.0, half_w)))
-    out.append(box_xml(np.eye(4), (-50.0, 12.0, 6.0), (-28.0, 41.0, 34.0)))   # thumb mount
+    out.append(box_xml(np.eye(4), (-50.0, 12.0, 6.0), (-28.0, 41.0, 34.0)))  # thumb mount
     return out
 
 
 def build() -> str:
-    parts = [link_xml("palm", palm_collisions(),
-                      "palm frame: GraspIt's DLR palm; face near x = -28 mm facing -x "
-                      "(approach -x), fingers along +y")]
+    parts = [
+        link_xml(
+            "palm",
+            palm_collisions(),
+            "palm frame: GraspIt's DLR palm; face near x = -28 mm facing -x "
+            "(approach -x), fingers along +y",
+        )
+    ]
     for f, base in BASES.items():
-        parts.append(joint_xml(f"{f}_j1", "palm", f"{f}_knuckle", base @ rot("z", 90.0),
-                               J1[0] * DEG, J1[1] * DEG,
-                               comment=f"{f} base joint 1 (DH J1, flexion; set by callers)"))
+        parts.append(
+            joint_xml(
+                f"{f}_j1",
+                "palm",
+                f"{f}_knuckle",
+                base @ rot("z", 90.0),
+                J1[0] * DEG,
+                J1[1] * DEG,
+                comment=f"{f} base joint 1 (DH J1, flexion; set by callers)",
+            )
+        )
         parts.append(link_xml(f"{f}_knuckle", []))
-        parts.append(joint_xml(f"{f}_j2", f"{f}_knuckle", f"{f}_proximal", dh_tail(0.0, -90.0),
-                               J2[f][0] * DEG, J2[f][1] * DEG,
-                               comment=f"{f} base joint 2 (DH J2, abduction; set by callers)"))
+        parts.append(
+            joint_xml(
+                f"{f}_j2",
+                f"{f}_knuckle",
+                f"{f}_proximal",
+                dh_tail(0.0, -90.0),
+                J2[f][0] * DEG,
+                J2[f][1] * DEG,
+                comment=f"{f} base joint 2 (DH J2, abduction; set by callers)",
+            )
+        )
         g2 = dh_tail(100.35, 90.0)
         parts.append(link_xml(f"{f}_proximal", [box_xml(g2, *PROXIMAL_BOX)]))
-        parts.append(joint_xml(f"{f}_j3", f"{f}_proximal", f"{f}_medial", g2,
-                               J3[0] * DEG, J3[1] * DEG,
-                               comment=f"{f} proximal-medial joint: closing joint"))
+        parts.append(
+            joint_xml(
+                f"{f}_j3",
+                f"{f}_proximal",
+                f"{f}_medial",
+                g2,
+                J3[0] * DEG,
+                J3[1] * DEG,
+                comment=f"{f} proximal-medial joint: closing joint",
+            )
+        )
         g3 = dh_tail(40.0, 0.0)
         parts.append(link_xml(f"{f}_medial", [box_xml(g3, *MEDIAL_BOX)]))
-        parts.append(joint_xml(f"{f}_j4", f"{f}_medial", f"{f}_distal", g3,
-                               J4[0] * DEG, J4[1] * DEG, (f"{f}_j3", COUPLING, J4_OFFSET * DEG),
-                               comment=f"{f} medial-distal joint: q = 1.047619 q_j3 + 90 deg"))
+        parts.append(
+            joint_xml(
+                f"{f}_j4",
+                f"{f}_medial",
+                f"{f}_distal",
+                g3,
+                J4[0] * DEG,
+                J4[1] * DEG,
+                (f"{f}_j3", COUPLING, J4_OFFSET * DEG),
+                comment=f"{f} medial-distal joint: q = 1.047619 q_j3 + 90 deg",
+            )
+        )
         g4 = dh_tail(0.0, 90.0)
-        parts.append(link_xml(f"{f}_distal", [box_xml(g4, *DISTAL_BOX),
-                                               sphere_xml(g4, *TIP_SPHERE)],
-                              "rounded fingertip: sphere r 10.6 mm at 36 mm along the distal "
-                              "axis"))
+        parts.append(
+            link_xml(
+                f"{f}_distal",
+                [box_xml(g4, *DISTAL_BOX), sphere_xml(g4, *TIP_SPHERE)],
+                "rounded fingertip: sphere r 10.6 mm at 36 mm along the distal axis",
+            )
+        )
     return urdf_document("dlr", __doc__, "make_dlr_urdf.py", parts)
 
 

@@ -33,6 +33,7 @@ that origin.
 Usage:  python3 make_phone.py [--out PATH] [--check]
         --check compares the committed file with a fresh build and exits 1 when they differ.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -125,8 +126,11 @@ def union_polygon(rects):
     used = {0}
     while len(used) < len(pieces):
         tail = loop[-1]
-        nxt = [n for n, (a, _) in enumerate(pieces)
-               if n not in used and np.linalg.norm(a - tail) < 1e-6]
+        nxt = [
+            n
+            for n, (a, _) in enumerate(pieces)
+            if n not in used and np.linalg.norm(a - tail) < 1e-6
+        ]
         if len(nxt) != 1:
             raise RuntimeError(f"union boundary does not chain at {tail} ({len(nxt)} candidates)")
         used.add(nxt[0])
@@ -167,8 +171,11 @@ def _min_angle(a, b, c):
 def _point_in_triangle(p, a, b, c):
     """True when p is inside or on the boundary of the CCW triangle abc (a vertex on the
     diagonal of an ear would leave a zero-area remainder and a T-junction)."""
-    return (_cross(b - a, p - a) >= -EPS and _cross(c - b, p - b) >= -EPS
-            and _cross(a - c, p - c) >= -EPS)
+    return (
+        _cross(b - a, p - a) >= -EPS
+        and _cross(c - b, p - b) >= -EPS
+        and _cross(a - c, p - c) >= -EPS
+    )
 
 
 def triangulate(loop):
@@ -226,8 +233,12 @@ def _lawson_flips(pts, tris):
             if not (cross_ab_i * cross_ab_j < 0 and cross_ij_a * cross_ij_b < 0):
                 continue
             t1, t2 = (a, i, b), (a, b, j)
-            fix = [t if _cross(pts[t[1]] - pts[t[0]], pts[t[2]] - pts[t[0]]) > 0
-                   else (t[0], t[2], t[1]) for t in (t1, t2)]
+            fix = [
+                t
+                if _cross(pts[t[1]] - pts[t[0]], pts[t[2]] - pts[t[0]]) > 0
+                else (t[0], t[2], t[1])
+                for t in (t1, t2)
+            ]
             tris[n1], tris[n2] = list(fix[0]), list(fix[1])
             flipped = True
             break
@@ -258,21 +269,25 @@ def build_phone_mesh():
     loop = loop - centroid  # the COG of the uniform prism is (0, centroid) (x extent symmetric)
     n = len(loop)
     w = HALF_WIDTH_MM
-    verts = np.vstack([np.column_stack([np.full(n, -w), loop]),
-                       np.column_stack([np.full(n, +w), loop])]) * MM
+    verts = (
+        np.vstack(
+            [np.column_stack([np.full(n, -w), loop]), np.column_stack([np.full(n, +w), loop])]
+        )
+        * MM
+    )
     faces = []
     for a, b, c in triangulate(loop):
-        faces.append((n + a, n + b, n + c))      # +x cap, CCW seen from +x
-        faces.append((a, c, b))                  # -x cap, reversed
+        faces.append((n + a, n + b, n + c))  # +x cap, CCW seen from +x
+        faces.append((a, c, b))  # -x cap, reversed
     for i in range(n):
         j = (i + 1) % n
-        faces.append((i, j, n + j))              # side quad i-j, outward
+        faces.append((i, j, n + j))  # side quad i-j, outward
         faces.append((i, n + j, n + i))
     mesh = trimesh.Trimesh(vertices=verts, faces=np.array(faces), process=False)
     info = {
         "profile_mm": loop,
         "cog_shift_m": np.array([0.0, centroid[0], centroid[1]]) * MM,
-        "volume_m3": area * 2 * w * MM ** 3,
+        "volume_m3": area * 2 * w * MM**3,
     }
     return mesh, info
 
@@ -286,8 +301,11 @@ def _check(mesh):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    ap.add_argument("--check", action="store_true",
-                    help="compare the existing file with a fresh build instead of writing")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="compare the existing file with a fresh build instead of writing",
+    )
     args = ap.parse_args(argv)
 
     import trimesh
@@ -296,21 +314,28 @@ def main(argv=None):
     _check(mesh)
     if args.check:
         old = trimesh.load(args.out, force="mesh")
-        same = (len(old.faces) == len(mesh.faces)
-                and abs(old.volume - mesh.volume) < 1e-9
-                and np.allclose(np.sort(old.vertices, axis=0), np.sort(mesh.vertices, axis=0),
-                                atol=1e-7))
+        same = (
+            len(old.faces) == len(mesh.faces)
+            and abs(old.volume - mesh.volume) < 1e-9
+            and np.allclose(
+                np.sort(old.vertices, axis=0), np.sort(mesh.vertices, axis=0), atol=1e-7
+            )
+        )
         print(f"{args.out}: {'up to date' if same else 'DIFFERS from a fresh build'}")
         return 0 if same else 1
     args.out.parent.mkdir(parents=True, exist_ok=True)
     mesh.export(args.out, file_type="stl")  # binary STL
     ext = mesh.bounds[1] - mesh.bounds[0]
     print(f"wrote {args.out}: {len(mesh.vertices)} vertices, {len(mesh.faces)} triangles")
-    print(f"  extents {ext[0] * 1e3:.1f} x {ext[1] * 1e3:.1f} x {ext[2] * 1e3:.1f} mm, "
-          f"volume {mesh.volume * 1e6:.1f} cm^3 (analytic {info['volume_m3'] * 1e6:.1f})")
-    print(f"  COG of the published frame moved to the origin: shift "
-          f"{np.round(info['cog_shift_m'] * 1e3, 3).tolist()} mm; "
-          f"max radius {np.linalg.norm(mesh.vertices, axis=1).max() * 1e3:.1f} mm")
+    print(
+        f"  extents {ext[0] * 1e3:.1f} x {ext[1] * 1e3:.1f} x {ext[2] * 1e3:.1f} mm, "
+        f"volume {mesh.volume * 1e6:.1f} cm^3 (analytic {info['volume_m3'] * 1e6:.1f})"
+    )
+    print(
+        f"  COG of the published frame moved to the origin: shift "
+        f"{np.round(info['cog_shift_m'] * 1e3, 3).tolist()} mm; "
+        f"max radius {np.linalg.norm(mesh.vertices, axis=1).max() * 1e3:.1f} mm"
+    )
     print("  profile (y, z) mm, centred:", np.round(info["profile_mm"], 2).tolist())
     return 0
 

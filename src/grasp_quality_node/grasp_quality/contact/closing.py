@@ -33,6 +33,7 @@ multiplied along), |v_p| <= sum_k |r_k| R_k, with R_k for a revolute joint the s
 radius about its own origin (for a prismatic joint 1; a prismatic joint between k and L adds its
 travel). The bound holds over the whole sweep, so it is computed once per finger phase.
 """
+
 from __future__ import annotations
 
 import math
@@ -42,17 +43,26 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from grasp_quality.contact.collision import ZERO_DISTANCE, CollisionScene, build_scene, link_distance
 from grasp_quality import validate
+from grasp_quality.contact.collision import (
+    ZERO_DISTANCE,
+    CollisionScene,
+    build_scene,
+    link_distance,
+)
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.errors import GraspInputError
-from grasp_quality.model.hand import Finger, Hand, full_joint_values, link_poses
+from grasp_quality.model.hand import Hand, full_joint_values, link_poses
 from grasp_quality.model.shapes import SPHERE
 from grasp_quality.status import FingerStatus
 
-CONTACT, LIMIT, BLOCKED, STALLED = (FingerStatus.CONTACT, FingerStatus.LIMIT, FingerStatus.BLOCKED,
-                                    FingerStatus.STALLED)
-MAX_STEPS = 400          # advancement + bisection samples per phase (a safety net)
+CONTACT, LIMIT, BLOCKED, STALLED = (
+    FingerStatus.CONTACT,
+    FingerStatus.LIMIT,
+    FingerStatus.BLOCKED,
+    FingerStatus.STALLED,
+)
+MAX_STEPS = 400  # advancement + bisection samples per phase (a safety net)
 
 
 @dataclass(frozen=True)
@@ -60,12 +70,12 @@ class FingerClosing:
     finger: str
     status: FingerStatus
     closing_joint: str
-    closing_value: float                 # final value of the closing joint
-    touching: tuple[str, ...]            # links within tolerance of the object at the end
-    breakaway: bool                      # the coupled joint closed alone after the proximal stop
-    coupled_joint: str | None            # the breakaway joint (None without breakaway)
+    closing_value: float  # final value of the closing joint
+    touching: tuple[str, ...]  # links within tolerance of the object at the end
+    breakaway: bool  # the coupled joint closed alone after the proximal stop
+    coupled_joint: str | None  # the breakaway joint (None without breakaway)
     distances: Mapping[str, float] = field(default_factory=dict)  # final, the finger's links
-    samples: int = 0                     # configurations evaluated (each: one distance per link)
+    samples: int = 0  # configurations evaluated (each: one distance per link)
 
     @property
     def at_limit(self) -> bool:
@@ -74,6 +84,7 @@ class FingerClosing:
 
 # ---------------------------------------------------------------------------------------------
 # geometry helpers
+
 
 def _link_radius(hand: Hand, link: str) -> float:
     """max |p| over the link's geometry, in its own frame."""
@@ -117,8 +128,9 @@ def _rates(hand: Hand, driver: str) -> dict[str, float]:
     return rates
 
 
-def _speed_bound(hand: Hand, link: str, rates: Mapping[str, float],
-                 values: Mapping[str, float]) -> float:
+def _speed_bound(
+    hand: Hand, link: str, rates: Mapping[str, float], values: Mapping[str, float]
+) -> float:
     path = _path_joints(hand, link)
     rho = _link_radius(hand, link)
     V = 0.0
@@ -131,7 +143,7 @@ def _speed_bound(hand: Hand, link: str, rates: Mapping[str, float],
             V += abs(r)
             continue
         R = rho
-        for m in path[i + 1:]:
+        for m in path[i + 1 :]:
             jm = hand.joints[m]
             R += float(np.linalg.norm(jm.origin[:3, 3]))
             if jm.type == "prismatic":
@@ -143,8 +155,15 @@ def _speed_bound(hand: Hand, link: str, rates: Mapping[str, float],
 class _Sweep:
     """Poses and distances of the links moved by one driven joint, as a function of its value."""
 
-    def __init__(self, hand: Hand, scene: CollisionScene, pose: np.ndarray,
-                 values: dict[str, float], driver: str, links: tuple[str, ...]):
+    def __init__(
+        self,
+        hand: Hand,
+        scene: CollisionScene,
+        pose: np.ndarray,
+        values: dict[str, float],
+        driver: str,
+        links: tuple[str, ...],
+    ):
         self.hand, self.scene, self.pose = hand, scene, pose
         self.values = dict(values)
         self.driver = driver
@@ -157,10 +176,11 @@ class _Sweep:
         self.joints = [n for n in hand.joint_order if hand.joints[n].child in moving]
         self.fixed = {n: pose @ T for n, T in poses.items()}
         self.links = tuple(ln for ln in links if hand.links[ln].shapes)
-        self.V = {ln: max(_speed_bound(hand, ln, self.rates, self.values), 1e-12)
-                  for ln in self.links}
+        self.V = {
+            ln: max(_speed_bound(hand, ln, self.rates, self.values), 1e-12) for ln in self.links
+        }
         self.samples = 0
-        self.last: dict[str, tuple[float, float]] = {}   # link -> (t, exact distance)
+        self.last: dict[str, tuple[float, float]] = {}  # link -> (t, exact distance)
 
     def _poses(self, t: float) -> dict[str, np.ndarray]:
         P = dict(self.fixed)
@@ -242,7 +262,7 @@ def _search(sw: _Sweep, t_end: float, tolerance: float, overshoot: float):
     """First driver value in [t0, t_end] with a moving link within tolerance (see module doc).
     Returns (t, exact distances at t, status)."""
     t = sw.t0
-    if not sw.links:                     # nothing to touch with: straight to the limit
+    if not sw.links:  # nothing to touch with: straight to the limit
         return max(t, t_end), {}, LIMIT
     D, step = sw.sample(t, tolerance, overshoot)
     t, status = _advance(sw, t, D, step, t_end, tolerance, overshoot)
@@ -287,10 +307,16 @@ def _advance(sw, t, D, step, t_end, tolerance, overshoot):
                 lo = mid
 
 
-def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndarray,
-                  joint_values: Mapping[str, float], scene: CollisionScene | None = None, *,
-                  tolerance: float = DEFAULT_CONTACT_TOLERANCE, overshoot: float | None = None
-                  ) -> tuple[dict[str, float], dict[str, FingerClosing]]:
+def close_fingers(
+    hand: Hand,
+    object_mesh: trimesh.Trimesh | None,
+    pose: np.ndarray,
+    joint_values: Mapping[str, float],
+    scene: CollisionScene | None = None,
+    *,
+    tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+    overshoot: float | None = None,
+) -> tuple[dict[str, float], dict[str, FingerClosing]]:
     """Close every finger of `hand` (base at `pose`, 4x4 in the object frame) onto the object.
 
     `joint_values`: the caller's (validated) settable joints; a closing joint named there starts
@@ -307,8 +333,11 @@ def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndar
     # a full set of values (e.g. from full_joint_values) names mimic joints too: keep only the
     # values that are not their coupling, and never hold a joint that closing moves
     moved = {n for f in hand.fingers for n in hand.followers(f.closing_joint)}
-    start = {n: v for n, v in _explicit(hand, full_joint_values(hand, joint_values)).items()
-             if n not in moved and (n in joint_values or hand.joints[n].mimic is None)}
+    start = {
+        n: v
+        for n, v in _explicit(hand, full_joint_values(hand, joint_values)).items()
+        if n not in moved and (n in joint_values or hand.joints[n].mimic is None)
+    }
     for f in hand.fingers:
         start.setdefault(f.closing_joint, hand.joints[f.closing_joint].lower)
     values = full_joint_values(hand, start)
@@ -317,8 +346,11 @@ def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndar
     for f in hand.fingers:
         cj = hand.joints[f.closing_joint]
         moving = tuple(f.links)
-        ov = overshoot if overshoot is not None else min(10 * tolerance,
-                                                         0.5 * _thinnest(hand, moving))
+        ov = (
+            overshoot
+            if overshoot is not None
+            else min(10 * tolerance, 0.5 * _thinnest(hand, moving))
+        )
         sw = _Sweep(hand, scene, pose, values, f.closing_joint, moving)
         t, D, status = _search(sw, cj.upper, tolerance, ov)
         samples = sw.samples
@@ -334,8 +366,9 @@ def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndar
                 cjc = hand.joints[coupled]
                 frozen = {**_explicit(hand, values), coupled: values[coupled]}
                 values = full_joint_values(hand, frozen)
-                sw2 = _Sweep(hand, scene, pose, values, coupled,
-                             tuple(ln for ln in moving if ln in sub))
+                sw2 = _Sweep(
+                    hand, scene, pose, values, coupled, tuple(ln for ln in moving if ln in sub)
+                )
                 t2, D2, status2 = _search(sw2, cjc.upper, tolerance, ov)
                 samples += sw2.samples
                 values = full_joint_values(hand, {**frozen, coupled: t2})
@@ -343,8 +376,17 @@ def close_fingers(hand: Hand, object_mesh: trimesh.Trimesh | None, pose: np.ndar
                 broke = True
                 status = CONTACT if status2 in (CONTACT, BLOCKED) else status2
         touching = tuple(ln for ln in moving if final_d.get(ln, math.inf) <= tolerance)
-        info[f.name] = FingerClosing(f.name, status, f.closing_joint, values[f.closing_joint],
-                                     touching, broke, coupled, final_d, samples)
+        info[f.name] = FingerClosing(
+            f.name,
+            status,
+            f.closing_joint,
+            values[f.closing_joint],
+            touching,
+            broke,
+            coupled,
+            final_d,
+            samples,
+        )
     return values, info
 
 

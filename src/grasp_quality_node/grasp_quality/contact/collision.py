@@ -13,6 +13,7 @@ cannot carry them through a surface (see closing.py).
 Hand links do not collide with each other in this model (no self-collision): only link-object
 pairs are queried.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -35,8 +36,10 @@ MAX_CONTACTS = 64
 def _bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
     m = fcl.BVHModel()
     m.beginModel(len(vertices), len(faces))
-    m.addSubModel(np.ascontiguousarray(vertices, dtype=np.float64),
-                  np.ascontiguousarray(faces, dtype=np.int32))
+    m.addSubModel(
+        np.ascontiguousarray(vertices, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int32),
+    )
     m.endModel()
     return m
 
@@ -65,8 +68,12 @@ def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
         c = triangles[:, 2] - p
         la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
         det = np.einsum("ij,ij->i", a, np.cross(b, c))
-        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
-               + np.einsum("ij,ij->i", b, c) * la + np.einsum("ij,ij->i", c, a) * lb)
+        den = (
+            la * lb * lc
+            + np.einsum("ij,ij->i", a, b) * lc
+            + np.einsum("ij,ij->i", b, c) * la
+            + np.einsum("ij,ij->i", c, a) * lb
+        )
         out[i] = np.sum(2.0 * np.arctan2(det, den)) / (4.0 * np.pi)
     return out
 
@@ -75,10 +82,10 @@ def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
 class _ShapeObj:
     shape: Shape
     obj: fcl.CollisionObject
-    ref_point: np.ndarray       # (3,) a point of the shape, in the link frame (containment test)
-    solid: bool                 # fcl treats it as a solid (sphere, convex): GJK sees containment
-    triangles: np.ndarray | None = None   # (F, 3, 3) shape frame, non-convex meshes only
-    bounds: np.ndarray | None = None      # (2, 3) shape-frame AABB of a non-convex mesh
+    ref_point: np.ndarray  # (3,) a point of the shape, in the link frame (containment test)
+    solid: bool  # fcl treats it as a solid (sphere, convex): GJK sees containment
+    triangles: np.ndarray | None = None  # (F, 3, 3) shape frame, non-convex meshes only
+    bounds: np.ndarray | None = None  # (2, 3) shape-frame AABB of a non-convex mesh
 
 
 @dataclass(eq=False)
@@ -86,11 +93,11 @@ class CollisionScene:
     hand: Hand
     object_mesh: trimesh.Trimesh
     object_obj: fcl.CollisionObject
-    object_triangles: np.ndarray                    # (F, 3, 3) object frame
-    object_bounds: np.ndarray                       # (2, 3) object-frame AABB
-    links: dict[str, list[_ShapeObj]]               # only links with shapes
+    object_triangles: np.ndarray  # (F, 3, 3) object frame
+    object_bounds: np.ndarray  # (2, 3) object-frame AABB
+    links: dict[str, list[_ShapeObj]]  # only links with shapes
     request: fcl.DistanceRequest = field(default_factory=fcl.DistanceRequest)
-    queries: int = 0                                # fcl distance calls so far (statistics)
+    queries: int = 0  # fcl distance calls so far (statistics)
 
 
 def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
@@ -106,15 +113,25 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
         for s in link.shapes:
             ref = s.origin[:3, 3].copy() if s.kind == SPHERE else s.points_in_link()[0]
             geom = _fcl_geometry(s)
-            entry = _ShapeObj(s, fcl.CollisionObject(geom, fcl.Transform()), ref,
-                              solid=not isinstance(geom, fcl.BVHModel))
+            entry = _ShapeObj(
+                s,
+                fcl.CollisionObject(geom, fcl.Transform()),
+                ref,
+                solid=not isinstance(geom, fcl.BVHModel),
+            )
             if not entry.solid:
                 entry.triangles = np.asarray(s.mesh.vertices)[np.asarray(s.mesh.faces)]
                 entry.bounds = np.asarray(s.mesh.bounds, dtype=float)
             entries.append(entry)
         links[name] = entries
-    return CollisionScene(hand, object_mesh, obj, verts[faces],
-                          np.array([verts.min(axis=0), verts.max(axis=0)]), links)
+    return CollisionScene(
+        hand,
+        object_mesh,
+        obj,
+        verts[faces],
+        np.array([verts.min(axis=0), verts.max(axis=0)]),
+        links,
+    )
 
 
 def link_distance(scene: CollisionScene, link: str, pose_in_object: np.ndarray) -> float:
@@ -152,8 +169,12 @@ def _penetration_depth(scene: CollisionScene, e: _ShapeObj) -> float:
     return max((abs(float(c.penetration_depth)) for c in res.contacts), default=0.0)
 
 
-def penetrating_links(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray], *,
-                      tolerance: float = DEFAULT_CONTACT_TOLERANCE) -> list[str]:
+def penetrating_links(
+    scene: CollisionScene,
+    poses_in_object: Mapping[str, np.ndarray],
+    *,
+    tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+) -> list[str]:
     """Links that penetrate the object (the pre-check of the paper's grid search).
 
     A link penetrates when a shape intersects the object deeper than `tolerance` (a shape
@@ -183,15 +204,17 @@ def penetrating_links(scene: CollisionScene, poses_in_object: Mapping[str, np.nd
             # to fcl), or the object wholly inside a non-convex shape (GJK sees it for solids)?
             ref = pose[:3, :3] @ e.ref_point + pose[:3, 3]
             lo, hi = scene.object_bounds
-            if np.all(ref >= lo) and np.all(ref <= hi) and \
-                    _inside_object(scene, ref[None, :])[0]:
+            if np.all(ref >= lo) and np.all(ref <= hi) and _inside_object(scene, ref[None, :])[0]:
                 hit = True
                 break
             if not e.solid:
                 T = pose @ e.shape.origin
                 p = T[:3, :3].T @ (obj_ref - T[:3, 3])
-                if np.all(p >= e.bounds[0]) and np.all(p <= e.bounds[1]) and \
-                        winding_numbers(e.triangles, p[None, :])[0] > 0.5:
+                if (
+                    np.all(p >= e.bounds[0])
+                    and np.all(p <= e.bounds[1])
+                    and winding_numbers(e.triangles, p[None, :])[0] > 0.5
+                ):
                     hit = True
                     break
         if hit:

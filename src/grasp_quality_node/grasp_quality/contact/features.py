@@ -8,6 +8,7 @@ Corners are the ends of sharp edges. A facet of a convex mesh also gets its boun
 Features are computed once per mesh and kept in the mesh's own trimesh cache, which trimesh
 clears when the mesh's vertices or faces change.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -87,8 +88,9 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
     adj = np.asarray(mesh.face_adjacency, dtype=np.int64).reshape(-1, 2)
     flat = np.asarray(mesh.face_adjacency_angles, dtype=float) < COPLANAR_ANGLE
     n_faces = len(faces)
-    graph = coo_matrix((np.ones(int(flat.sum())), (adj[flat, 0], adj[flat, 1])),
-                       shape=(n_faces, n_faces))
+    graph = coo_matrix(
+        (np.ones(int(flat.sum())), (adj[flat, 0], adj[flat, 1])), shape=(n_faces, n_faces)
+    )
     _, facet = connected_components(graph, directed=False)
     # renumber facets over the non-degenerate triangles only
     used, facet = np.unique(facet[good], return_inverse=True)
@@ -104,30 +106,53 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
 
     fa, fb = remap[adj[:, 0]], remap[adj[:, 1]]
     sharp = (~flat) & (fa >= 0) & (fb >= 0) & (fa != fb)
-    edges, e_fac, e_cvx = _chain(v, np.asarray(mesh.face_adjacency_edges)[sharp],
-                                 np.stack([fa[sharp], fb[sharp]], 1),
-                                 np.asarray(mesh.face_adjacency_convex)[sharp])
+    edges, e_fac, e_cvx = _chain(
+        v,
+        np.asarray(mesh.face_adjacency_edges)[sharp],
+        np.stack([fa[sharp], fb[sharp]], 1),
+        np.asarray(mesh.face_adjacency_convex)[sharp],
+    )
     corners = np.unique(edges)
     c_edges = _incidence(corners, [(int(a), i) for i, e in enumerate(edges) for a in e])
-    ends = edges[np.maximum(c_edges, 0)]                       # (C, K, 2)
+    ends = edges[np.maximum(c_edges, 0)]  # (C, K, 2)
     c_far = np.where(ends[..., 0] == corners[:, None], ends[..., 1], ends[..., 0])
     c_far[c_edges < 0] = -1
-    c_facets = _incidence(corners, {(int(a), int(f)) for t, f in zip(faces[good], facet)
-                                    for a in t})
+    c_facets = _incidence(
+        corners, {(int(a), int(f)) for t, f in zip(faces[good], facet) for a in t}
+    )
 
     tn = normal[good]
     side_n = unit(np.cross(np.roll(tri, -1, axis=1) - tri, tn[:, None, :]))
     loops = _facet_loops(v, faces[good], facet, fn) if convex else None
     return MeshFeatures(
-        vertices=v, tri=tri, tri_normal=tn, tri_facet=facet, tri_side_normal=side_n,
+        vertices=v,
+        tri=tri,
+        tri_normal=tn,
+        tri_facet=facet,
+        tri_side_normal=side_n,
         tri_side_offset=np.einsum("tsk,tsk->ts", side_n, tri),
-        tri_lo=tri.min(1), tri_hi=tri.max(1), facet_normal=fn, facet_offset=f_off,
+        tri_lo=tri.min(1),
+        tri_hi=tri.max(1),
+        facet_normal=fn,
+        facet_offset=f_off,
         facet_convex=_facets_convex(tri, facet, fn, area[good]),
-        edges=edges, edge_facets=e_fac, edge_convex=e_cvx, corners=corners,
-        corner_facets=c_facets, corner_edges=c_edges, corner_far=c_far,
-        **(loops or dict(facet_loop=np.zeros((0, 1), int), facet_loop_len=np.zeros(0, int),
-                         facet_side_normal=np.zeros((0, 1, 3)),
-                         facet_side_offset=np.zeros((0, 1)))))
+        edges=edges,
+        edge_facets=e_fac,
+        edge_convex=e_cvx,
+        corners=corners,
+        corner_facets=c_facets,
+        corner_edges=c_edges,
+        corner_far=c_far,
+        **(
+            loops
+            or dict(
+                facet_loop=np.zeros((0, 1), int),
+                facet_loop_len=np.zeros(0, int),
+                facet_side_normal=np.zeros((0, 1, 3)),
+                facet_side_offset=np.zeros((0, 1)),
+            )
+        ),
+    )
 
 
 def _facets_convex(tri, facet, fn, area):
@@ -181,7 +206,7 @@ def _chain(v, edges, e_fac, e_cvx):
     for members in groups.values():
         ends, count = np.unique(edges[members].ravel(), return_counts=True)
         ends = ends[count == 1]
-        if len(ends) != 2:               # a closed straight loop cannot happen; keep the parts
+        if len(ends) != 2:  # a closed straight loop cannot happen; keep the parts
             out += [edges[i] for i in members]
             fac += [e_fac[i] for i in members]
             cvx += [e_cvx[i] for i in members]
@@ -190,8 +215,11 @@ def _chain(v, edges, e_fac, e_cvx):
         fac.append(e_fac[members[0]])
         cvx.append(bool(np.all(e_cvx[members])))
     order = np.lexsort(np.array(out).T[::-1])
-    return (np.array(out, dtype=np.int64)[order], np.array(fac, dtype=np.int64)[order],
-            np.array(cvx, dtype=bool)[order])
+    return (
+        np.array(out, dtype=np.int64)[order],
+        np.array(fac, dtype=np.int64)[order],
+        np.array(cvx, dtype=bool)[order],
+    )
 
 
 def _incidence(corners, pairs):
@@ -204,7 +232,7 @@ def _incidence(corners, pairs):
     width = max([len(x) for x in lists] + [1])
     out = -np.ones((len(corners), width), dtype=np.int64)
     for i, x in enumerate(lists):
-        out[i, :len(x)] = x
+        out[i, : len(x)] = x
     return out
 
 
@@ -219,10 +247,11 @@ def _facet_loops(v, faces, facet, fn):
     k = max(len(x) for x in loops)
     loop = np.array([np.r_[x, np.full(k - len(x), x[0])] for x in loops], dtype=np.int64)
     length = np.array([len(x) for x in loops])
-    p, q = v[loop], v[np.roll(loop, -1, axis=1)]   # a loop of length K closes by the roll,
-    side = unit(np.cross(q - p, fn[:, None, :]))    # a shorter one by the padding (= first)
+    p, q = v[loop], v[np.roll(loop, -1, axis=1)]  # a loop of length K closes by the roll,
+    side = unit(np.cross(q - p, fn[:, None, :]))  # a shorter one by the padding (= first)
     pad = np.arange(k)[None, :] >= length[:, None]
     side[pad] = 0.0
     off = np.einsum("fks,fks->fk", side, p)
-    return dict(facet_loop=loop, facet_loop_len=length, facet_side_normal=side,
-                facet_side_offset=off)
+    return dict(
+        facet_loop=loop, facet_loop_len=length, facet_side_normal=side, facet_side_offset=off
+    )

@@ -18,6 +18,7 @@ Conventions other modules rely on:
   a function of ``n`` alone.
 * Normals are normalised here; a normal of length below ``MIN_NORMAL_LENGTH`` is an input error.
 """
+
 import numpy as np
 
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
@@ -56,11 +57,16 @@ def cone_edges_unchecked(normals, mu, edges):
     length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     if (length < MIN_NORMAL_LENGTH).any():
         bad = int(np.argmax(length < MIN_NORMAL_LENGTH))
-        raise GraspInputError(f"normals: normal {bad} has length {length[bad]:.3g}, not a direction")
+        raise GraspInputError(
+            f"normals: normal {bad} has length {length[bad]:.3g}, not a direction"
+        )
     n = normals / length[:, None]
     t1, t2 = tangent_basis(n)
     angle = 2.0 * np.pi * np.arange(edges) / edges
-    ring = np.cos(angle)[None, :, None] * t1[:, None, :] + np.sin(angle)[None, :, None] * t2[:, None, :]
+    ring = (
+        np.cos(angle)[None, :, None] * t1[:, None, :]
+        + np.sin(angle)[None, :, None] * t2[:, None, :]
+    )
     return n[:, None, :] + mu[:, None, None] * ring
 
 

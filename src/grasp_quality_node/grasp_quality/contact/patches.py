@@ -37,6 +37,7 @@ Assumptions: link meshes are convex (boxes, prisms, convex hulls; a non-convex l
 replaced by its convex hull). The object mesh is closed, outward-wound, with shared vertices, and
 may be non-convex: the work is per object triangle and facet, never on its convex hull.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,13 +47,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from grasp_quality import validate
+from grasp_quality.contact.features import MeshFeatures, mesh_features
 from grasp_quality.contact.friction import friction_cone_edges
 from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.errors import GraspInputError
-from grasp_quality.contact.features import MeshFeatures, mesh_features
+from grasp_quality.geometry.polygons import (
+    clip_polygon,
+    clip_segment,
+    closest_on_triangles,
+    convex_hull_2d,
+    cross,
+    distance_to_patch,
+    plane_basis,
+    unit,
+    width_and_axis,
+)
 from grasp_quality.model.shapes import MESH, SPHERE
-from grasp_quality.geometry.polygons import (clip_polygon, clip_segment, closest_on_triangles, convex_hull_2d, cross,
-                       distance_to_patch, plane_basis, unit, width_and_axis)
 from grasp_quality.status import PatchType
 
 POINT, LINE, PLANE = PatchType.POINT, PatchType.LINE, PatchType.PLANE
@@ -83,6 +93,7 @@ class ContactPatch:
     >= 3), a PLANE counter-clockwise about the normal; position (3,) centroid of the vertices;
     normal (3,) unit, into the object; mu: static friction coefficient.
     """
+
     link: str
     type: PatchType
     vertices: np.ndarray
@@ -106,14 +117,22 @@ class ContactPatch:
 class DroppedContact:
     """An unstable contact (no tangent plane) left out of the grasp: link name, position (3,)
     on the object (object frame, m) and the reason."""
+
     link: str
     position: np.ndarray
     reason: str
 
 
-def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu,
-                 tolerance=DEFAULT_CONTACT_TOLERANCE,
-                 narrow_width=NARROW_PLANE_WIDTH):
+def find_patches(
+    link_name,
+    shapes,
+    link_pose_in_object,
+    object_mesh,
+    *,
+    mu,
+    tolerance=DEFAULT_CONTACT_TOLERANCE,
+    narrow_width=NARROW_PLANE_WIDTH,
+):
     """Contact patches of one link on the object (see the module docstring).
 
     link_name: str; shapes: sequence of `shapes.Shape` (kind 'mesh' or 'sphere') in the link
@@ -134,8 +153,9 @@ def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu,
     if not (math.isfinite(narrow_width) and narrow_width >= 0):
         raise GraspInputError(f"narrow_width must be finite and >= 0, got {narrow_width!r}")
     obj = mesh_features(object_mesh)
-    ctx = _Context(link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance),
-                   float(narrow_width))
+    ctx = _Context(
+        link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance), float(narrow_width)
+    )
     for i, shape in enumerate(shapes):
         frame = pose @ np.asarray(shape.origin, dtype=float)
         if shape.kind == SPHERE:
@@ -143,8 +163,10 @@ def find_patches(link_name, shapes, link_pose_in_object, object_mesh, *, mu,
         elif shape.kind == MESH and shape.mesh is not None:
             _mesh(ctx, mesh_features(shape.mesh, convex=True), frame, obj)
         else:
-            raise GraspInputError(f"link {link_name!r}: shape {i} has kind {shape.kind!r} "
-                                  "(expected 'mesh' with a mesh, or 'sphere')")
+            raise GraspInputError(
+                f"link {link_name!r}: shape {i} has kind {shape.kind!r} "
+                "(expected 'mesh' with a mesh, or 'sphere')"
+            )
     return ctx.results()
 
 
@@ -180,8 +202,9 @@ class _Context:
         width, axis, along, across = width_and_axis(xy[hull])
         if along[1] - along[0] <= self.eps:
             return self.add(POINT, points[hull].mean(0, keepdims=True), normal)
-        if width <= self.eps or (width <= self.narrow
-                                 and along[1] - along[0] >= NARROW_ASPECT * width):
+        if width <= self.eps or (
+            width <= self.narrow and along[1] - along[0] >= NARROW_ASPECT * width
+        ):
             mid = 0.5 * (across[0] + across[1])
             perp = np.array([-axis[1], axis[0]])
             ends = [t * axis + mid * perp for t in along]
@@ -220,19 +243,21 @@ class _Context:
             redundant = self._near(pos, kept, nrm)
             accepted = []
             for i, p in enumerate(points):
-                if not (redundant[i] or self._near(pos[i:i + 1], accepted, nrm[i:i + 1])[0]):
+                if not (redundant[i] or self._near(pos[i : i + 1], accepted, nrm[i : i + 1])[0]):
                     accepted.append(p)
             kept += accepted
         drops = []
-        if self.drops:                 # segments (parallel edges) first: they hold their ends
+        if self.drops:  # segments (parallel edges) first: they hold their ends
             order = sorted(self.drops, key=lambda d: -len(self.support[id(d)]))
             far = ~self._near(np.array([d.position for d in order]), kept)
             for d, ok in zip(order, far):
-                if ok and not any(distance_to_patch(d.position[None], self.support[id(e)],
-                                                    np.zeros(3))[0] <= self.tol for e in drops):
+                if ok and not any(
+                    distance_to_patch(d.position[None], self.support[id(e)], np.zeros(3))[0]
+                    <= self.tol
+                    for e in drops
+                ):
                     drops.append(d)
-        patches = sorted(kept, key=lambda p: (_TYPE_ORDER[p.type],
-                                              tuple(np.round(p.position, 9))))
+        patches = sorted(kept, key=lambda p: (_TYPE_ORDER[p.type], tuple(np.round(p.position, 9))))
         drops.sort(key=lambda d: (d.reason, tuple(np.round(d.position, 9))))
         return patches, drops
 
@@ -247,14 +272,14 @@ def _sphere(ctx, centre, radius, obj: MeshFeatures):
     q = closest_on_triangles(centre, t[:, 0], t[:, 1], t[:, 2])
     dist = np.linalg.norm(q - centre, axis=1)
     gap = dist - radius
-    merge = 1.5 * math.sqrt(2.0 * radius * tol) + tol    # the cap within tol of a plane
+    merge = 1.5 * math.sqrt(2.0 * radius * tol) + tol  # the cap within tol of a plane
     kept = []
     for k in np.argsort(gap, kind="stable"):
         if abs(gap[k]) > tol or dist[k] <= 0:
             continue
         if all(np.linalg.norm(q[k] - q[j]) > merge for j in kept):
             kept.append(k)
-            ctx.add(POINT, q[k:k + 1], (q[k] - centre) / dist[k])
+            ctx.add(POINT, q[k : k + 1], (q[k] - centre) / dist[k])
 
 
 def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
@@ -271,7 +296,7 @@ def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
     # or whose corners are all more than tol outside one link face, is out of reach
     m = obj.tri_normal[tris]
     dm = np.einsum("ij,ij->i", m, obj.tri[tris, 0])
-    D = V @ m.T - dm                                       # (V, Tc) link vertex heights
+    D = V @ m.T - dm  # (V, Tc) link vertex heights
     near = (D.min(0) <= tol) & (D.max(0) >= -tol)
     near &= ~np.any(np.all(obj.tri[tris] @ L.nF.T - L.dF > tol, axis=1), axis=1)
     if not near.any():
@@ -321,18 +346,20 @@ def _padded(values, index):
 def _face_face(ctx, L, obj, tris, m, dm, D):
     f = L.f
     near = (L.nF @ m.T) <= -_COS
-    heights = D[f.facet_loop]                              # (F, K, Tc)
+    heights = D[f.facet_loop]  # (F, K, Tc)
     near &= (heights.min(1) <= ctx.tol) & (heights.max(1) >= -ctx.tol)
     groups = defaultdict(list)
     for i, j in zip(*np.nonzero(near)):
         t = tris[j]
         sn, so = _slab(m[j], dm[j], ctx.tol)
-        poly = clip_polygon(L.V[f.facet_loop[i, :f.facet_loop_len[i]]],
-                            np.vstack([sn, obj.tri_side_normal[t]]),
-                            np.r_[so, obj.tri_side_offset[t]])
+        poly = clip_polygon(
+            L.V[f.facet_loop[i, : f.facet_loop_len[i]]],
+            np.vstack([sn, obj.tri_side_normal[t]]),
+            np.r_[so, obj.tri_side_offset[t]],
+        )
         if len(poly):
             groups[(i, obj.tri_facet[t])].append(poly - np.outer(poly @ m[j] - dm[j], m[j]))
-    flat = np.zeros((len(L.nF), len(obj.facet_normal)), bool)   # (link facet, object facet)
+    flat = np.zeros((len(L.nF), len(obj.facet_normal)), bool)  # (link facet, object facet)
     for (i, facet), pieces in sorted(groups.items()):
         flat[i, facet] = True
         normal = -obj.facet_normal[facet]
@@ -370,7 +397,7 @@ def _components(pieces, eps):
 
 def _link_edge_on_face(ctx, L, obj, tris, m, dm, D):
     f = L.f
-    par = np.abs(L.Eu @ m.T) <= _SIN                       # (E, Tc)
+    par = np.abs(L.Eu @ m.T) <= _SIN  # (E, Tc)
     par &= ~np.any(L.nF[f.edge_facets] @ m.T <= -_COS, axis=1)
     d0, d1 = D[f.edges[:, 0]], D[f.edges[:, 1]]
     par &= (np.minimum(d0, d1) <= ctx.tol) & (np.maximum(d0, d1) >= -ctx.tol)
@@ -378,8 +405,12 @@ def _link_edge_on_face(ctx, L, obj, tris, m, dm, D):
     for e, j in zip(*np.nonzero(par)):
         t = tris[j]
         sn, so = _slab(m[j], dm[j], ctx.tol)
-        span = clip_segment(L.E0[e], L.E1[e], np.vstack([sn, obj.tri_side_normal[t]]),
-                            np.r_[so, obj.tri_side_offset[t]])
+        span = clip_segment(
+            L.E0[e],
+            L.E1[e],
+            np.vstack([sn, obj.tri_side_normal[t]]),
+            np.r_[so, obj.tri_side_offset[t]],
+        )
         if span is not None:
             groups[(e, obj.tri_facet[t])].append(span)
     for (e, facet), spans in sorted(groups.items()):
@@ -410,14 +441,13 @@ def _object_edge_on_face(ctx, L, obj, o_edges):
     ow = obj.vertices
     P0, P1 = ow[obj.edges[o_edges, 0]], ow[obj.edges[o_edges, 1]]
     u = unit(P1 - P0)
-    par = np.abs(u @ L.nF.T) <= _SIN                       # (Eo, F)
+    par = np.abs(u @ L.nF.T) <= _SIN  # (Eo, F)
     par &= ~np.any(obj.facet_normal[obj.edge_facets[o_edges]] @ L.nF.T <= -_COS, axis=1)
     s0, s1 = P0 @ L.nF.T - L.dF, P1 @ L.nF.T - L.dF
     par &= (np.minimum(s0, s1) <= ctx.tol) & (np.maximum(s0, s1) >= -ctx.tol)
     for k, i in zip(*np.nonzero(par)):
         sn, so = _slab(L.nF[i], L.dF[i], ctx.tol)
-        span = clip_segment(P0[k], P1[k], np.vstack([sn, L.side_n[i]]),
-                            np.r_[so, L.side_off[i]])
+        span = clip_segment(P0[k], P1[k], np.vstack([sn, L.side_n[i]]), np.r_[so, L.side_off[i]])
         if span is None:
             continue
         ends = P0[k] + np.outer(span, P1[k] - P0[k])
@@ -432,14 +462,14 @@ def _leaving(vertices, corners, far, normals):
     `normals` (N, 3) on its positive side (within PARALLEL_ANGLE): a corner, not an edge
     draped over the plane's boundary, touches the plane."""
     d, real = _padded(vertices, far)
-    d = unit(d - vertices[corners][:, None, :])            # (C, K, 3)
+    d = unit(d - vertices[corners][:, None, :])  # (C, K, 3)
     return np.all((d @ normals.T >= -_SIN) | ~real[:, :, None], axis=1)
 
 
 def _link_corner_on_face(ctx, L, obj, tris, m, D):
     """Link corners on object faces; returns (C,) whether each corner touches any face."""
     f = L.f
-    h = D[f.corners]                                       # (C, Tc)
+    h = D[f.corners]  # (C, Tc)
     side = np.einsum("ck,tsk->cts", L.C, obj.tri_side_normal[tris]) - obj.tri_side_offset[tris]
     touch = np.all(side <= ctx.eps, axis=2) & (np.abs(h) <= ctx.tol)
     touch &= _leaving(L.V, f.corners, f.corner_far, m)
@@ -458,12 +488,12 @@ def _object_corner_on_face(ctx, L, obj, o_corners):
     if len(o_corners) == 0:
         return np.zeros(0, bool)
     W = obj.vertices[obj.corners[o_corners]]
-    s = W @ L.nF.T - L.dF                                  # (Cw, F)
+    s = W @ L.nF.T - L.dF  # (Cw, F)
     side = np.einsum("ck,fsk->cfs", W, L.side_n) - L.side_off
     touch = np.all(side <= ctx.eps, axis=2) & (np.abs(s) <= ctx.tol)
     touch &= _leaving(obj.vertices, obj.corners[o_corners], obj.corner_far[o_corners], L.nF)
     for c, i in zip(*np.nonzero(touch)):
-        ctx.add(POINT, W[c:c + 1], L.nF[i])
+        ctx.add(POINT, W[c : c + 1], L.nF[i])
     return touch.any(1)
 
 
@@ -482,8 +512,8 @@ def _edge_edge(ctx, L, obj, o_edges, flat):
     uo = d2 / lo[:, None]
     convex = obj.edge_convex[o_edges]
     d1, ll = L.Ed, L.El
-    r = L.E0[:, None, :] - P0[None, :, :]                  # (E, Eo, 3)
-    a, e = (ll ** 2)[:, None], (lo ** 2)[None, :]
+    r = L.E0[:, None, :] - P0[None, :, :]  # (E, Eo, 3)
+    a, e = (ll**2)[:, None], (lo**2)[None, :]
     b = d1 @ d2.T
     c = np.einsum("ik,ijk->ij", d1, r)
     g = np.einsum("jk,ijk->ij", d2, r)
@@ -496,16 +526,16 @@ def _edge_edge(ctx, L, obj, o_edges, flat):
     crossing &= (t * lo[None, :] > eps) & ((1 - t) * lo[None, :] > eps)
     gap = r + s[:, :, None] * d1[:, None, :] - t[:, :, None] * d2[None, :, :]
     crossing &= np.einsum("ijk,ijk->ij", gap, gap) <= tol * tol
-    if flat.any():                                         # a face contact's boundary
+    if flat.any():  # a face contact's boundary
         ef, of = f.edge_facets, obj.edge_facets[o_edges]
         crossing &= ~np.any(flat[ef[:, :, None, None], of[None, None, :, :]], axis=(1, 3))
-    mo = obj.facet_normal[obj.edge_facets[o_edges]]        # (Eo, 2, 3)
-    nl = L.nF[f.edge_facets]                               # (E, 2, 3)
+    mo = obj.facet_normal[obj.edge_facets[o_edges]]  # (Eo, 2, 3)
+    nl = L.nF[f.edge_facets]  # (E, 2, 3)
     for i, j in zip(*np.nonzero(crossing)):
         point = (P0[j] + t[i, j] * d2[j])[None]
         if not convex[j]:
             for m in mo[j]:
-                if gap[i, j] @ m >= -tol:                  # not deeper than tol into the face
+                if gap[i, j] @ m >= -tol:  # not deeper than tol into the face
                     ctx.add(POINT, point, -m)
             continue
         n = unit(cross(L.Eu[i], uo[j]))
@@ -513,7 +543,7 @@ def _edge_edge(ctx, L, obj, o_edges, flat):
             n = -n
         # outside a normal cone the edge lies over the next face: that face's normal
         n = -_into_cone(-_into_cone(n, nl[i]), mo[j])
-        if gap[i, j] @ n <= tol:                           # not deeper than tol
+        if gap[i, j] @ n <= tol:  # not deeper than tol
             ctx.add(POINT, point, n)
     # parallel edges: their overlap along a convex object edge, within tol of it
     i, j = np.nonzero((sin <= _SIN) & convex[None, :])
@@ -526,8 +556,11 @@ def _edge_edge(ctx, L, obj, o_edges, flat):
     off = L.E0[i] - mid
     off -= np.einsum("nk,nk->n", off, L.Eu[i])[:, None] * L.Eu[i]
     for k in np.flatnonzero(((t1 - t0) * lo[j] > eps) & (np.linalg.norm(off, axis=1) <= tol)):
-        ctx.drop(mid[k], "edge on a parallel edge: no tangent plane",
-                 P0[j[k]] + np.outer([t0[k], t1[k]], d2[j[k]]))
+        ctx.drop(
+            mid[k],
+            "edge on a parallel edge: no tangent plane",
+            P0[j[k]] + np.outer([t0[k], t1[k]], d2[j[k]]),
+        )
 
 
 def _into_cone(n, generators):
@@ -538,7 +571,7 @@ def _into_cone(n, generators):
     det = 1.0 - ab * ab
     if det > 1e-12:
         na, nb = n @ a, n @ b
-        if (na - ab * nb) >= 0.0 and (nb - ab * na) >= 0.0:     # both coefficients >= 0
+        if (na - ab * nb) >= 0.0 and (nb - ab * na) >= 0.0:  # both coefficients >= 0
             return n
     return a if n @ a >= n @ b else b
 
@@ -549,14 +582,14 @@ def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
     ow = obj.vertices
     W = ow[obj.corners[o_corners]]
     w_edge = np.zeros(len(o_corners), bool)
-    if len(o_corners):                                     # object corner on a link edge
+    if len(o_corners):  # object corner on a link edge
         q, t = _on_segments(W, L.E0, L.Ed, L.El, eps)
         hit = (np.linalg.norm(q - W[:, None, :], axis=2) <= tol) & t
         w_edge = hit.any(1)
         for c in np.flatnonzero(w_edge & ~w_touch):
             ctx.drop(W[c], "object corner on a link edge: no tangent plane")
     v_edge = np.zeros(len(L.C), bool)
-    if len(o_edges):                                       # link corner on an object edge
+    if len(o_edges):  # link corner on an object edge
         P0 = ow[obj.edges[o_edges, 0]]
         d2 = ow[obj.edges[o_edges, 1]] - P0
         q, t = _on_segments(L.C, P0, d2, np.linalg.norm(d2, axis=1), eps)
@@ -565,7 +598,7 @@ def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
         for c in np.flatnonzero(v_edge & ~v_touch):
             k = np.argmin(np.where(hit[c], np.linalg.norm(q[c] - L.C[c], axis=1), np.inf))
             ctx.drop(q[c, k], "link corner on an object edge: no tangent plane")
-    if len(o_corners):                                     # corner on corner
+    if len(o_corners):  # corner on corner
         dist = np.linalg.norm(L.C[:, None, :] - W[None, :, :], axis=2)
         free = ~(v_touch | v_edge)[:, None] & ~(w_touch | w_edge)[None, :]
         for c, k in zip(*np.nonzero((dist <= tol) & free)):
@@ -575,11 +608,20 @@ def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
 def _on_segments(p, a, d, length, eps):
     """Closest points (n, m, 3) from points p (n, 3) to segments a + t d (m, 3), and whether
     they fall inside the segments, more than eps from the ends (n, m)."""
-    t = np.einsum("nmk,mk->nm", p[:, None, :] - a[None], d) / (length ** 2)[None]
+    t = np.einsum("nmk,mk->nm", p[:, None, :] - a[None], d) / (length**2)[None]
     interior = (t * length > eps) & ((1 - t) * length > eps)
     tc = np.clip(t, 0.0, 1.0)
     return a[None] + tc[:, :, None] * d[None], interior
 
 
-__all__ = ["POINT", "LINE", "PLANE", "ContactPatch", "DroppedContact", "find_patches",
-           "PARALLEL_ANGLE", "NARROW_PLANE_WIDTH", "NARROW_ASPECT"]
+__all__ = [
+    "POINT",
+    "LINE",
+    "PLANE",
+    "ContactPatch",
+    "DroppedContact",
+    "find_patches",
+    "PARALLEL_ANGLE",
+    "NARROW_PLANE_WIDTH",
+    "NARROW_ASPECT",
+]

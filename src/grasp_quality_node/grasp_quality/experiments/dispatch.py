@@ -5,6 +5,7 @@ a server that stops answering and guarantees that each point gets exactly one re
 late or duplicated the answers are. The grid search node (grasp_quality_node.search_node) drives
 it with its service clients; the pose grid itself is grasp_quality.experiments.grid.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -19,6 +20,7 @@ from grasp_quality.errors import GraspInputError
 @dataclass
 class Attempt:
     """One request in flight: grid point `index` sent to `server` as its `number`-th attempt."""
+
     id: int
     index: int
     server: str
@@ -30,11 +32,11 @@ class Attempt:
 @dataclass
 class _Server:
     name: str
-    outstanding: dict = field(default_factory=dict)   # attempt id -> Attempt
-    blocked_until: float = -math.inf                  # not used before this time (timed out)
-    lost: int = 0                                     # requests that timed out or were dropped
+    outstanding: dict = field(default_factory=dict)  # attempt id -> Attempt
+    blocked_until: float = -math.inf  # not used before this time (timed out)
+    lost: int = 0  # requests that timed out or were dropped
     answered: int = 0
-    strikes: int = 0                                  # losses since its last answer
+    strikes: int = 0  # losses since its last answer
 
 
 class Dispatcher:
@@ -55,8 +57,15 @@ class Dispatcher:
     and then. `finished` when every point has its result or failed.
     """
 
-    def __init__(self, indices: Iterable[int], servers: Sequence[str], *, in_flight: int = 2,
-                 timeout: float = 30.0, retries: int = 3):
+    def __init__(
+        self,
+        indices: Iterable[int],
+        servers: Sequence[str],
+        *,
+        in_flight: int = 2,
+        timeout: float = 30.0,
+        retries: int = 3,
+    ):
         if not servers:
             raise GraspInputError("no evaluation servers given")
         if len(set(servers)) != len(servers):
@@ -71,19 +80,19 @@ class Dispatcher:
         self.timeout = float(timeout)
         self.retries = int(retries)
         self.servers = {name: _Server(name) for name in servers}
-        self._order = list(servers)          # round-robin order among equally loaded servers
+        self._order = list(servers)  # round-robin order among equally loaded servers
         self._indices = tuple(int(i) for i in indices)
         self._queue = deque(self._indices)
         self._total = len(self._queue)
         if len(set(self._queue)) != self._total:
             raise GraspInputError("grid indices given twice")
-        self._attempts: dict[int, Attempt] = {}       # id -> attempt, every attempt ever made
-        self._tries: dict[int, int] = {}              # index -> attempts made
-        self._open: dict[int, set] = {}               # index -> ids of its attempts in flight
-        self._lost_on: dict[int, set] = {}            # index -> servers that lost it
-        self.results: dict[int, int] = {}             # index -> attempt id of its result
-        self.failed: dict[int, str] = {}              # index -> why it has no result
-        self.duplicates = 0                           # answers dropped (late or repeated)
+        self._attempts: dict[int, Attempt] = {}  # id -> attempt, every attempt ever made
+        self._tries: dict[int, int] = {}  # index -> attempts made
+        self._open: dict[int, set] = {}  # index -> ids of its attempts in flight
+        self._lost_on: dict[int, set] = {}  # index -> servers that lost it
+        self.results: dict[int, int] = {}  # index -> attempt id of its result
+        self.failed: dict[int, str] = {}  # index -> why it has no result
+        self.duplicates = 0  # answers dropped (late or repeated)
         self._ids = itertools.count()
 
     # state ---------------------------------------------------------------------------------
@@ -116,18 +125,22 @@ class Dispatcher:
         ready = set(self.servers if ready is None else ready)
         out = []
         while self._queue:
-            usable = [s for s in (self.servers[n] for n in self._order)
-                      if s.name in ready and s.blocked_until <= now
-                      and len(s.outstanding) < self.in_flight]
+            usable = [
+                s
+                for s in (self.servers[n] for n in self._order)
+                if s.name in ready
+                and s.blocked_until <= now
+                and len(s.outstanding) < self.in_flight
+            ]
             if not usable:
                 break
             index = self._queue[0]
-            if self._settled(index):          # answered late while it waited for a retry
+            if self._settled(index):  # answered late while it waited for a retry
                 self._queue.popleft()
                 continue
             fresh = [s for s in usable if s.name not in self._lost_on.get(index, ())]
-            server = min(fresh or usable, key=lambda s: len(s.outstanding))   # first of ties
-            self._order.remove(server.name)                                   # ... goes last
+            server = min(fresh or usable, key=lambda s: len(s.outstanding))  # first of ties
+            self._order.remove(server.name)  # ... goes last
             self._order.append(server.name)
             self._queue.popleft()
             number = self._tries.get(index, 0) + 1
@@ -146,7 +159,7 @@ class Dispatcher:
         server.outstanding.pop(a.id, None)
         server.answered += 1
         server.strikes = 0
-        server.blocked_until = -math.inf      # it answers again: use it again
+        server.blocked_until = -math.inf  # it answers again: use it again
         self._open.get(a.index, set()).discard(a.id)
         if self._settled(a.index):
             self.duplicates += 1
@@ -154,13 +167,14 @@ class Dispatcher:
         self.results[a.index] = a.id
         return True
 
-    def lost(self, attempt_id: int, now: float, reason: str = "no answer", *,
-             block: bool = True) -> None:
+    def lost(
+        self, attempt_id: int, now: float, reason: str = "no answer", *, block: bool = True
+    ) -> None:
         """Attempt `attempt_id` will not be answered (timed out, send failed, server gone)."""
         a = self._attempts[attempt_id]
         server = self.servers[a.server]
         if server.outstanding.pop(a.id, None) is None:
-            return                            # already answered or already given up
+            return  # already answered or already given up
         server.lost += 1
         self._lost_on.setdefault(a.index, set()).add(a.server)
         if block:
@@ -168,12 +182,13 @@ class Dispatcher:
             server.blocked_until = now + self.timeout * 2 ** min(server.strikes - 1, 6)
         self._open.get(a.index, set()).discard(a.id)
         if self._settled(a.index) or self._open.get(a.index):
-            return                            # has its result, or another attempt is in flight
+            return  # has its result, or another attempt is in flight
         if self._tries.get(a.index, 0) > self.retries:
-            self.failed[a.index] = (f"{reason}: {self._tries[a.index]} attempts lost "
-                                    f"(last on {a.server})")
+            self.failed[a.index] = (
+                f"{reason}: {self._tries[a.index]} attempts lost (last on {a.server})"
+            )
         else:
-            self._queue.appendleft(a.index)   # retry first, on whichever server is free
+            self._queue.appendleft(a.index)  # retry first, on whichever server is free
 
     def server_gone(self, name: str, now: float) -> list[Attempt]:
         """Server `name` vanished: its outstanding attempts are lost (retried elsewhere)."""
@@ -184,8 +199,9 @@ class Dispatcher:
 
     def expire(self, now: float) -> list[Attempt]:
         """Attempts past their deadline: marked lost (their points re-queued or failed)."""
-        late = [a for s in self.servers.values() for a in s.outstanding.values()
-                if a.deadline <= now]
+        late = [
+            a for s in self.servers.values() for a in s.outstanding.values() if a.deadline <= now
+        ]
         for a in late:
             self.lost(a.id, now, f"no answer from {a.server} within {self.timeout:g} s")
         return late

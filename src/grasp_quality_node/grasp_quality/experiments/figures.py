@@ -24,6 +24,7 @@ Figures (`panels_figure` of `Panel`s, `slices_figure`, `quality_surface_figure`,
 patches, quality, torque_origin, cone_edges), the `Hand` and `GraspObject` models, and for the
 quality surface plain arrays of the grid search's records.
 """
+
 from __future__ import annotations
 
 import math
@@ -40,25 +41,34 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
 from grasp_quality.engine import patch_counts
+from grasp_quality.model.hand import full_joint_values
+from grasp_quality.model.hand import link_poses as hand_link_poses
 from grasp_quality.status import PatchType, Status
-from grasp_quality.model.hand import full_joint_values, link_poses as hand_link_poses
 from grasp_quality.wrench_space.slices import standard_slices
 
-MM = 1000.0                         # figures of the hand and handset are drawn in millimetres
-PYRAMID_HEIGHT_MM = 9.0             # height of a drawn friction pyramid (unit normal force)
+MM = 1000.0  # figures of the hand and handset are drawn in millimetres
+PYRAMID_HEIGHT_MM = 9.0  # height of a drawn friction pyramid (unit normal force)
 OBJECT_COLOR = (0.80, 0.80, 0.84)
 #: Link colours after the paper's figure 2: finger 1 red, 2 blue, 3 green (proximal light,
 #: distal dark), palm yellow. Links of other hands get a colour per finger.
 LINK_COLORS = {
     "palm": (0.95, 0.85, 0.25),
-    "f1_knuckle": (0.85, 0.55, 0.55), "f1_proximal": (1.0, 0.55, 0.55),
+    "f1_knuckle": (0.85, 0.55, 0.55),
+    "f1_proximal": (1.0, 0.55, 0.55),
     "f1_distal": (0.70, 0.10, 0.10),
-    "f2_knuckle": (0.55, 0.60, 0.85), "f2_proximal": (0.55, 0.65, 1.0),
+    "f2_knuckle": (0.55, 0.60, 0.85),
+    "f2_proximal": (0.55, 0.65, 1.0),
     "f2_distal": (0.10, 0.15, 0.65),
-    "f3_proximal": (0.55, 0.90, 0.55), "f3_distal": (0.05, 0.50, 0.10),
+    "f3_proximal": (0.55, 0.90, 0.55),
+    "f3_distal": (0.05, 0.50, 0.10),
 }
-_FINGER_COLORS = [(0.85, 0.30, 0.30), (0.25, 0.40, 0.85), (0.20, 0.65, 0.25),
-                  (0.70, 0.35, 0.80), (0.90, 0.55, 0.15)]
+_FINGER_COLORS = [
+    (0.85, 0.30, 0.30),
+    (0.25, 0.40, 0.85),
+    (0.20, 0.65, 0.25),
+    (0.70, 0.35, 0.80),
+    (0.90, 0.55, 0.15),
+]
 FORCE_COLOR = (0.85, 0.05, 0.05)
 TORQUE_COLOR = (0.05, 0.25, 0.85)
 BALL_COLOR = (0.95, 0.55, 0.0)
@@ -116,8 +126,12 @@ def link_triangles(hand, poses):
 
 
 def _add_mesh(ax, triangles, color, alpha, edge_alpha=0.5, lw=0.3):
-    pc = Poly3DCollection(triangles, facecolors=[(*color, alpha)],
-                          edgecolors=[(0.1, 0.1, 0.1, edge_alpha * alpha)], linewidths=lw)
+    pc = Poly3DCollection(
+        triangles,
+        facecolors=[(*color, alpha)],
+        edgecolors=[(0.1, 0.1, 0.1, edge_alpha * alpha)],
+        linewidths=lw,
+    )
     ax.add_collection3d(pc)
     return pc
 
@@ -168,8 +182,9 @@ def open_link_poses(hand, pose, joints):
     return {n: pose @ T for n, T in hand_link_poses(hand, q).items()}
 
 
-def draw_grasp(ax, evaluation, hand, obj, *, initial=None, cones=True, worst=True,
-               axes_length=None):
+def draw_grasp(
+    ax, evaluation, hand, obj, *, initial=None, cones=True, worst=True, axes_length=None
+):
     """Draw a grasp on a 3-D axes (millimetres, object frame).
 
     evaluation : GraspEvaluation (link_poses, patches, quality, torque_origin, cone_edges).
@@ -181,10 +196,12 @@ def draw_grasp(ax, evaluation, hand, obj, *, initial=None, cones=True, worst=Tru
     worst : draw the directions of the disturbance the grasp resists worst (when force closure).
     """
     mesh = obj.mesh
-    _add_mesh(ax, mesh.vertices[mesh.faces] * MM, OBJECT_COLOR, 0.3 if cones else 0.6,
-              edge_alpha=0.0)
-    ax.add_collection3d(Line3DCollection(_feature_edges(mesh) * MM, colors=[(0.2, 0.2, 0.25, 0.9)],
-                                         linewidths=0.8))
+    _add_mesh(
+        ax, mesh.vertices[mesh.faces] * MM, OBJECT_COLOR, 0.3 if cones else 0.6, edge_alpha=0.0
+    )
+    ax.add_collection3d(
+        Line3DCollection(_feature_edges(mesh) * MM, colors=[(0.2, 0.2, 0.25, 0.9)], linewidths=0.8)
+    )
     points = [mesh.vertices * MM]
     if not cones:
         if initial is not None:
@@ -194,8 +211,12 @@ def draw_grasp(ax, evaluation, hand, obj, *, initial=None, cones=True, worst=Tru
         for name, tri in link_triangles(hand, evaluation.link_poses):
             _add_mesh(ax, tri, link_color(hand, name), 0.9, edge_alpha=0.6)
             points.append(tri.reshape(-1, 3))
-    origin = np.asarray(evaluation.torque_origin if evaluation.torque_origin is not None
-                        else np.zeros(3)) * MM
+    origin = (
+        np.asarray(
+            evaluation.torque_origin if evaluation.torque_origin is not None else np.zeros(3)
+        )
+        * MM
+    )
     r = axes_length or float(obj.max_radius) * MM * 0.75
     for k, name in enumerate("xyz"):
         e = np.eye(3)[k] * r
@@ -209,11 +230,21 @@ def draw_grasp(ax, evaluation, hand, obj, *, initial=None, cones=True, worst=Tru
     if worst and q is not None and q.worst_wrench is not None:
         f, t = -np.asarray(q.worst_force), -np.asarray(q.worst_torque)
         if np.linalg.norm(f) > 0:
-            _arrow(ax, origin, f / np.linalg.norm(f) * r * 0.8, FORCE_COLOR,
-                   label="hardest disturbance: force")
+            _arrow(
+                ax,
+                origin,
+                f / np.linalg.norm(f) * r * 0.8,
+                FORCE_COLOR,
+                label="hardest disturbance: force",
+            )
         if np.linalg.norm(t) > 0:
-            _arrow(ax, origin, t / np.linalg.norm(t) * r * 0.8, TORQUE_COLOR,
-                   label="hardest disturbance: torque axis")
+            _arrow(
+                ax,
+                origin,
+                t / np.linalg.norm(t) * r * 0.8,
+                TORQUE_COLOR,
+                label="hardest disturbance: torque axis",
+            )
     _set_equal(ax, np.concatenate(points), pad=0.04)
     ax.set_xlabel("x (mm)", fontsize=8, labelpad=-2)
     ax.set_ylabel("y (mm)", fontsize=8, labelpad=-2)
@@ -229,13 +260,22 @@ def _draw_pyramids(ax, evaluation, hand):
         dark = tuple(0.6 * np.asarray(color))
         f = patch.cone_edges(edges)
         for v, fe in zip(verts * MM, f):
-            tips = v - PYRAMID_HEIGHT_MM * fe            # inverted: opening out of the object
+            tips = v - PYRAMID_HEIGHT_MM * fe  # inverted: opening out of the object
             sides = [[v, tips[j], tips[(j + 1) % edges]] for j in range(edges)]
-            ax.add_collection3d(Poly3DCollection(sides, facecolors=[(*color, 0.55)],
-                                                 edgecolors=[(*dark, 0.9)], linewidths=0.5))
+            ax.add_collection3d(
+                Poly3DCollection(
+                    sides, facecolors=[(*color, 0.55)], edgecolors=[(*dark, 0.9)], linewidths=0.5
+                )
+            )
         loop = verts * MM if patch.type != PatchType.PLANE else np.vstack([verts, verts[:1]]) * MM
-        ax.plot(*loop.T, color=dark, lw=2.0, marker="o", ms=2.5,
-                label=f"{patch.link}: {patch.type} (mu {patch.mu:g})")
+        ax.plot(
+            *loop.T,
+            color=dark,
+            lw=2.0,
+            marker="o",
+            ms=2.5,
+            label=f"{patch.link}: {patch.type} (mu {patch.mu:g})",
+        )
 
 
 def contact_summary(patches):
@@ -259,8 +299,10 @@ SLICE_TITLES = {
     "force_at_worst_torque": "force space, torque = $w_{min}^{\\tau}$",
     "torque_at_worst_force": "torque space, force = $w_{min}^{f}$",
 }
-_SLICE_AXES = {"force": ("$f_x$", "$f_y$", "$f_z$"),
-               "torque": ("$\\tau_x/r$", "$\\tau_y/r$", "$\\tau_z/r$")}
+_SLICE_AXES = {
+    "force": ("$f_x$", "$f_y$", "$f_z$"),
+    "torque": ("$\\tau_x/r$", "$\\tau_y/r$", "$\\tau_z/r$"),
+}
 
 
 def draw_slice(ax, sl, quality, *, color=(0.35, 0.6, 0.85)):
@@ -277,22 +319,33 @@ def draw_slice(ax, sl, quality, *, color=(0.35, 0.6, 0.85)):
     ax.set_zlabel(labels[2], fontsize=9, labelpad=-3)
     ax.tick_params(labelsize=7, pad=0)
     if sl.empty:
-        ax.text2D(0.5, 0.5, "empty slice:\n" + _wrap(sl.reason, 40), transform=ax.transAxes,
-                  ha="center", va="center", fontsize=8)
+        ax.text2D(
+            0.5,
+            0.5,
+            "empty slice:\n" + _wrap(sl.reason, 40),
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize=8,
+        )
         return
     tri = sl.vertices[sl.triangles]
-    ax.add_collection3d(Poly3DCollection(tri, facecolors=[(*color, 0.22)],
-                                         edgecolors=[(*color, 0.0)], linewidths=0.0))
+    ax.add_collection3d(
+        Poly3DCollection(
+            tri, facecolors=[(*color, 0.22)], edgecolors=[(*color, 0.0)], linewidths=0.0
+        )
+    )
     hull = trimesh.Trimesh(sl.vertices, sl.triangles, process=False)
-    ax.add_collection3d(Line3DCollection(_feature_edges(hull, 2.0), colors=[(0.1, 0.2, 0.4, 0.55)],
-                                         linewidths=0.5))
+    ax.add_collection3d(
+        Line3DCollection(_feature_edges(hull, 2.0), colors=[(0.1, 0.2, 0.4, 0.55)], linewidths=0.5)
+    )
     pts = [sl.vertices, -0.05 * np.abs(sl.vertices).max() * np.eye(3)]
     extent = float(np.abs(sl.vertices).max())
     for k in range(3):
         e = np.eye(3)[k] * extent * 1.1
         ax.plot(*zip(-e, e), color="0.3", lw=0.7, ls="--")
     eps = float(quality.epsilon) if quality is not None else 0.0
-    radius = math.sqrt(max(eps ** 2 - float(np.dot(sl.fixed, sl.fixed)), 0.0))
+    radius = math.sqrt(max(eps**2 - float(np.dot(sl.fixed, sl.fixed)), 0.0))
     if radius > 0:
         ax.add_collection3d(_shaded_ball(radius))
         pts.append(_SPHERE.vertices * radius)
@@ -301,10 +354,20 @@ def draw_slice(ax, sl, quality, *, color=(0.35, 0.6, 0.85)):
             touch = np.asarray(quality.worst_wrench)[free]
             ax.scatter(*touch, color="k", s=14, depthshade=False)
             ax.plot(*zip(np.zeros(3), touch), color="k", lw=1.2)
-    ax.text2D(0.02, 0.98, f"ball radius {radius:.3g}" + (f" (epsilon {eps:.3g})" if eps else "")
-              + "\nfixed " + ("torque" if sl.space == "force" else "force") + " ["
-              + ", ".join(f"{v:.3g}" for v in sl.fixed) + "]",
-              transform=ax.transAxes, fontsize=7, va="top")
+    ax.text2D(
+        0.02,
+        0.98,
+        f"ball radius {radius:.3g}"
+        + (f" (epsilon {eps:.3g})" if eps else "")
+        + "\nfixed "
+        + ("torque" if sl.space == "force" else "force")
+        + " ["
+        + ", ".join(f"{v:.3g}" for v in sl.fixed)
+        + "]",
+        transform=ax.transAxes,
+        fontsize=7,
+        va="top",
+    )
     _set_equal(ax, np.concatenate(pts), pad=0.08)
 
 
@@ -315,8 +378,9 @@ def _shaded_ball(radius, color=BALL_COLOR):
     light = np.array([0.4, -0.5, 0.75]) / np.linalg.norm([0.4, -0.5, 0.75])
     shade = 0.45 + 0.55 * np.clip(_BALL.face_normals @ light, 0.0, 1.0)
     colors = np.column_stack([np.outer(shade, color), np.full(len(shade), 0.95)])
-    return Poly3DCollection(_BALL.vertices[_BALL.faces] * radius, facecolors=colors,
-                            edgecolors="none")
+    return Poly3DCollection(
+        _BALL.vertices[_BALL.faces] * radius, facecolors=colors, edgecolors="none"
+    )
 
 
 def _wrap(text, width):
@@ -334,6 +398,7 @@ def _wrap(text, width):
 @dataclass(frozen=True)
 class Panel:
     """One 3-D panel of a figure: its title, `draw(ax)` and the view (elevation, azimuth)."""
+
     title: str
     draw: Callable
     view: tuple = (20.0, -60.0)
@@ -357,9 +422,14 @@ def panels_figure(path, title, panels, *, caption=None, size=None):
     fig.suptitle(title, fontsize=12, y=0.995)
     if caption:
         fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
-    fig.subplots_adjust(left=0.02, right=0.98, top=1.0 - 0.75 / fig.get_figheight(),
-                        bottom=(0.55 if caption else 0.15) / fig.get_figheight(),
-                        wspace=0.05, hspace=0.15)
+    fig.subplots_adjust(
+        left=0.02,
+        right=0.98,
+        top=1.0 - 0.75 / fig.get_figheight(),
+        bottom=(0.55 if caption else 0.15) / fig.get_figheight(),
+        wspace=0.05,
+        hspace=0.15,
+    )
     return save(fig, path)
 
 
@@ -367,18 +437,23 @@ def hand_panel(evaluation, hand, obj, title, view, *, joints_set=None):
     """The hand at its final configuration on the handset; with `joints_set` (the joints the
     caller set) also the initial, open hand, faint."""
     initial = None if joints_set is None else open_link_poses(hand, evaluation.pose, joints_set)
-    return Panel(title, lambda ax: draw_grasp(ax, evaluation, hand, obj, initial=initial,
-                                              cones=False, worst=False), view)
+    return Panel(
+        title,
+        lambda ax: draw_grasp(ax, evaluation, hand, obj, initial=initial, cones=False, worst=False),
+        view,
+    )
 
 
 def cones_panel(evaluation, hand, obj, title, view):
     """The handset with the contacts, their friction pyramids and the worst-case directions."""
-    title = (f"{title}\n" if title else "") + (f"{contact_summary(evaluation.patches)}; "
-                                                 f"{quality_line(evaluation.quality)}")
+    title = (f"{title}\n" if title else "") + (
+        f"{contact_summary(evaluation.patches)}; {quality_line(evaluation.quality)}"
+    )
 
     def draw(ax):
         draw_grasp(ax, evaluation, hand, obj, cones=True, worst=True)
         _legend(ax)
+
     return Panel(title, draw, view)
 
 
@@ -388,23 +463,35 @@ def _legend(ax):
     for h, text in zip(handles, labels):
         seen.setdefault(text, h)
     if seen:
-        ax.legend(list(seen.values()), list(seen), loc="upper left", fontsize=6.5,
-                  framealpha=0.75, ncol=1 if len(seen) < 9 else 2)
+        ax.legend(
+            list(seen.values()),
+            list(seen),
+            loc="upper left",
+            fontsize=6.5,
+            framealpha=0.75,
+            ncol=1 if len(seen) < 9 else 2,
+        )
 
 
 def slice_panel(sl, quality, title=None):
     """One slice (slices.Slice) of `quality`'s wrench space, seen side on where the maximal
     ball touches it."""
-    return Panel(title if title is not None else SLICE_TITLES.get(sl.name, sl.name),
-                 lambda ax: draw_slice(ax, sl, quality), slice_view(sl, quality))
+    return Panel(
+        title if title is not None else SLICE_TITLES.get(sl.name, sl.name),
+        lambda ax: draw_slice(ax, sl, quality),
+        slice_view(sl, quality),
+    )
 
 
 def slice_view(sl, quality, elev=20.0):
     """(elev, azim) that shows where the maximal ball touches the slice's boundary side on:
     the view direction perpendicular to the worst wrench's free part (default for the slices
     at zero)."""
-    if quality is None or quality.worst_wrench is None or not sl.name.endswith(("worst_torque",
-                                                                                "worst_force")):
+    if (
+        quality is None
+        or quality.worst_wrench is None
+        or not sl.name.endswith(("worst_torque", "worst_force"))
+    ):
         return (elev, -60.0)
     d = np.asarray(quality.worst_wrench)[slice(0, 3) if sl.space == "force" else slice(3, 6)]
     if math.hypot(d[0], d[1]) < 1e-12 * (np.linalg.norm(d) + 1e-300):
@@ -417,12 +504,23 @@ def slices_figure(path, title, quality, *, slices=None, caption=None):
     """All four standard slices of a grasp's wrench space (2 x 2); `slices`: the result of
     `standard_slices(quality)` when already computed."""
     cut = slices if slices is not None else standard_slices(quality)
-    return panels_figure(path, title, [slice_panel(s, quality) for s in cut], caption=caption,
-                         size=(11.5, 10.5))
+    return panels_figure(
+        path, title, [slice_panel(s, quality) for s in cut], caption=caption, size=(11.5, 10.5)
+    )
 
 
-def quality_surface_figure(path, positions, epsilon, status, *, obj=None, best=None,
-                           face_axis=0, title="Quality surface", caption=None):
+def quality_surface_figure(
+    path,
+    positions,
+    epsilon,
+    status,
+    *,
+    obj=None,
+    best=None,
+    face_axis=0,
+    title="Quality surface",
+    caption=None,
+):
     """The paper's figure 5: the quality of every grid position of the search.
 
     positions : (n, 3) palm centre (hand base link) positions in the object frame, metres.
@@ -449,16 +547,35 @@ def quality_surface_figure(path, positions, epsilon, status, *, obj=None, best=N
     vmax = max(eps.max(initial=0), 1e-9)
     for c in _grid_quads(u, v, eps, valid, vmax):
         ax.add_collection3d(c)
-    ax.scatter(u[valid], v[valid], eps[valid], c=eps[valid], cmap="viridis", s=22,
-               depthshade=False, edgecolors="k", linewidths=0.3, vmin=0, vmax=vmax)
+    ax.scatter(
+        u[valid],
+        v[valid],
+        eps[valid],
+        c=eps[valid],
+        cmap="viridis",
+        s=22,
+        depthshade=False,
+        edgecolors="k",
+        linewidths=0.3,
+        vmin=0,
+        vmax=vmax,
+    )
     for k in np.flatnonzero(valid):
         ax.plot([u[k], u[k]], [v[k], v[k]], [0, eps[k]], color="0.5", lw=0.5)
     ax.set_xlim(u.min(), u.max())
     ax.set_ylim(v.min(), v.max())
     ax.set_zlim(0, vmax * 1.1)
     if best is not None:
-        ax.scatter([u[best]], [v[best]], [eps[best]], color="red", s=160, depthshade=False,
-                   edgecolors="k", label=f"best: epsilon {eps[best]:.3f}")
+        ax.scatter(
+            [u[best]],
+            [v[best]],
+            [eps[best]],
+            color="red",
+            s=160,
+            depthshade=False,
+            edgecolors="k",
+            label=f"best: epsilon {eps[best]:.3f}",
+        )
         ax.legend(loc="upper left", fontsize=8)
     ax.set_xlabel(f"palm centre {names[a]} (mm)", fontsize=8)
     ax.set_ylabel(f"palm centre {names[b]} (mm)", fontsize=8)
@@ -480,30 +597,60 @@ def quality_surface_figure(path, positions, epsilon, status, *, obj=None, best=N
         ax2.scatter(u[other], v[other], marker="s", color="orange", s=22, label="error")
     fc = valid & (eps > 0)
     nfc = valid & ~(eps > 0)
-    sc = ax2.scatter(u[fc], v[fc], c=eps[fc], cmap="viridis", s=70, edgecolors="k",
-                     linewidths=0.4, vmin=0, vmax=max(eps.max(initial=0), 1e-9),
-                     label="force closure (colour: epsilon)")
-    ax2.scatter(u[nfc], v[nfc], facecolors="none", edgecolors="k", s=50,
-                label="evaluated, not force closure")
+    sc = ax2.scatter(
+        u[fc],
+        v[fc],
+        c=eps[fc],
+        cmap="viridis",
+        s=70,
+        edgecolors="k",
+        linewidths=0.4,
+        vmin=0,
+        vmax=max(eps.max(initial=0), 1e-9),
+        label="force closure (colour: epsilon)",
+    )
+    ax2.scatter(
+        u[nfc],
+        v[nfc],
+        facecolors="none",
+        edgecolors="k",
+        s=50,
+        label="evaluated, not force closure",
+    )
     if best is not None:
-        ax2.scatter([u[best]], [v[best]], s=320, facecolors="none", edgecolors="red",
-                    linewidths=2.2, label="best position")
-        ax2.annotate(f"best: epsilon {eps[best]:.3f}\n({names[a]} {u[best]:.0f}, "
-                     f"{names[b]} {v[best]:.0f}) mm", (u[best], v[best]),
-                     textcoords="offset points", xytext=(12, 14), fontsize=8, color="darkred")
+        ax2.scatter(
+            [u[best]],
+            [v[best]],
+            s=320,
+            facecolors="none",
+            edgecolors="red",
+            linewidths=2.2,
+            label="best position",
+        )
+        ax2.annotate(
+            f"best: epsilon {eps[best]:.3f}\n({names[a]} {u[best]:.0f}, "
+            f"{names[b]} {v[best]:.0f}) mm",
+            (u[best], v[best]),
+            textcoords="offset points",
+            xytext=(12, 14),
+            fontsize=8,
+            color="darkred",
+        )
     fig.colorbar(sc, ax=ax2, shrink=0.8, label="epsilon")
     ax2.set_aspect("equal")
     ax2.set_xlabel(f"palm centre {names[a]} (mm)")
     ax2.set_ylabel(f"palm centre {names[b]} (mm)")
     ax2.legend(loc="lower left", fontsize=7, framealpha=0.85)
-    ax2.set_title(f"grid over the side face ({names[face_axis]} side), handset outline behind",
-                  fontsize=10)
+    ax2.set_title(
+        f"grid over the side face ({names[face_axis]} side), handset outline behind", fontsize=10
+    )
     ax2.grid(alpha=0.3)
     fig.suptitle(title, fontsize=12)
     if caption:
         fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
-    fig.subplots_adjust(left=0.03, right=0.97, top=0.9, bottom=0.1 if caption else 0.06,
-                        wspace=0.12)
+    fig.subplots_adjust(
+        left=0.03, right=0.97, top=0.9, bottom=0.1 if caption else 0.06, wspace=0.12
+    )
     return save(fig, path)
 
 
@@ -511,6 +658,7 @@ def _grid_quads(u, v, eps, valid, vmax):
     """Quads of the regular grid whose four corners are all valid, coloured by their mean
     epsilon, and segments between valid neighbours (the surface over the valid positions)."""
     from matplotlib import colormaps
+
     us, vs = np.unique(np.round(u, 6)), np.unique(np.round(v, 6))
     grid = np.full((len(us), len(vs)), -1)
     for k, (x, y) in enumerate(zip(np.round(u, 6), np.round(v, 6))):
@@ -528,8 +676,10 @@ def _grid_quads(u, v, eps, valid, vmax):
     for i in range(len(us)):
         for j in range(len(vs)):
             k = grid[i, j]
-            for n in ((grid[i + 1, j] if i + 1 < len(us) else -1),
-                      (grid[i, j + 1] if j + 1 < len(vs) else -1)):
+            for n in (
+                (grid[i + 1, j] if i + 1 < len(us) else -1),
+                (grid[i, j + 1] if j + 1 < len(vs) else -1),
+            ):
                 if k >= 0 and n >= 0:
                     segments.append([(u[k], v[k], eps[k]), (u[n], v[n], eps[n])])
     out = [Poly3DCollection(quads, facecolors=colors or "none", edgecolors="none")]
@@ -540,6 +690,7 @@ def _grid_quads(u, v, eps, valid, vmax):
 
 def _outline(mesh, face_axis, a, b):
     from matplotlib.collections import LineCollection
+
     seg = _feature_edges(mesh)
     top = mesh.vertices[:, face_axis].max()
     on_face = np.all(np.abs(seg[:, :, face_axis] - top) < 1e-9, axis=1)
@@ -548,8 +699,13 @@ def _outline(mesh, face_axis, a, b):
 
 # ------------------------------------------------------------------------------ the paper's set
 #: views (elevation, azimuth) of the example grasps: the fingertips' side of the handset
-VIEWS = {"grasp1": (20, -130), "grasp3": (20, -130), "figure3": (12, -70), "grasp2": (12, -70),
-         "grasp4": (12, -160)}
+VIEWS = {
+    "grasp1": (20, -130),
+    "grasp3": (20, -130),
+    "figure3": (12, -70),
+    "grasp2": (12, -70),
+    "grasp4": (12, -160),
+}
 
 
 def paper_figures(out_dir, evaluations, examples, *, grid=None):
@@ -563,11 +719,14 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
     (index) of the grid search's records.
     """
     from grasp_quality.model import registry
+
     out_dir = Path(out_dir)
     written = []
-    cut = {name: {s.name: s for s in standard_slices(ev.quality)}
-           for name, ev in evaluations.items()
-           if ev.quality is not None and ev.quality.equations is not None}
+    cut = {
+        name: {s.name: s for s in standard_slices(ev.quality)}
+        for name, ev in evaluations.items()
+        if ev.quality is not None and ev.quality.equations is not None
+    }
 
     def parts(name):
         ev = evaluations[name]
@@ -582,90 +741,178 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
     if have("grasp1"):
         ev, hand, obj = parts("grasp1")
         s = cut.get("grasp1", {})
-        write("fig2_grasp1.png", "Figure 2: Barrett grasp 1, palm flat against the side face",
-              [hand_panel(ev, hand, obj, "(1) initial (faint) and final configuration",
-                          VIEWS["grasp1"], joints_set=examples["grasp1"].joints),
-               cones_panel(ev, hand, obj, "(2) friction pyramids at the contact vertices",
-                           VIEWS["grasp1"])]
-              + [slice_panel(s[n], ev.quality, t) for n, t in (
-                  ("force_at_worst_torque", "(3) hull 1, force space at the worst-case torque"),
-                  ("torque_at_worst_force", "(4) hull 1, torque space at the worst-case force"))
-                 if n in s],
-              "figure 2: Barrett grasp 1: initial and final hand, friction pyramids and the "
-              "worst-case directions; hull 1 sliced at the worst-case wrench",
-              caption=_caption(ev))
+        write(
+            "fig2_grasp1.png",
+            "Figure 2: Barrett grasp 1, palm flat against the side face",
+            [
+                hand_panel(
+                    ev,
+                    hand,
+                    obj,
+                    "(1) initial (faint) and final configuration",
+                    VIEWS["grasp1"],
+                    joints_set=examples["grasp1"].joints,
+                ),
+                cones_panel(
+                    ev, hand, obj, "(2) friction pyramids at the contact vertices", VIEWS["grasp1"]
+                ),
+            ]
+            + [
+                slice_panel(s[n], ev.quality, t)
+                for n, t in (
+                    ("force_at_worst_torque", "(3) hull 1, force space at the worst-case torque"),
+                    ("torque_at_worst_force", "(4) hull 1, torque space at the worst-case force"),
+                )
+                if n in s
+            ],
+            "figure 2: Barrett grasp 1: initial and final hand, friction pyramids and the "
+            "worst-case directions; hull 1 sliced at the worst-case wrench",
+            caption=_caption(ev),
+        )
     if have("figure3", "grasp2"):
         pairs = [parts("figure3"), parts("grasp2")]
         f3 = pairs[0][0].quality
         up = float(np.min(f3.wrenches[:, 2])) if len(f3.wrenches) else 0.0
-        write("fig3_unstable_grip_and_grasp2.png",
-              "Figure 3: left, the unstable grip; right, Barrett grasp 2 (from farther above)",
-              [hand_panel(ev, hand, obj, f"{examples[n].label}: final configuration", VIEWS[n])
-               for n, (ev, hand, obj) in zip(("figure3", "grasp2"), pairs)]
-              + [cones_panel(ev, hand, obj, "friction pyramids", VIEWS[n])
-                 for n, (ev, hand, obj) in zip(("figure3", "grasp2"), pairs)],
-              "figure 3: the unstable grip (distal links hooked under the handset) beside "
-              "grasp 2 (three distal-link line contacts on the side faces)",
-              size=(12.4, 11.2),
-              caption=f"Unstable grip: the distal links hook under the handset and every "
-                      f"contact faces up (the smallest f_z over its hull is {up:+.3f}): it "
-                      f"carries the handset's weight but cannot resist an upward push.\n"
-                      f"Grasp 2: {_caption(pairs[1][0])}")
+        write(
+            "fig3_unstable_grip_and_grasp2.png",
+            "Figure 3: left, the unstable grip; right, Barrett grasp 2 (from farther above)",
+            [
+                hand_panel(ev, hand, obj, f"{examples[n].label}: final configuration", VIEWS[n])
+                for n, (ev, hand, obj) in zip(("figure3", "grasp2"), pairs)
+            ]
+            + [
+                cones_panel(ev, hand, obj, "friction pyramids", VIEWS[n])
+                for n, (ev, hand, obj) in zip(("figure3", "grasp2"), pairs)
+            ],
+            "figure 3: the unstable grip (distal links hooked under the handset) beside "
+            "grasp 2 (three distal-link line contacts on the side faces)",
+            size=(12.4, 11.2),
+            caption=f"Unstable grip: the distal links hook under the handset and every "
+            f"contact faces up (the smallest f_z over its hull is {up:+.3f}): it "
+            f"carries the handset's weight but cannot resist an upward push.\n"
+            f"Grasp 2: {_caption(pairs[1][0])}",
+        )
     if have("grasp2") and "grasp2" in cut:
         ev = evaluations["grasp2"]
-        write("fig4_grasp2_hull.png",
-              "Figure 4: hull 2 sliced at zero torque (left) and zero force (right)",
-              [slice_panel(cut["grasp2"]["force_at_zero_torque"], ev.quality,
-                           "hull 2, force space at torque = 0"),
-               slice_panel(cut["grasp2"]["torque_at_zero_force"], ev.quality,
-                           "hull 2, torque space at force = 0")],
-              "figure 4: hull 2 as forces at zero torque and torques at zero force",
-              caption=_caption(ev), size=(12.4, 6.0))
+        write(
+            "fig4_grasp2_hull.png",
+            "Figure 4: hull 2 sliced at zero torque (left) and zero force (right)",
+            [
+                slice_panel(
+                    cut["grasp2"]["force_at_zero_torque"],
+                    ev.quality,
+                    "hull 2, force space at torque = 0",
+                ),
+                slice_panel(
+                    cut["grasp2"]["torque_at_zero_force"],
+                    ev.quality,
+                    "hull 2, torque space at force = 0",
+                ),
+            ],
+            "figure 4: hull 2 as forces at zero torque and torques at zero force",
+            caption=_caption(ev),
+            size=(12.4, 6.0),
+        )
     if grid is not None:
-        obj = registry.load_object_by_id(next(iter(evaluations.values())).object) \
-            if evaluations else None
+        obj = (
+            registry.load_object_by_id(next(iter(evaluations.values())).object)
+            if evaluations
+            else None
+        )
         n_valid = int(np.sum(np.asarray(grid["status"]) == "evaluated"))
-        written.append((quality_surface_figure(
-            out_dir / "fig5_quality_surface.png", grid["positions"], grid["epsilon"],
-            grid["status"], obj=obj, best=grid.get("best"),
-            title="Figure 5: quality surface of the grid search (palm flat against the +x side "
-                  "face, spread 0, 15 mm steps in y and z)",
-            caption=f"{n_valid} valid positions of {len(grid['status'])} (the paper: 82). The "
-                    "highest quality position is marked with the larger ball."),
-            "figure 5: epsilon over the grid search's positions, the best one marked"))
+        written.append(
+            (
+                quality_surface_figure(
+                    out_dir / "fig5_quality_surface.png",
+                    grid["positions"],
+                    grid["epsilon"],
+                    grid["status"],
+                    obj=obj,
+                    best=grid.get("best"),
+                    title="Figure 5: quality surface of the grid search (palm flat against the +x side "
+                    "face, spread 0, 15 mm steps in y and z)",
+                    caption=f"{n_valid} valid positions of {len(grid['status'])} (the paper: 82). The "
+                    "highest quality position is marked with the larger ball.",
+                ),
+                "figure 5: epsilon over the grid search's positions, the best one marked",
+            )
+        )
     if have("grasp3"):
         ev, hand, obj = parts("grasp3")
-        write("fig6_grasp3.png", "Figure 6: Barrett grasp 3, the best of the grid search",
-              [hand_panel(ev, hand, obj, "initial (faint) and final configuration",
-                          VIEWS["grasp3"], joints_set=examples["grasp3"].joints),
-               cones_panel(ev, hand, obj, "friction pyramids", VIEWS["grasp3"])],
-              "figure 6: Barrett grasp 3, the best grid position: hand and friction pyramids",
-              caption=_caption(ev), size=(12.4, 6.0))
+        write(
+            "fig6_grasp3.png",
+            "Figure 6: Barrett grasp 3, the best of the grid search",
+            [
+                hand_panel(
+                    ev,
+                    hand,
+                    obj,
+                    "initial (faint) and final configuration",
+                    VIEWS["grasp3"],
+                    joints_set=examples["grasp3"].joints,
+                ),
+                cones_panel(ev, hand, obj, "friction pyramids", VIEWS["grasp3"]),
+            ],
+            "figure 6: Barrett grasp 3, the best grid position: hand and friction pyramids",
+            caption=_caption(ev),
+            size=(12.4, 6.0),
+        )
     if have("grasp4"):
         ev, hand, obj = parts("grasp4")
-        write("fig7_dlr_grasp4.png",
-              "Figure 7: DLR grasp 4, palm on one side, rounded fingertips on the other",
-              [hand_panel(ev, hand, obj, "initial (faint) and final configuration",
-                          VIEWS["grasp4"], joints_set=examples["grasp4"].joints),
-               cones_panel(ev, hand, obj, "friction pyramids", VIEWS["grasp4"])],
-              "figure 7: DLR grasp 4: hand; friction pyramids (small on the metal palm lines, "
-              "large on the rubber fingertips)", caption=_caption(ev), size=(12.4, 6.2))
+        write(
+            "fig7_dlr_grasp4.png",
+            "Figure 7: DLR grasp 4, palm on one side, rounded fingertips on the other",
+            [
+                hand_panel(
+                    ev,
+                    hand,
+                    obj,
+                    "initial (faint) and final configuration",
+                    VIEWS["grasp4"],
+                    joints_set=examples["grasp4"].joints,
+                ),
+                cones_panel(ev, hand, obj, "friction pyramids", VIEWS["grasp4"]),
+            ],
+            "figure 7: DLR grasp 4: hand; friction pyramids (small on the metal palm lines, "
+            "large on the rubber fingertips)",
+            caption=_caption(ev),
+            size=(12.4, 6.2),
+        )
         if "grasp4" in cut:
-            write("fig8_grasp4_hull.png", "Figure 8: hull 4 sliced at the worst-case wrench",
-                  [slice_panel(cut["grasp4"]["force_at_worst_torque"], ev.quality,
-                               "hull 4, force space at the worst-case torque"),
-                   slice_panel(cut["grasp4"]["torque_at_worst_force"], ev.quality,
-                               "hull 4, torque space at the worst-case force")],
-                  "figure 8: hull 4 sliced at the worst-case torque and force",
-                  caption=_caption(ev), size=(12.4, 6.0))
+            write(
+                "fig8_grasp4_hull.png",
+                "Figure 8: hull 4 sliced at the worst-case wrench",
+                [
+                    slice_panel(
+                        cut["grasp4"]["force_at_worst_torque"],
+                        ev.quality,
+                        "hull 4, force space at the worst-case torque",
+                    ),
+                    slice_panel(
+                        cut["grasp4"]["torque_at_worst_force"],
+                        ev.quality,
+                        "hull 4, torque space at the worst-case force",
+                    ),
+                ],
+                "figure 8: hull 4 sliced at the worst-case torque and force",
+                caption=_caption(ev),
+                size=(12.4, 6.0),
+            )
     for name in ("grasp1", "grasp2", "grasp3", "grasp4"):
         if name in cut:
             ev = evaluations[name]
-            written.append((slices_figure(
-                out_dir / f"slices_{name}.png",
-                f"{examples[name].label}: the four slices of the grasp wrench space",
-                ev.quality, slices=list(cut[name].values()), caption=_caption(ev)),
-                f"the four hull slices of {examples[name].label}, maximal ball at the origin"))
+            written.append(
+                (
+                    slices_figure(
+                        out_dir / f"slices_{name}.png",
+                        f"{examples[name].label}: the four slices of the grasp wrench space",
+                        ev.quality,
+                        slices=list(cut[name].values()),
+                        caption=_caption(ev),
+                    ),
+                    f"the four hull slices of {examples[name].label}, maximal ball at the origin",
+                )
+            )
     return written
 
 
@@ -674,14 +921,32 @@ def _caption(ev):
     text = f"{contact_summary(ev.patches)} contacts; {quality_line(q)}"
     if q is not None and q.worst_wrench is not None:
         f, t = -np.asarray(q.worst_force), -np.asarray(q.worst_torque)
-        text += ("; hardest disturbance: force along [" + ", ".join(f"{v:+.2f}" for v in
-                                                              f / np.linalg.norm(f))
-                 + "], torque about [" + ", ".join(f"{v:+.2f}" for v in t / np.linalg.norm(t))
-                 + "]")
+        text += (
+            "; hardest disturbance: force along ["
+            + ", ".join(f"{v:+.2f}" for v in f / np.linalg.norm(f))
+            + "], torque about ["
+            + ", ".join(f"{v:+.2f}" for v in t / np.linalg.norm(t))
+            + "]"
+        )
     return text
 
 
-__all__ = ["Panel", "draw_grasp", "draw_slice", "panels_figure", "hand_panel", "cones_panel",
-           "slice_panel", "slice_view", "slices_figure", "quality_surface_figure",
-           "paper_figures", "open_link_poses", "link_triangles", "contact_summary",
-           "quality_line", "new_figure", "save"]
+__all__ = [
+    "Panel",
+    "draw_grasp",
+    "draw_slice",
+    "panels_figure",
+    "hand_panel",
+    "cones_panel",
+    "slice_panel",
+    "slice_view",
+    "slices_figure",
+    "quality_surface_figure",
+    "paper_figures",
+    "open_link_poses",
+    "link_triangles",
+    "contact_summary",
+    "quality_line",
+    "new_figure",
+    "save",
+]

@@ -19,6 +19,7 @@ as numpy.ndindex); index, values and pose of a point depend only on the grid's d
 
 Which server evaluates which point, and the retries, are grasp_quality.experiments.dispatch.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from grasp_quality.geometry.transforms import normalize_quaternion, quaternion_to_matrix
 from grasp_quality.defaults import MAX_GRID_POINTS
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.transforms import normalize_quaternion, quaternion_to_matrix
 
 #: names of the coordinates a grid can vary
 COORDINATES = ("x", "y", "z")
@@ -44,6 +45,7 @@ MAX_POINTS = MAX_GRID_POINTS
 @dataclass(frozen=True)
 class GridAxis:
     """One varied coordinate: `values` are start, start + step, ... up to stop (inclusive)."""
+
     name: str
     start: float
     stop: float
@@ -55,11 +57,12 @@ class GridAxis:
 class GridPoint:
     """A grid point: flat `index`, the varied coordinates' offsets `values` (metres, in the order
     of `coordinates`), and the hand base link pose in the object frame."""
+
     index: int
     coordinates: tuple[str, ...]
     values: tuple[float, ...]
-    position: np.ndarray      # (3,) metres, object frame
-    quaternion: np.ndarray    # (4,) (x, y, z, w), the base orientation
+    position: np.ndarray  # (3,) metres, object frame
+    quaternion: np.ndarray  # (4,) (x, y, z, w), the base orientation
 
     @property
     def pose(self) -> np.ndarray:
@@ -81,8 +84,9 @@ def axis_values(start, stop, step, name="coordinate") -> tuple[float, ...]:
     except (TypeError, ValueError) as e:
         raise GraspInputError(f"grid coordinate '{name}': range and step must be numbers") from e
     if not all(math.isfinite(v) for v in (start, stop, step)):
-        raise GraspInputError(f"grid coordinate '{name}': range [{start}, {stop}] and step "
-                              f"{step} must be finite")
+        raise GraspInputError(
+            f"grid coordinate '{name}': range [{start}, {stop}] and step {step} must be finite"
+        )
     if stop < start:
         raise GraspInputError(f"grid coordinate '{name}': maximum {stop} is below minimum {start}")
     if step <= 0.0:
@@ -91,17 +95,20 @@ def axis_values(start, stop, step, name="coordinate") -> tuple[float, ...]:
         raise GraspInputError(f"grid coordinate '{name}': step {step} must be positive")
     count = int(math.floor((stop - start) / step + STEP_SLACK)) + 1
     if count > MAX_POINTS:
-        raise GraspInputError(f"grid coordinate '{name}': {count} values (range "
-                              f"[{start}, {stop}], step {step}) exceed {MAX_POINTS}")
+        raise GraspInputError(
+            f"grid coordinate '{name}': {count} values (range "
+            f"[{start}, {stop}], step {step}) exceed {MAX_POINTS}"
+        )
     return tuple(round(start + i * step, 12) + 0.0 for i in range(count))
 
 
 @dataclass(frozen=True, eq=False)
 class PoseGrid:
     """A deterministic grid of hand poses; iterate it, index it, take len() of it."""
-    base_position: np.ndarray     # (3,) metres, object frame
-    base_quaternion: np.ndarray   # (4,) unit (x, y, z, w)
-    frame: str                    # 'object' | 'hand'
+
+    base_position: np.ndarray  # (3,) metres, object frame
+    base_quaternion: np.ndarray  # (4,) unit (x, y, z, w)
+    frame: str  # 'object' | 'hand'
     axes: tuple[GridAxis, ...]
 
     @property
@@ -132,20 +139,31 @@ class PoseGrid:
         if self.frame == "hand":
             offset = quaternion_to_matrix(self.base_quaternion) @ offset
         position = np.round(self.base_position + offset, 12) + 0.0
-        return GridPoint(int(index), self.coordinates, values, position,
-                         self.base_quaternion.copy())
+        return GridPoint(
+            int(index), self.coordinates, values, position, self.base_quaternion.copy()
+        )
 
     def describe(self) -> str:
         """One line: e.g. 'y 15 values [-0.105, 0.105] step 0.015 x z 5 values ...'."""
-        parts = [f"{a.name} {len(a.values)} values [{a.start:g}, {a.stop:g}] step {a.step:g}"
-                 for a in self.axes]
-        return (" x ".join(parts) or "a single pose") + f" ({len(self)} points, offsets along " \
-            f"the {self.frame} frame's axes)"
+        parts = [
+            f"{a.name} {len(a.values)} values [{a.start:g}, {a.stop:g}] step {a.step:g}"
+            for a in self.axes
+        ]
+        return (
+            " x ".join(parts) or "a single pose"
+        ) + f" ({len(self)} points, offsets along the {self.frame} frame's axes)"
 
 
-def make_grid(base_position, base_quaternion, coordinates: Sequence[str] = (),
-              minimum: Sequence[float] = (), maximum: Sequence[float] = (),
-              step: Sequence[float] = (), *, frame: str = "object") -> PoseGrid:
+def make_grid(
+    base_position,
+    base_quaternion,
+    coordinates: Sequence[str] = (),
+    minimum: Sequence[float] = (),
+    maximum: Sequence[float] = (),
+    step: Sequence[float] = (),
+    *,
+    frame: str = "object",
+) -> PoseGrid:
     """A PoseGrid from a base pose and parallel lists (as ROS parameters come):
 
     base_position : (3,) metres, the hand base link in the object frame (grid offset zero).
@@ -160,8 +178,9 @@ def make_grid(base_position, base_quaternion, coordinates: Sequence[str] = (),
     except (TypeError, ValueError) as e:
         raise GraspInputError(f"base position must be 3 numbers, got {base_position!r}") from e
     if position.shape != (3,) or not np.all(np.isfinite(position)):
-        raise GraspInputError(f"base position must be 3 finite numbers (x, y, z), got "
-                              f"{position.tolist()}")
+        raise GraspInputError(
+            f"base position must be 3 finite numbers (x, y, z), got {position.tolist()}"
+        )
     quaternion = normalize_quaternion(base_quaternion, "base orientation")
     if frame not in FRAMES:
         raise GraspInputError(f"grid frame {frame!r} must be one of {', '.join(FRAMES)}")
@@ -169,13 +188,16 @@ def make_grid(base_position, base_quaternion, coordinates: Sequence[str] = (),
     lengths = {"minimum": len(minimum), "maximum": len(maximum), "step": len(step)}
     for key, n in lengths.items():
         if n != len(names):
-            raise GraspInputError(f"grid: {len(names)} coordinates {names} but {n} values in "
-                                  f"'{key}' (one per coordinate)")
+            raise GraspInputError(
+                f"grid: {len(names)} coordinates {names} but {n} values in "
+                f"'{key}' (one per coordinate)"
+            )
     axes = []
     for name, lo, hi, st in zip(names, minimum, maximum, step):
         if name not in COORDINATES:
-            raise GraspInputError(f"grid coordinate {name!r} must be one of "
-                                  f"{', '.join(COORDINATES)}")
+            raise GraspInputError(
+                f"grid coordinate {name!r} must be one of {', '.join(COORDINATES)}"
+            )
         if name in (a.name for a in axes):
             raise GraspInputError(f"grid coordinate '{name}' given twice")
         values = axis_values(lo, hi, st, name)
@@ -189,12 +211,24 @@ def make_grid(base_position, base_quaternion, coordinates: Sequence[str] = (),
 def grid_from_mapping(spec: Mapping) -> PoseGrid:
     """A PoseGrid from a plain mapping with the keys of `make_grid` (position, orientation,
     coordinates, minimum, maximum, step, frame): handy for YAML and tests."""
-    return make_grid(spec.get("position", (0.0, 0.0, 0.0)),
-                     spec.get("orientation", (0.0, 0.0, 0.0, 1.0)),
-                     spec.get("coordinates", ()), spec.get("minimum", ()),
-                     spec.get("maximum", ()), spec.get("step", ()),
-                     frame=spec.get("frame", "object"))
+    return make_grid(
+        spec.get("position", (0.0, 0.0, 0.0)),
+        spec.get("orientation", (0.0, 0.0, 0.0, 1.0)),
+        spec.get("coordinates", ()),
+        spec.get("minimum", ()),
+        spec.get("maximum", ()),
+        spec.get("step", ()),
+        frame=spec.get("frame", "object"),
+    )
 
 
-__all__ = ["COORDINATES", "FRAMES", "GridAxis", "GridPoint", "PoseGrid", "axis_values",
-           "make_grid", "grid_from_mapping"]
+__all__ = [
+    "COORDINATES",
+    "FRAMES",
+    "GridAxis",
+    "GridPoint",
+    "PoseGrid",
+    "axis_values",
+    "make_grid",
+    "grid_from_mapping",
+]

@@ -15,6 +15,7 @@ paper draws (`paper_checks`):
 Whether volume ranks the grasps as epsilon does (the paper found it did) is reported by
 `volume_ranking`, not checked. No ROS here: the demo, the benchmark and the tests share this.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,8 +31,12 @@ from scipy.optimize import linprog
 from grasp_quality.errors import GraspInputError
 
 #: The paper's Table 1: grasp -> (epsilon, volume).
-PAPER_TABLE = {"grasp1": (0.258, 0.849), "grasp2": (0.197, 0.113), "grasp3": (0.335, 1.09),
-               "grasp4": (0.0966, 0.0783)}
+PAPER_TABLE = {
+    "grasp1": (0.258, 0.849),
+    "grasp2": (0.197, 0.113),
+    "grasp3": (0.335, 1.09),
+    "grasp4": (0.0966, 0.0783),
+}
 #: Valid (collision-free) positions of the paper's grid search (section 4.1.1).
 PAPER_GRID_VALID = 82
 #: Wall time of the paper's grid search: 1 h 28 min for the 82 positions, on 1999 hardware.
@@ -64,12 +69,13 @@ class Example:
     figure: int
     quote: str
     note: str = ""
-    paper: tuple | None = field(default=None)     # (epsilon, volume) of Table 1, or None
+    paper: tuple | None = field(default=None)  # (epsilon, volume) of Table 1, or None
 
     def evaluate(self, engine, **kwargs):
         """`engine.evaluate` of this preset (fingers closed as in the paper)."""
-        return engine.evaluate(self.hand, self.object, self.position, self.quaternion,
-                               dict(self.joints), **kwargs)
+        return engine.evaluate(
+            self.hand, self.object, self.position, self.quaternion, dict(self.joints), **kwargs
+        )
 
 
 def examples_path() -> Path:
@@ -80,8 +86,9 @@ def examples_path() -> Path:
             return p
     if _SOURCE_CONFIG.is_file():
         return _SOURCE_CONFIG
-    raise GraspInputError("config/examples.yaml not found (install grasp_quality_node or run "
-                          "from the source tree)")
+    raise GraspInputError(
+        "config/examples.yaml not found (install grasp_quality_node or run from the source tree)"
+    )
 
 
 def load_examples(path=None) -> dict[str, Example]:
@@ -100,12 +107,19 @@ def load_examples(path=None) -> dict[str, Example]:
             position = np.array(spec["position"], dtype=float)
             quaternion = np.array(spec["orientation"], dtype=float)
             joints = {str(k): float(v) for k, v in (spec.get("joints") or {}).items()}
-            ex = Example(name=str(name), label=str(spec["label"]), hand=str(spec["hand"]),
-                         object=str(spec["object"]), position=position, quaternion=quaternion,
-                         joints=joints, figure=int(spec["figure"]),
-                         quote=" ".join(str(spec["quote"]).split()),
-                         note=" ".join(str(spec.get("note", "")).split()),
-                         paper=PAPER_TABLE.get(str(name)))
+            ex = Example(
+                name=str(name),
+                label=str(spec["label"]),
+                hand=str(spec["hand"]),
+                object=str(spec["object"]),
+                position=position,
+                quaternion=quaternion,
+                joints=joints,
+                figure=int(spec["figure"]),
+                quote=" ".join(str(spec["quote"]).split()),
+                note=" ".join(str(spec.get("note", "")).split()),
+                paper=PAPER_TABLE.get(str(name)),
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise GraspInputError(f"{where}: missing or bad field ({exc})") from None
         if position.shape != (3,) or quaternion.shape != (4,):
@@ -118,6 +132,7 @@ def load_examples(path=None) -> dict[str, Example]:
 @dataclass(frozen=True)
 class Check:
     """One comparison that must hold: passed, and the numbers behind it."""
+
     name: str
     passed: bool
     detail: str
@@ -135,6 +150,7 @@ def search_params(path) -> dict:
                 walk(f"{prefix}{k}.", v)
         else:
             flat[prefix[:-1]] = value
+
     walk("", next(iter(data.values()))["ros__parameters"])
     return flat
 
@@ -156,8 +172,9 @@ def holds_pure_wrench(quality, wrench) -> bool:
     if not len(w):
         return False
     target = np.asarray(wrench, dtype=float)
-    lp = linprog(np.zeros(len(w)), A_eq=w.T, b_eq=target, bounds=[(0, None)] * len(w),
-                 method="highs")
+    lp = linprog(
+        np.zeros(len(w)), A_eq=w.T, b_eq=target, bounds=[(0, None)] * len(w), method="highs"
+    )
     return lp.status == 0
 
 
@@ -167,6 +184,7 @@ def paper_checks(results: Mapping) -> list[Check]:
     results : name -> QualityResult for 'grasp1', 'grasp2', 'grasp3', 'figure3', 'grasp4'
     (missing ones fail their checks).
     """
+
     def q(name):
         return results.get(name)
 
@@ -177,41 +195,75 @@ def paper_checks(results: Mapping) -> list[Check]:
     out = []
     barrett = {n: eps(n) for n in ("grasp1", "grasp2", "figure3")}
     e3 = eps("grasp3")
-    out.append(Check("grasp 3 has the highest epsilon of the Barrett grasps",
-                     all(e3 > v for v in barrett.values()),
-                     f"grasp 3 {e3:.4f} vs " + ", ".join(f"{_short(n)} {v:.4f}"
-                                                       for n, v in barrett.items())))
+    out.append(
+        Check(
+            "grasp 3 has the highest epsilon of the Barrett grasps",
+            all(e3 > v for v in barrett.values()),
+            f"grasp 3 {e3:.4f} vs " + ", ".join(f"{_short(n)} {v:.4f}" for n, v in barrett.items()),
+        )
+    )
     e1, e2 = eps("grasp1"), eps("grasp2")
     fc2 = q("grasp2") is not None and q("grasp2").force_closure
-    out.append(Check("grasp 1 beats grasp 2 (the palm helps)", fc2 and e1 > e2,
-                     f"grasp 1 {e1:.4f} > grasp 2 {e2:.4f}"
-                     + ("" if fc2 else " (grasp 2 is not force closure)")))
+    out.append(
+        Check(
+            "grasp 1 beats grasp 2 (the palm helps)",
+            fc2 and e1 > e2,
+            f"grasp 1 {e1:.4f} > grasp 2 {e2:.4f}"
+            + ("" if fc2 else " (grasp 2 is not force closure)"),
+        )
+    )
     f3 = q("figure3")
     if f3 is None:
-        out += [Check("figure-3 grip is not force closure", False, "not evaluated"),
-                Check("figure-3 grip: no wrench with a force along -z", False, "not evaluated"),
-                Check("figure-3 grip holds the handset against gravity", False, "not evaluated")]
+        out += [
+            Check("figure-3 grip is not force closure", False, "not evaluated"),
+            Check("figure-3 grip: no wrench with a force along -z", False, "not evaluated"),
+            Check("figure-3 grip holds the handset against gravity", False, "not evaluated"),
+        ]
     else:
-        out.append(Check("figure-3 grip is not force closure", not f3.force_closure,
-                         f3.reason or "force closure"))
+        out.append(
+            Check(
+                "figure-3 grip is not force closure",
+                not f3.force_closure,
+                f3.reason or "force closure",
+            )
+        )
         down = max_force_along(f3, (0.0, 0.0, -1.0))
         scale = float(np.max(np.linalg.norm(f3.wrenches, axis=1))) if len(f3.wrenches) else 1.0
-        out.append(Check("figure-3 grip: no wrench with a force along -z",
-                         bool(len(f3.wrenches)) and down <= ZERO_FORCE_RTOL * scale,
-                         f"max over the hull of -f_z = {down:.3g} (<= 0: every contact "
-                         "wrench pushes up or sideways)"))
+        out.append(
+            Check(
+                "figure-3 grip: no wrench with a force along -z",
+                bool(len(f3.wrenches)) and down <= ZERO_FORCE_RTOL * scale,
+                f"max over the hull of -f_z = {down:.3g} (<= 0: every contact "
+                "wrench pushes up or sideways)",
+            )
+        )
         lifts = holds_pure_wrench(f3, (0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
-        out.append(Check("figure-3 grip holds the handset against gravity", lifts,
-                         "a pure +z force at zero torque is " + ("" if lifts else "not ")
-                         + "in its wrench cone"))
+        out.append(
+            Check(
+                "figure-3 grip holds the handset against gravity",
+                lifts,
+                "a pure +z force at zero torque is "
+                + ("" if lifts else "not ")
+                + "in its wrench cone",
+            )
+        )
     r4 = q("grasp4")
     e4 = eps("grasp4")
     fc4 = r4 is not None and r4.force_closure
-    out.append(Check("grasp 4 (DLR) is force closure", fc4,
-                     (r4.reason if r4 is not None and r4.reason else f"epsilon {e4:.4f}")))
-    out.append(Check(f"grasp 4 epsilon well below grasp 1's (< {WELL_BELOW:g} x)",
-                     fc4 and e4 < WELL_BELOW * e1,
-                     f"grasp 4 {e4:.4f} vs {WELL_BELOW:g} x grasp 1 = {WELL_BELOW * e1:.4f}"))
+    out.append(
+        Check(
+            "grasp 4 (DLR) is force closure",
+            fc4,
+            (r4.reason if r4 is not None and r4.reason else f"epsilon {e4:.4f}"),
+        )
+    )
+    out.append(
+        Check(
+            f"grasp 4 epsilon well below grasp 1's (< {WELL_BELOW:g} x)",
+            fc4 and e4 < WELL_BELOW * e1,
+            f"grasp 4 {e4:.4f} vs {WELL_BELOW:g} x grasp 1 = {WELL_BELOW * e1:.4f}",
+        )
+    )
     return out
 
 
@@ -228,6 +280,17 @@ def _short(name):
     return {"figure3": "figure-3 grip"}.get(name, name.replace("grasp", "grasp "))
 
 
-__all__ = ["PAPER_TABLE", "PAPER_GRID_VALID", "PAPER_SEARCH_SECONDS", "WELL_BELOW", "Example",
-           "examples_path", "load_examples", "Check", "max_force_along", "holds_pure_wrench",
-           "paper_checks", "volume_ranking"]
+__all__ = [
+    "PAPER_TABLE",
+    "PAPER_GRID_VALID",
+    "PAPER_SEARCH_SECONDS",
+    "WELL_BELOW",
+    "Example",
+    "examples_path",
+    "load_examples",
+    "Check",
+    "max_force_along",
+    "holds_pure_wrench",
+    "paper_checks",
+    "volume_ranking",
+]

@@ -3,6 +3,7 @@
 Arrays are float numpy arrays in metres. A halfspace is a pair (normal (3,), offset) holding the
 points ``p`` with ``p . normal <= offset``; several are given as normals (h, 3) and offsets (h,).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,9 +20,14 @@ def unit(v: np.ndarray) -> np.ndarray:
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of (..., 3) arrays (broadcasting; faster than np.cross for small arrays)."""
     a, b = np.broadcast_arrays(a, b)
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 def plane_basis(normal: np.ndarray) -> np.ndarray:
@@ -37,8 +43,9 @@ def clip_polygon(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -
     """A convex polygon (k, 3), vertices in order, clipped to halfspaces: (k', 3), maybe empty.
     (Plain Python floats: the polygons are small and numpy's call overhead would dominate.)"""
     poly = np.asarray(points, dtype=float).tolist()
-    for (nx, ny, nz), b in zip(np.asarray(normals, float).tolist(),
-                               np.asarray(offsets, float).tolist()):
+    for (nx, ny, nz), b in zip(
+        np.asarray(normals, float).tolist(), np.asarray(offsets, float).tolist()
+    ):
         d = [x * nx + y * ny + z * nz - b for x, y, z in poly]
         if max(d) <= 0.0:
             continue
@@ -53,8 +60,9 @@ def clip_polygon(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -
             if (d[i] <= 0.0) != (d[j] <= 0.0):
                 t = d[i] / (d[i] - d[j])
                 p, q = poly[i], poly[j]
-                out.append([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]),
-                            p[2] + t * (q[2] - p[2])])
+                out.append(
+                    [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]), p[2] + t * (q[2] - p[2])]
+                )
         poly = out
     return np.array(poly, dtype=float).reshape(-1, 3)
 
@@ -63,7 +71,7 @@ def clip_segment(p0, p1, normals, offsets):
     """Parameters (t0, t1), 0 <= t0 <= t1 <= 1, of segment p0 + t (p1 - p0) inside the
     halfspaces, or None when no part of it is."""
     d = p1 - p0
-    a = normals @ p0 - offsets          # a + t b <= 0
+    a = normals @ p0 - offsets  # a + t b <= 0
     b = normals @ d
     if np.any((np.abs(b) < 1e-300) & (a > 0.0)):
         return None
@@ -84,7 +92,7 @@ def convex_hull_2d(xy: np.ndarray, eps: float) -> np.ndarray:
     pts = np.asarray(xy, dtype=float).tolist()
     order = sorted(range(len(pts)), key=lambda i: (pts[i][0], pts[i][1]))
     keep = [order[0]]
-    for i in order[1:]:                      # drop near-duplicates (k is small)
+    for i in order[1:]:  # drop near-duplicates (k is small)
         x, y = pts[i]
         if all((x - pts[j][0]) ** 2 + (y - pts[j][1]) ** 2 > eps * eps for j in keep):
             keep.append(i)
@@ -143,8 +151,7 @@ def closest_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndar
     inside = nn > 0
     for s, e in ((a, b), (b, c), (c, a)):
         inside &= np.einsum("ij,ij->i", cross(e - s, q - s), n) >= 0.0
-    edges = np.stack([closest_on_segments(p, s, e)
-                      for s, e in ((a, b), (b, c), (c, a))], 1)
+    edges = np.stack([closest_on_segments(p, s, e) for s, e in ((a, b), (b, c), (c, a))], 1)
     diff = edges - p
     k = np.argmin(np.einsum("ijk,ijk->ij", diff, diff), axis=1)
     return np.where(inside[:, None], q, edges[np.arange(len(a)), k])
@@ -157,11 +164,11 @@ def distance_to_patch(p: np.ndarray, vertices: np.ndarray, normal: np.ndarray) -
     v = np.asarray(vertices, dtype=float)
     if len(v) == 1:
         return np.linalg.norm(p - v[0], axis=1)
-    w = v[np.r_[1:len(v), 0]]
+    w = v[np.r_[1 : len(v), 0]]
     diff = closest_on_segments(p, v, w) - p[:, None, :]
     d = np.sqrt(np.min(np.einsum("nkj,nkj->nk", diff, diff), axis=1))
     if len(v) >= 3:
-        side = cross(w - v, p[:, None, :] - v) @ normal          # (n, k)
+        side = cross(w - v, p[:, None, :] - v) @ normal  # (n, k)
         inside = np.all(side >= 0, axis=1) | np.all(side <= 0, axis=1)
         d = np.where(inside, np.minimum(d, np.abs((p - v[0]) @ normal)), d)
     return d

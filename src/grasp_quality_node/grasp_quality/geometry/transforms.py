@@ -1,4 +1,5 @@
 """Rigid transforms: unit quaternions (x, y, z, w) and 4x4 homogeneous poses (metres)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,11 +13,13 @@ from grasp_quality.validate import vector
 def quaternion_to_matrix(q) -> np.ndarray:
     """(3, 3) rotation matrix of the unit quaternion q = (x, y, z, w)."""
     x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
@@ -33,7 +36,8 @@ def normalize_quaternion(quaternion, field: str = "quaternion") -> np.ndarray:
     if abs(norm - 1.0) > QUATERNION_NORM_TOL:
         raise GraspInputError(
             f"{field} (x, y, z, w) {q.tolist()} has norm {norm:.9g}: it must be unit length "
-            f"within {QUATERNION_NORM_TOL:g}")
+            f"within {QUATERNION_NORM_TOL:g}"
+        )
     return q / norm
 
 

@@ -12,6 +12,7 @@ Validation (every failure is a GraspInputError naming the field or joint):
   evaluating as given);
 - joint values must be finite and within [lower, upper] (slack 1e-9, then clipped to the limits).
 """
+
 from __future__ import annotations
 
 import math
@@ -32,6 +33,7 @@ class HandConfiguration:
     """pose: (4, 4) read-only, the hand base link's pose in the object frame (m);
     joints: read-only mapping joint name -> value (rad or m) of the joints the caller set
     (unnamed active joints take their defaults downstream, see `hand.full_joint_values`)."""
+
     pose: np.ndarray
     joints: Mapping[str, float]
 
@@ -51,8 +53,9 @@ def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[
     the lengths differ, a name is repeated or not a string."""
     names, positions = list(names), list(positions)
     if len(names) != len(positions):
-        raise GraspInputError(f"joint names ({len(names)}) and joint positions "
-                              f"({len(positions)}) differ in length")
+        raise GraspInputError(
+            f"joint names ({len(names)}) and joint positions ({len(positions)}) differ in length"
+        )
     out: dict[str, float] = {}
     for n, v in zip(names, positions):
         if not isinstance(n, str) or not n:
@@ -63,8 +66,14 @@ def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[
     return out
 
 
-def make_configuration(hand, position, quaternion, joints: Mapping[str, float] | None = None,
-                       *, allow_closing: bool = False) -> HandConfiguration:
+def make_configuration(
+    hand,
+    position,
+    quaternion,
+    joints: Mapping[str, float] | None = None,
+    *,
+    allow_closing: bool = False,
+) -> HandConfiguration:
     """Validate and build a configuration of `hand` (a `grasp_quality.model.hand.Hand`).
 
     position: (3,) m, the hand base link origin in the object frame.
@@ -85,31 +94,41 @@ def make_configuration(hand, position, quaternion, joints: Mapping[str, float] |
         settable = ", ".join(hand.caller_joints(as_given=allow_closing)) or "(none)"
         j = hand.joints.get(name) if isinstance(name, str) else None
         if j is None:
-            raise GraspInputError(f"hand '{hid}' has no joint {name!r}; settable joints: "
-                                  f"{settable}")
+            raise GraspInputError(
+                f"hand '{hid}' has no joint {name!r}; settable joints: {settable}"
+            )
         if not j.movable:
-            raise GraspInputError(f"joint '{name}' of hand '{hid}' is a {j.type} joint and "
-                                  f"cannot be set; settable joints: {settable}")
+            raise GraspInputError(
+                f"joint '{name}' of hand '{hid}' is a {j.type} joint and "
+                f"cannot be set; settable joints: {settable}"
+            )
         if j.mimic is not None and not allow_closing:
-            raise GraspInputError(f"joint '{name}' of hand '{hid}' is coupled to "
-                                  f"'{j.mimic[0]}' (mimic) and follows it; settable joints: "
-                                  f"{settable}")
+            raise GraspInputError(
+                f"joint '{name}' of hand '{hid}' is coupled to "
+                f"'{j.mimic[0]}' (mimic) and follows it; settable joints: "
+                f"{settable}"
+            )
         if name in closing and not allow_closing:
-            raise GraspInputError(f"joint '{name}' of hand '{hid}' is a closing joint, set by "
-                                  f"closing the fingers; give it only when evaluating the "
-                                  f"configuration as given (no closing); settable joints: "
-                                  f"{settable}")
+            raise GraspInputError(
+                f"joint '{name}' of hand '{hid}' is a closing joint, set by "
+                f"closing the fingers; give it only when evaluating the "
+                f"configuration as given (no closing); settable joints: "
+                f"{settable}"
+            )
         if isinstance(value, np.ndarray) and value.shape == ():
             value = value.item()
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            raise GraspInputError(f"joint '{name}' of hand '{hid}': value {value!r} is not a "
-                                  f"number")
+            raise GraspInputError(
+                f"joint '{name}' of hand '{hid}': value {value!r} is not a number"
+            )
         v = float(value)
         if not math.isfinite(v):
             raise GraspInputError(f"joint '{name}' of hand '{hid}': value {v} is not finite")
         lo, hi = float(j.lower), float(j.upper)
         if v < lo - JOINT_LIMIT_SLACK or v > hi + JOINT_LIMIT_SLACK:
-            raise GraspInputError(f"joint '{name}' of hand '{hid}': value {v:.9g} is outside "
-                                  f"its limits [{lo:.9g}, {hi:.9g}]")
+            raise GraspInputError(
+                f"joint '{name}' of hand '{hid}': value {v:.9g} is outside "
+                f"its limits [{lo:.9g}, {hi:.9g}]"
+            )
         values[name] = min(max(v, lo), hi)
     return HandConfiguration(pose, MappingProxyType(values))

@@ -21,6 +21,7 @@ Forward kinematics (`link_poses`) is our own: a product of the joints' fixed ori
 motion (rotation about the axis for revolute/continuous, translation along it for prismatic), in
 the base link's frame. Every error names the file and the element at fault.
 """
+
 from __future__ import annotations
 
 import math
@@ -49,14 +50,14 @@ class Link:
 @dataclass(frozen=True, eq=False)
 class Joint:
     name: str
-    type: str                 # 'revolute' | 'continuous' | 'prismatic' | 'fixed'
+    type: str  # 'revolute' | 'continuous' | 'prismatic' | 'fixed'
     parent: str
     child: str
-    origin: np.ndarray        # (4, 4) child frame at zero joint value, in the parent frame
-    axis: np.ndarray          # (3,) unit, in the joint (child) frame
+    origin: np.ndarray  # (4, 4) child frame at zero joint value, in the parent frame
+    axis: np.ndarray  # (3,) unit, in the joint (child) frame
     lower: float
     upper: float
-    mimic: tuple[str, float, float] | None = None   # (leader, multiplier, offset)
+    mimic: tuple[str, float, float] | None = None  # (leader, multiplier, offset)
 
     @property
     def movable(self) -> bool:
@@ -93,10 +94,10 @@ class Joint:
 @dataclass(frozen=True, eq=False)
 class Finger:
     name: str
-    joints: tuple[str, ...]   # base to tip, as in the profile
+    joints: tuple[str, ...]  # base to tip, as in the profile
     closing_joint: str
     breakaway: bool
-    links: tuple[str, ...]    # links moved by the closing joint, base to tip
+    links: tuple[str, ...]  # links moved by the closing joint, base to tip
 
 
 @dataclass(frozen=True, eq=False)
@@ -160,7 +161,7 @@ class Hand:
         """The breakaway joint of `finger`: the first joint after its closing joint that mimics
         it (None when there is none)."""
         follow = set(self.followers(finger.closing_joint))
-        after = finger.joints[finger.joints.index(finger.closing_joint) + 1:]
+        after = finger.joints[finger.joints.index(finger.closing_joint) + 1 :]
         return next((jn for jn in after if jn in follow), None)
 
     def moved_links(self, joint_name: str) -> tuple[str, ...]:
@@ -191,6 +192,7 @@ class Hand:
 # ----------------------------------------------------------------------------------------------
 # kinematics
 
+
 def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> dict[str, float]:
     """A value for every movable joint, in `hand.movable_joints` order.
 
@@ -205,7 +207,8 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
         if j is None or not j.movable:
             raise GraspInputError(
                 f"joint '{name}' is not a movable joint of hand '{hand.id}' ({hand.urdf}); "
-                f"movable joints: {', '.join(hand.movable_joints)}")
+                f"movable joints: {', '.join(hand.movable_joints)}"
+            )
         if not math.isfinite(float(v)):
             raise GraspInputError(f"joint '{name}' of hand '{hand.id}': value {v} is not finite")
     out: dict[str, float] = {}
@@ -247,6 +250,7 @@ def link_poses(hand: Hand, joint_values: Mapping[str, float]) -> dict[str, np.nd
 # ----------------------------------------------------------------------------------------------
 # joint graph
 
+
 def _subtree(joints: Mapping[str, Joint], root_link: str) -> tuple[str, ...]:
     children: dict[str, list[str]] = {}
     for j in joints.values():
@@ -261,8 +265,11 @@ def _subtree(joints: Mapping[str, Joint], root_link: str) -> tuple[str, ...]:
 def _followers(joints: Mapping[str, Joint], lead: str) -> set[str]:
     out, frontier = set(), {lead}
     while frontier:
-        nxt = {j.name for j in joints.values()
-               if j.mimic is not None and j.mimic[0] in frontier and j.name not in out}
+        nxt = {
+            j.name
+            for j in joints.values()
+            if j.mimic is not None and j.mimic[0] in frontier and j.name not in out
+        }
         out |= nxt
         frontier = nxt
     return out

@@ -6,6 +6,7 @@ couplings), `_read_links` (collision shapes and materials) and `_read_fingers` (
 fingers, checked against the joints). The file format is described in `grasp_quality.model.hand`.
 Every error names the file and the element at fault.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,18 +17,32 @@ import numpy as np
 import yaml
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.model.hand import (MOVABLE_TYPES, SUPPORTED_TYPES, Finger, Hand, Joint, Link,
-                                      _followers, _subtree)
-from grasp_quality.model.shapes import (Shape, box_shape, cylinder_shape, load_mesh, mesh_shape,
-                                        sphere_shape)
+from grasp_quality.model.hand import (
+    MOVABLE_TYPES,
+    SUPPORTED_TYPES,
+    Finger,
+    Hand,
+    Joint,
+    Link,
+    _followers,
+    _subtree,
+)
+from grasp_quality.model.shapes import (
+    Shape,
+    box_shape,
+    cylinder_shape,
+    load_mesh,
+    mesh_shape,
+    sphere_shape,
+)
 
 
 def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
     """package://pkg/rel, file://abs, absolute or relative to the URDF's directory."""
     if filename.startswith("file://"):
-        return Path(filename[len("file://"):])
+        return Path(filename[len("file://") :])
     if filename.startswith("package://"):
-        rest = filename[len("package://"):]
+        rest = filename[len("package://") :]
         pkg, _, rel = rest.partition("/")
         # the package directory: an ancestor of the URDF named `pkg` (source or share layout)
         for parent in urdf_path.resolve().parents:
@@ -35,6 +50,7 @@ def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
                 return parent / rel
         try:  # an installed ROS package, when ament_index is around
             from ament_index_python.packages import get_package_share_directory
+
             return Path(get_package_share_directory(pkg)) / rel
         except Exception:
             return Path(rel)
@@ -60,9 +76,11 @@ def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
             elif g.mesh is not None:
                 if not g.mesh.filename:
                     raise GraspInputError(f"{where}: <mesh> without filename")
-                m = load_mesh(_resolve_mesh_path(g.mesh.filename, urdf_path),
-                              f"{urdf_path}: link '{ylink.name}': collision mesh "
-                              f"'{g.mesh.filename}'", process=True)
+                m = load_mesh(
+                    _resolve_mesh_path(g.mesh.filename, urdf_path),
+                    f"{urdf_path}: link '{ylink.name}': collision mesh '{g.mesh.filename}'",
+                    process=True,
+                )
                 shapes.append(mesh_shape(m, origin, g.mesh.scale))
             else:
                 raise GraspInputError(f"{where}: empty <geometry>")
@@ -82,8 +100,9 @@ def _known_materials(friction_table) -> set[str] | None:
 
 def _check_material(material: str, known, where: str):
     if known is not None and material not in known:
-        raise GraspInputError(f"{where}: unknown material '{material}'; known: "
-                              f"{', '.join(sorted(known))}")
+        raise GraspInputError(
+            f"{where}: unknown material '{material}'; known: {', '.join(sorted(known))}"
+        )
 
 
 def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
@@ -106,18 +125,30 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
         ylinks[yl.name] = yl
     joints = _read_joints(robot, ylinks, urdf_path)
     base_link = _profile_link(prof, "base_link", ylinks, profile_path, urdf_path)
-    palm_link = _profile_link(prof, "palm_link", ylinks, profile_path, urdf_path,
-                              required=False) or base_link
+    palm_link = (
+        _profile_link(prof, "palm_link", ylinks, profile_path, urdf_path, required=False)
+        or base_link
+    )
     below = set(_subtree(joints, base_link))
     outside = [ln for ln in ylinks if ln not in below]
     if outside:
-        raise GraspInputError(f"{profile_path}: base_link '{base_link}': links "
-                              f"{', '.join(outside)} of {urdf_path} are not below it")
+        raise GraspInputError(
+            f"{profile_path}: base_link '{base_link}': links "
+            f"{', '.join(outside)} of {urdf_path} are not below it"
+        )
     links = _read_links(ylinks, prof, _known_materials(friction_table), profile_path, urdf_path)
     fingers = _read_fingers(prof, joints, profile_path, urdf_path)
     hid = str(prof.get("id") or profile_path.resolve().parent.name)
-    return Hand(hid, base_link, palm_link, MappingProxyType(links), MappingProxyType(joints),
-                fingers, urdf_path, profile_path)
+    return Hand(
+        hid,
+        base_link,
+        palm_link,
+        MappingProxyType(links),
+        MappingProxyType(joints),
+        fingers,
+        urdf_path,
+        profile_path,
+    )
 
 
 def _read_urdf(urdf_path: Path):
@@ -125,14 +156,19 @@ def _read_urdf(urdf_path: Path):
     lxml refuses it first)."""
     import yourdfpy  # local: keeps `import grasp_quality` light
     from lxml import etree
+
     try:
         etree.parse(str(urdf_path))
     except Exception as e:  # noqa: BLE001
         raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
     try:
-        model = yourdfpy.URDF.load(str(urdf_path), build_scene_graph=False, load_meshes=False,
-                                   build_collision_scene_graph=False,
-                                   load_collision_meshes=False)
+        model = yourdfpy.URDF.load(
+            str(urdf_path),
+            build_scene_graph=False,
+            load_meshes=False,
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
     except Exception as e:  # noqa: BLE001 - lxml / yourdfpy parse errors
         raise GraspInputError(f"{urdf_path}: cannot parse URDF: {e}") from e
     return model.robot
@@ -158,8 +194,9 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
         if yj.name in joints:
             raise GraspInputError(f"{where}: defined twice")
         if yj.type not in SUPPORTED_TYPES:
-            raise GraspInputError(f"{where}: type '{yj.type}' not supported "
-                                  f"(use one of {', '.join(SUPPORTED_TYPES)})")
+            raise GraspInputError(
+                f"{where}: type '{yj.type}' not supported (use one of {', '.join(SUPPORTED_TYPES)})"
+            )
         for role, ln in (("parent", yj.parent), ("child", yj.child)):
             if not ln:
                 raise GraspInputError(f"{where}: <{role}> has no link")
@@ -175,7 +212,7 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
         if yj.type in ("revolute", "prismatic"):
             if lim is None or lim.upper is None:
                 raise GraspInputError(f"{where}: a {yj.type} joint needs <limit lower= upper=>")
-            lower = 0.0 if lim.lower is None else float(lim.lower)   # URDF: lower defaults to 0
+            lower = 0.0 if lim.lower is None else float(lim.lower)  # URDF: lower defaults to 0
             upper = float(lim.upper)
             if not (math.isfinite(lower) and math.isfinite(upper)) or lower > upper:
                 raise GraspInputError(f"{where}: bad limits lower={lower} upper={upper}")
@@ -196,14 +233,17 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
         origin = origin.copy()
         origin.setflags(write=False)
         axis.setflags(write=False)
-        joints[yj.name] = Joint(yj.name, yj.type, yj.parent, yj.child, origin, axis,
-                                float(lower), float(upper), mimic)
+        joints[yj.name] = Joint(
+            yj.name, yj.type, yj.parent, yj.child, origin, axis, float(lower), float(upper), mimic
+        )
     for j in joints.values():
         if j.mimic is not None:
             lead = joints.get(j.mimic[0])
             if lead is None or not lead.movable:
-                raise GraspInputError(f"{urdf_path}: joint '{j.name}': <mimic joint="
-                                      f"'{j.mimic[0]}'> is not a movable joint of the URDF")
+                raise GraspInputError(
+                    f"{urdf_path}: joint '{j.name}': <mimic joint="
+                    f"'{j.mimic[0]}'> is not a movable joint of the URDF"
+                )
             seen, cur = {j.name}, lead
             while cur.mimic is not None:
                 if cur.name in seen:
@@ -213,15 +253,18 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
     child_of = {}
     for j in joints.values():
         if j.child in child_of:
-            raise GraspInputError(f"{urdf_path}: link '{j.child}' is the child of two joints "
-                                  f"('{child_of[j.child]}', '{j.name}')")
+            raise GraspInputError(
+                f"{urdf_path}: link '{j.child}' is the child of two joints "
+                f"('{child_of[j.child]}', '{j.name}')"
+            )
         child_of[j.child] = j.name
 
     return joints
 
 
-def _profile_link(prof: dict, key: str, ylinks: dict, profile_path: Path, urdf_path: Path,
-                  required: bool = True) -> str | None:
+def _profile_link(
+    prof: dict, key: str, ylinks: dict, profile_path: Path, urdf_path: Path, required: bool = True
+) -> str | None:
     ln = prof.get(key)
     if ln is None:
         if required:
@@ -232,8 +275,9 @@ def _profile_link(prof: dict, key: str, ylinks: dict, profile_path: Path, urdf_p
     return str(ln)
 
 
-def _read_links(ylinks: dict, prof: dict, known, profile_path: Path,
-                urdf_path: Path) -> dict[str, Link]:
+def _read_links(
+    ylinks: dict, prof: dict, known, profile_path: Path, urdf_path: Path
+) -> dict[str, Link]:
     """Every link with its collision shapes and its material (the profile's, or its default)."""
     # ---- materials ----
     mats = prof.get("materials") or {}
@@ -242,16 +286,19 @@ def _read_links(ylinks: dict, prof: dict, known, profile_path: Path,
     default_mat = prof.get("default_material")
     for ln in mats:
         if ln not in ylinks:
-            raise GraspInputError(f"{profile_path}: materials: link '{ln}' is not a link of "
-                                  f"{urdf_path}")
+            raise GraspInputError(
+                f"{profile_path}: materials: link '{ln}' is not a link of {urdf_path}"
+            )
     links: dict[str, Link] = {}
     for name, yl in ylinks.items():
         shapes = _link_shapes(yl, urdf_path)
         mat = mats.get(name, default_mat)
         if mat is None:
             if shapes:
-                raise GraspInputError(f"{profile_path}: materials: link '{name}' has collision "
-                                      f"geometry but no material (and no default_material)")
+                raise GraspInputError(
+                    f"{profile_path}: materials: link '{name}' has collision "
+                    f"geometry but no material (and no default_material)"
+                )
             mat = ""
         else:
             mat = str(mat)
@@ -261,8 +308,9 @@ def _read_links(ylinks: dict, prof: dict, known, profile_path: Path,
     return links
 
 
-def _read_fingers(prof: dict, joints: dict[str, Joint], profile_path: Path,
-                  urdf_path: Path) -> tuple[Finger, ...]:
+def _read_fingers(
+    prof: dict, joints: dict[str, Joint], profile_path: Path, urdf_path: Path
+) -> tuple[Finger, ...]:
     """The profile's fingers: joint chains, closing joints, breakaway, the links they move."""
     fsrc = prof.get("fingers")
     if not isinstance(fsrc, list) or not fsrc:
@@ -286,19 +334,22 @@ def _read_fingers(prof: dict, joints: dict[str, Joint], profile_path: Path,
                 raise GraspInputError(f"{where}: joint '{jn}' is not a joint of {urdf_path}")
         for a, b in zip(fj, fj[1:]):
             if joints[b].parent not in _subtree(joints, joints[a].child):
-                raise GraspInputError(f"{where}: joints '{a}' and '{b}' are not a chain "
-                                      f"(base to tip) in {urdf_path}")
+                raise GraspInputError(
+                    f"{where}: joints '{a}' and '{b}' are not a chain (base to tip) in {urdf_path}"
+                )
         cj = fd.get("closing_joint")
         if cj is None:
             raise GraspInputError(f"{where}: missing 'closing_joint'")
         cj = str(cj)
         if cj not in fj:
-            raise GraspInputError(f"{where}: closing_joint '{cj}' is not in its joints "
-                                  f"[{', '.join(fj)}]")
+            raise GraspInputError(
+                f"{where}: closing_joint '{cj}' is not in its joints [{', '.join(fj)}]"
+            )
         cjoint = joints[cj]
         if not cjoint.movable or cjoint.mimic is not None:
-            raise GraspInputError(f"{where}: closing_joint '{cj}' must be a movable, "
-                                  f"non-mimic joint")
+            raise GraspInputError(
+                f"{where}: closing_joint '{cj}' must be a movable, non-mimic joint"
+            )
         if not (math.isfinite(cjoint.lower) and math.isfinite(cjoint.upper)):
             raise GraspInputError(f"{where}: closing_joint '{cj}' needs finite limits")
         breakaway = fd.get("breakaway", False)
@@ -314,15 +365,17 @@ def _read_fingers(prof: dict, joints: dict[str, Joint], profile_path: Path,
                     if ln not in moved:
                         moved.append(ln)
         if breakaway:
-            after = fj[fj.index(cj) + 1:]
+            after = fj[fj.index(cj) + 1 :]
             if not any(jn in follow for jn in after):
-                raise GraspInputError(f"{where}: breakaway needs a joint after closing_joint "
-                                      f"'{cj}' that mimics it")
+                raise GraspInputError(
+                    f"{where}: breakaway needs a joint after closing_joint '{cj}' that mimics it"
+                )
         fingers.append(Finger(fname, tuple(fj), cj, breakaway, tuple(moved)))
     closing = [f.closing_joint for f in fingers]
     dup = {c for c in closing if closing.count(c) > 1}
     if dup:
-        raise GraspInputError(f"{profile_path}: closing joint(s) {', '.join(sorted(dup))} "
-                              f"shared by two fingers")
+        raise GraspInputError(
+            f"{profile_path}: closing joint(s) {', '.join(sorted(dup))} shared by two fingers"
+        )
 
     return tuple(fingers)

@@ -21,10 +21,10 @@ before that check, so no request can make this module read an arbitrary file.
 The friction table: GRASP_QUALITY_MATERIALS (a file), else
 share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else <repo>/config/materials.yaml.
 """
+
 from __future__ import annotations
 
 import os
-from functools import lru_cache
 from pathlib import Path
 
 from grasp_quality.errors import GraspInputError
@@ -49,7 +49,9 @@ def _env_dirs(name: str) -> list[Path]:
 def model_roots() -> tuple[Path, ...]:
     """The existing model roots, in search order (duplicates removed)."""
     candidates = list(_env_dirs(MODEL_PATH_ENV))
-    candidates += [prefix / "share" / "hand_description" for prefix in _env_dirs("AMENT_PREFIX_PATH")]
+    candidates += [
+        prefix / "share" / "hand_description" for prefix in _env_dirs("AMENT_PREFIX_PATH")
+    ]
     candidates.append(SOURCE_MODEL_ROOT)
     roots, seen = [], set()
     for c in candidates:
@@ -105,12 +107,16 @@ def object_ids() -> tuple[str, ...]:
 def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     names = ", ".join(sorted(known)) or "(none)"
     if not isinstance(model_id, str) or not ID_PATTERN.fullmatch(model_id):
-        raise GraspInputError(f"invalid {kind} id {model_id!r}: ids match {ID_PATTERN.pattern}; "
-                              f"known {kind}s: {names}")
+        raise GraspInputError(
+            f"invalid {kind} id {model_id!r}: ids match {ID_PATTERN.pattern}; "
+            f"known {kind}s: {names}"
+        )
     if model_id not in known:
         roots = os.pathsep.join(str(r) for r in model_roots())
-        raise GraspInputError(f"unknown {kind} id '{model_id}'; known {kind}s: {names} "
-                              f"(searched {roots}; add roots with {MODEL_PATH_ENV})")
+        raise GraspInputError(
+            f"unknown {kind} id '{model_id}'; known {kind}s: {names} "
+            f"(searched {roots}; add roots with {MODEL_PATH_ENV})"
+        )
     return known[model_id]
 
 
@@ -150,5 +156,7 @@ def materials_path() -> Path:
             return p
     if SOURCE_MATERIALS.is_file():
         return SOURCE_MATERIALS
-    raise GraspInputError(f"no friction table found: set {MATERIALS_ENV}, install "
-                          f"grasp_quality_node, or run from the source tree")
+    raise GraspInputError(
+        f"no friction table found: set {MATERIALS_ENV}, install "
+        f"grasp_quality_node, or run from the source tree"
+    )

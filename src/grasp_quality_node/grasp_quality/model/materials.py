@@ -10,9 +10,9 @@ Each pair is listed once, in either order; a pair given in both orders must agre
 the materials the file names must have a value, so a loaded table is complete: `mu(a, b)` only
 fails for a material the file does not know. mu is dimensionless, >= 0 (0: frictionless).
 """
+
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -38,6 +38,7 @@ class FrictionTable:
     coefficients: read-only mapping (a, b) -> mu holding both orders of every pair.
     source: the file the table was read from (None when built in code).
     """
+
     materials: tuple[str, ...]
     coefficients: Mapping[tuple[str, str], float]
     source: Path | None = None
@@ -50,18 +51,27 @@ class FrictionTable:
             pass
         unknown = [m for m in (a, b) if m not in self.materials]
         where = f" in {self.source}" if self.source is not None else ""
-        what = (f"unknown material(s) {', '.join(repr(m) for m in dict.fromkeys(unknown))}"
-                if unknown else "no coefficient for this pair")
+        what = (
+            f"unknown material(s) {', '.join(repr(m) for m in dict.fromkeys(unknown))}"
+            if unknown
+            else "no coefficient for this pair"
+        )
         raise GraspInputError(
             f"no friction coefficient for materials {a!r} and {b!r}{where}: {what}; "
-            f"known materials: {', '.join(self.materials)}")
+            f"known materials: {', '.join(self.materials)}"
+        )
 
     def __contains__(self, material: object) -> bool:
         return material in self.materials
 
     @classmethod
-    def from_pairs(cls, pairs: Mapping[tuple[str, str], float], source: Path | None = None,
-                   *, require_complete: bool = True) -> FrictionTable:
+    def from_pairs(
+        cls,
+        pairs: Mapping[tuple[str, str], float],
+        source: Path | None = None,
+        *,
+        require_complete: bool = True,
+    ) -> FrictionTable:
         """Build (and validate) a table from {(a, b): mu}; `source` names it in errors."""
         where = str(source) if source is not None else "friction table"
         coef: dict[tuple[str, str], float] = {}
@@ -69,24 +79,31 @@ class FrictionTable:
             a, b = key
             for m in (a, b):
                 if not isinstance(m, str) or not m:
-                    raise GraspInputError(f"{where}: material names must be non-empty strings, "
-                                          f"got {m!r}")
+                    raise GraspInputError(
+                        f"{where}: material names must be non-empty strings, got {m!r}"
+                    )
             mu = _coefficient(value, f"{where}: static_friction {a} / {b}")
             for k in ((a, b), (b, a)):
                 if k in coef and abs(coef[k] - mu) > _AGREE_TOL:
                     raise GraspInputError(
                         f"{where}: the pair {a} / {b} is given twice with different values "
-                        f"({coef[k]} and {mu}); the table is symmetric")
+                        f"({coef[k]} and {mu}); the table is symmetric"
+                    )
                 coef[k] = mu
         materials = tuple(sorted({m for k in coef for m in k}))
         if not materials:
             raise GraspInputError(f"{where}: no friction coefficients")
         if require_complete:
-            missing = [f"{a} / {b}" for i, a in enumerate(materials) for b in materials[i:]
-                       if (a, b) not in coef]
+            missing = [
+                f"{a} / {b}"
+                for i, a in enumerate(materials)
+                for b in materials[i:]
+                if (a, b) not in coef
+            ]
             if missing:
-                raise GraspInputError(f"{where}: missing friction coefficient(s) for "
-                                      f"{', '.join(missing)}")
+                raise GraspInputError(
+                    f"{where}: missing friction coefficient(s) for {', '.join(missing)}"
+                )
         return cls(materials, MappingProxyType(coef), source)
 
 
@@ -116,7 +133,8 @@ def _mapping_unique(loader, node, deep=False):
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
             raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} repeated in one mapping", key_node.start_mark)
+                None, None, f"key {key!r} repeated in one mapping", key_node.start_mark
+            )
         seen.add(key)
     return loader.construct_mapping(node, deep)
 
@@ -133,17 +151,20 @@ def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
     except (OSError, yaml.YAMLError) as e:
         raise GraspInputError(f"friction table {p}: cannot read it: {e}") from e
     if not isinstance(data, dict) or "static_friction" not in data:
-        raise GraspInputError(f"{p}: a friction table is a YAML mapping with a "
-                              f"'static_friction' key")
+        raise GraspInputError(
+            f"{p}: a friction table is a YAML mapping with a 'static_friction' key"
+        )
     rows = data["static_friction"]
     if not isinstance(rows, dict) or not rows:
-        raise GraspInputError(f"{p}: 'static_friction' must be a mapping material -> "
-                              f"{{material: mu}}")
+        raise GraspInputError(
+            f"{p}: 'static_friction' must be a mapping material -> {{material: mu}}"
+        )
     pairs: dict[tuple[str, str], float] = {}
     for a, row in rows.items():
         if not isinstance(row, dict):
-            raise GraspInputError(f"{p}: static_friction: row {a!r} must be a mapping "
-                                  f"material -> mu")
+            raise GraspInputError(
+                f"{p}: static_friction: row {a!r} must be a mapping material -> mu"
+            )
         for b, mu in row.items():
             a_s, b_s = str(a), str(b)
             # duplicates across rows (a: {b: x} and b: {a: y}) are checked in from_pairs
@@ -153,7 +174,8 @@ def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
                 if abs(pairs[key] - mu_v) > _AGREE_TOL:
                     raise GraspInputError(
                         f"{p}: the pair {a_s} / {b_s} is given twice with different values "
-                        f"({pairs[key]} and {mu_v}); the table is symmetric")
+                        f"({pairs[key]} and {mu_v}); the table is symmetric"
+                    )
                 continue
             pairs[key] = _coefficient(mu, f"{p}: static_friction {a_s} / {b_s}")
     return FrictionTable.from_pairs(pairs, p)

@@ -13,6 +13,7 @@ mesh at uniform density (trimesh); the shipped handset is modelled with its orig
 `max_radius` is the largest distance from the centre of mass to a mesh vertex: the paper's
 torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,8 +25,8 @@ import trimesh
 import yaml
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.validate import ID_PATTERN
 from grasp_quality.model.shapes import load_mesh
+from grasp_quality.validate import ID_PATTERN
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -43,6 +44,7 @@ class GraspObject:
     center_of_mass: (3,) m, object frame; max_radius: m, from the centre of mass to the
     farthest vertex; source: the YAML file.
     """
+
     id: str
     mesh: trimesh.Trimesh
     material: str
@@ -75,27 +77,38 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     vertices = np.asarray(mesh.vertices, dtype=float)
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-        raise GraspInputError(f"{where}: mesh file {path} has {bad} vertices with NaN or "
-                              f"infinite coordinates")
-    mesh = trimesh.Trimesh(vertices=vertices * scale, faces=np.asarray(mesh.faces),
-                           process=True, metadata={"file_path": str(path)})
+        raise GraspInputError(
+            f"{where}: mesh file {path} has {bad} vertices with NaN or infinite coordinates"
+        )
+    mesh = trimesh.Trimesh(
+        vertices=vertices * scale,
+        faces=np.asarray(mesh.faces),
+        process=True,
+        metadata={"file_path": str(path)},
+    )
     # zero-area triangles carry no surface; drop them (and any vertex left unused)
     keep = mesh.nondegenerate_faces()
     if not np.all(keep):
         mesh.update_faces(keep)
         mesh.remove_unreferenced_vertices()
     if not mesh.is_watertight:
-        raise GraspInputError(f"{where}: mesh file {path} is not watertight (a closed surface "
-                              f"is needed for the volume, centre of mass and contacts)")
+        raise GraspInputError(
+            f"{where}: mesh file {path} is not watertight (a closed surface "
+            f"is needed for the volume, centre of mass and contacts)"
+        )
     if not mesh.is_winding_consistent:
         raise GraspInputError(f"{where}: mesh file {path}: triangle winding is not consistent")
     if not mesh.volume > 0:
-        raise GraspInputError(f"{where}: mesh file {path} encloses volume {mesh.volume:g} m^3 "
-                              f"(faces wound inward, or flat); outward winding is needed")
+        raise GraspInputError(
+            f"{where}: mesh file {path} encloses volume {mesh.volume:g} m^3 "
+            f"(faces wound inward, or flat); outward winding is needed"
+        )
     extent = float(np.max(mesh.extents))
     if extent > MAX_EXTENT_M:
-        raise GraspInputError(f"{where}: mesh file {path} is {extent:g} m across: meshes are "
-                              f"in metres (set 'scale: 0.001' for millimetres)")
+        raise GraspInputError(
+            f"{where}: mesh file {path} is {extent:g} m across: meshes are "
+            f"in metres (set 'scale: 0.001' for millimetres)"
+        )
     return mesh
 
 
@@ -118,8 +131,9 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
         raise GraspInputError(f"{where}: an object file must be a YAML mapping")
     unknown = sorted(str(k) for k in data if k not in _KEYS)
     if unknown:
-        raise GraspInputError(f"{where}: unknown key(s) {', '.join(unknown)}; "
-                              f"known keys: {', '.join(sorted(_KEYS))}")
+        raise GraspInputError(
+            f"{where}: unknown key(s) {', '.join(unknown)}; known keys: {', '.join(sorted(_KEYS))}"
+        )
 
     oid = data.get("id", yaml_path.stem)
     if not isinstance(oid, str) or not ID_PATTERN.fullmatch(oid):
@@ -129,8 +143,9 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
             raise GraspInputError(f"{where}: missing or empty '{key}' (a string)")
     material = data["material"].strip()
     if friction_table is not None and material not in friction_table.materials:
-        raise GraspInputError(f"{where}: unknown material '{material}'; known: "
-                              f"{', '.join(friction_table.materials)}")
+        raise GraspInputError(
+            f"{where}: unknown material '{material}'; known: {', '.join(friction_table.materials)}"
+        )
     scale = _number(data, "scale", where) or 1.0
     mass = _number(data, "mass", where)
     density = _number(data, "density", where)
@@ -151,11 +166,11 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
         raise GraspInputError(
             f"{where}: mass {mass:g} kg and density {density:g} kg/m^3 disagree: the mesh "
             f"volume is {volume:g} m^3, so density * volume = {density * volume:g} kg "
-            f"(give one of them)")
+            f"(give one of them)"
+        )
     mesh.density = density
 
     com = np.array(mesh.center_mass, dtype=float)
     com.setflags(write=False)
     max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius,
-                       yaml_path)
+    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius, yaml_path)

@@ -3,6 +3,7 @@
 Where the files are is `grasp_quality.model.locations` (roots, ids, the friction table's path);
 this module loads them and caches them until a file changes.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -10,15 +11,34 @@ from pathlib import Path
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.hand_loader import load_hand
-from grasp_quality.model.locations import (MATERIALS_ENV, MODEL_PATH_ENV, PROFILE_NAME, hand_ids,
-                                           hand_paths, materials_path, model_roots, object_ids,
-                                           object_path)
+from grasp_quality.model.locations import (
+    MATERIALS_ENV,
+    MODEL_PATH_ENV,
+    PROFILE_NAME,
+    hand_ids,
+    hand_paths,
+    materials_path,
+    model_roots,
+    object_ids,
+    object_path,
+)
 from grasp_quality.model.materials import load_friction_table
 from grasp_quality.model.objects import load_object
 
-__all__ = ["MATERIALS_ENV", "MODEL_PATH_ENV", "PROFILE_NAME", "hand_ids", "hand_paths",
-           "materials_path", "model_roots", "object_ids", "object_path", "load_hand_by_id",
-           "load_object_by_id", "clear_caches"]
+__all__ = [
+    "MATERIALS_ENV",
+    "MODEL_PATH_ENV",
+    "PROFILE_NAME",
+    "hand_ids",
+    "hand_paths",
+    "materials_path",
+    "model_roots",
+    "object_ids",
+    "object_path",
+    "load_hand_by_id",
+    "load_object_by_id",
+    "clear_caches",
+]
 
 
 def _stamp(*paths: Path) -> tuple:
@@ -50,8 +70,10 @@ def load_object_by_id(object_id: str, materials: Path | None = None):
 def _load_hand_cached(hand_id, urdf, profile, mats, _stamp):
     hand = load_hand(urdf, profile, friction_table=load_friction_table(mats))
     if hand.id != hand_id:
-        raise GraspInputError(f"{profile}: id '{hand.id}' differs from its directory "
-                              f"name '{hand_id}' (the id requests use)")
+        raise GraspInputError(
+            f"{profile}: id '{hand.id}' differs from its directory "
+            f"name '{hand_id}' (the id requests use)"
+        )
     return hand
 
 
@@ -59,8 +81,10 @@ def _load_hand_cached(hand_id, urdf, profile, mats, _stamp):
 def _load_object_cached(object_id, path, mats, _stamp):
     obj = load_object(path, friction_table=load_friction_table(mats))
     if obj.id != object_id:
-        raise GraspInputError(f"{path}: id '{obj.id}' differs from its directory name "
-                              f"'{object_id}' (the id requests use)")
+        raise GraspInputError(
+            f"{path}: id '{obj.id}' differs from its directory name "
+            f"'{object_id}' (the id requests use)"
+        )
     return obj
 
 

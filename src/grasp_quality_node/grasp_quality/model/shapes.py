@@ -5,6 +5,7 @@ shape frame in the owning link's frame. URDF boxes and cylinders become meshes (
 primitives, centred on the shape frame as URDF defines them: a cylinder's axis is its z axis);
 spheres stay analytic (`kind='sphere'`, centred on the shape frame origin).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,10 +24,10 @@ CYLINDER_SECTIONS = 24
 
 @dataclass(frozen=True, eq=False)
 class Shape:
-    kind: str                          # 'mesh' | 'sphere'
-    origin: np.ndarray                 # (4, 4) shape frame in the owning link's frame
-    mesh: trimesh.Trimesh | None       # in the shape frame; None for spheres
-    radius: float = 0.0                # spheres only
+    kind: str  # 'mesh' | 'sphere'
+    origin: np.ndarray  # (4, 4) shape frame in the owning link's frame
+    mesh: trimesh.Trimesh | None  # in the shape frame; None for spheres
+    radius: float = 0.0  # spheres only
 
     def __post_init__(self):
         if self.kind not in (MESH, SPHERE):
@@ -75,14 +76,17 @@ def box_shape(extents, origin=None) -> Shape:
     return Shape(MESH, _origin(origin), trimesh.creation.box(extents=ext))
 
 
-def cylinder_shape(radius: float, length: float, origin=None,
-                   sections: int = CYLINDER_SECTIONS) -> Shape:
+def cylinder_shape(
+    radius: float, length: float, origin=None, sections: int = CYLINDER_SECTIONS
+) -> Shape:
     """A cylinder along the shape frame's z axis, centred on the origin (URDF convention)."""
     if not (radius > 0 and length > 0):
         raise ValueError(f"cylinder radius and length must be positive, got {radius}, {length}")
-    return Shape(MESH, _origin(origin),
-                 trimesh.creation.cylinder(radius=float(radius), height=float(length),
-                                           sections=sections))
+    return Shape(
+        MESH,
+        _origin(origin),
+        trimesh.creation.cylinder(radius=float(radius), height=float(length), sections=sections),
+    )
 
 
 def sphere_shape(radius: float, origin=None) -> Shape:

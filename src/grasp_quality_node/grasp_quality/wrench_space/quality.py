@@ -19,15 +19,16 @@ Degenerate input (no wrenches, fewer than 7, rank < 6, flat hull, Qhull error) i
 ``force_closure=False, epsilon=0, volume=0`` with a ``reason``. A full-rank set whose hull misses
 the origin is not force closure either, but keeps the hull's volume and equations.
 """
+
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from grasp_quality import validate
 from grasp_quality.contact.friction import cone_edges_unchecked
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
 from grasp_quality.errors import GraspInputError
-from grasp_quality import validate
 from grasp_quality.validate import as_finite_array
 from grasp_quality.wrench_space.wrenches import wrenches_unchecked
 
@@ -83,8 +84,15 @@ def evaluate_wrenches(wrenches):
     return _evaluate(w.copy(), "no wrenches")
 
 
-def evaluate_contacts(points, normals, friction, *, torque_origin=(0.0, 0.0, 0.0), max_radius=None,
-                      cone_edges=DEFAULT_CONE_EDGES):
+def evaluate_contacts(
+    points,
+    normals,
+    friction,
+    *,
+    torque_origin=(0.0, 0.0, 0.0),
+    max_radius=None,
+    cone_edges=DEFAULT_CONE_EDGES,
+):
     """Quality of a grasp given by its point contacts.
 
     Parameters
@@ -113,12 +121,15 @@ def evaluate_contacts(points, normals, friction, *, torque_origin=(0.0, 0.0, 0.0
     if len(n) != len(p):
         raise GraspInputError(f"normals: {len(n)} rows but points has {len(p)}")
     origin = as_finite_array("torque_origin", torque_origin, (3,))
-    edges = cone_edges_unchecked(n, validate.friction(friction, len(n), "friction"),
-                                 validate.cone_edges(cone_edges))
+    edges = cone_edges_unchecked(
+        n, validate.friction(friction, len(n), "friction"), validate.cone_edges(cone_edges)
+    )
     if max_radius is None:
         d2 = np.einsum("ij,ij->i", p - origin, p - origin)
         max_radius = float(np.sqrt(d2.max(initial=0.0))) or 1.0
-    return _evaluate(wrenches_unchecked(p, edges, origin, validate.radius(max_radius)), "no contacts")
+    return _evaluate(
+        wrenches_unchecked(p, edges, origin, validate.radius(max_radius)), "no contacts"
+    )
 
 
 def _evaluate(w, empty_reason):
@@ -132,7 +143,9 @@ def _evaluate(w, empty_reason):
     if np.count_nonzero(centred > RANK_RTOL * centred[0]) < 6:
         rank = _rank(w)
         if rank < 6:
-            return _degenerate(w, f"wrench matrix has rank {rank} < 6: some wrenches cannot be resisted")
+            return _degenerate(
+                w, f"wrench matrix has rank {rank} < 6: some wrenches cannot be resisted"
+            )
         return _degenerate(w, "wrenches lie in a hyperplane missing the origin: the hull is flat")
     try:
         hull = ConvexHull(w, qhull_options=QHULL_OPTIONS)

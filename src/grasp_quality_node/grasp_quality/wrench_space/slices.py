@@ -9,6 +9,7 @@ A slice is ``empty`` (with a reason) when there is no hull, the fixed values lie
 slice has no 3-D interior (Chebyshev radius ``<= SLICE_MIN_RADIUS`` times the largest wrench norm:
 it only touches the hull's boundary, or is flat).
 """
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,7 +82,9 @@ def slice_hull(result, space, fixed, *, name=None):
     scale = float(np.max(np.linalg.norm(result.wrenches, axis=1)))
     constant = np.linalg.norm(a, axis=1) < _FLAT_NORMAL
     if np.any(b[constant] > SLICE_MIN_RADIUS * scale):
-        return _empty(name, space, fixed, f"fixed {_OTHER[space]} {fixed.tolist()} lies outside the hull")
+        return _empty(
+            name, space, fixed, f"fixed {_OTHER[space]} {fixed.tolist()} lies outside the hull"
+        )
     halfspaces = np.unique(np.column_stack([a, b])[~constant], axis=0)
     return _intersect(name, space, fixed, halfspaces, scale)
 
@@ -94,10 +97,14 @@ def standard_slices(result):
     the last two are empty when ``result.worst_wrench`` is None.
     """
     zero = np.zeros(3)
-    out = [slice_hull(result, "force", zero, name="force_at_zero_torque"),
-           slice_hull(result, "torque", zero, name="torque_at_zero_force")]
-    for space, name, part in (("force", "force_at_worst_torque", result.worst_torque),
-                              ("torque", "torque_at_worst_force", result.worst_force)):
+    out = [
+        slice_hull(result, "force", zero, name="force_at_zero_torque"),
+        slice_hull(result, "torque", zero, name="torque_at_zero_force"),
+    ]
+    for space, name, part in (
+        ("force", "force_at_worst_torque", result.worst_torque),
+        ("torque", "torque_at_worst_force", result.worst_force),
+    ):
         if part is None:
             out.append(_empty(name, space, np.zeros(3), f"no worst-case wrench ({result.reason})"))
         else:
@@ -108,26 +115,42 @@ def standard_slices(result):
 def _intersect(name, space, fixed, halfspaces, scale):
     a, b = halfspaces[:, :3], halfspaces[:, 3]
     norm = np.linalg.norm(a, axis=1)
-    lp = linprog(c=[0, 0, 0, -1], A_ub=np.column_stack([a, norm]), b_ub=-b,
-                 bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    lp = linprog(
+        c=[0, 0, 0, -1],
+        A_ub=np.column_stack([a, norm]),
+        b_ub=-b,
+        bounds=[(None, None)] * 3 + [(0, None)],
+        method="highs",
+    )
     if lp.status == 2:
-        return _empty(name, space, fixed, f"fixed {_OTHER[space]} {fixed.tolist()} lies outside the hull")
+        return _empty(
+            name, space, fixed, f"fixed {_OTHER[space]} {fixed.tolist()} lies outside the hull"
+        )
     if lp.status != 0:
         return _empty(name, space, fixed, f"interior point LP failed: {lp.message}")
     centre, radius = lp.x[:3], lp.x[3]
     if radius <= SLICE_MIN_RADIUS * scale:
-        return _empty(name, space, fixed, f"slice has no interior (inscribed radius {radius:.3g}): "
-                      "it only touches the hull's boundary")
+        return _empty(
+            name,
+            space,
+            fixed,
+            f"slice has no interior (inscribed radius {radius:.3g}): "
+            "it only touches the hull's boundary",
+        )
     try:
         points = HalfspaceIntersection(halfspaces, centre).intersections
         hull = ConvexHull(points)
     except (QhullError, ValueError) as exc:
-        return _empty(name, space, fixed, f"slice is flat (Qhull: {str(exc).strip().splitlines()[0]})")
+        return _empty(
+            name, space, fixed, f"slice is flat (Qhull: {str(exc).strip().splitlines()[0]})"
+        )
     index = np.full(len(points), -1)
     index[hull.vertices] = np.arange(len(hull.vertices))
     tri = hull.simplices.copy()
     p = points[tri]
-    outward = np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), hull.equations[:, :3])
+    outward = np.einsum(
+        "ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), hull.equations[:, :3]
+    )
     tri[outward < 0] = tri[outward < 0][:, ::-1]
     return _make(name, space, fixed, points[hull.vertices], index[tri], False, "")
 

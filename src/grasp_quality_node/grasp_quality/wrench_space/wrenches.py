@@ -5,10 +5,11 @@
 vertex (GraspIt's ``computeDefaultMaxRadius``, the paper's lambda = 1 / r), which keeps |tau| <=
 |f| for points on the object and makes epsilon independent of object scale.
 """
+
 import numpy as np
 
-from grasp_quality.geometry.polygons import cross
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.polygons import cross
 from grasp_quality.validate import as_finite_array, radius
 
 
