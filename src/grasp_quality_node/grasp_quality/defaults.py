@@ -31,3 +31,29 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+# ---- measures beyond the paper (wrench_space/measures, robustness.py) -----------------------
+#: Contact models of a request: the paper's hard point contact, or a soft finger that also
+#: applies a torsional moment about its normal (wrench_space/contact_models.py).
+DEFAULT_CONTACT_MODEL = "hard"
+#: Soft finger: radius a of the (assumed circular) contact patch of one point contact, metres.
+#: The torsional friction limit is SOFT_TORSION_FACTOR * mu * a per unit normal force.
+DEFAULT_SOFT_CONTACT_RADIUS = 5e-3
+#: Uniform pressure over a disc of radius a: max torsion = (2/3) mu a f_n (Coulomb friction
+#: integrated over the disc; Howe & Cutkosky 1996, eq. for the "uniform pressure" patch).
+SOFT_TORSION_FACTOR = 2.0 / 3.0
+#: Largest number of perturbed samples one request may ask for (each closes the fingers, finds
+#: the contacts and hulls again: about 0.1 to 0.3 s each on the paper's grasps).
+MAX_ROBUST_SAMPLES = 256
+#: L-infinity: the exact Minkowski sum (pruned to hull vertices after every contact) is built
+#: while the candidate sums of the next step stay at most this many; beyond it epsilon_linf comes
+#: from support-function refinement (exact to LINF_EPSILON_RTOL) and volume_linf is estimated.
+LINF_EXACT_CANDIDATES = 4000
+#: epsilon_linf refinement stops when its upper and lower bounds differ by at most this (relative).
+LINF_EPSILON_RTOL = 1e-9
+#: epsilon_linf refinement gives up after this many rounds (the bounds are then reported).
+LINF_MAX_ROUNDS = 500
+#: Directions (antithetic pairs) of the volume_linf estimate, and its seed (fixed: the estimate is
+#: a deterministic function of the contacts).
+LINF_VOLUME_DIRECTIONS = 256
+LINF_VOLUME_SEED = 20260101

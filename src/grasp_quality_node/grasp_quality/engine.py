@@ -15,13 +15,22 @@ from grasp_quality import validate
 from grasp_quality.contact.closing import close_fingers
 from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
 from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_patches
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.defaults import (
+    DEFAULT_CONE_EDGES,
+    DEFAULT_CONTACT_MODEL,
+    DEFAULT_CONTACT_TOLERANCE,
+)
 from grasp_quality.model import registry
 from grasp_quality.model.configuration import make_configuration
 from grasp_quality.model.hand import full_joint_values, link_poses
 from grasp_quality.model.materials import load_friction_table
-from grasp_quality.status import PatchType, Status
-from grasp_quality.wrench_space.quality import QualityResult, evaluate_contacts
+from grasp_quality.status import ContactModel, PatchType, Status
+from grasp_quality.wrench_space.contact_models import contact_wrench_groups
+from grasp_quality.wrench_space.quality import (
+    QualityResult,
+    evaluate_contacts,
+    evaluate_wrenches,
+)
 
 #: Status of an evaluation that was scored; of a configuration whose open hand penetrates the
 #: object (not scored).
@@ -42,6 +51,9 @@ class GraspEvaluation:
     torque_origin : (3,) object frame, metres; max_radius : torque scale r, metres.
     cone_edges : sides of every friction pyramid.
     timings : seconds per phase: 'configuration', 'precheck', 'closing', 'contacts', 'quality'.
+    contact_model : 'hard' or 'soft'; wrench_groups : (n, g, 6) every point contact's edge
+    wrenches (wrench_space.contact_models), whose rows `quality` hulled; None in collision.
+    friction_scale : the factor applied to every friction coefficient (robust sampling).
     """
 
     hand: str
@@ -59,6 +71,9 @@ class GraspEvaluation:
     cone_edges: int = DEFAULT_CONE_EDGES
     colliding_links: tuple = ()
     timings: dict = field(default_factory=dict)
+    contact_model: str = DEFAULT_CONTACT_MODEL
+    wrench_groups: np.ndarray | None = field(default=None, repr=False)
+    friction_scale: float = 1.0
 
 
 class Engine:
@@ -119,7 +134,17 @@ class Engine:
         return poses, tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
 
     def evaluate(
-        self, hand_id, object_id, position, quaternion, joints=None, *, close=True, cone_edges=None
+        self,
+        hand_id,
+        object_id,
+        position,
+        quaternion,
+        joints=None,
+        *,
+        close=True,
+        cone_edges=None,
+        contact_model=None,
+        friction_scale=1.0,
     ):
         """Evaluate one configuration.
 
@@ -129,6 +154,10 @@ class Engine:
         close : True closes each finger until contact (section 3.2); False evaluates `joints`
           exactly as given (closing and coupled joints included).
         cone_edges : sides of the friction pyramids (None or 0: the engine's default).
+        contact_model : 'hard' (None, '': the paper's point contacts) or 'soft' (also torsion
+          about each normal; wrench_space.contact_models).
+        friction_scale : factor >= 0 on every friction coefficient of the table (robust
+          sampling; 1 leaves them as they are).
         Raises GraspInputError (a ValueError) naming the bad field, joint or id.
         """
         edges = (
@@ -136,12 +165,16 @@ class Engine:
             if cone_edges in (None, 0)
             else validate.cone_edges(cone_edges, capped=True)
         )
+        model = validate.contact_model(contact_model)
+        scale = validate.number(friction_scale, "friction_scale", nonnegative=True)
         with self._lock:
             return self._evaluate(
-                hand_id, object_id, position, quaternion, joints or {}, close, edges
+                hand_id, object_id, position, quaternion, joints or {}, close, edges, model, scale
             )
 
-    def _evaluate(self, hand_id, object_id, position, quaternion, joints, close, edges):
+    def _evaluate(
+        self, hand_id, object_id, position, quaternion, joints, close, edges, model, scale
+    ):
         timings = {}
         t = time.perf_counter()
         hand, obj, scene = self._models(hand_id, object_id)
@@ -158,6 +191,8 @@ class Engine:
             torque_origin=obj.center_of_mass,
             max_radius=obj.max_radius,
             cone_edges=edges,
+            contact_model=model,
+            friction_scale=scale,
         )
         if colliding:
             return GraspEvaluation(
@@ -185,19 +220,30 @@ class Engine:
                 link.shapes,
                 poses[name],
                 obj.mesh,
-                mu=self.friction.mu(link.material, obj.material),
+                mu=self.friction.mu(link.material, obj.material) * scale,
                 tolerance=self.tolerance,
             )
             patches += found
             dropped += lost
         t = _lap(timings, "contacts", t)
 
-        quality = evaluate_contacts(
-            *patch_point_contacts(patches),
+        points = patch_point_contacts(patches)
+        groups = contact_wrench_groups(
+            *points,
             torque_origin=obj.center_of_mass,
             max_radius=obj.max_radius,
             cone_edges=edges,
+            contact_model=model,
         )
+        if model == ContactModel.HARD or not patches:  # the paper's path, as it always was
+            quality = evaluate_contacts(
+                *points,
+                torque_origin=obj.center_of_mass,
+                max_radius=obj.max_radius,
+                cone_edges=edges,
+            )
+        else:
+            quality = evaluate_wrenches(groups.reshape(-1, 6))
         _lap(timings, "quality", t)
         message = summary_line(quality, patches)
         return GraspEvaluation(
@@ -209,6 +255,7 @@ class Engine:
             dropped=tuple(dropped),
             quality=quality,
             timings=timings,
+            wrench_groups=groups,
             **common,
         )
 

@@ -42,3 +42,13 @@ class RecordStatus(StrEnum):
 
 
 __all__ = ["Status", "PatchType", "FingerStatus", "RecordStatus"]
+
+
+class ContactModel(StrEnum):
+    """How a point contact transmits wrenches (EvaluateGrasp.contact_model)."""
+
+    HARD = "hard"  # point contact with Coulomb friction (the paper's)
+    SOFT = "soft"  # plus torsion about the normal (linearised soft finger)
+
+
+__all__ += ["ContactModel"]

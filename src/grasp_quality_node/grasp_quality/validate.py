@@ -11,8 +11,9 @@ import re
 
 import numpy as np
 
-from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import DEFAULT_CONTACT_MODEL, MAX_CONE_EDGES, MIN_CONE_EDGES
 from grasp_quality.errors import GraspInputError
+from grasp_quality.status import ContactModel
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
@@ -140,3 +141,46 @@ def model_id(kind: str, value) -> str:
     if not isinstance(value, str) or not ID_PATTERN.fullmatch(value):
         raise GraspInputError(f"invalid {kind} id {value!r}: ids match {ID_PATTERN.pattern}")
     return value
+
+
+# ---- measures beyond the paper -----------------------------------------------------------------
+
+
+def contact_model(value) -> str:
+    """'hard' or 'soft' ('' means the default, 'hard'); GraspInputError naming contact_model."""
+    if value in ("", None):
+        return DEFAULT_CONTACT_MODEL
+    if not isinstance(value, str) or value not in {str(m) for m in ContactModel}:
+        raise GraspInputError(
+            f"contact_model: {value!r} is not one of {', '.join(str(m) for m in ContactModel)}"
+        )
+    return str(value)
+
+
+def direction(value, name: str) -> np.ndarray:
+    """A non-zero finite 3-vector, returned as a unit vector; GraspInputError naming `name`."""
+    v = vector(value, 3, name)
+    length = float(np.linalg.norm(v))
+    if not length > 0:
+        raise GraspInputError(f"{name}: the zero vector is not a direction")
+    return v / length
+
+
+def task_wrenches(value, name: str = "task_wrenches") -> np.ndarray:
+    """(k, 6) finite task wrenches [force N, torque N m], k >= 1, none zero."""
+    w = as_finite_array(name, value, (None, 6))
+    if len(w) == 0:
+        raise GraspInputError(f"{name}: no task wrenches given")
+    zero = ~np.any(w != 0, axis=1)
+    if zero.any():
+        raise GraspInputError(f"{name}[{int(np.argmax(zero))}]: a zero wrench is not a task")
+    return w
+
+
+def samples(value, cap: int, name: str = "samples") -> int:
+    """A sample count: an integer in 0..cap."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise GraspInputError(f"{name}: expected an integer >= 0, got {value!r}")
+    if value > cap:
+        raise GraspInputError(f"{name}: {value} is more than the cap {cap}")
+    return int(value)

@@ -1,0 +1,213 @@
+"""The L-infinity grasp wrench space: every contact's normal force at most 1 (not their sum).
+
+The space is the Minkowski sum ``K = P_1 + ... + P_n`` of the contacts' cones, each
+``P_i = conv(0, w_i1, ..., w_ig)`` (its edge wrenches and the origin). GraspIt builds it by brute
+force (all ``(g + 1)^n`` edge sums) and refuses beyond about 10 contacts. Here:
+
+* **Exact sum** while small: the sum is built contact by contact, pruned to its hull's vertices
+  after each one (a vertex of a Minkowski sum is a sum of vertices), as long as the next step's
+  candidate sums stay within LINF_EXACT_CANDIDATES; epsilon and volume come from the final hull.
+  In 6-D the vertex count still grows fast (a paper grasp: 9, 63, 272, 882, 5352 vertices after 1
+  to 5 of its 17 point contacts), so larger grasps take the next two routes.
+* **epsilon_linf by support-function refinement** (the expanding-polytope idea of collision
+  detection): the support function of the sum is cheap, ``h(u) = sum_i max(0, max_j w_ij . u)``.
+  Start from the L1 hull (inside K); each round queries ``h`` along the normals of the facets
+  nearest the origin and adds the support points (vertices of K) beyond them. The nearest facet
+  distance is a lower bound of epsilon (the polytope lies inside K) and the smallest ``h(u)`` seen
+  over unit ``u`` an upper bound; it stops when they agree to LINF_EPSILON_RTOL.
+* **volume_linf estimated** by the radial function, ``vol = (1/6) integral of rho(u)^6`` over unit
+  directions, as a ratio to the exactly hulled ``B = conv(0, all edge wrenches)`` (inside K):
+  ``vol(K) ~ vol(B) * sum rho_K^6 / sum rho_B^6`` over LINF_VOLUME_DIRECTIONS fixed (seeded,
+  antithetic) directions, ``rho_K`` from a linear program, ``rho_B`` from B's facets. Since
+  ``rho_K >= rho_B`` in every direction the estimate is never below vol(B) >= volume_l1. The
+  note gives its standard error.
+
+Input: (n, g, 6) wrench groups (``contact_models.contact_wrench_groups``). Units as the L1 space's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull, QhullError
+
+from grasp_quality.defaults import (
+    LINF_EPSILON_RTOL,
+    LINF_EXACT_CANDIDATES,
+    LINF_MAX_ROUNDS,
+    LINF_VOLUME_DIRECTIONS,
+    LINF_VOLUME_SEED,
+)
+from grasp_quality.validate import as_finite_array
+from grasp_quality.wrench_space.quality import FORCE_CLOSURE_TOL, RANK_RTOL
+
+#: Facets whose support is queried per refinement round.
+ROUND_BATCH = 8
+
+
+@dataclass(frozen=True)
+class LinfResult:
+    """epsilon (wrench units, 0 unless force closure), volume (6-D), whether the volume is exact,
+    and a note on how they were computed."""
+
+    epsilon: float
+    volume: float
+    exact: bool
+    note: str
+
+
+def _hull(points):
+    return ConvexHull(points, qhull_options="Qx Q12" if points.shape[1] > 4 else "Q12")
+
+
+def hull_vertices(points: np.ndarray) -> np.ndarray:
+    """The rows of (k, d) `points` that are vertices of their convex hull, in the points' own
+    affine span (any dimension, a point or a segment included)."""
+    c = points.mean(axis=0)
+    _, s, vt = np.linalg.svd(points - c, full_matrices=False)
+    if len(s) == 0 or s[0] <= 0:
+        return points[:1]
+    r = int(np.count_nonzero(s > RANK_RTOL * s[0]))
+    y = (points - c) @ vt[:r].T
+    if r == 1:
+        return points[[int(np.argmin(y[:, 0])), int(np.argmax(y[:, 0]))]]
+    return points[_hull(y).vertices]
+
+
+def minkowski_vertices(groups: np.ndarray, limit: int | None = LINF_EXACT_CANDIDATES):
+    """Vertices (k, 6) of the sum of the cones conv(0, group rows), or None when a step would
+    hull more than `limit` candidate sums (None: no limit)."""
+    s = np.zeros((1, groups.shape[2]))
+    for g in groups:
+        cone = np.vstack([np.zeros((1, g.shape[1])), g])
+        if limit is not None and len(s) * len(cone) > limit:
+            return None
+        s = hull_vertices((s[:, None, :] + cone[None]).reshape(-1, g.shape[1]))
+    return s
+
+
+def support(groups: np.ndarray, directions: np.ndarray):
+    """Support function of the cone sum along (b, 6) `directions`: values (b,) and support
+    points (b, 6) (each contact adds its best edge, or nothing when every edge points away)."""
+    s = np.einsum("nmk,bk->bnm", groups, directions)
+    j = np.argmax(s, axis=2)
+    best = np.take_along_axis(s, j[..., None], axis=2)[..., 0]
+    use = best > 0
+    h = np.where(use, best, 0.0).sum(axis=1)
+    chosen = groups[np.arange(groups.shape[0])[None, :], j]  # (b, n, 6)
+    return h, np.einsum("bn,bnk->bk", use, chosen)
+
+
+def linf_epsilon(groups: np.ndarray, start: np.ndarray):
+    """(lower, upper, rounds, converged): bounds on the distance from the origin to the boundary of the
+    cone sum, refined from the hull of `start` (points of the sum with the origin strictly
+    inside their hull, e.g. all edge wrenches of a force-closure grasp)."""
+    pts = start
+    upper, rounds = np.inf, 0
+    scale = max(1.0, float(np.abs(groups).sum(axis=(0, 1)).max()))
+    while True:
+        hull = _hull(pts)
+        pts = pts[hull.vertices]
+        d = -hull.equations[:, 6]
+        order = np.argsort(d)
+        lower = float(d[order[0]])
+        pick = order[:ROUND_BATCH]
+        pick = pick[d[pick] < upper]
+        h, points = support(groups, hull.equations[pick, :6])
+        upper = min(upper, float(h.min()) if len(h) else upper)
+        converged = upper - lower <= LINF_EPSILON_RTOL * scale
+        if converged or rounds >= LINF_MAX_ROUNDS:
+            return lower, upper, rounds, converged
+        beyond = h - d[pick] > LINF_EPSILON_RTOL * scale
+        pts = np.vstack([pts, np.unique(points[beyond], axis=0)])
+        rounds += 1
+
+
+def radial_lp(groups: np.ndarray, u: np.ndarray) -> float:
+    """rho(u) = max t with t u in the cone sum (a linear program over the edge weights)."""
+    n, g, _ = groups.shape
+    cost = np.zeros(n * g + 1)
+    cost[-1] = -1.0
+    a_eq = np.hstack([groups.reshape(-1, 6).T, -u[:, None]])
+    a_ub = np.hstack([np.kron(np.eye(n), np.ones((1, g))), np.zeros((n, 1))])
+    res = linprog(
+        cost, A_ub=a_ub, b_ub=np.ones(n), A_eq=a_eq, b_eq=np.zeros(6), bounds=(0, None),
+        method="highs",
+    )
+    return float(-res.fun) if res.status == 0 else 0.0
+
+
+def volume_directions(count: int = LINF_VOLUME_DIRECTIONS, seed: int = LINF_VOLUME_SEED):
+    """(count, 6) unit directions, seeded, in antithetic pairs (u, -u)."""
+    half = np.random.default_rng(seed).normal(size=((count + 1) // 2, 6))
+    half /= np.linalg.norm(half, axis=1)[:, None]
+    return np.vstack([half, -half])[:count]
+
+
+def linf_volume_estimate(groups: np.ndarray, directions=None):
+    """(estimate, relative standard error, vol(B)) of the cone sum's volume, B = conv(0, all
+    edge wrenches) hulled exactly (full rank assumed)."""
+    u = volume_directions() if directions is None else directions
+    w = groups.reshape(-1, 6)
+    b = _hull(np.vstack([np.zeros((1, 6)), w]))
+    eq = b.equations
+    dots = u @ eq[:, :6].T  # (N, F)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(dots > 0, -eq[:, 6][None, :] / dots, np.inf)
+    rho_b = np.clip(ratio.min(axis=1), 0.0, None)
+    rho_k = np.array([radial_lp(groups, x) for x in u])
+    rho_k = np.maximum(rho_k, rho_b)  # K contains B: only LP round-off could say otherwise
+    x, y = rho_k**6, rho_b**6
+    r = x.sum() / y.sum()
+    # delta-method standard error of a ratio estimator, over antithetic pairs
+    half = len(u) // 2
+    xp, yp = x[:half] + x[half : 2 * half], y[:half] + y[half : 2 * half]
+    resid = xp - r * yp
+    se = float(np.sqrt(resid.var(ddof=1) / half) / yp.mean()) if half > 1 else float("nan")
+    return float(b.volume) * r, se / r if r > 0 else float("nan"), float(b.volume)
+
+
+def linf_quality(groups) -> LinfResult:
+    """epsilon and volume of the L-infinity wrench space of (n, g, 6) wrench groups."""
+    groups = as_finite_array("wrench groups", groups, (None, None, 6))
+    n, g, _ = groups.shape
+    w = groups.reshape(-1, 6)
+    if n == 0 or g == 0:
+        return LinfResult(0.0, 0.0, True, "no contacts")
+    sv = np.linalg.svd(w, compute_uv=False)
+    rank = int(np.count_nonzero(sv > RANK_RTOL * sv[0])) if sv[0] > 0 else 0
+    if rank < 6:
+        return LinfResult(0.0, 0.0, True, f"wrench matrix has rank {rank} < 6: flat space")
+    tol = FORCE_CLOSURE_TOL * float(np.abs(groups).sum(axis=(0, 1)).max())
+    vertices = minkowski_vertices(groups)
+    if vertices is not None:
+        try:
+            hull = _hull(vertices)
+        except QhullError as exc:
+            return LinfResult(0.0, 0.0, True, f"Qhull failed: {str(exc).splitlines()[0]}")
+        margin = -float(hull.equations[:, 6].max())
+        eps = margin if margin > tol else 0.0
+        return LinfResult(
+            eps, float(hull.volume), True, f"exact Minkowski sum ({len(vertices)} vertices)"
+        )
+    try:
+        start = _hull(w)
+    except QhullError:
+        start = None
+    margin = -float(start.equations[:, 6].max()) if start is not None else 0.0
+    volume, rel, _ = linf_volume_estimate(groups)
+    vol_note = f"volume estimated from {LINF_VOLUME_DIRECTIONS} directions (std error {rel:.1%})"
+    if margin <= tol:
+        return LinfResult(0.0, volume, False, "not force closure; " + vol_note)
+    lower, upper, rounds, converged = linf_epsilon(groups, w[start.vertices])
+    how = (
+        f"epsilon by support refinement ({rounds} rounds)"
+        if converged
+        else f"epsilon between {lower:.6g} and {upper:.6g} after {rounds} rounds (lower given)"
+    )
+    return LinfResult(lower, volume, False, how + "; " + vol_note)
+
+
+__all__ = ["LinfResult", "linf_quality", "minkowski_vertices", "support", "hull_vertices"]
