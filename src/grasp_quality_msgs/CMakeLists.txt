@@ -9,6 +9,7 @@ find_package(sensor_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Contact.msg"
+  "msg/Measure.msg"
   "msg/GraspQuality.msg"
   "msg/GraspRequest.msg"
   "msg/SearchRecord.msg"

@@ -25,3 +25,7 @@ float64 max_radius                # torque scale r, metres: largest distance fro
                                   # to an object vertex
 uint32 cone_edges                 # m, sides of every friction pyramid
 float64 compute_time              # seconds the engine spent on this evaluation
+
+# Measures beyond the paper (EvaluateGrasp.measures; empty: epsilon_l1 and volume_l1)
+string contact_model              # "hard" (point contacts, the paper's) or "soft" (torsion too)
+Measure[] measures                # every computed measure, in the order asked

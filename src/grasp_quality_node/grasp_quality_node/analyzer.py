@@ -101,6 +101,18 @@ PARAMETERS = {
         "robot's /joint_states with its arm joints",
     ),
     "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
+    "measures": (
+        None,
+        False,
+        "topic path: measure names (README, Measures) published in grasp_quality.measures; "
+        "unset or empty: epsilon_l1 and volume_l1",
+    ),
+    "contact_model": ("hard", False, "topic path: 'hard' (the paper's) or 'soft' contacts"),
+    "gravity_direction": (
+        [0.0, 0.0, 0.0],
+        False,
+        "topic path: gravity direction in the object frame for gravity_resistance (zero: none)",
+    ),
     **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance, model_paths
 }
 
@@ -227,7 +239,7 @@ class GraspAnalyzer(Node):
                 ignore_unknown=self.param("ignore_unknown_joints"),
             )
             self._warn_ignored(inputs.ignored, hand)
-            evaluation = inputs.call(self.engine)
+            evaluation, measures = self._topic_measured(inputs)
         except GraspInputError as exc:
             self._not_evaluated(f"topic input not evaluated: {exc}", frame, stamp)
             return
@@ -244,7 +256,9 @@ class GraspAnalyzer(Node):
             return
         try:
             quality, joints = (
-                convert.quality_msg(evaluation, frame, stamp),
+                convert.add_measures(
+                    convert.quality_msg(evaluation, frame, stamp), evaluation, measures
+                ),
                 convert.joint_state_msg(evaluation.joints, stamp),
             )
         except Exception as exc:  # noqa: BLE001 - a conversion bug must not stop the node
@@ -267,11 +281,28 @@ class GraspAnalyzer(Node):
                 else None
             )
             found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
+            found += markers.measure_markers(evaluation, measures, frame, stamp)
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
             self._clear_markers(frame, stamp)
             return
         self.markers_pub.publish(self._tracker.update(found, frame, stamp))
+
+    def _topic_measured(self, inputs):
+        """(evaluation, measures) of the topic path's inputs with the measure parameters
+        (measures, contact_model, gravity_direction); GraspInputError naming the parameter."""
+        from grasp_quality import validate
+        from grasp_quality.wrench_space.measures import measure_request
+
+        try:
+            request = measure_request(
+                self.param("measures"), gravity_direction=self.param("gravity_direction")
+            )
+            model = validate.contact_model(self.param("contact_model"))
+        except GraspInputError as exc:
+            raise GraspInputError(f"parameters measures/contact_model/gravity_direction: {exc}")
+        measured = convert.measured_call(inputs, self.engine, request, model)
+        return measured.evaluation, measured.measures
 
     def _not_evaluated(self, text, frame, stamp):
         """The latest input is bad or in collision: warn (once) and delete the markers of the
@@ -313,10 +344,7 @@ class GraspAnalyzer(Node):
     # ---- service --------------------------------------------------------------------------
     def _on_evaluate(self, request, response):
         try:
-            evaluation = convert.request_inputs(request).call(self.engine)
-            convert.fill_response(
-                response, evaluation, self.param("object_frame"), self.get_clock().now().to_msg()
-            )
+            evaluation = self._evaluate_request(request, response)
         except GraspInputError as exc:
             self.get_logger().info(f"evaluate_grasp refused: {exc}")
             return convert.error_response(response, str(exc))
@@ -325,6 +353,24 @@ class GraspAnalyzer(Node):
             return convert.error_response(response, f"internal error: {type(exc).__name__}: {exc}")
         self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
         return response
+
+    def _evaluate_request(self, request, response):
+        """Evaluate one EvaluateGrasp request with its measures and fill `response`."""
+        from grasp_quality import validate
+
+        inputs = convert.request_inputs(request)
+        wanted = convert.measure_request_of(request)
+        model = validate.contact_model(request.contact_model)
+        measured = convert.measured_call(inputs, self.engine, wanted, model)
+        convert.fill_response(
+            response,
+            measured.evaluation,
+            self.param("object_frame"),
+            self.get_clock().now().to_msg(),
+        )
+        convert.add_measures(response.quality, measured.evaluation, measured.measures)
+        response.measures = list(response.quality.measures)
+        return measured.evaluation
 
 
 def main(args=None):

@@ -182,7 +182,7 @@ def topic_inputs(
 
 def request_msg(request):
     """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
-    return GraspRequest(
+    msg = GraspRequest(
         hand=request.hand,
         object=request.object,
         hand_pose=copy.deepcopy(request.hand_pose),
@@ -190,13 +190,14 @@ def request_msg(request):
         as_given=request.as_given,
         cone_edges=request.cone_edges,
     )
+    return copy_measure_fields(request, msg)
 
 
 def evaluate_request(record):
     """grasp_quality_msgs/GraspRequest -> EvaluateGrasp.Request (to send a recorded request)."""
     from grasp_quality_msgs.srv import EvaluateGrasp
 
-    return EvaluateGrasp.Request(
+    req = EvaluateGrasp.Request(
         hand=record.hand,
         object=record.object,
         hand_pose=copy.deepcopy(record.hand_pose),
@@ -204,6 +205,7 @@ def evaluate_request(record):
         as_given=record.as_given,
         cone_edges=record.cone_edges,
     )
+    return copy_measure_fields(record, req)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -328,3 +330,75 @@ def point_msg(v):
 def vector_msg(v):
     """A 3-vector -> geometry_msgs/Vector3."""
     return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+# ---------------------------------------------------------------------------------------------
+# measures beyond the paper (issue 13): small, self-contained additions
+
+
+def measure_request_of(request):
+    """EvaluateGrasp.Request (or GraspRequest) -> a validated
+    grasp_quality.wrench_space.measures.MeasureRequest (GraspInputError naming the field)."""
+    from grasp_quality.wrench_space.measures import measure_request
+
+    g = request.gravity_direction
+    return measure_request(
+        list(request.measures),
+        gravity_direction=[g.x, g.y, g.z],
+        task_wrenches=[
+            [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+            for w in request.task_wrenches
+        ],
+        samples=int(request.samples),
+        translation_sigma=float(request.translation_sigma),
+        rotation_sigma=float(request.rotation_sigma),
+        friction_sigma=float(request.friction_sigma),
+        seed=int(request.seed),
+    )
+
+
+def measured_call(inputs, engine, measure_request, contact_model):
+    """`GraspInputs` evaluated with its measures (grasp_quality.robustness.evaluate_measured)."""
+    from grasp_quality.robustness import evaluate_measured
+
+    return evaluate_measured(
+        engine,
+        inputs.hand,
+        inputs.object,
+        inputs.position,
+        inputs.quaternion,
+        inputs.joints,
+        close=inputs.close,
+        cone_edges=inputs.cone_edges,
+        contact_model=contact_model,
+        request=measure_request,
+    )
+
+
+def measure_msgs(measures):
+    """{name: MeasureValue} -> [grasp_quality_msgs/Measure] in order."""
+    from grasp_quality_msgs.msg import Measure
+
+    return [
+        Measure(name=m.name, value=float(m.value), unit=m.unit, note=m.note)
+        for m in measures.values()
+    ]
+
+
+def add_measures(quality, evaluation, measures):
+    """Set GraspQuality.contact_model and .measures from an evaluation and its measures;
+    returns the message."""
+    quality.contact_model = str(getattr(evaluation, "contact_model", "") or "hard")
+    quality.measures = measure_msgs(measures)
+    return quality
+
+
+def copy_measure_fields(src, dst):
+    """Copy the measure fields of an EvaluateGrasp.Request / GraspRequest onto another."""
+    dst.measures = list(src.measures)
+    dst.contact_model = src.contact_model
+    dst.gravity_direction = copy.deepcopy(src.gravity_direction)
+    dst.task_wrenches = copy.deepcopy(list(src.task_wrenches))
+    for name in ("samples", "translation_sigma", "rotation_sigma", "friction_sigma", "seed"):
+        setattr(dst, name, getattr(src, name))
+    return dst

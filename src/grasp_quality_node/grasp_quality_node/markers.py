@@ -308,3 +308,31 @@ def _polygon_triangles(vertices, normal):
 
 def _color(rgb, alpha):
     return ColorRGBA(r=float(rgb[0]), g=float(rgb[1]), b=float(rgb[2]), a=float(alpha))
+
+
+NS_MEASURES = "measures"
+
+
+def measures_text(measures) -> str:
+    """One line per measure: name and value (the summary's companion)."""
+    return "\n".join(f"{m.name} {m.value:.4g}" for m in measures.values())
+
+
+def measure_markers(evaluation, measures, frame_id, stamp=None):
+    """[a TEXT_VIEW_FACING marker (namespace ``measures``) listing every computed measure, below
+    the summary text], or [] when there are none."""
+    if not measures:
+        return []
+    r = float(getattr(evaluation, "max_radius", 0.0) or 0.0) or 0.1
+    origin = getattr(evaluation, "torque_origin", None)
+    origin = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    m = _Factory(frame_id, stamp)(
+        NS_MEASURES,
+        0,
+        Marker.TEXT_VIEW_FACING,
+        scale=(0, 0, 0.08 * r),
+        color=_color((1, 1, 1), 1.0),
+    )
+    m.pose.position = point_msg(origin + [0.0, 0.0, -1.4 * r])
+    m.text = measures_text(measures)
+    return [m]

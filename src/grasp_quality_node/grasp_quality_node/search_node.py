@@ -55,6 +55,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 
+from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES, MIN_CONE_EDGES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments.dispatch import Dispatcher
@@ -146,6 +147,15 @@ PARAMETERS = {
         "directory",
     ),
     **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance (pre-check), model_paths
+    # measures beyond the paper, sent in every request (srv/EvaluateGrasp; README, Measures)
+    "measures": (None, True, "measure names of every request; unset: epsilon_l1, volume_l1"),
+    "contact_model": ("hard", True, "'hard' (the paper's) or 'soft' contacts"),
+    "gravity_direction": ([0.0, 0.0, 0.0], True, "object frame; zero: not given"),
+    "samples": (0, True, "perturbed evaluations per grid point (robust measures)"),
+    "translation_sigma": (0.0, True, "robust sampling: metres per axis"),
+    "rotation_sigma": (0.0, True, "robust sampling: radians per axis"),
+    "friction_sigma": (0.0, True, "robust sampling: relative friction spread"),
+    "seed": (0, True, "robust sampling: random seed"),
 }
 
 RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress", "best_grasp"
@@ -195,6 +205,12 @@ class GraspSearch(Node):
                 f"or {MIN_CONE_EDGES} to {MAX_CONE_EDGES} (the servers refuse more)"
             )
         self.close_fingers = p("close_fingers")
+        try:  # the servers would refuse every point: refuse to start, naming the parameter
+            probe = self._with_measures(EvaluateGrasp.Request())
+            convert.measure_request_of(probe)
+            validate.contact_model(probe.contact_model)
+        except GraspInputError as exc:
+            raise ConfigError(f"measure parameters: {exc}") from None
         # the pre-check's engine: friction table and models as the servers', the contact
         # tolerance of `contact_tolerance` (the servers' default is the same 1e-4 m)
         self.engine = params.make_engine(
@@ -336,6 +352,22 @@ class GraspSearch(Node):
         req.joints = JointState(
             name=list(self.joints), position=[float(v) for v in self.joints.values()]
         )
+        return self._with_measures(req)
+
+    def _with_measures(self, req):
+        """The measure fields of the parameters, set on a request."""
+        p = self.param
+        req.measures = list(p("measures"))
+        req.contact_model = p("contact_model")
+        g = p("gravity_direction")
+        req.gravity_direction.x, req.gravity_direction.y, req.gravity_direction.z = (
+            float(v) for v in (list(g) + [0.0, 0.0, 0.0])[:3]
+        )
+        req.samples = int(p("samples"))
+        req.translation_sigma = float(p("translation_sigma"))
+        req.rotation_sigma = float(p("rotation_sigma"))
+        req.friction_sigma = float(p("friction_sigma"))
+        req.seed = int(p("seed"))
         return req
 
     def _tick(self):

@@ -133,7 +133,12 @@ def radial_lp(groups: np.ndarray, u: np.ndarray) -> float:
     a_eq = np.hstack([groups.reshape(-1, 6).T, -u[:, None]])
     a_ub = np.hstack([np.kron(np.eye(n), np.ones((1, g))), np.zeros((n, 1))])
     res = linprog(
-        cost, A_ub=a_ub, b_ub=np.ones(n), A_eq=a_eq, b_eq=np.zeros(6), bounds=(0, None),
+        cost,
+        A_ub=a_ub,
+        b_ub=np.ones(n),
+        A_eq=a_eq,
+        b_eq=np.zeros(6),
+        bounds=(0, None),
         method="highs",
     )
     return float(-res.fun) if res.status == 0 else 0.0
