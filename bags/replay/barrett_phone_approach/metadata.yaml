@@ -42,5 +42,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: grasp_quality_msgs/msg/GraspQuality
       type_description_hash: 
-        RIHS01_73ed9e019e7c7766dbb695eaa27dc04d26d5f844cfdc16ce33d1a4abf0aa861e
+        RIHS01_159456f029b983996d628ede7f284dfe39441a022655687dd68482a460e0a1f6
   version: 9

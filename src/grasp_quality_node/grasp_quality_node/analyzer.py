@@ -300,7 +300,9 @@ class GraspAnalyzer(Node):
             )
             model = validate.contact_model(self.param("contact_model"))
         except GraspInputError as exc:
-            raise GraspInputError(f"parameters measures/contact_model/gravity_direction: {exc}")
+            raise GraspInputError(
+                f"parameters measures/contact_model/gravity_direction: {exc}"
+            ) from None
         measured = convert.measured_call(inputs, self.engine, request, model)
         return measured.evaluation, measured.measures
 

@@ -101,8 +101,8 @@ def support(groups: np.ndarray, directions: np.ndarray):
 
 
 def linf_epsilon(groups: np.ndarray, start: np.ndarray):
-    """(lower, upper, rounds, converged): bounds on the distance from the origin to the boundary of the
-    cone sum, refined from the hull of `start` (points of the sum with the origin strictly
+    """(lower, upper, rounds, converged): bounds on the distance from the origin to the
+    boundary of the cone sum, refined from the hull of `start` (points of the sum with the origin strictly
     inside their hull, e.g. all edge wrenches of a force-closure grasp)."""
     pts = start
     upper, rounds = np.inf, 0

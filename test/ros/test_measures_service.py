@@ -1,0 +1,73 @@
+"""Measures beyond the paper through evaluate_grasp (issue 13): the installed grasp_analyzer in
+its own process answers the measures asked for, in order, with the soft contact model too; a bad
+measure request gets success false naming the field, and the server keeps serving."""
+
+import pytest
+from geometry_msgs.msg import Wrench
+
+from grasp_quality_msgs.srv import EvaluateGrasp
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def client(ros, analyzer):
+    return ros.wait_for_service(EvaluateGrasp, analyzer.name_of("evaluate_grasp"), proc=analyzer)
+
+
+def test_default_measures_are_the_papers_two(ros, client, make_request):
+    r = ros.call(client, make_request())
+    assert r.success, r.message
+    assert [m.name for m in r.measures] == ["epsilon_l1", "volume_l1"]
+    assert [m.value for m in r.measures] == [r.epsilon, r.volume]
+    assert list(r.quality.measures) == list(r.measures) and r.quality.contact_model == "hard"
+
+
+def test_requested_measures_come_back_in_order(ros, client, make_request):
+    req = make_request()
+    req.measures = ["isotropy", "gravity_resistance", "task_scale", "epsilon_l1"]
+    req.gravity_direction.z = -1.0
+    req.task_wrenches = [Wrench()]
+    req.task_wrenches[0].force.z = 1.0
+    r = ros.call(client, req)
+    assert r.success, r.message
+    got = {m.name: m for m in r.measures}
+    assert [m.name for m in r.measures] == list(req.measures)
+    assert got["epsilon_l1"].value == r.epsilon
+    assert 0 < got["isotropy"].value <= 1 and got["gravity_resistance"].value > 0
+    # a pure +z force at zero torque is the same ray: task_scale of it is gravity_resistance
+    assert got["task_scale"].value == pytest.approx(got["gravity_resistance"].value)
+    assert got["gravity_resistance"].unit
+
+
+def test_soft_contacts_are_reported_and_hold_at_least_as_much(ros, client, make_request):
+    hard = ros.call(client, make_request())
+    req = make_request()
+    req.contact_model = "soft"
+    soft = ros.call(client, req)
+    assert soft.success and soft.quality.contact_model == "soft"
+    assert soft.epsilon >= hard.epsilon - 1e-12 and soft.volume >= hard.volume
+
+
+@pytest.mark.parametrize(
+    "setup,field",
+    [
+        (lambda r: setattr(r, "measures", ["epsilon_l7"]), "measures[0]"),
+        (lambda r: setattr(r, "measures", ["gravity_resistance"]), "gravity_direction"),
+        (lambda r: setattr(r, "measures", ["task_scale"]), "task_wrenches"),
+        (
+            lambda r: (
+                setattr(r, "measures", ["robust_epsilon_mean"]),
+                setattr(r, "samples", 10**6),
+            ),
+            "samples",
+        ),
+        (lambda r: setattr(r, "contact_model", "squishy"), "contact_model"),
+    ],
+)
+def test_bad_measure_requests_name_the_field(ros, client, make_request, setup, field):
+    req = make_request()
+    setup(req)
+    r = ros.call(client, req)
+    assert not r.success and field in r.message
+    assert ros.call(client, make_request()).success  # still serving
