@@ -228,8 +228,9 @@ class ExampleClient:
             for c in clients[1:]:
                 self.node.destroy_client(c)
 
-    def call(self, hand, object_id, position, quaternion, joints, timeout=60.0):
-        """(response, round trip seconds) of one request (fingers closed as in the paper)."""
+    def call(self, hand, object_id, position, quaternion, joints, timeout=60.0, extra=None):
+        """(response, round trip seconds) of one request (fingers closed as in the paper);
+        `extra(request)` may set more fields (the measures)."""
         from sensor_msgs.msg import JointState
 
         req = self.request_type(hand=hand, object=object_id, as_given=False, cone_edges=0)
@@ -237,6 +238,8 @@ class ExampleClient:
         p.x, p.y, p.z = (float(v) for v in position)
         q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
         req.joints = JointState(name=list(joints), position=[float(v) for v in joints.values()])
+        if extra is not None:
+            extra(req)
         t = time.perf_counter()
         future = self.client.call_async(req)
         self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
@@ -471,6 +474,62 @@ def format_table(
     return "\n".join(lines)
 
 
+#: The measures the demo asks for beyond the paper's two (README, Measures), and the robust
+#: sampling: 8 samples, 1 mm, 0.01 rad, 10 % friction, seed 0.
+DEMO_MEASURES = [
+    "epsilon_l1",
+    "epsilon_linf",
+    "volume_linf",
+    "gravity_resistance",
+    "min_singular_value",
+    "isotropy",
+    "robust_epsilon_mean",
+    "force_closure_probability",
+]
+
+
+def ask_measures(req):
+    """Set the demo's measure fields on an EvaluateGrasp request: gravity along -z of the
+    handset's frame (the handset lying on its back)."""
+    req.measures = list(DEMO_MEASURES)
+    req.gravity_direction.z = -1.0
+    req.samples, req.translation_sigma, req.rotation_sigma = 8, 1e-3, 0.01
+    req.friction_sigma, req.seed = 0.1, 0
+
+
+def format_measures(examples, responses):
+    """The measures table: one row per example grasp, one column per DEMO_MEASURES name."""
+    short = {
+        "epsilon_l1": "eps_L1",
+        "epsilon_linf": "eps_Linf",
+        "volume_linf": "vol_Linf",
+        "gravity_resistance": "gravity",
+        "min_singular_value": "sigma_min",
+        "isotropy": "isotropy",
+        "robust_epsilon_mean": "robust_eps",
+        "force_closure_probability": "P(FC)",
+    }
+    head = f"{'grasp':<22}" + "".join(f"{short[n]:>11}" for n in DEMO_MEASURES)
+    lines = [
+        "Measures beyond the paper (evaluate_grasp measures; gravity along -z; robust: 8 "
+        "samples, 1 mm, 0.01 rad, 10 % friction, seed 0):",
+        head,
+        "-" * len(head),
+    ]
+    for name, ex in examples.items():
+        r = responses[name]
+        if not r.success:
+            lines.append(f"{ex.label:<22} refused: {r.message}")
+            continue
+        got = {m.name: m.value for m in r.measures}
+        lines.append(f"{ex.label:<22}" + "".join(f"{got[n]:>11.4g}" for n in DEMO_MEASURES))
+    lines.append(
+        "eps: N per N of total (L1) or each contact's (Linf) normal force; vol_Linf estimated "
+        "beyond small grasps; gravity: N per N of total normal force (README, Measures)."
+    )
+    return "\n".join(lines)
+
+
 def _pos(p):
     return "(" + ", ".join(f"{v * 1000:.2f}" for v in p) + ") mm"
 
@@ -539,6 +598,13 @@ def main():
                 )
             evaluations[name], answers[name] = ev, (response, rtt)
         t_examples = time.perf_counter()
+        print("demo: the measures beyond the paper through evaluate_grasp ...", flush=True)
+        measures = {
+            name: client.call(
+                ex.hand, ex.object, ex.position, ex.quaternion, ex.joints, 300.0, ask_measures
+            )[0]
+            for name, ex in examples.items()
+        }
     finally:
         if client is not None:
             client.close()
@@ -600,6 +666,10 @@ def main():
     print()
     print(table)
     (OUT / "demo_table.txt").write_text(table + "\n")
+    extra = format_measures(examples, measures)
+    print()
+    print(extra)
+    (OUT / "demo_measures.txt").write_text(extra + "\n")
     print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
     return 0 if all(c.passed for c in checks) and grid_ok else 1
 
