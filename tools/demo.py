@@ -488,7 +488,7 @@ def _rel(path):
 
 # ------------------------------------------------------------------------------------ main
 def main():
-    from grasp_quality import figures as figs
+    from grasp_quality.experiments.paper_figures import paper_figures
 
     t0 = time.perf_counter()
     OUT.mkdir(parents=True, exist_ok=True)
@@ -564,7 +564,7 @@ def main():
         else [r["index"] for r in records].index(grid["best"]["index"]),
     }
     print("demo: figures ...", flush=True)
-    written = figs.paper_figures(FIGURES, evaluations, examples, grid=grid_data)
+    written = paper_figures(FIGURES, evaluations, examples, grid=grid_data)
     t_end = time.perf_counter()
     own = search_wall_time(search_out)
     search_line = (

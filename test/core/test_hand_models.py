@@ -365,3 +365,45 @@ def test_unknown_joint_value(barrett):
     with pytest.raises(GraspInputError) as e:
         full_joint_values(barrett, {"sprad": 0.1})
     assert "'sprad'" in str(e.value)
+
+
+# ------------------------------------------------------------------------------ link colours
+def test_link_colours_default_to_a_palette_by_finger(tmp_path):
+    """No colours in the profile: the palm has the palm colour, the finger its palette colour
+    (its tip link darker than its others)."""
+    from grasp_quality.defaults import FINGER_PALETTE, PALM_COLOR
+
+    hand = load_hand(*_write(tmp_path))
+    assert hand.links["base"].color == PALM_COLOR
+    finger = np.array(hand.links["finger"].color)
+    assert np.allclose(finger, 0.65 * np.array(FINGER_PALETTE[0]))  # the tip: dark
+
+
+def test_dlr_colours_are_its_fingers(dlr):
+    """The DLR profile's finger colours: a finger's links share a hue, the tip darker."""
+    for finger in dlr.fingers:
+        tip = np.array(dlr.links[f"{finger.name}_distal"].color)
+        light = np.array(dlr.links[f"{finger.name}_proximal"].color)
+        assert tip.sum() < light.sum()
+        assert np.argmax(tip) == np.argmax(light)
+
+
+def test_profile_colours_set_links_and_are_checked(tmp_path):
+    urdf, prof = _write(tmp_path)
+    text = prof.read_text()
+    prof.write_text(text + "colors: {finger: [0.1, 0.2, 0.3]}\n")
+    assert load_hand(urdf, prof).links["finger"].color == (0.1, 0.2, 0.3)
+    for bad, words in (
+        ("colors: {finger: [0.1, 2.0, 0.3]}", ["'finger'", "[0, 1]"]),
+        ("colors: {finger: red}", ["'finger'", "[r, g, b]"]),
+        ("colors: {thumb: [0.1, 0.2, 0.3]}", ["'thumb'"]),
+        ("colors: [0.1, 0.2, 0.3]", ["'colors'"]),
+    ):
+        prof.write_text(text + bad + "\n")
+        with pytest.raises(GraspInputError) as e:
+            load_hand(urdf, prof)
+        for word in [str(prof), *words]:
+            assert word in str(e.value), (bad, str(e.value))
+    prof.write_text(text.replace("breakaway: false", "breakaway: false\n    color: [1, 1, 9]"))
+    with pytest.raises(GraspInputError, match="finger 'jaw': color"):
+        load_hand(urdf, prof)

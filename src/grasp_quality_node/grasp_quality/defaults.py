@@ -31,3 +31,16 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+#: Link colours (RGB in [0, 1]) when a grasp profile gives none (its `colors` and the fingers'
+#: `color`): the palm and base link, finger k from FINGER_PALETTE (cycled; links light, the tip
+#: link dark), any other link.
+PALM_COLOR = (0.95, 0.85, 0.25)
+FINGER_PALETTE = (
+    (0.85, 0.30, 0.30),
+    (0.25, 0.40, 0.85),
+    (0.20, 0.65, 0.25),
+    (0.70, 0.35, 0.80),
+    (0.90, 0.55, 0.15),
+)
+DEFAULT_LINK_COLOR = (0.6, 0.6, 0.6)

@@ -140,3 +140,12 @@ def model_id(kind: str, value) -> str:
     if not isinstance(value, str) or not ID_PATTERN.fullmatch(value):
         raise GraspInputError(f"invalid {kind} id {value!r}: ids match {ID_PATTERN.pattern}")
     return value
+
+
+def rgb(value, where: str) -> tuple[float, float, float]:
+    """A colour: three numbers in [0, 1] (red, green, blue)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3 or not all(map(is_number, value)):
+        raise GraspInputError(f"{where}: a colour must be [r, g, b], got {value!r}")
+    if not all(0.0 <= float(c) <= 1.0 for c in value):
+        raise GraspInputError(f"{where}: colour components must be in [0, 1], got {value!r}")
+    return (float(value[0]), float(value[1]), float(value[2]))

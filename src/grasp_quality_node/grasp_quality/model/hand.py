@@ -15,7 +15,11 @@ offset). The grasp profile names what a URDF cannot:
                                      # or follow it as mimic joints)
         breakaway: true        # the joint after the closing joint that mimics it keeps
                                # closing alone when the links before it are stopped
+        color: [0.85, 0.3, 0.3]   # optional: the finger's colour in drawings (its links light,
+                                  # its tip link dark; default: a palette by finger)
     materials: {palm: rubber, f1_proximal: rubber}
+    colors: {palm: [0.95, 0.85, 0.25]}   # optional: link -> [r, g, b] in [0, 1], over the
+                                          # fingers' colours
 
 Forward kinematics (`link_poses`) is our own: a product of the joints' fixed origins and their
 motion (rotation about the axis for revolute/continuous, translation along it for prismatic), in
@@ -33,6 +37,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from grasp_quality.defaults import DEFAULT_LINK_COLOR
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import Shape
 
@@ -45,6 +50,7 @@ class Link:
     name: str
     shapes: tuple[Shape, ...]
     material: str
+    color: tuple[float, float, float] = DEFAULT_LINK_COLOR  # RGB in [0, 1], for drawings
 
 
 @dataclass(frozen=True, eq=False)

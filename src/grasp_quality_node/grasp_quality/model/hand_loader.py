@@ -2,20 +2,24 @@
 
 `load_hand` composes a few readers, each of one part of the files: `_read_urdf` (well-formed
 XML, then yourdfpy), `_read_profile` (a YAML mapping), `_read_joints` (joints, limits, mimic
-couplings), `_read_links` (collision shapes and materials) and `_read_fingers` (the profile's
-fingers, checked against the joints). The file format is described in `grasp_quality.model.hand`.
-Every error names the file and the element at fault.
+couplings), `_read_links` (collision shapes and materials), `_read_fingers` (the profile's
+fingers, checked against the joints) and `_read_colors` (the links' colours in drawings).
+The file format is described in `grasp_quality.model.hand`. Every error names the file and the
+element at fault.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
 import yaml
 
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_LINK_COLOR, FINGER_PALETTE, PALM_COLOR
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.hand import (
     MOVABLE_TYPES,
@@ -138,6 +142,8 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
         )
     links = _read_links(ylinks, prof, _known_materials(friction_table), profile_path, urdf_path)
     fingers = _read_fingers(prof, joints, profile_path, urdf_path)
+    colors = _read_colors(prof, joints, fingers, (base_link, palm_link), ylinks, profile_path)
+    links = {name: replace(link, color=colors[name]) for name, link in links.items()}
     hid = str(prof.get("id") or profile_path.resolve().parent.name)
     return Hand(
         hid,
@@ -379,3 +385,40 @@ def _read_fingers(
         )
 
     return tuple(fingers)
+
+
+def _read_colors(
+    prof: dict,
+    joints: dict[str, Joint],
+    fingers: tuple[Finger, ...],
+    palm: tuple[str, str],
+    ylinks: dict,
+    profile_path: Path,
+) -> dict[str, tuple[float, float, float]]:
+    """link -> RGB of every link: the profile's `colors`, else its finger's colour (the finger's
+    `color`, default FINGER_PALETTE by finger; links from its first joint out light, those from
+    its last joint out dark); PALM_COLOR for the base and palm links; DEFAULT_LINK_COLOR for
+    the others."""
+    given = prof.get("colors") or {}
+    if not isinstance(given, dict):
+        raise GraspInputError(f"{profile_path}: 'colors' must be a mapping link -> [r, g, b]")
+    colors = {name: DEFAULT_LINK_COLOR for name in ylinks}
+    sources = prof["fingers"]  # checked by _read_fingers: a list of mappings, one per finger
+    for k, finger in reversed(list(enumerate(fingers))):  # the first finger wins a shared link
+        raw = sources[k].get("color")
+        base = np.array(
+            FINGER_PALETTE[k % len(FINGER_PALETTE)]
+            if raw is None
+            else validate.rgb(raw, f"{profile_path}: finger '{finger.name}': color")
+        )
+        tip = set(_subtree(joints, joints[finger.joints[-1]].child))
+        for name in _subtree(joints, joints[finger.joints[0]].child):
+            shade = base * 0.65 if name in tip else 0.45 + 0.55 * base
+            colors[name] = tuple(float(c) for c in shade)
+    for name in palm:
+        colors[name] = PALM_COLOR
+    for name, value in given.items():
+        if name not in ylinks:
+            raise GraspInputError(f"{profile_path}: colors: '{name}' is not a link of the URDF")
+        colors[name] = validate.rgb(value, f"{profile_path}: colors: link '{name}'")
+    return colors

@@ -17,8 +17,13 @@
 #                               # joints after it follow it
 #       breakaway: <bool>       # true: when a link before the coupled (mimic) joint is stopped,
 #                               # that joint keeps closing alone until its link touches
+#       color: [r, g, b]        # optional: the finger's colour in drawings, components in
+#                               # [0, 1] (links from its first joint out light, from its last
+#                               # joint out dark); default: a palette by finger
 #   materials:                # link -> material of the friction table (config/)
 #     <link>: <material>
+#   colors:                   # optional: link -> [r, g, b] in drawings, over the fingers'
+#     <link>: [r, g, b]       # colours (palm and base link default: yellow)
 #
 # Barrett palm frame (base_link `palm`): origin at the centre of the palm face, +z the approach
 # direction out of the face; x, y as GraspIt's Barrett palm: fingers 1 and 2 spread about
@@ -27,6 +32,8 @@
 # Settable joints: `spread` (0..pi; f2_spread mimics it). Closing joints: f1/f2/f3_proximal
 # (0..140 deg); distal joints mimic them (q/3 + 40 deg, limit 40..88 deg) and break away.
 # Every link rubber, as in Miller & Allen 1999 (tactile pads on the real hand).
+# Colours after the paper's figure 2: finger 1 red, 2 blue, 3 green (proximal light, distal
+# dark), palm yellow.
 id: barrett
 base_link: palm
 palm_link: palm
@@ -53,3 +60,13 @@ materials:
   f2_distal: rubber
   f3_proximal: rubber
   f3_distal: rubber
+colors:
+  palm: [0.95, 0.85, 0.25]
+  f1_knuckle: [0.85, 0.55, 0.55]
+  f1_proximal: [1.0, 0.55, 0.55]
+  f1_distal: [0.70, 0.10, 0.10]
+  f2_knuckle: [0.55, 0.60, 0.85]
+  f2_proximal: [0.55, 0.65, 1.0]
+  f2_distal: [0.10, 0.15, 0.65]
+  f3_proximal: [0.55, 0.90, 0.55]
+  f3_distal: [0.05, 0.50, 0.10]

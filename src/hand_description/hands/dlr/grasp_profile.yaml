@@ -5,6 +5,7 @@
 # j2 abduction -30..30 deg, fore -30..10, ring -10..30), j3 the closing joint between proximal
 # and medial links (0..100 deg), j4 coupled to j3 (q = 1.047619 q_j3 + 90 deg). No breakaway.
 # Materials as in Miller & Allen 1999: palm, proximal and medial links metal, distal rubber.
+# Colours: one per finger (its distal link dark), palm yellow.
 id: dlr
 base_link: palm
 palm_link: palm
@@ -13,18 +14,22 @@ fingers:
     joints: [thumb_j1, thumb_j2, thumb_j3, thumb_j4]
     closing_joint: thumb_j3
     breakaway: false
+    color: [0.85, 0.30, 0.30]
   - name: fore
     joints: [fore_j1, fore_j2, fore_j3, fore_j4]
     closing_joint: fore_j3
     breakaway: false
+    color: [0.25, 0.40, 0.85]
   - name: middle
     joints: [middle_j1, middle_j2, middle_j3, middle_j4]
     closing_joint: middle_j3
     breakaway: false
+    color: [0.20, 0.65, 0.25]
   - name: ring
     joints: [ring_j1, ring_j2, ring_j3, ring_j4]
     closing_joint: ring_j3
     breakaway: false
+    color: [0.70, 0.35, 0.80]
 materials:
   palm: metal
   thumb_knuckle: metal
@@ -43,3 +48,5 @@ materials:
   ring_proximal: metal
   ring_medial: metal
   ring_distal: rubber
+colors:
+  palm: [0.95, 0.85, 0.25]

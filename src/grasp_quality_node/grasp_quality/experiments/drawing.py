@@ -1,16 +1,19 @@
-"""Figures of the paper (Miller & Allen 1999, figures 2 to 8) as PNG files, with matplotlib.
+"""Drawing grasps and wrench spaces with matplotlib (PNG files), for any hand and object.
 
 No ROS, no pyplot: every figure is a `matplotlib.figure.Figure` drawn on the Agg canvas, so this
-works headless and leaves matplotlib's global state alone.
+works headless and leaves matplotlib's global state alone. The paper's own figure set is
+`grasp_quality.experiments.paper_figures`.
 
 Pieces (each draws on a 3-D axes):
 
-* `draw_grasp`: the handset and the hand's links at their poses in the object frame (boxes,
-  cylinders and meshes as they are, spheres as icospheres), optionally the open hand before
-  closing (faint), the friction pyramids at every contact vertex and the directions of the
-  disturbance the grasp resists worst, with axes through the centre of gravity.
-* `draw_slice`: one 3-D slice of the 6-D grasp wrench space (slices.py) as a polyhedron, with
-  the maximal 6-D ball cut by the slice at the origin and the point where it touches the hull.
+* `draw_grasp`: the object and the hand's links at their poses in the object frame (boxes,
+  cylinders and meshes as they are, spheres as icospheres), each link in its colour from the
+  grasp profile (`Link.color`), optionally the open hand before closing (faint), the friction
+  pyramids at every contact vertex and the directions of the disturbance the grasp resists
+  worst, with axes through the centre of gravity.
+* `draw_slice`: one 3-D slice of the 6-D grasp wrench space (wrench_space/slices.py) as a
+  polyhedron, with the maximal 6-D ball cut by the slice at the origin and the point where it
+  touches the hull.
 
 Friction pyramids are drawn as the paper draws them (its figure 1 caption): inverted, apex at
 the contact and opening out of the object, so that they are not hidden inside it. The cone of
@@ -18,19 +21,20 @@ forces a contact applies points into the object. The worst-case directions are t
 "most difficult wrench for the grasp to resist", the opposite of the hull point nearest the
 origin (`QualityResult.worst_wrench`).
 
-Figures (`panels_figure` of `Panel`s, `slices_figure`, `quality_surface_figure`, and
-`paper_figures`, the whole set) take core objects: a
-`GraspEvaluation` (engine.py) or anything with its attributes (hand, pose, joints, link_poses,
-patches, quality, torque_origin, cone_edges), the `Hand` and `GraspObject` models, and for the
-quality surface plain arrays of the grid search's records.
+Figures (`panels_figure` of `Panel`s, `slices_figure`, `quality_surface_figure`) take core
+objects: a `GraspEvaluation` (engine.py) or anything with its attributes (hand, pose, joints,
+link_poses, patches, quality, torque_origin, cone_edges), the `Hand` and `GraspObject` models,
+and for the quality surface plain arrays of the grid search's records. Lengths are drawn in
+millimetres (MM per metre).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -39,50 +43,36 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
+from grasp_quality.contact.patches import ContactPatch
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
-from grasp_quality.engine import patch_counts
-from grasp_quality.model.hand import full_joint_values
+from grasp_quality.engine import GraspEvaluation, patch_counts
+from grasp_quality.model.hand import Hand, full_joint_values
 from grasp_quality.model.hand import link_poses as hand_link_poses
+from grasp_quality.model.objects import GraspObject
 from grasp_quality.status import PatchType, Status
-from grasp_quality.wrench_space.slices import standard_slices
+from grasp_quality.wrench_space.quality import QualityResult
+from grasp_quality.wrench_space.slices import Slice, standard_slices
+
+if TYPE_CHECKING:
+    from mpl_toolkits.mplot3d.axes3d import Axes3D
 
 MM = 1000.0  # figures of the hand and handset are drawn in millimetres
 PYRAMID_HEIGHT_MM = 9.0  # height of a drawn friction pyramid (unit normal force)
 OBJECT_COLOR = (0.80, 0.80, 0.84)
-#: Link colours after the paper's figure 2: finger 1 red, 2 blue, 3 green (proximal light,
-#: distal dark), palm yellow. Links of other hands get a colour per finger.
-LINK_COLORS = {
-    "palm": (0.95, 0.85, 0.25),
-    "f1_knuckle": (0.85, 0.55, 0.55),
-    "f1_proximal": (1.0, 0.55, 0.55),
-    "f1_distal": (0.70, 0.10, 0.10),
-    "f2_knuckle": (0.55, 0.60, 0.85),
-    "f2_proximal": (0.55, 0.65, 1.0),
-    "f2_distal": (0.10, 0.15, 0.65),
-    "f3_proximal": (0.55, 0.90, 0.55),
-    "f3_distal": (0.05, 0.50, 0.10),
-}
-_FINGER_COLORS = [
-    (0.85, 0.30, 0.30),
-    (0.25, 0.40, 0.85),
-    (0.20, 0.65, 0.25),
-    (0.70, 0.35, 0.80),
-    (0.90, 0.55, 0.15),
-]
 FORCE_COLOR = (0.85, 0.05, 0.05)
 TORQUE_COLOR = (0.05, 0.25, 0.85)
 BALL_COLOR = (0.95, 0.55, 0.0)
 
 
 # ------------------------------------------------------------------------------------ helpers
-def new_figure(width, height):
+def new_figure(width: float, height: float) -> Figure:
     """A Figure on the Agg canvas (no pyplot)."""
     fig = Figure(figsize=(width, height), dpi=100)
     FigureCanvasAgg(fig)
     return fig
 
 
-def save(fig, path):
+def save(fig: Figure, path: str | Path) -> Path:
     """Write `fig` as PNG to `path` (parents created); returns the Path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -90,24 +80,15 @@ def save(fig, path):
     return path
 
 
-def link_color(hand, link):
-    """The colour of a link: LINK_COLORS, else one per finger (distal links darker)."""
-    if link in LINK_COLORS:
-        return LINK_COLORS[link]
-    if link == hand.palm_link:
-        return LINK_COLORS["palm"]
-    for i, finger in enumerate(hand.fingers):
-        if link in finger.links or link.startswith(finger.name + "_"):
-            base = np.array(_FINGER_COLORS[i % len(_FINGER_COLORS)])
-            dark = "distal" in link
-            return tuple(base * 0.65) if dark else tuple(0.45 + 0.55 * base)
-    return (0.6, 0.6, 0.6)
+def link_color(hand: Hand, link: str) -> tuple[float, float, float]:
+    """The colour of a link in drawings (RGB): its grasp profile's (`Link.color`)."""
+    return hand.links[link].color
 
 
 _SPHERE = trimesh.creation.icosphere(subdivisions=1)
 
 
-def link_triangles(hand, poses):
+def link_triangles(hand: Hand, poses: Mapping[str, np.ndarray]) -> list[tuple[str, np.ndarray]]:
     """[(link, (T, 3, 3) triangles in millimetres, object frame)] of every shape of every link
     with geometry. `poses`: link -> (4, 4) in the object frame."""
     out = []
@@ -175,7 +156,9 @@ def _arrow(ax, start, vector, color, label=None, lw=2.5, head=0.18):
 
 
 # ------------------------------------------------------------------------------------ grasps
-def open_link_poses(hand, pose, joints):
+def open_link_poses(
+    hand: Hand, pose: np.ndarray, joints: Mapping[str, float]
+) -> dict[str, np.ndarray]:
     """Link poses (object frame) of the hand at `pose` with only the caller's `joints` set: the
     initial configuration, before closing."""
     q = full_joint_values(hand, {k: v for k, v in joints.items() if k in hand.settable_joints})
@@ -183,8 +166,16 @@ def open_link_poses(hand, pose, joints):
 
 
 def draw_grasp(
-    ax, evaluation, hand, obj, *, initial=None, cones=True, worst=True, axes_length=None
-):
+    ax: Axes3D,
+    evaluation: GraspEvaluation,
+    hand: Hand,
+    obj: GraspObject,
+    *,
+    initial: Mapping[str, np.ndarray] | None = None,
+    cones: bool = True,
+    worst: bool = True,
+    axes_length: float | None = None,
+) -> None:
     """Draw a grasp on a 3-D axes (millimetres, object frame).
 
     evaluation : GraspEvaluation (link_poses, patches, quality, torque_origin, cone_edges).
@@ -278,13 +269,14 @@ def _draw_pyramids(ax, evaluation, hand):
         )
 
 
-def contact_summary(patches):
+def contact_summary(patches: Sequence[ContactPatch]) -> str:
     """'2 plane, 4 line, 0 point' style counts of the contact types."""
     counts = patch_counts(patches)
     return ", ".join(f"{n} {k}" for k, n in counts.items())
 
 
-def quality_line(q):
+def quality_line(q: QualityResult | None) -> str:
+    """One line on a quality: force closure with epsilon and volume, or not."""
     if q is None:
         return "not evaluated"
     if q.force_closure:
@@ -305,7 +297,13 @@ _SLICE_AXES = {
 }
 
 
-def draw_slice(ax, sl, quality, *, color=(0.35, 0.6, 0.85)):
+def draw_slice(
+    ax: Axes3D,
+    sl: Slice,
+    quality: QualityResult | None,
+    *,
+    color: tuple[float, float, float] = (0.35, 0.6, 0.85),
+) -> None:
     """One slice as a polyhedron, with the maximal ball cut by the slice and its touching point.
 
     The 6-D ball of radius epsilon at the origin, cut by the slice's fixed coordinates c, is a
@@ -404,7 +402,14 @@ class Panel:
     view: tuple = (20.0, -60.0)
 
 
-def panels_figure(path, title, panels, *, caption=None, size=None):
+def panels_figure(
+    path: str | Path,
+    title: str,
+    panels: Sequence[Panel],
+    *,
+    caption: str | None = None,
+    size: tuple[float, float] | None = None,
+) -> Path:
     """A figure of 3-D panels (two per row; three in a row when there are three); returns the
     written Path."""
     n = len(panels)
@@ -433,7 +438,15 @@ def panels_figure(path, title, panels, *, caption=None, size=None):
     return save(fig, path)
 
 
-def hand_panel(evaluation, hand, obj, title, view, *, joints_set=None):
+def hand_panel(
+    evaluation: GraspEvaluation,
+    hand: Hand,
+    obj: GraspObject,
+    title: str,
+    view: tuple[float, float],
+    *,
+    joints_set: Mapping[str, float] | None = None,
+) -> Panel:
     """The hand at its final configuration on the handset; with `joints_set` (the joints the
     caller set) also the initial, open hand, faint."""
     initial = None if joints_set is None else open_link_poses(hand, evaluation.pose, joints_set)
@@ -444,7 +457,13 @@ def hand_panel(evaluation, hand, obj, title, view, *, joints_set=None):
     )
 
 
-def cones_panel(evaluation, hand, obj, title, view):
+def cones_panel(
+    evaluation: GraspEvaluation,
+    hand: Hand,
+    obj: GraspObject,
+    title: str,
+    view: tuple[float, float],
+) -> Panel:
     """The handset with the contacts, their friction pyramids and the worst-case directions."""
     title = (f"{title}\n" if title else "") + (
         f"{contact_summary(evaluation.patches)}; {quality_line(evaluation.quality)}"
@@ -473,7 +492,7 @@ def _legend(ax):
         )
 
 
-def slice_panel(sl, quality, title=None):
+def slice_panel(sl: Slice, quality: QualityResult | None, title: str | None = None) -> Panel:
     """One slice (slices.Slice) of `quality`'s wrench space, seen side on where the maximal
     ball touches it."""
     return Panel(
@@ -483,7 +502,7 @@ def slice_panel(sl, quality, title=None):
     )
 
 
-def slice_view(sl, quality, elev=20.0):
+def slice_view(sl: Slice, quality: QualityResult | None, elev: float = 20.0) -> tuple[float, float]:
     """(elev, azim) that shows where the maximal ball touches the slice's boundary side on:
     the view direction perpendicular to the worst wrench's free part (default for the slices
     at zero)."""
@@ -500,7 +519,14 @@ def slice_view(sl, quality, elev=20.0):
     return (elev, math.degrees(math.atan2(d[1], d[0])) - 65.0)
 
 
-def slices_figure(path, title, quality, *, slices=None, caption=None):
+def slices_figure(
+    path: str | Path,
+    title: str,
+    quality: QualityResult,
+    *,
+    slices: Sequence[Slice] | None = None,
+    caption: str | None = None,
+) -> Path:
     """All four standard slices of a grasp's wrench space (2 x 2); `slices`: the result of
     `standard_slices(quality)` when already computed."""
     cut = slices if slices is not None else standard_slices(quality)
@@ -510,17 +536,17 @@ def slices_figure(path, title, quality, *, slices=None, caption=None):
 
 
 def quality_surface_figure(
-    path,
-    positions,
-    epsilon,
-    status,
+    path: str | Path,
+    positions: np.ndarray,
+    epsilon: np.ndarray,
+    status: np.ndarray,
     *,
-    obj=None,
-    best=None,
-    face_axis=0,
-    title="Quality surface",
-    caption=None,
-):
+    obj: GraspObject | None = None,
+    best: int | None = None,
+    face_axis: int = 0,
+    title: str = "Quality surface",
+    caption: str | None = None,
+) -> Path:
     """The paper's figure 5: the quality of every grid position of the search.
 
     positions : (n, 3) palm centre (hand base link) positions in the object frame, metres.
@@ -697,240 +723,6 @@ def _outline(mesh, face_axis, a, b):
     return LineCollection(seg[on_face][:, :, [a, b]] * MM, colors="0.35", linewidths=1.0)
 
 
-# ------------------------------------------------------------------------------ the paper's set
-#: views (elevation, azimuth) of the example grasps: the fingertips' side of the handset
-VIEWS = {
-    "grasp1": (20, -130),
-    "grasp3": (20, -130),
-    "figure3": (12, -70),
-    "grasp2": (12, -70),
-    "grasp4": (12, -160),
-}
-
-
-def paper_figures(out_dir, evaluations, examples, *, grid=None):
-    """Write the paper's figures 2 to 8 (and the four slices of each force-closure example) to
-    `out_dir`; returns [(path, one line on what it shows)].
-
-    evaluations : name -> GraspEvaluation for the presets of config/examples.yaml ('grasp1',
-    'figure3', 'grasp2', 'grasp3', 'grasp4'; missing ones skip their figures); examples :
-    name -> paper.Example (labels, and the joints set before closing); grid : None, or a
-    mapping with 'positions' (n, 3), 'epsilon' (n,), 'status' (n,) and optionally 'best'
-    (index) of the grid search's records.
-    """
-    from grasp_quality.model import registry
-
-    out_dir = Path(out_dir)
-    written = []
-    cut = {
-        name: {s.name: s for s in standard_slices(ev.quality)}
-        for name, ev in evaluations.items()
-        if ev.quality is not None and ev.quality.equations is not None
-    }
-
-    def parts(name):
-        ev = evaluations[name]
-        return ev, registry.load_hand_by_id(ev.hand), registry.load_object_by_id(ev.object)
-
-    def have(*names):
-        return all(n in evaluations for n in names)
-
-    def write(filename, title, panels, what, **kwargs):
-        written.append((panels_figure(out_dir / filename, title, panels, **kwargs), what))
-
-    if have("grasp1"):
-        ev, hand, obj = parts("grasp1")
-        s = cut.get("grasp1", {})
-        write(
-            "fig2_grasp1.png",
-            "Figure 2: Barrett grasp 1, palm flat against the side face",
-            [
-                hand_panel(
-                    ev,
-                    hand,
-                    obj,
-                    "(1) initial (faint) and final configuration",
-                    VIEWS["grasp1"],
-                    joints_set=examples["grasp1"].joints,
-                ),
-                cones_panel(
-                    ev, hand, obj, "(2) friction pyramids at the contact vertices", VIEWS["grasp1"]
-                ),
-            ]
-            + [
-                slice_panel(s[n], ev.quality, t)
-                for n, t in (
-                    ("force_at_worst_torque", "(3) hull 1, force space at the worst-case torque"),
-                    ("torque_at_worst_force", "(4) hull 1, torque space at the worst-case force"),
-                )
-                if n in s
-            ],
-            "figure 2: Barrett grasp 1: initial and final hand, friction pyramids and the "
-            "worst-case directions; hull 1 sliced at the worst-case wrench",
-            caption=_caption(ev),
-        )
-    if have("figure3", "grasp2"):
-        pairs = [parts("figure3"), parts("grasp2")]
-        f3 = pairs[0][0].quality
-        up = float(np.min(f3.wrenches[:, 2])) if len(f3.wrenches) else 0.0
-        write(
-            "fig3_unstable_grip_and_grasp2.png",
-            "Figure 3: left, the unstable grip; right, Barrett grasp 2 (from farther above)",
-            [
-                hand_panel(ev, hand, obj, f"{examples[n].label}: final configuration", VIEWS[n])
-                for n, (ev, hand, obj) in zip(("figure3", "grasp2"), pairs)
-            ]
-            + [
-                cones_panel(ev, hand, obj, "friction pyramids", VIEWS[n])
-                for n, (ev, hand, obj) in zip(("figure3", "grasp2"), pairs)
-            ],
-            "figure 3: the unstable grip (distal links hooked under the handset) beside "
-            "grasp 2 (three distal-link line contacts on the side faces)",
-            size=(12.4, 11.2),
-            caption=f"Unstable grip: the distal links hook under the handset and every "
-            f"contact faces up (the smallest f_z over its hull is {up:+.3f}): it "
-            f"carries the handset's weight but cannot resist an upward push.\n"
-            f"Grasp 2: {_caption(pairs[1][0])}",
-        )
-    if have("grasp2") and "grasp2" in cut:
-        ev = evaluations["grasp2"]
-        write(
-            "fig4_grasp2_hull.png",
-            "Figure 4: hull 2 sliced at zero torque (left) and zero force (right)",
-            [
-                slice_panel(
-                    cut["grasp2"]["force_at_zero_torque"],
-                    ev.quality,
-                    "hull 2, force space at torque = 0",
-                ),
-                slice_panel(
-                    cut["grasp2"]["torque_at_zero_force"],
-                    ev.quality,
-                    "hull 2, torque space at force = 0",
-                ),
-            ],
-            "figure 4: hull 2 as forces at zero torque and torques at zero force",
-            caption=_caption(ev),
-            size=(12.4, 6.0),
-        )
-    if grid is not None:
-        obj = (
-            registry.load_object_by_id(next(iter(evaluations.values())).object)
-            if evaluations
-            else None
-        )
-        n_valid = int(np.sum(np.asarray(grid["status"]) == "evaluated"))
-        written.append(
-            (
-                quality_surface_figure(
-                    out_dir / "fig5_quality_surface.png",
-                    grid["positions"],
-                    grid["epsilon"],
-                    grid["status"],
-                    obj=obj,
-                    best=grid.get("best"),
-                    title="Figure 5: quality surface of the grid search (palm flat against the +x side "
-                    "face, spread 0, 15 mm steps in y and z)",
-                    caption=f"{n_valid} valid positions of {len(grid['status'])} (the paper: 82). The "
-                    "highest quality position is marked with the larger ball.",
-                ),
-                "figure 5: epsilon over the grid search's positions, the best one marked",
-            )
-        )
-    if have("grasp3"):
-        ev, hand, obj = parts("grasp3")
-        write(
-            "fig6_grasp3.png",
-            "Figure 6: Barrett grasp 3, the best of the grid search",
-            [
-                hand_panel(
-                    ev,
-                    hand,
-                    obj,
-                    "initial (faint) and final configuration",
-                    VIEWS["grasp3"],
-                    joints_set=examples["grasp3"].joints,
-                ),
-                cones_panel(ev, hand, obj, "friction pyramids", VIEWS["grasp3"]),
-            ],
-            "figure 6: Barrett grasp 3, the best grid position: hand and friction pyramids",
-            caption=_caption(ev),
-            size=(12.4, 6.0),
-        )
-    if have("grasp4"):
-        ev, hand, obj = parts("grasp4")
-        write(
-            "fig7_dlr_grasp4.png",
-            "Figure 7: DLR grasp 4, palm on one side, rounded fingertips on the other",
-            [
-                hand_panel(
-                    ev,
-                    hand,
-                    obj,
-                    "initial (faint) and final configuration",
-                    VIEWS["grasp4"],
-                    joints_set=examples["grasp4"].joints,
-                ),
-                cones_panel(ev, hand, obj, "friction pyramids", VIEWS["grasp4"]),
-            ],
-            "figure 7: DLR grasp 4: hand; friction pyramids (small on the metal palm lines, "
-            "large on the rubber fingertips)",
-            caption=_caption(ev),
-            size=(12.4, 6.2),
-        )
-        if "grasp4" in cut:
-            write(
-                "fig8_grasp4_hull.png",
-                "Figure 8: hull 4 sliced at the worst-case wrench",
-                [
-                    slice_panel(
-                        cut["grasp4"]["force_at_worst_torque"],
-                        ev.quality,
-                        "hull 4, force space at the worst-case torque",
-                    ),
-                    slice_panel(
-                        cut["grasp4"]["torque_at_worst_force"],
-                        ev.quality,
-                        "hull 4, torque space at the worst-case force",
-                    ),
-                ],
-                "figure 8: hull 4 sliced at the worst-case torque and force",
-                caption=_caption(ev),
-                size=(12.4, 6.0),
-            )
-    for name in ("grasp1", "grasp2", "grasp3", "grasp4"):
-        if name in cut:
-            ev = evaluations[name]
-            written.append(
-                (
-                    slices_figure(
-                        out_dir / f"slices_{name}.png",
-                        f"{examples[name].label}: the four slices of the grasp wrench space",
-                        ev.quality,
-                        slices=list(cut[name].values()),
-                        caption=_caption(ev),
-                    ),
-                    f"the four hull slices of {examples[name].label}, maximal ball at the origin",
-                )
-            )
-    return written
-
-
-def _caption(ev):
-    q = ev.quality
-    text = f"{contact_summary(ev.patches)} contacts; {quality_line(q)}"
-    if q is not None and q.worst_wrench is not None:
-        f, t = -np.asarray(q.worst_force), -np.asarray(q.worst_torque)
-        text += (
-            "; hardest disturbance: force along ["
-            + ", ".join(f"{v:+.2f}" for v in f / np.linalg.norm(f))
-            + "], torque about ["
-            + ", ".join(f"{v:+.2f}" for v in t / np.linalg.norm(t))
-            + "]"
-        )
-    return text
-
-
 __all__ = [
     "Panel",
     "draw_grasp",
@@ -942,8 +734,8 @@ __all__ = [
     "slice_view",
     "slices_figure",
     "quality_surface_figure",
-    "paper_figures",
     "open_link_poses",
+    "link_color",
     "link_triangles",
     "contact_summary",
     "quality_line",
