@@ -30,7 +30,7 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
-import demo  # noqa: E402  (sets the ROS isolation before rclpy loads)
+import nodes  # sets the ROS isolation on import, before rclpy loads
 
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments import paper  # noqa: E402
@@ -41,7 +41,7 @@ TARGET_SECONDS = 5.0  # the paper's 82-position grid, wall time
 
 def search_params():
     """config/search.yaml's ros__parameters, dotted names."""
-    return paper.search_params(demo.CONFIG / "search.yaml")
+    return paper.search_params(nodes.CONFIG / "search.yaml")
 
 
 def in_process_phases(records, examples):
@@ -85,7 +85,7 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
     out = {"servers": servers}
     t0 = time.perf_counter()
     analyzers = [
-        demo.AnalyzerProcess(
+        nodes.AnalyzerProcess(
             scratch / f"analyzer{k}.log", namespace=f"bench{k}" if servers > 1 else ""
         )
         for k in range(servers)
@@ -93,32 +93,32 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
     names = [a.service for a in analyzers]
     client = None
     try:
-        client = demo.ExampleClient(names[0])
+        client = nodes.ExampleClient(names[0])
         if not client.wait(60.0, analyzers, names[1:]):
-            raise demo.DemoError("grasp_analyzer did not start:\n" + analyzers[0].output()[-2000:])
+            raise nodes.RunError("grasp_analyzer did not start:\n" + analyzers[0].output()[-2000:])
         out["setup"] = time.perf_counter() - t0
         bag = scratch / f"bag{servers}"
-        code, out["process"], output, lines = demo.run_search(
+        code, out["process"], output, lines = nodes.run_search(
             bag, scratch / f"search{servers}.log", services=names
         )
-        out["timeline"] = demo.search_timeline(lines)
+        out["timeline"] = nodes.search_timeline(lines)
         if code != 0:
-            raise demo.DemoError(f"grasp_search exited with {code}:\n{output[-2000:]}")
+            raise nodes.RunError(f"grasp_search exited with {code}:\n{output[-2000:]}")
         out["calls"] = []
         for ex in examples.values() if with_examples else ():
             response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
             if not response.success:
-                raise demo.DemoError(f"{ex.name}: {response.message}")
+                raise nodes.RunError(f"{ex.name}: {response.message}")
             out["calls"].append((ex.name, rtt, response.quality.compute_time))
     finally:
         if client is not None:
             client.close()
         for a in analyzers:
             a.stop()
-    out["records"] = demo.read_search_bag(bag)
-    own = demo.search_wall_time(output)
+    out["records"] = nodes.read_search_bag(bag)
+    own = nodes.search_wall_time(output)
     if not own or own[2] is None:
-        raise demo.DemoError(
+        raise nodes.RunError(
             "the search node's summary has no wall time or evaluation phase:\n" + output[-2000:]
         )
     out["wall"], out["precheck"], out["phase"] = own
@@ -129,7 +129,7 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
 
 
 def main():
-    examples = paper.load_examples(demo.CONFIG / "examples.yaml")
+    examples = paper.load_examples(nodes.CONFIG / "examples.yaml")
     scratch = pathlib.Path(tempfile.mkdtemp(prefix="bench_demo_"))
     try:
         one = run_workload(1, examples, scratch)

@@ -39,6 +39,7 @@ import yaml  # noqa: E402
 
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.installed import executable  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from grasp_quality_node import convert  # noqa: E402
 
@@ -52,14 +53,6 @@ GRID = {
     "grid.maximum": [0.105, 0.015],
     "grid.step": [0.0075, 0.0075],
 }
-
-
-def executable(name):
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = pathlib.Path(prefix, "lib", "grasp_quality_node", name)
-        if prefix and path.is_file():
-            return str(path)
-    raise SystemExit(f"{name} not installed: run bash tools/setup.sh")
 
 
 def start(argv, log):
@@ -208,7 +201,7 @@ def parallelism():
 def grid_search(names, in_flight, tmp, tag):
     bag = pathlib.Path(tmp) / f"bag_{tag}"
     argv = [
-        executable("grasp_search"),
+        str(executable("grasp_search")),
         "--ros-args",
         "--params-file",
         str(SEARCH_YAML),
@@ -266,7 +259,7 @@ def main(argv=None):
             servers.append(
                 start(
                     [
-                        executable("grasp_analyzer"),
+                        str(executable("grasp_analyzer")),
                         "--ros-args",
                         "-r",
                         f"__ns:={ns}",

@@ -11,250 +11,57 @@ Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
    service (an rclpy client in this process);
 4. reads the search records back from the bag (rosbags), draws the paper's figures 2 to 8 into
    out/figures/ and prints the table beside the paper's Table 1, with the comparisons that must
-   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also goes to
-   out/demo_table.txt;
+   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also
+   goes to out/demo_table.txt;
 5. stops the node (SIGINT) and checks that it exited cleanly.
 
 Isolation: a ROS_DOMAIN_ID of its own and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the
 environment sets them. Exit status 0 when every comparison passes, 1 when one fails, 2 when the
 demo could not run (a node did not start, a request failed).
 
-bench/bench_demo.py imports the pieces below (AnalyzerProcess, run_search, ExampleClient, ...).
+Running the nodes and the service client are tools/nodes.py's (shared with the benchmarks).
 """
 
 from __future__ import annotations
 
 import os
 import pathlib
-import re
 import shutil
 import signal
-import subprocess
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "config"
+import numpy as np
+from nodes import (  # sets the ROS isolation on import (rclpy loads later, lazily)
+    CONFIG,
+    ROOT,
+    AnalyzerProcess,
+    ExampleClient,
+    RunError,
+    read_search_bag,
+    run_search,
+    search_wall_time,
+)
+
+from grasp_quality.contact.patches import ContactPatch
+from grasp_quality.engine import GraspEvaluation, patch_point_contacts
+from grasp_quality.experiments import paper
+from grasp_quality.geometry.transforms import pose_matrix
+from grasp_quality.model import registry
+from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.wrench_space.quality import evaluate_contacts
+
 OUT = ROOT / "out"
 FIGURES = OUT / "figures"
 BAGS = ROOT / "bags"
-PACKAGE = "grasp_quality_node"
-
-
-def isolate_ros():
-    """A domain of our own and discovery on this machine only, unless the user set them."""
-    os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
-
-
-isolate_ros()  # before rclpy is imported anywhere
-
-import numpy as np  # noqa: E402
-
-from grasp_quality.contact.patches import ContactPatch  # noqa: E402
-from grasp_quality.engine import GraspEvaluation, patch_point_contacts  # noqa: E402
-from grasp_quality.experiments import paper  # noqa: E402
-from grasp_quality.geometry.transforms import pose_matrix  # noqa: E402
-from grasp_quality.model import registry
-from grasp_quality.model.hand import full_joint_values, link_poses  # noqa: E402
-from grasp_quality.wrench_space.quality import evaluate_contacts  # noqa: E402
-
-
-class DemoError(RuntimeError):
-    """The demo could not run (not a failed comparison)."""
-
-
-def executable(name):
-    """<prefix>/lib/grasp_quality_node/<name> of the first AMENT_PREFIX_PATH prefix holding it."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = pathlib.Path(prefix, "lib", PACKAGE, name)
-        if prefix and path.is_file() and os.access(path, os.X_OK):
-            return path
-    raise DemoError(f"{PACKAGE}/{name} is not installed: run `bash tools/setup.sh`")
-
-
-# ------------------------------------------------------------------------------------ nodes
-class AnalyzerProcess:
-    """The grasp_analyzer node in its own process group, log in `log_path`."""
-
-    def __init__(self, log_path, params_file=CONFIG / "analyzer.yaml", namespace=""):
-        self.log_path = pathlib.Path(log_path)
-        self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self._log = open(self.log_path, "wb")
-        self.service = (f"/{namespace.strip('/')}" if namespace else "") + "/evaluate_grasp"
-        argv = [str(executable("grasp_analyzer")), "--ros-args", "--params-file", str(params_file)]
-        if namespace:
-            argv += ["-r", f"__ns:={self.service.rsplit('/', 1)[0]}"]
-        self.popen = subprocess.Popen(
-            argv,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-
-    def alive(self):
-        return self.popen.poll() is None
-
-    def output(self):
-        return self.log_path.read_text(errors="replace")
-
-    def stop(self, timeout=10.0):
-        """SIGINT (rclpy shuts down cleanly), then SIGTERM, then SIGKILL; returns the exit code."""
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
-            if self.popen.poll() is not None:
-                break
-            try:
-                os.killpg(self.popen.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.popen.wait(wait)
-            except subprocess.TimeoutExpired:
-                continue
-        self._log.close()
-        return self.popen.returncode
-
-
-def run_search(
-    bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=300.0, services=None
-):
-    """Run the grasp_search node to completion.
-
-    services : evaluate_grasp service names (None: the params file's).
-    Returns (exit code, seconds, its output, [(seconds since the start, line)] as the lines
-    arrived).
-    """
-    argv = [
-        str(executable("grasp_search")),
-        "--ros-args",
-        "--params-file",
-        str(params_file),
-        "-p",
-        f"bag_path:={bag_path}",
-    ]
-    if services:
-        argv += ["-p", "services:=[" + ", ".join(f'"{s}"' for s in services) + "]"]
-    t = time.perf_counter()
-    proc = subprocess.Popen(
-        argv,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        stdin=subprocess.DEVNULL,
-        text=True,
-        bufsize=1,
-    )
-    lines = []
-    try:
-        for line in proc.stdout:
-            lines.append((time.perf_counter() - t, line.rstrip("\n")))
-            if time.perf_counter() - t > timeout:
-                break
-        code = proc.wait(timeout=max(1.0, timeout - (time.perf_counter() - t)))
-    except subprocess.TimeoutExpired:
-        raise DemoError(f"grasp_search did not finish within {timeout:g} s") from None
-    finally:
-        if proc.poll() is None:  # interrupted or timed out: let it close its bag
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(10.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-    seconds = time.perf_counter() - t
-    output = "\n".join(text for _, text in lines)
-    pathlib.Path(log_path).write_text(output + "\n")
-    return code, seconds, output, lines
-
-
-def search_timeline(lines):
-    """Seconds since the process start at which the search node logged its start (models
-    loaded), its pre-check result and its summary (the search done), from `run_search`'s lines;
-    None for one not found."""
-
-    def first(pattern):
-        return next((t for t, text in lines if re.search(pattern, text)), None)
-
-    return {
-        "started": first(r"\]: \w+ on \w+: "),
-        "prechecked": first(r"\]: pre-check: "),
-        "finished": first(r"^grasp_search: "),
-    }
-
-
-def search_wall_time(output):
-    """From the search node's summary: (wall time, pre-check, evaluation phase) in seconds,
-    the evaluation phase (first request to last answer) None when not printed; None when the
-    summary has no wall time."""
-    m = re.search(r"wall time ([0-9.]+) s \(pre-check ([0-9.]+) s\)", output)
-    if not m:
-        return None
-    phase = re.search(r"evaluation phase ([0-9.]+) s", output)
-    return float(m.group(1)), float(m.group(2)), float(phase.group(1)) if phase else None
-
-
-class ExampleClient:
-    """An rclpy node in this process calling evaluate_grasp."""
-
-    def __init__(self, service="/evaluate_grasp"):
-        import rclpy
-
-        from grasp_quality_msgs.srv import EvaluateGrasp
-        from grasp_quality_node.params import service_qos
-
-        self.rclpy = rclpy
-        rclpy.init()
-        self.node = rclpy.create_node("paper_demo")
-        self.client = self.node.create_client(EvaluateGrasp, service, qos_profile=service_qos())
-        self.request_type = EvaluateGrasp.Request
-
-    def wait(self, timeout, analyzers=(), services=()):
-        """Wait until this client's service (and the other `services`) are discovered: True;
-        False when an analyzer process died or time ran out."""
-        from grasp_quality_msgs.srv import EvaluateGrasp
-
-        clients = [self.client] + [self.node.create_client(EvaluateGrasp, s) for s in services]
-        end = time.monotonic() + timeout
-        try:
-            while time.monotonic() < end:
-                if any(not a.alive() for a in analyzers):
-                    return False
-                if all(c.wait_for_service(timeout_sec=0.1) for c in clients):
-                    return True
-            return False
-        finally:
-            for c in clients[1:]:
-                self.node.destroy_client(c)
-
-    def call(self, hand, object_id, position, quaternion, joints, timeout=60.0):
-        """(response, round trip seconds) of one request (fingers closed as in the paper)."""
-        from sensor_msgs.msg import JointState
-
-        req = self.request_type(hand=hand, object=object_id, as_given=False, cone_edges=0)
-        p, q = req.hand_pose.position, req.hand_pose.orientation
-        p.x, p.y, p.z = (float(v) for v in position)
-        q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
-        req.joints = JointState(name=list(joints), position=[float(v) for v in joints.values()])
-        t = time.perf_counter()
-        future = self.client.call_async(req)
-        self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
-        rtt = time.perf_counter() - t
-        if not future.done():
-            raise DemoError(f"evaluate_grasp: no answer within {timeout:g} s")
-        return future.result(), rtt
-
-    def close(self):
-        self.node.destroy_node()
-        self.rclpy.try_shutdown()
 
 
 # ------------------------------------------------------------------------------------ data
 def evaluation_from_response(response):
     """The core GraspEvaluation of an evaluate_grasp response: contacts, final joints and pose
     from the message; link poses from the hand model; the wrench space recomputed from the
-    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own computation)."""
+    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own
+    computation)."""
     from grasp_quality_node.convert import CONTACT_TYPES, pose_arrays
 
     types = {v: k for k, v in CONTACT_TYPES.items()}
@@ -298,38 +105,6 @@ def evaluation_from_response(response):
         cone_edges=int(gq.cone_edges),
         timings={"server": float(gq.compute_time)},
     )
-
-
-def read_search_bag(bag_path):
-    """The grid search's records from its bag (rosbags): a list of dicts with index, values,
-    status, message, position (3,), quaternion (4,), force_closure, epsilon, volume,
-    compute_time, ordered by index."""
-    from rosbags.rosbag2 import Reader
-
-    from grasp_quality_node.bags import typestore
-
-    store = typestore()
-    out = []
-    with Reader(bag_path) as reader:
-        conns = [c for c in reader.connections if c.topic.endswith("search_records")]
-        for conn, _stamp, raw in reader.messages(connections=conns):
-            rec = store.deserialize_cdr(raw, conn.msgtype)
-            p, q = rec.hand_pose.position, rec.hand_pose.orientation
-            out.append(
-                {
-                    "index": int(rec.index),
-                    "values": [float(v) for v in rec.values],
-                    "status": rec.status,
-                    "message": rec.message,
-                    "position": np.array([p.x, p.y, p.z]),
-                    "quaternion": np.array([q.x, q.y, q.z, q.w]),
-                    "force_closure": bool(rec.quality.force_closure),
-                    "epsilon": float(rec.quality.epsilon),
-                    "volume": float(rec.quality.volume),
-                    "compute_time": float(rec.quality.compute_time),
-                }
-            )
-    return sorted(out, key=lambda r: r["index"])
 
 
 def grid_summary(records):
@@ -507,7 +282,7 @@ def main():
     try:
         client = ExampleClient()
         if not client.wait(60.0, [analyzer]):
-            raise DemoError(
+            raise RunError(
                 "grasp_analyzer did not offer evaluate_grasp within 60 s:\n"
                 + analyzer.output()[-3000:]
             )
@@ -516,7 +291,7 @@ def main():
         print(f"demo: grid search (config/search.yaml), bag {_rel(bag)} ...", flush=True)
         code, search_seconds, search_out, _ = run_search(bag, OUT / "demo_search.log")
         if code != 0:
-            raise DemoError(f"grasp_search exited with {code}:\n{search_out[-3000:]}")
+            raise RunError(f"grasp_search exited with {code}:\n{search_out[-3000:]}")
         t_search = time.perf_counter()
 
         print("demo: the example grasps through evaluate_grasp ...", flush=True)
@@ -524,7 +299,7 @@ def main():
         for name, ex in examples.items():
             response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
             if not response.success:
-                raise DemoError(
+                raise RunError(
                     f"{name} ({ex.label}): evaluate_grasp answered success false: "
                     f"{response.message}"
                 )
@@ -532,7 +307,7 @@ def main():
             if abs(ev.quality.epsilon - response.epsilon) > 1e-9 or abs(
                 ev.quality.volume - response.volume
             ) > 1e-9 * max(1.0, response.volume):
-                raise DemoError(
+                raise RunError(
                     f"{name}: the wrench space rebuilt from the response's contacts "
                     f"(epsilon {ev.quality.epsilon}) differs from the server's "
                     f"({response.epsilon})"
@@ -607,7 +382,7 @@ def main():
 if __name__ == "__main__":
     try:
         sys.exit(main())
-    except DemoError as exc:
+    except RunError as exc:
         print(f"demo: {exc}", file=sys.stderr)
         sys.exit(2)
     except KeyboardInterrupt:

@@ -43,6 +43,8 @@ import time
 import pytest
 import rclpy
 
+from grasp_quality import installed as installed_files
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config"
 PACKAGE = "grasp_quality_node"
@@ -60,28 +62,21 @@ BARRETT_PHONE_GRASP = {
 }
 
 
-def prefixes():
-    return [pathlib.Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-
-
 def find_executable(name, package=PACKAGE):
     """<prefix>/lib/<package>/<name> of the first prefix holding it (where `ros2 run` looks)."""
-    for prefix in prefixes():
-        path = prefix / "lib" / package / name
-        if path.is_file() and os.access(path, os.X_OK):
-            return path
-    pytest.fail(
-        f"executable {package}/{name} not installed in AMENT_PREFIX_PATH "
-        f"(run `bash tools/setup.sh`)"
-    )
+    try:
+        return installed_files.executable(name, package)
+    except installed_files.NotInstalledError as exc:
+        pytest.fail(str(exc))
 
 
 def find_share(package=PACKAGE):
-    for prefix in prefixes():
-        path = prefix / "share" / package
-        if (path / "package.xml").is_file():
-            return path
-    pytest.fail(f"package {package} not installed in AMENT_PREFIX_PATH (run `bash tools/setup.sh`)")
+    path = installed_files.installed("share", package, "package.xml", kind="file")
+    if path is None:
+        pytest.fail(
+            f"package {package} not installed in AMENT_PREFIX_PATH (run `bash tools/setup.sh`)"
+        )
+    return path.parent
 
 
 def _param_text(value):

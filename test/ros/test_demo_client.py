@@ -1,4 +1,4 @@
-"""`make demo`'s own service client (tools/demo.py ExampleClient), in a process of its own
+"""`make demo`'s own service client (tools/nodes.py ExampleClient), in a process of its own
 against a running grasp_analyzer: the answer for the grasp-1 preset equals the in-process
 engine's. (Catches the demo breaking on a change in the ROS layer it imports.)"""
 
@@ -20,10 +20,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCRIPT = """
 import json, sys
 sys.path.insert(0, {tools!r})
-import demo
+import nodes
 from grasp_quality.experiments import paper
 ex = paper.load_examples()["grasp1"]
-client = demo.ExampleClient({service!r})
+client = nodes.ExampleClient({service!r})
 assert client.wait(30), "no service"
 response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
 print(json.dumps({{"success": response.success, "epsilon": response.epsilon,

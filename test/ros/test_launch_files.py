@@ -21,6 +21,8 @@ import xml.etree.ElementTree as ET
 import pytest
 import yaml
 
+from grasp_quality.installed import prefixes
+
 pytestmark = pytest.mark.ros
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -86,10 +88,6 @@ TAGS = {
     "timer": {"period"},
 }
 _SUBST = re.compile(r"\$\(([^$()]*)\)")
-
-
-def prefixes():
-    return [pathlib.Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
 
 
 def package_share(pkg):

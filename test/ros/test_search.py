@@ -22,6 +22,7 @@ from rosbags.highlevel import AnyReader  # noqa: E402
 from grasp_quality.defaults import MAX_CONE_EDGES
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.installed import installed
 from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from grasp_quality_node import bags, search_node  # noqa: E402
@@ -328,11 +329,10 @@ def test_parameters_the_servers_would_refuse_stop_the_start(launch_node, tmp_pat
 
 
 def _installed(*parts):
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = pathlib.Path(prefix, *parts)
-        if prefix and path.exists():
-            return path
-    pytest.fail(f"{'/'.join(parts)} not installed (run `bash tools/setup.sh`)")
+    path = installed(*parts)
+    if path is None:
+        pytest.fail(f"{'/'.join(parts)} not installed (run `bash tools/setup.sh`)")
+    return path
 
 
 def test_launch_file_names_what_is_installed():

@@ -8,7 +8,6 @@ open them.
 
 import array
 import functools
-import os
 import pathlib
 import re
 import struct
@@ -17,16 +16,17 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from grasp_quality.installed import installed
+
 PACKAGE = "grasp_quality_msgs"
 _SOURCE = pathlib.Path(__file__).resolve().parents[2] / PACKAGE
 
 
 def interface_dir():
     """Directory holding msg/ and srv/ of grasp_quality_msgs (installed share, else source)."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        share = pathlib.Path(prefix, "share", PACKAGE)
-        if prefix and (share / "msg").is_dir():
-            return share
+    msg = installed("share", PACKAGE, "msg", kind="dir")
+    if msg is not None:
+        return msg.parent
     if (_SOURCE / "msg").is_dir():
         return _SOURCE
     raise FileNotFoundError(f"{PACKAGE} interface files not found (source {PACKAGE} or build it)")

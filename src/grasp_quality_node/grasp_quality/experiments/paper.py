@@ -19,7 +19,6 @@ Whether volume ranks the grasps as epsilon does (the paper found it did) is repo
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +28,7 @@ import yaml
 from scipy.optimize import linprog
 
 from grasp_quality.errors import GraspInputError
+from grasp_quality.installed import NODE_PACKAGE, installed
 
 #: The paper's Table 1: grasp -> (epsilon, volume).
 PAPER_TABLE = {
@@ -80,10 +80,9 @@ class Example:
 
 def examples_path() -> Path:
     """config/examples.yaml: installed (share/grasp_quality_node/config), else the source tree."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        p = Path(prefix, "share", "grasp_quality_node", "config", "examples.yaml")
-        if prefix and p.is_file():
-            return p
+    p = installed("share", NODE_PACKAGE, "config", "examples.yaml", kind="file")
+    if p is not None:
+        return p
     if _SOURCE_CONFIG.is_file():
         return _SOURCE_CONFIG
     raise GraspInputError(
