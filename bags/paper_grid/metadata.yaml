@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 5644514046
+    nanoseconds: 2406886182
   files:
   - duration:
-      nanoseconds: 5644514046
+      nanoseconds: 2406886182
     message_count: 138
     path: paper_grid.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797443284402676686
+      nanoseconds_since_epoch: 1797195653378906381
   message_count: 138
   relative_file_paths:
   - paper_grid.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797443284402676686
+    nanoseconds_since_epoch: 1797195653378906381
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 105
