@@ -35,6 +35,7 @@ import nodes  # sets the ROS isolation on import, before rclpy loads
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments import paper  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.status import RecordStatus  # noqa: E402
 
 TARGET_SECONDS = 5.0  # the paper's 82-position grid, wall time
 
@@ -65,7 +66,7 @@ def in_process_phases(records, examples):
     jobs = [
         (p["hand"], p["object"], grid[r["index"]].position, grid[r["index"]].quaternion, joints)
         for r in records
-        if r["status"] == "evaluated"
+        if r["status"] == RecordStatus.EVALUATED
     ]
     jobs += [
         (ex.hand, ex.object, ex.position, ex.quaternion, ex.joints) for ex in examples.values()
@@ -122,7 +123,7 @@ def run_workload(servers, examples, scratch, *, with_examples=True):
             "the search node's summary has no wall time or evaluation phase:\n" + output[-2000:]
         )
     out["wall"], out["precheck"], out["phase"] = own
-    evaluated = [r for r in out["records"] if r["status"] == "evaluated"]
+    evaluated = [r for r in out["records"] if r["status"] == RecordStatus.EVALUATED]
     out["evaluated"] = len(evaluated)
     out["engine"] = sum(r["compute_time"] for r in evaluated)
     return out

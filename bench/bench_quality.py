@@ -24,10 +24,11 @@ from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
 from grasp_quality import evaluate_contacts  # noqa: E402
+from grasp_quality.defaults import DEFAULT_CONE_EDGES  # noqa: E402
 from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
 
 CONTACTS = (3, 6, 10, 16)
-EDGES = 8
+EDGES = DEFAULT_CONE_EDGES
 MU = 0.5
 TARGET = 1.2
 

@@ -44,11 +44,13 @@ from nodes import (  # sets the ROS isolation on import (rclpy loads later, lazi
 )
 
 from grasp_quality.contact.patches import ContactPatch
-from grasp_quality.engine import GraspEvaluation, patch_point_contacts
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.engine import GraspEvaluation, patch_counts, patch_point_contacts
 from grasp_quality.experiments import paper
 from grasp_quality.geometry.transforms import pose_matrix
 from grasp_quality.model import registry
 from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.status import PatchType, RecordStatus
 from grasp_quality.wrench_space.quality import evaluate_contacts
 
 OUT = ROOT / "out"
@@ -109,7 +111,7 @@ def evaluation_from_response(response):
 
 def grid_summary(records):
     """Counts and the best record (highest epsilon, then volume) of the search records."""
-    evaluated = [r for r in records if r["status"] == "evaluated"]
+    evaluated = [r for r in records if r["status"] == RecordStatus.EVALUATED]
     best = max(
         (r for r in evaluated if r["force_closure"]),
         key=lambda r: (r["epsilon"], r["volume"]),
@@ -117,9 +119,9 @@ def grid_summary(records):
     )
     return {
         "points": len(records),
-        "valid": sum(r["status"] != "collision" for r in records),
-        "collision": sum(r["status"] == "collision" for r in records),
-        "errors": sum(r["status"] == "error" for r in records),
+        "valid": sum(r["status"] != RecordStatus.COLLISION for r in records),
+        "collision": sum(r["status"] == RecordStatus.COLLISION for r in records),
+        "errors": sum(r["status"] == RecordStatus.ERROR for r in records),
         "evaluated": len(evaluated),
         "force_closure": sum(r["force_closure"] for r in evaluated),
         "best": best,
@@ -140,7 +142,9 @@ def preset_matches(record, example, tol=1e-9):
 
 # ------------------------------------------------------------------------------------ table
 def contact_counts(patches):
-    return tuple(sum(p.type == k for p in patches) for k in ("point", "line", "plane"))
+    """(point, line, plane) counts of the contact types."""
+    counts = patch_counts(patches)
+    return counts[PatchType.POINT], counts[PatchType.LINE], counts[PatchType.PLANE]
 
 
 def format_table(
@@ -162,7 +166,8 @@ def format_table(
         "scale r = max radius of the"
     )
     add(
-        "handset from its centre of gravity; 8-sided friction pyramids; sum of normal forces "
+        f"handset from its centre of gravity; {DEFAULT_CONE_EDGES}-sided friction pyramids; sum "
+        "of normal forces "
         "<= 1 (the paper's choices)."
     )
     add("")

@@ -53,9 +53,11 @@ sys.path.append(str(ROOT / "src" / "grasp_quality_node"))  # after install/ (in_
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE  # noqa: E402
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments.grid import make_grid  # noqa: E402
 from grasp_quality.model import registry  # noqa: E402
+from grasp_quality.status import Status  # noqa: E402
 from grasp_quality_node import bags, convert  # noqa: E402
 
 OUT = ROOT / "bags" / "replay"
@@ -71,8 +73,8 @@ ANALYZER = {
     "object_frame": FRAME,
     "close_fingers": False,
     "max_rate": 10.0,
-    "cone_edges": 8,
-    "contact_tolerance": 1e-4,
+    "cone_edges": DEFAULT_CONE_EDGES,
+    "contact_tolerance": DEFAULT_CONTACT_TOLERANCE,
     "materials_file": "",
 }
 
@@ -111,7 +113,7 @@ def stream(engine):
     hand = registry.load_hand_by_id(HAND)
     position, quaternion, settable = final_pose()
     closed = engine.evaluate(HAND, OBJECT, position, quaternion, settable, close=True)
-    if closed.status != "ok":
+    if closed.status != Status.OK:
         raise SystemExit(f"final pose not evaluable: {closed.message}")
     proximal = {f.closing_joint: closed.joints[f.closing_joint] for f in hand.fingers}
 
@@ -167,7 +169,7 @@ def expected_answers(engine, inputs):
             pose.pose, joints, HAND, OBJECT, close=ANALYZER["close_fingers"], hand_model=hand
         )
         evaluation = inputs_.call(engine)
-        if evaluation.status != "ok":
+        if evaluation.status != Status.OK:
             raise SystemExit(
                 f"input {i} ({topic}) is not evaluable ({evaluation.message}): the "
                 f"analyzer would publish nothing; change the stream"

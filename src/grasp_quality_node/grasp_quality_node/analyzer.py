@@ -51,6 +51,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
+from grasp_quality import validate
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_HAND,
@@ -146,8 +147,10 @@ class GraspAnalyzer(Node):
 
     def _make_engine(self):
         rate = self.param("max_rate")
-        if not rate > 0:
-            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
+        try:
+            validate.number(rate, "max_rate", positive=True)
+        except GraspInputError:
+            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)") from None
         return params.make_engine(
             hand=self.param("hand"),
             object_id=self.param("object"),

@@ -148,10 +148,8 @@ def find_patches(
     if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
         raise GraspInputError(f"link {link_name!r}: link_pose_in_object must be a finite 4x4")
     tolerance = validate.tolerance(tolerance)
-    if not (math.isfinite(mu) and mu >= 0):
-        raise GraspInputError(f"link {link_name!r}: mu must be finite and >= 0, got {mu!r}")
-    if not (math.isfinite(narrow_width) and narrow_width >= 0):
-        raise GraspInputError(f"narrow_width must be finite and >= 0, got {narrow_width!r}")
+    mu = validate.coefficient(mu, f"link {link_name!r}")
+    narrow_width = validate.number(narrow_width, "narrow_width", nonnegative=True)
     obj = mesh_features(object_mesh)
     ctx = _Context(
         link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance), float(narrow_width)

@@ -49,7 +49,7 @@ from grasp_quality.engine import GraspEvaluation, patch_counts
 from grasp_quality.model.hand import Hand, full_joint_values
 from grasp_quality.model.hand import link_poses as hand_link_poses
 from grasp_quality.model.objects import GraspObject
-from grasp_quality.status import PatchType, Status
+from grasp_quality.status import PatchType, RecordStatus
 from grasp_quality.wrench_space.quality import QualityResult
 from grasp_quality.wrench_space.slices import Slice, standard_slices
 
@@ -561,7 +561,7 @@ def quality_surface_figure(
     positions = np.asarray(positions, dtype=float) * MM
     eps = np.asarray(epsilon, dtype=float)
     status = np.asarray(status)
-    valid = status == "evaluated"
+    valid = status == RecordStatus.EVALUATED
     a, b = [k for k in range(3) if k != face_axis]
     names = "xyz"
     if best is None and valid.any():
@@ -616,7 +616,7 @@ def quality_surface_figure(
         for tri in m.vertices[m.faces[side]] * MM:
             ax2.fill(tri[:, a], tri[:, b], color=OBJECT_COLOR, lw=0)
         ax2.add_collection(_outline(m, face_axis, a, b))
-    coll = status == Status.COLLISION
+    coll = status == RecordStatus.COLLISION
     ax2.scatter(u[coll], v[coll], marker="x", color="0.45", s=22, label="open hand in collision")
     other = ~valid & ~coll
     if other.any():

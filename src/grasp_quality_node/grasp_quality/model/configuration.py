@@ -15,14 +15,13 @@ Validation (every failure is a GraspInputError naming the field or joint):
 
 from __future__ import annotations
 
-import math
-import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
 
+from grasp_quality import validate
 from grasp_quality.defaults import JOINT_LIMIT_SLACK
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion, pose_matrix
@@ -115,15 +114,7 @@ def make_configuration(
                 f"configuration as given (no closing); settable joints: "
                 f"{settable}"
             )
-        if isinstance(value, np.ndarray) and value.shape == ():
-            value = value.item()
-        if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            raise GraspInputError(
-                f"joint '{name}' of hand '{hid}': value {value!r} is not a number"
-            )
-        v = float(value)
-        if not math.isfinite(v):
-            raise GraspInputError(f"joint '{name}' of hand '{hid}': value {v} is not finite")
+        v = validate.number(value, f"joint '{name}' of hand '{hid}': value")
         lo, hi = float(j.lower), float(j.upper)
         if v < lo - JOINT_LIMIT_SLACK or v > hi + JOINT_LIMIT_SLACK:
             raise GraspInputError(

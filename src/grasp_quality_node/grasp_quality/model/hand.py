@@ -37,6 +37,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_LINK_COLOR
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import Shape
@@ -215,8 +216,7 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
                 f"joint '{name}' is not a movable joint of hand '{hand.id}' ({hand.urdf}); "
                 f"movable joints: {', '.join(hand.movable_joints)}"
             )
-        if not math.isfinite(float(v)):
-            raise GraspInputError(f"joint '{name}' of hand '{hand.id}': value {v} is not finite")
+        validate.number(v, f"joint '{name}' of hand '{hand.id}': value")
     out: dict[str, float] = {}
     closing = set(hand.closing_joints)
 

@@ -16,7 +16,6 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +23,7 @@ import numpy as np
 import trimesh
 import yaml
 
+from grasp_quality import validate
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.validate import ID_PATTERN
@@ -63,13 +63,7 @@ class GraspObject:
 def _number(data: dict, key: str, where: str) -> float | None:
     if key not in data or data[key] is None:
         return None
-    v = data[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise GraspInputError(f"{where}: '{key}' must be a number, got {v!r}")
-    v = float(v)
-    if not math.isfinite(v) or v <= 0:
-        raise GraspInputError(f"{where}: '{key}' must be a finite positive number, got {v!r}")
-    return v
+    return validate.number(data[key], f"{where}: '{key}'", positive=True)
 
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
