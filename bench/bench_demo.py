@@ -32,10 +32,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import nodes  # sets the ROS isolation on import, before rclpy loads
 
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments import paper  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
-from grasp_quality.status import RecordStatus  # noqa: E402
+from grasp_quality.engine import Engine
+from grasp_quality.experiments import paper
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.status import RecordStatus
 
 TARGET_SECONDS = 5.0  # the paper's 82-position grid, wall time
 

@@ -20,10 +20,10 @@ from pathlib import Path
 from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
-from grasp_quality.engine import OK, Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
-from grasp_quality.experiments.paper import search_params  # noqa: E402
-from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
+from grasp_quality.engine import OK, Engine
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.experiments.paper import search_params
+from grasp_quality.wrench_space.quality import QHULL_OPTIONS
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "search.yaml"
 PAPER_S_PER_GRASP = (88 * 60) / 82
@@ -66,7 +66,7 @@ def main():
                 t = time.perf_counter()
                 ConvexHull(ev.quality.wrenches, qhull_options=QHULL_OPTIONS)
                 hull.append(time.perf_counter() - t)
-    ms = lambda xs: 1e3 * statistics.median(xs)  # noqa: E731
+    ms = lambda xs: 1e3 * statistics.median(xs)
     print(
         f"python {platform.python_version()}, {os.cpu_count()} cpus, {len(points)} grid grasps "
         f"(of {len(grid)} points; the rest in collision) x {args.repeats} repeats, one thread"

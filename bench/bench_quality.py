@@ -1,9 +1,11 @@
-"""Benchmark: grasp_quality.evaluate_contacts against the bare scipy ConvexHull on the same wrenches.
+"""Benchmark: grasp_quality.evaluate_contacts against the bare scipy ConvexHull on the same
+wrenches.
 
 For 3, 6, 10 and 16 contacts (evenly spread points of a randomly rotated Fibonacci sphere of radius
-1, inward normals, mu = 0.5, 8 cone edges, torque origin the centre, r = 1) time the whole ``evaluate_contacts`` call (validation, cones, wrenches, rank test, hull,
-measures) and ``scipy.spatial.ConvexHull(result.wrenches, qhull_options=QHULL_OPTIONS)`` alone, interleaved in one process, and
-print the medians and their ratio. Target: ratio <= 1.2 at 10 contacts.
+1, inward normals, mu = 0.5, 8 cone edges, torque origin the centre, r = 1) time the whole
+``evaluate_contacts`` call (validation, cones, wrenches, rank test, hull, measures) and
+``scipy.spatial.ConvexHull(result.wrenches, qhull_options=QHULL_OPTIONS)`` alone, interleaved in
+one process, and print the medians and their ratio. Target: ratio <= 1.2 at 10 contacts.
 
     .venv/bin/python bench/bench_quality.py [--repeats N] [--seed S] [--check]
 
@@ -23,9 +25,9 @@ import scipy
 from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
-from grasp_quality import evaluate_contacts  # noqa: E402
-from grasp_quality.defaults import DEFAULT_CONE_EDGES  # noqa: E402
-from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
+from grasp_quality import evaluate_contacts
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.wrench_space.quality import QHULL_OPTIONS
 
 CONTACTS = (3, 6, 10, 16)
 EDGES = DEFAULT_CONE_EDGES
@@ -41,7 +43,8 @@ def main(argv=None):
         f"{os.cpu_count()} cpus, {args.repeats} repeats, mu {MU}, {EDGES} edges"
     )
     print(
-        f"{'contacts':>8} {'wrenches':>8} {'facets':>7} {'hull ms':>9} {'evaluate ms':>11} {'ratio':>6} {'fc':>3}"
+        f"{'contacts':>8} {'wrenches':>8} {'facets':>7} {'hull ms':>9} {'evaluate ms':>11} "
+        f"{'ratio':>6} {'fc':>3}"
     )
     ratios = {}
     for n in CONTACTS:

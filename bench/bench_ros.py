@@ -33,15 +33,15 @@ os.environ["ROS_DOMAIN_ID"] = os.environ.get("BENCH_ROS_DOMAIN_ID", str(random.r
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
-import numpy as np  # noqa: E402
-import rclpy  # noqa: E402
-import yaml  # noqa: E402
+import numpy as np
+import rclpy
+import yaml
 
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
-from grasp_quality.installed import executable  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
-from grasp_quality_node import convert  # noqa: E402
+from grasp_quality.engine import Engine
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.installed import executable
+from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_node import convert
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SEARCH_YAML = ROOT / "config" / "search.yaml"
@@ -294,7 +294,7 @@ def main(argv=None):
             f"{'answers/s':>9} {'speed-up':>8} {'wall s':>7}"
         )
         base = results[1][3]["rate"]
-        for label, n, in_flight, r in results:
+        for _label, n, in_flight, r in results:
             print(
                 f"   {n:7d} {in_flight:9d} {r['evaluated']:9d} {r['phase']:8.2f} "
                 f"{r['rate']:9.2f} {r['rate'] / base:8.2f} {r['wall']:7.1f}"

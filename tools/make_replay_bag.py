@@ -50,15 +50,15 @@ import yaml
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / "src" / "grasp_quality_node"))  # after install/ (in_env.sh)
 
-from geometry_msgs.msg import PoseStamped  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
 
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE  # noqa: E402
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
-from grasp_quality.model import registry  # noqa: E402
-from grasp_quality.status import Status  # noqa: E402
-from grasp_quality_node import bags, convert  # noqa: E402
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.engine import Engine
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.model import registry
+from grasp_quality.status import Status
+from grasp_quality_node import bags, convert
 
 OUT = ROOT / "bags" / "replay"
 BAG_NAME = "barrett_phone_approach"
@@ -248,7 +248,7 @@ def differences(got, want, where="grasp_quality"):
         want.header.frame_id,
     ):
         out.append(f"{where}.header: {got.header} != {want.header}")
-    kinds = lambda m: [(c.link, c.type, len(c.vertices)) for c in m.contacts]  # noqa: E731
+    kinds = lambda m: [(c.link, c.type, len(c.vertices)) for c in m.contacts]
     if kinds(got) != kinds(want):
         out.append(f"{where}.contacts (link, type, vertices): {kinds(got)} != {kinds(want)}")
     if len(got.dropped) != len(want.dropped):

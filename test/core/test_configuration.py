@@ -1,5 +1,6 @@
 """Hand configurations: pose from position + quaternion, validated caller-set joints."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -16,11 +17,17 @@ from grasp_quality.model.hand_loader import load_hand
 
 URDF = """<?xml version="1.0"?>
 <robot name="tiny">
-  <link name="base"><collision><geometry><box size="0.05 0.05 0.01"/></geometry></collision></link>
+  <link name="base">
+    <collision><geometry><box size="0.05 0.05 0.01"/></geometry></collision>
+  </link>
   <link name="knuckle"/>
-  <link name="proximal"><collision><geometry><box size="0.04 0.01 0.01"/></geometry></collision></link>
+  <link name="proximal">
+    <collision><geometry><box size="0.04 0.01 0.01"/></geometry></collision>
+  </link>
   <link name="distal"><collision><geometry><sphere radius="0.005"/></geometry></collision></link>
-  <link name="slider"><collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision></link>
+  <link name="slider">
+    <collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision>
+  </link>
   <link name="cap"/>
   <joint name="spread" type="revolute">
     <parent link="base"/><child link="knuckle"/><axis xyz="0 0 1"/>
@@ -144,7 +151,7 @@ def test_pose_and_joints_are_read_only(hand):
         c.pose[0, 3] = 1.0
     with pytest.raises(TypeError):
         c.joints["spread"] = 0.2
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         c.pose = np.eye(4)
 
 

@@ -1,5 +1,5 @@
-"""The exactly-once dispatcher of the grid search (grasp_quality.experiments.dispatch): every point gets one
-result across servers that answer, answer late, lose requests or go away."""
+"""The exactly-once dispatcher of the grid search (grasp_quality.experiments.dispatch): every point
+gets one result across servers that answer, answer late, lose requests or go away."""
 
 import random
 
@@ -95,7 +95,7 @@ def test_randomised_chaos_keeps_exactly_once():
             range(n), ["a", "b", "c"], in_flight=rng.randint(1, 3), timeout=2, retries=50
         )
         kinds = ["ok"] * 6 + ["drop", "lost", "late"]
-        recorded = _run(d, lambda a, now: rng.choice(kinds))
+        recorded = _run(d, lambda a, now, kinds=kinds: rng.choice(kinds))
         assert d.finished, trial
         assert sorted(recorded) == sorted(d.results) and len(set(recorded)) == len(recorded)
         assert sorted(list(d.results) + list(d.failed)) == list(range(n))

@@ -1,5 +1,6 @@
 """The friction table: GraspIt's static coefficients, symmetric, validated."""
 
+import dataclasses
 import itertools
 from pathlib import Path
 
@@ -143,7 +144,7 @@ def test_missing_file(tmp_path):
 
 
 def test_table_is_read_only(table):
-    with pytest.raises(Exception):
+    with pytest.raises(TypeError):
         table.coefficients[("rubber", "rubber")] = 9.0
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         table.materials = ()

@@ -1,6 +1,7 @@
 """The paper's example grasps (config/examples.yaml) through the Engine, in-process: the
-comparisons Miller & Allen draw must hold for our models (grasp_quality.experiments.paper.paper_checks), and
-each preset must show the contacts the paper describes."""
+comparisons Miller & Allen draw must hold for our models
+(grasp_quality.experiments.paper.paper_checks), and each preset must show the contacts the paper
+describes."""
 
 import numpy as np
 import pytest

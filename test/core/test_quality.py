@@ -1,4 +1,5 @@
-"""Quality measures against closed-form hulls, invariances, degenerate sets and an independent LP."""
+"""Quality measures against closed-form hulls, invariances, degenerate sets and an independent
+LP."""
 
 import dataclasses
 import itertools

@@ -1,4 +1,5 @@
-"""Pose grids of the grid search (grasp_quality.experiments.grid); the dispatcher is in test_dispatch.py."""
+"""Pose grids of the grid search (grasp_quality.experiments.grid); the dispatcher is in
+test_dispatch.py."""
 
 import math
 

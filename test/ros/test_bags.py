@@ -1,18 +1,18 @@
 """Every custom message round-trips through an MCAP bag: rclpy -> rosbags writer -> rosbags
 reader -> CDR -> rclpy deserialize, with the types registered from the package's .msg files."""
 
-import rclpy.serialization as rclpy_serialization  # noqa: E402
-from geometry_msgs.msg import Point, Vector3  # noqa: E402
-from rosbags.highlevel import AnyReader  # noqa: E402
+import rclpy.serialization as rclpy_serialization
+from geometry_msgs.msg import Point, Vector3
+from rosbags.highlevel import AnyReader
 
 from grasp_quality_msgs.msg import (
     Contact,
     GraspQuality,
-    GraspRequest,  # noqa: E402
+    GraspRequest,
     SearchProgress,
     SearchRecord,
 )
-from grasp_quality_node import bags  # noqa: E402
+from grasp_quality_node import bags
 
 
 def _contact():
@@ -102,7 +102,7 @@ def test_every_custom_message_round_trips_through_mcap(tmp_path):
 
     seen = {}
     with AnyReader([path], default_typestore=bags.typestore()) as reader:
-        for connection, stamp, raw in reader.messages():
+        for connection, _stamp, raw in reader.messages():
             decoded = reader.deserialize(raw, connection.msgtype)  # rosbags can read it ...
             cdr = bags.typestore().serialize_cdr(decoded, connection.msgtype)
             cls = type(messages[connection.topic])
@@ -152,7 +152,7 @@ def test_bags_open_in_an_independent_mcap_reader(tmp_path):
             for schemas_by_id in [summary.schemas[c.schema_id].name]
         }
         counts = {}
-        for schema, channel, message in reader.iter_messages():
+        for _schema, channel, _message in reader.iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     assert topics["/quality"] == "grasp_quality_msgs/msg/GraspQuality"
     assert topics["/record"] == "grasp_quality_msgs/msg/SearchRecord"

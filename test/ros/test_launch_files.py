@@ -367,8 +367,12 @@ def test_the_checker_catches_mistakes(tmp_path):
     params.write_text("/**/grasp_analyzer:\n  ros__parameters: {hand: barrett, max_rte: 3.0}\n")
     other = tmp_path / "other.launch.xml"
     other.write_text(f"""<launch>
-      <node pkg="grasp_quality_node" exec="grasp_analyzer" namespace="a"><param from="{params}"/></node>
-      <node pkg="grasp_quality_node" exec="grasp_analyzer" name="other"><param from="{params}"/></node>
+      <node pkg="grasp_quality_node" exec="grasp_analyzer" namespace="a">
+        <param from="{params}"/>
+      </node>
+      <node pkg="grasp_quality_node" exec="grasp_analyzer" name="other">
+        <param from="{params}"/>
+      </node>
     </launch>""")
     errors = "\n".join(check_launch_file(other).errors)
     assert "max_rte" in errors and "no entry for node /other" in errors

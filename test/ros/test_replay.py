@@ -20,12 +20,12 @@ import importlib.util
 import pathlib
 
 import pytest
-import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
-from geometry_msgs.msg import PoseStamped  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
+import rclpy  # noqa: F401  (the built workspace is required, not optional)
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
 
-from grasp_quality_msgs.msg import GraspQuality  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
+from grasp_quality_msgs.msg import GraspQuality
+from grasp_quality_msgs.srv import EvaluateGrasp
 
 pytestmark = pytest.mark.ros
 
@@ -84,7 +84,7 @@ def test_replay_into_a_running_analyzer_gives_the_recorded_answers(launch_node, 
             publishers[topic].publish(msg)
             continue
         want = compared + 1
-        assert ros.spin_until(lambda: len(got) >= want, timeout=15), (
+        assert ros.spin_until(lambda want=want: len(got) >= want, timeout=15), (
             f"no answer to bag message {k - 1} ({messages[k - 1][0]}) within 15 s:\n"
             + proc.output()
         )

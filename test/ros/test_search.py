@@ -15,17 +15,17 @@ import time
 import xml.etree.ElementTree as ET
 
 import pytest
-import rclpy  # noqa: E402,F401  (the built workspace is required, not optional)
+import rclpy  # noqa: F401  (the built workspace is required, not optional)
 import yaml
-from rosbags.highlevel import AnyReader  # noqa: E402
+from rosbags.highlevel import AnyReader
 
 from grasp_quality.defaults import MAX_CONE_EDGES
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.engine import Engine
+from grasp_quality.experiments.grid import make_grid
 from grasp_quality.installed import installed
-from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
-from grasp_quality_node import bags, search_node  # noqa: E402
+from grasp_quality_msgs.msg import SearchRecord
+from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_node import bags, search_node
 
 pytestmark = pytest.mark.ros
 
@@ -265,7 +265,7 @@ def test_search_killed_leaves_a_recoverable_bag(analyzer, launch_node, ros, tmp_
     seen_indices = {r.index for r in seen} | {r.index for r in on_disk}
     assert (bag / "crash.mcap").stat().st_size > 0, log(proc)
     assert not (bag / "metadata.yaml").exists(), log(proc)
-    with pytest.raises(Exception):
+    with pytest.raises(FileNotFoundError):  # no metadata.yaml
         read_bag(bag)  # not readable as it is ...
     dst, n = bags.recover_bag(bag)  # ... but recoverable
     assert dst == tmp_path / "crash_recovered" and n > 0

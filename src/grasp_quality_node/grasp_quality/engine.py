@@ -7,9 +7,12 @@ directories (see `models`) and cached with their collision scenes.
 
 import threading
 import time
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality import validate
 from grasp_quality.contact.closing import close_fingers
@@ -18,8 +21,9 @@ from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_pat
 from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.model import registry
 from grasp_quality.model.configuration import make_configuration
-from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.model.hand import Hand, full_joint_values, link_poses
 from grasp_quality.model.materials import load_friction_table
+from grasp_quality.model.objects import GraspObject
 from grasp_quality.status import PatchType, Status
 from grasp_quality.wrench_space.quality import QualityResult, evaluate_contacts
 
@@ -71,11 +75,11 @@ class Engine:
 
     def __init__(
         self,
-        materials_path=None,
+        materials_path: str | Path | None = None,
         *,
-        cone_edges=DEFAULT_CONE_EDGES,
-        tolerance=DEFAULT_CONTACT_TOLERANCE,
-    ):
+        cone_edges: int = DEFAULT_CONE_EDGES,
+        tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+    ) -> None:
         self.materials_path = materials_path or registry.materials_path()
         self.friction = load_friction_table(self.materials_path)
         self.cone_edges = validate.cone_edges(cone_edges, capped=True)
@@ -83,7 +87,7 @@ class Engine:
         self._scenes = {}
         self._lock = threading.Lock()
 
-    def load(self, hand_id, object_id):
+    def load(self, hand_id: str, object_id: str) -> tuple[Hand, GraspObject]:
         """(Hand, GraspObject) for two installed ids (GraspInputError if unknown), checked
         against this engine's friction table; loads them now (e.g. at node start)."""
         with self._lock:
@@ -104,7 +108,14 @@ class Engine:
             self._scenes[key] = (hand, obj, build_scene(hand, obj.mesh))
         return self._scenes[key]
 
-    def precheck(self, hand_id, object_id, position, quaternion, joints=None):
+    def precheck(
+        self,
+        hand_id: str,
+        object_id: str,
+        position: ArrayLike,
+        quaternion: ArrayLike,
+        joints: Mapping[str, float] | None = None,
+    ) -> tuple[str, ...]:
         """Links of the open hand that penetrate the object at this configuration (tuple)."""
         with self._lock:
             hand, _, scene = self._models(hand_id, object_id)
@@ -119,8 +130,16 @@ class Engine:
         return poses, tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
 
     def evaluate(
-        self, hand_id, object_id, position, quaternion, joints=None, *, close=True, cone_edges=None
-    ):
+        self,
+        hand_id: str,
+        object_id: str,
+        position: ArrayLike,
+        quaternion: ArrayLike,
+        joints: Mapping[str, float] | None = None,
+        *,
+        close: bool = True,
+        cone_edges: int | None = None,
+    ) -> GraspEvaluation:
         """Evaluate one configuration.
 
         position : (3,) hand base link position in the object frame, metres.
@@ -213,12 +232,12 @@ class Engine:
         )
 
 
-def patch_counts(patches) -> dict[PatchType, int]:
+def patch_counts(patches: Iterable[ContactPatch]) -> dict[PatchType, int]:
     """{PatchType: how many of `patches` are of it}, in the order point, line, plane."""
     return {kind: sum(p.type == kind for p in patches) for kind in PatchType}
 
 
-def summary_line(quality: QualityResult, patches) -> str:
+def summary_line(quality: QualityResult, patches: Iterable[ContactPatch]) -> str:
     """The one-line summary of a scored evaluation: verdict, epsilon, volume, patch counts and
     the reason when not force closure (the service's message, the logs, the figures)."""
     counts = patch_counts(patches)
@@ -231,7 +250,9 @@ def summary_line(quality: QualityResult, patches) -> str:
     )
 
 
-def patch_point_contacts(patches):
+def patch_point_contacts(
+    patches: Iterable[ContactPatch],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nguyen's decomposition: one point contact per patch vertex.
 
     Returns points (n, 3), normals (n, 3) and mu (n,), grouped by patch in order.

@@ -10,6 +10,7 @@ import numbers
 import re
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES
 from grasp_quality.errors import GraspInputError
@@ -18,12 +19,12 @@ from grasp_quality.errors import GraspInputError
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
 
 
-def is_number(value) -> bool:
+def is_number(value: object) -> bool:
     """True for an int or float that is not a bool (numpy scalars included)."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
-def number(value, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+def number(value: object, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
     """`value` as a finite float (a real number, not a bool); with `positive` > 0, with
     `nonnegative` >= 0. GraspInputError naming `name` otherwise."""
     if isinstance(value, np.ndarray) and value.shape == ():
@@ -40,7 +41,7 @@ def number(value, name: str, *, positive: bool = False, nonnegative: bool = Fals
     return v
 
 
-def as_finite_array(name: str, value, shape) -> np.ndarray:
+def as_finite_array(name: str, value: ArrayLike, shape: tuple[int | None, ...]) -> np.ndarray:
     """``value`` as a float array of ``shape`` (None = any length; ``()`` also accepts 1-D).
 
     Empty input of any shape becomes the empty array of ``shape`` with length 0. Raises
@@ -68,7 +69,7 @@ def as_finite_array(name: str, value, shape) -> np.ndarray:
     return a
 
 
-def vector(value, n: int, name: str) -> np.ndarray:
+def vector(value: ArrayLike, n: int, name: str) -> np.ndarray:
     """`value` as an (n,) finite float array; GraspInputError naming `name` otherwise."""
     try:
         v = np.asarray(value, dtype=float)
@@ -81,7 +82,7 @@ def vector(value, n: int, name: str) -> np.ndarray:
     return v
 
 
-def cone_edges(edges, *, capped: bool = False) -> int:
+def cone_edges(edges: object, *, capped: bool = False) -> int:
     """Sides of a friction pyramid: an int >= MIN_CONE_EDGES (and <= MAX_CONE_EDGES when
     `capped`, as every engine request is)."""
     if (
@@ -98,14 +99,14 @@ def cone_edges(edges, *, capped: bool = False) -> int:
     return int(edges)
 
 
-def tolerance(value, name: str = "contact tolerance") -> float:
+def tolerance(value: object, name: str = "contact tolerance") -> float:
     """A contact tolerance: a positive finite number of metres."""
     if not (is_number(value) and math.isfinite(value) and value > 0):
         raise GraspInputError(f"{name}: {value!r} must be a positive number of metres")
     return float(value)
 
 
-def friction(mu, count: int, name: str = "mu") -> np.ndarray:
+def friction(mu: ArrayLike, count: int, name: str = "mu") -> np.ndarray:
     """``mu`` (scalar or (count,)) as a validated (count,) float array of coefficients >= 0."""
     mu = as_finite_array(name, mu, ())
     if mu.ndim == 0:
@@ -117,7 +118,7 @@ def friction(mu, count: int, name: str = "mu") -> np.ndarray:
     return mu
 
 
-def coefficient(value, where: str) -> float:
+def coefficient(value: object, where: str) -> float:
     """One friction coefficient: a finite number >= 0."""
     if not is_number(value):
         raise GraspInputError(f"{where}: mu must be a number, got {value!r}")
@@ -127,7 +128,7 @@ def coefficient(value, where: str) -> float:
     return mu
 
 
-def radius(max_radius) -> float:
+def radius(max_radius: object) -> float:
     """A torque scale r: a positive finite float."""
     r = as_finite_array("max_radius", max_radius, ())
     if r.ndim != 0 or not r > 0:
@@ -135,14 +136,14 @@ def radius(max_radius) -> float:
     return float(r)
 
 
-def model_id(kind: str, value) -> str:
+def model_id(kind: str, value: object) -> str:
     """`value` if it is an id (ID_PATTERN, whole string); GraspInputError naming `kind`."""
     if not isinstance(value, str) or not ID_PATTERN.fullmatch(value):
         raise GraspInputError(f"invalid {kind} id {value!r}: ids match {ID_PATTERN.pattern}")
     return value
 
 
-def rgb(value, where: str) -> tuple[float, float, float]:
+def rgb(value: object, where: str) -> tuple[float, float, float]:
     """A colour: three numbers in [0, 1] (red, green, blue)."""
     if not isinstance(value, (list, tuple)) or len(value) != 3 or not all(map(is_number, value)):
         raise GraspInputError(f"{where}: a colour must be [r, g, b], got {value!r}")

@@ -26,8 +26,8 @@ pose, a non-unit quaternion, unknown joints, joint values out of limits, names a
 different lengths) or a pose in collision is answered with success false and a message naming the
 problem; on the topic path it is logged as one warning, no grasp_quality or closed_joint_states
 is published, and the markers of the last good evaluation are deleted (once: they no longer
-apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything else),
-never a path.
+apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything
+else), never a path.
 
 Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
 ``object_frame``, ``close_fingers`` and ``ignore_unknown_joints`` may change at runtime (ros2 param
@@ -107,7 +107,7 @@ PARAMETERS = {
 
 
 class GraspAnalyzer(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         self.engine = self._make_engine()
@@ -141,7 +141,7 @@ class GraspAnalyzer(Node):
         )
 
     # ---- set-up ---------------------------------------------------------------------------
-    def param(self, name):
+    def param(self, name: str) -> object:
         """The current value of a declared parameter (an unset string array is [])."""
         return params.get(self, PARAMETERS, name)
 
@@ -195,7 +195,7 @@ class GraspAnalyzer(Node):
     def _on_joints(self, msg):
         self._joints = msg
 
-    def input_key(self):
+    def input_key(self) -> str:
         """What identifies the latest pair: both stamps, the pose and the joints (as text, so
         that a NaN equals itself). A re-sent identical pair is not evaluated again."""
         p, q, j = self._pose.pose.position, self._pose.pose.orientation, self._joints
@@ -330,7 +330,7 @@ class GraspAnalyzer(Node):
         return response
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0

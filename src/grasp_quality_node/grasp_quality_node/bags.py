@@ -15,6 +15,7 @@ import struct
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
 
 from grasp_quality.installed import installed
 
@@ -22,7 +23,7 @@ PACKAGE = "grasp_quality_msgs"
 _SOURCE = pathlib.Path(__file__).resolve().parents[2] / PACKAGE
 
 
-def interface_dir():
+def interface_dir() -> pathlib.Path:
     """Directory holding msg/ and srv/ of grasp_quality_msgs (installed share, else source)."""
     msg = installed("share", PACKAGE, "msg", kind="dir")
     if msg is not None:
@@ -33,7 +34,7 @@ def interface_dir():
 
 
 @functools.lru_cache(maxsize=1)
-def typestore():
+def typestore() -> Typestore:
     """A rosbags typestore for ROS 2 Jazzy plus every grasp_quality_msgs message and service."""
     store = get_typestore(Stores.ROS2_JAZZY)
     root = interface_dir()
@@ -54,13 +55,13 @@ def typestore():
     return store
 
 
-def ros_type_name(msg):
+def ros_type_name(msg: object) -> str:
     """'pkg/msg/Name' (or pkg/srv/Name_Request) of an rclpy message instance."""
     module = type(msg).__module__.split(".")
     return f"{module[0]}/{module[1]}/{type(msg).__name__}"
 
 
-def to_rosbags(msg, store=None):
+def to_rosbags(msg: object, store: Typestore | None = None) -> object:
     """Convert an rclpy message to the equivalent rosbags message (field by field)."""
     store = store or typestore()
     cls = store.types[ros_type_name(msg)]
@@ -82,7 +83,7 @@ def _convert(value, store):
     return value
 
 
-def serialize(msg, store=None):
+def serialize(msg: object, store: Typestore | None = None) -> bytes:
     """CDR bytes of an rclpy message, exact in length (via rosbags)."""
     store = store or typestore()
     return bytes(store.serialize_cdr(to_rosbags(msg, store), ros_type_name(msg)))
@@ -100,7 +101,7 @@ class BagWriter:
     ...     bag.write("/grasp_quality", msg, stamp_ns)
     """
 
-    def __init__(self, path):
+    def __init__(self, path: str | pathlib.Path) -> None:
         self.path = pathlib.Path(path)
         self.store = typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
@@ -113,12 +114,12 @@ class BagWriter:
     def __exit__(self, *exc):
         self.close()
 
-    def close(self):
+    def close(self) -> None:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
 
-    def write(self, topic, msg, stamp_ns):
+    def write(self, topic: str, msg: object, stamp_ns: int) -> None:
         """Write one rclpy message at `stamp_ns` (int nanoseconds) on `topic`."""
         name = ros_type_name(msg)
         if topic not in self._connections:
@@ -133,7 +134,7 @@ class BagWriter:
         storage.bio.flush()
 
 
-def read_unfinished_mcap(path):
+def read_unfinished_mcap(path: str | pathlib.Path) -> tuple[dict, list]:
     """Channels and messages of an MCAP file, also one whose writer was killed (no footer).
 
     Reads the records up to the first torn one with the mcap library's stream reader.
@@ -161,7 +162,9 @@ def read_unfinished_mcap(path):
     return channels, messages
 
 
-def recover_bag(src, dst=None):
+def recover_bag(
+    src: str | pathlib.Path, dst: str | pathlib.Path | None = None
+) -> tuple[pathlib.Path, int]:
     """Rebuild a complete bag from the MCAP file of a bag whose writer was killed.
 
     src : the bag directory (or its .mcap file); dst : the new bag directory (default

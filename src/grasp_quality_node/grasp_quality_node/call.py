@@ -54,7 +54,7 @@ class RequestError(ValueError):
     """The request text does not fit the request type; the message names the fields."""
 
 
-def parse_request(text, request_type):
+def parse_request(text: str, request_type: type) -> object:
     """A request of `request_type` filled from YAML `text` (empty text: all defaults)."""
     try:
         data = yaml.safe_load(text) if text and text.strip() else {}
@@ -70,7 +70,7 @@ def parse_request(text, request_type):
     return request
 
 
-def set_fields(msg, data, path, errors):
+def set_fields(msg: object, data: object, path: str, errors: list[str]) -> None:
     """Fill message `msg` from mapping `data`; problems are appended to `errors`, each naming
     its field by its dotted path (unknown fields, wrong types, values out of range)."""
     if not isinstance(data, dict):
@@ -171,7 +171,7 @@ def _type_name(msg):
     return f"{module[0]}/{module[1]}/{type(msg).__name__}"
 
 
-def to_plain(msg):
+def to_plain(msg: object) -> object:
     """A message as plain Python data (dicts, lists, numbers, strings) for YAML output."""
     if hasattr(msg, "get_fields_and_field_types"):
         return {name: to_plain(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
@@ -186,14 +186,14 @@ def to_plain(msg):
     return msg
 
 
-def to_yaml(msg, flow=False):
+def to_yaml(msg: object, flow: bool = False) -> str:
     """YAML text of a message: block style (as `ros2 topic echo`), or one flow-style line."""
     return yaml.safe_dump(
         to_plain(msg), sort_keys=False, default_flow_style=flow, width=10**9 if flow else 100
     )
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     import rclpy
     from rclpy.utilities import remove_ros_args
 

@@ -33,7 +33,9 @@ Core results -> messages:
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from geometry_msgs.msg import Point, Pose, Vector3
@@ -47,6 +49,15 @@ from grasp_quality.geometry.transforms import matrix_to_quaternion
 from grasp_quality.model.configuration import joints_from_lists
 from grasp_quality.status import PatchType
 from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
+
+if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.contact.patches import ContactPatch
+    from grasp_quality.engine import Engine, GraspEvaluation
+    from grasp_quality.model.hand import Hand
+    from grasp_quality_msgs.srv import EvaluateGrasp
 
 #: Contact patch type of the core (grasp_quality.status.PatchType) -> Contact.msg constant.
 CONTACT_TYPES = {
@@ -72,7 +83,7 @@ class GraspInputs:
     cone_edges: int | None = None  # None: the engine's default
     ignored: tuple = ()  # joint names left out: the hand lacks them (topic_inputs)
 
-    def call(self, engine):
+    def call(self, engine: Engine) -> GraspEvaluation:
         return engine.evaluate(
             self.hand,
             self.object,
@@ -88,13 +99,13 @@ class GraspInputs:
 # messages -> core inputs
 
 
-def pose_arrays(pose):
+def pose_arrays(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
     """geometry_msgs/Pose -> (position (3,), quaternion (4,) as (x, y, z, w)), floats as given."""
     p, q = pose.position, pose.orientation
     return (np.array([p.x, p.y, p.z], dtype=float), np.array([q.x, q.y, q.z, q.w], dtype=float))
 
 
-def pose_from_arrays(position, quaternion):
+def pose_from_arrays(position: ArrayLike, quaternion: ArrayLike) -> Pose:
     """position (3,), quaternion (4,) (x, y, z, w) -> geometry_msgs/Pose, floats as given (the
     inverse of `pose_arrays`; no normalisation)."""
     pose = Pose()
@@ -105,8 +116,9 @@ def pose_from_arrays(position, quaternion):
     return pose
 
 
-def joint_dict(joint_state, field_name="joints"):
-    """sensor_msgs/JointState -> {name: position} (grasp_quality.model.configuration.joints_from_lists).
+def joint_dict(joint_state: JointState, field_name: str = "joints") -> dict[str, float]:
+    """sensor_msgs/JointState -> {name: position}
+    (grasp_quality.model.configuration.joints_from_lists).
 
     Raises GraspInputError naming `field_name` when names and positions differ in length, or a
     name is empty or repeated. velocity and effort are ignored.
@@ -123,7 +135,7 @@ def joint_dict(joint_state, field_name="joints"):
         raise GraspInputError(f"{field_name}.name: {exc}") from None
 
 
-def request_inputs(request):
+def request_inputs(request: EvaluateGrasp.Request | GraspRequest) -> GraspInputs:
     """EvaluateGrasp.Request (or GraspRequest) -> GraspInputs, request defaults applied."""
     position, quaternion = pose_arrays(request.hand_pose)
     edges = int(request.cone_edges)
@@ -141,8 +153,15 @@ def request_inputs(request):
 
 
 def topic_inputs(
-    pose, joint_state, hand, object_id, *, close, hand_model=None, ignore_unknown=False
-):
+    pose: Pose,
+    joint_state: JointState,
+    hand: str,
+    object_id: str,
+    *,
+    close: bool,
+    hand_model: Hand | None = None,
+    ignore_unknown: bool = False,
+) -> GraspInputs:
     """Inputs for the topic path: the latest hand pose (geometry_msgs/Pose) and measured
     joint_states.
 
@@ -180,7 +199,7 @@ def topic_inputs(
     )
 
 
-def request_msg(request):
+def request_msg(request: EvaluateGrasp.Request) -> GraspRequest:
     """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
     return GraspRequest(
         hand=request.hand,
@@ -192,7 +211,7 @@ def request_msg(request):
     )
 
 
-def evaluate_request(record):
+def evaluate_request(record: GraspRequest) -> EvaluateGrasp.Request:
     """grasp_quality_msgs/GraspRequest -> EvaluateGrasp.Request (to send a recorded request)."""
     from grasp_quality_msgs.srv import EvaluateGrasp
 
@@ -210,14 +229,14 @@ def evaluate_request(record):
 # core results -> messages
 
 
-def pose_msg(matrix):
+def pose_msg(matrix: ArrayLike) -> Pose:
     """(4, 4) homogeneous matrix -> geometry_msgs/Pose (quaternion with w >= 0, by the core's
     matrix_to_quaternion)."""
     T = np.asarray(matrix, dtype=float)
     return pose_from_arrays(T[:3, 3], matrix_to_quaternion(T[:3, :3]) + 0.0)  # no -0.0
 
 
-def joint_state_msg(joints, stamp=None):
+def joint_state_msg(joints: Mapping[str, float], stamp: Time | None = None) -> JointState:
     """{name: value} -> sensor_msgs/JointState (the mapping's order)."""
     msg = JointState()
     if stamp is not None:
@@ -227,7 +246,7 @@ def joint_state_msg(joints, stamp=None):
     return msg
 
 
-def contact_msg(patch, cone_edges):
+def contact_msg(patch: ContactPatch, cone_edges: int) -> Contact:
     """A core ContactPatch -> grasp_quality_msgs/Contact, with its friction pyramid edges.
 
     Edges are `friction_cone_edges` of the patch normal at every vertex (vertex-major). A
@@ -257,7 +276,9 @@ def contact_msg(patch, cone_edges):
     return msg
 
 
-def quality_msg(evaluation, frame_id, stamp=None):
+def quality_msg(
+    evaluation: GraspEvaluation, frame_id: str, stamp: Time | None = None
+) -> GraspQuality:
     """GraspEvaluation -> grasp_quality_msgs/GraspQuality.
 
     header.frame_id: `frame_id` (the object frame); header.stamp: `stamp` (the time of the
@@ -295,7 +316,12 @@ def quality_msg(evaluation, frame_id, stamp=None):
     return msg
 
 
-def fill_response(response, evaluation, frame_id, stamp=None):
+def fill_response(
+    response: EvaluateGrasp.Response,
+    evaluation: GraspEvaluation,
+    frame_id: str,
+    stamp: Time | None = None,
+) -> EvaluateGrasp.Response:
     """Fill an EvaluateGrasp response from an evaluation; returns the response.
 
     success is true when the configuration was evaluated (force closure or not), false when the
@@ -310,7 +336,7 @@ def fill_response(response, evaluation, frame_id, stamp=None):
     return response
 
 
-def error_response(response, message):
+def error_response(response: EvaluateGrasp.Response, message: str) -> EvaluateGrasp.Response:
     """An EvaluateGrasp response for a refused request: success false, `message`; returns it."""
     response.success = False
     response.message = str(message)
@@ -320,11 +346,11 @@ def error_response(response, message):
     return response
 
 
-def point_msg(v):
+def point_msg(v: ArrayLike) -> Point:
     """A 3-vector -> geometry_msgs/Point."""
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
-def vector_msg(v):
+def vector_msg(v: ArrayLike) -> Vector3:
     """A 3-vector -> geometry_msgs/Vector3."""
     return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))

@@ -34,6 +34,8 @@ pairs of the previous array that the new one lacks.
 from __future__ import annotations
 
 import colorsys
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from builtin_interfaces.msg import Duration
@@ -47,13 +49,21 @@ from grasp_quality.wrench_space.slices import standard_slices
 
 from .convert import point_msg
 
+if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.engine import GraspEvaluation
+    from grasp_quality.wrench_space.slices import Slice
+
 NS_POINTS = "contact_points"
 NS_PATCHES = "contact_patches"
 NS_PYRAMIDS = "friction_pyramids"
 NS_WORST_FORCE = "worst_force"
 NS_WORST_TORQUE = "worst_torque"
 NS_SUMMARY = "summary"
-#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its order.
+#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its
+#: order.
 SLICE_NAMESPACES = (
     "force_at_zero_torque",
     "torque_at_zero_force",
@@ -87,13 +97,19 @@ _SLICE_COLORS = {
 }
 
 
-def mu_color(mu, alpha=0.6):
+def mu_color(mu: float, alpha: float = 0.6) -> ColorRGBA:
     """Colour of a friction coefficient: hue from blue (mu = 0) to red (mu >= MU_COLOR_MAX)."""
     t = min(max(float(mu) / MU_COLOR_MAX, 0.0), 1.0)
     return _color(colorsys.hsv_to_rgb((1.0 - t) * 2.0 / 3.0, 1.0, 1.0), alpha)
 
 
-def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
+def evaluation_markers(
+    evaluation: GraspEvaluation,
+    frame_id: str,
+    stamp: Time | None = None,
+    *,
+    slices: Sequence[Slice] | None = None,
+) -> list[Marker]:
     """The markers (a list of ADD markers) of one GraspEvaluation.
 
     slices: the evaluation's `standard_slices`, if already computed (computed here otherwise;
@@ -193,7 +209,9 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
     return out
 
 
-def slice_markers(slices, r, origin, new):
+def slice_markers(
+    slices: Sequence[Slice], r: float, origin: ArrayLike, new: Callable[..., Marker]
+) -> list[Marker]:
     """Markers of the four slices beside the object (see the module docstring)."""
     out = []
     reach = max(
@@ -227,13 +245,16 @@ def slice_markers(slices, r, origin, new):
     return out
 
 
-def summary_text(evaluation):
+def summary_text(evaluation: GraspEvaluation) -> str:
     """One line: epsilon, volume and force closure (or the status and why)."""
     q = evaluation.quality
     if q is None:
         return f"{evaluation.status}: {evaluation.message}"
     head = "force closure" if q.force_closure else "not force closure"
-    return f"{head}  epsilon {q.epsilon:.4g}  volume {q.volume:.4g}  ({len(evaluation.patches)} contacts)"
+    return (
+        f"{head}  epsilon {q.epsilon:.4g}  volume {q.volume:.4g}  "
+        f"({len(evaluation.patches)} contacts)"
+    )
 
 
 class MarkerTracker:
@@ -246,7 +267,9 @@ class MarkerTracker:
     def __init__(self):
         self._live = None
 
-    def update(self, markers, frame_id, stamp=None):
+    def update(
+        self, markers: Sequence[Marker], frame_id: str, stamp: Time | None = None
+    ) -> MarkerArray:
         array = MarkerArray()
         new = _Factory(frame_id, stamp)
         keys = {(m.ns, m.id) for m in markers}
@@ -264,11 +287,11 @@ class MarkerTracker:
         return array
 
     @property
-    def live(self):
+    def live(self) -> bool:
         """True when markers published through this tracker are still shown (not deleted)."""
         return bool(self._live)
 
-    def clear(self, frame_id, stamp=None):
+    def clear(self, frame_id: str, stamp: Time | None = None) -> MarkerArray:
         """A MarkerArray deleting every marker published so far."""
         return self.update([], frame_id, stamp)
 

@@ -18,6 +18,8 @@ contact tolerance, extra model roots).
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.exceptions import (
@@ -33,6 +35,9 @@ from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MI
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model import registry
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
 
 #: The engine's parameters, the same in every node: name -> (default, read_only, description).
 ENGINE_PARAMETERS = {
@@ -69,7 +74,7 @@ def _is_float_list(default):
 _is_number = validate.is_number
 
 
-def declare(node, table):
+def declare(node: Node, table: Mapping[str, tuple]) -> None:
     """Declare every parameter of `table` on `node` (overrides from the command line and params
     files applied); ConfigError when an override has the wrong type."""
     for name, (default, read_only, text) in table.items():
@@ -91,7 +96,7 @@ def declare(node, table):
             raise ConfigError(f"parameter {name}: expected a {kind} ({exc})") from None
 
 
-def get(node, table, name):
+def get(node: Node, table: Mapping[str, tuple], name: str) -> object:
     """The current value of parameter `name` of `table`: floats (and float lists) as floats,
     lists as lists, an unset string array as []. ConfigError for a value of the wrong type
     (a float parameter is dynamically typed)."""
@@ -111,8 +116,9 @@ def get(node, table, name):
     return list(value) if isinstance(default, list) else value
 
 
-def add_model_paths(paths):
-    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH (grasp_quality.model.registry).
+def add_model_paths(paths: Iterable[str]) -> None:
+    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH
+    (grasp_quality.model.registry).
 
     The variable is process-wide: every engine of this process (and any process it starts)
     sees the roots. Nodes call this once, at start, from their `model_paths` parameter; it is
@@ -126,13 +132,13 @@ def add_model_paths(paths):
 
 def make_engine(
     *,
-    hand,
-    object_id,
-    materials_file="",
-    model_paths=(),
-    tolerance=DEFAULT_CONTACT_TOLERANCE,
-    cone_edges=None,
-):
+    hand: str,
+    object_id: str,
+    materials_file: str = "",
+    model_paths: Iterable[str] = (),
+    tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+    cone_edges: int | None = None,
+) -> Engine:
     """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
     start and the first evaluation is fast).
 
@@ -178,7 +184,7 @@ def make_engine(
 SERVICE_QUEUE_DEPTH = 1000
 
 
-def service_qos():
+def service_qos() -> QoSProfile:
     """QoS of evaluate_grasp (server and clients): reliable, volatile, SERVICE_QUEUE_DEPTH deep."""
     return QoSProfile(
         depth=SERVICE_QUEUE_DEPTH,

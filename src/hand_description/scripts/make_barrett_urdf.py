@@ -218,8 +218,8 @@ def build() -> str:
                 prox_origin,
                 PROXIMAL[0] * DEG,
                 PROXIMAL[1] * DEG,
-                comment=f"{f} proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); closing "
-                f"joint",
+                comment=f"{f} proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); "
+                "closing joint",
             )
         )
         gp = dh_tail(70.0, 0.0)

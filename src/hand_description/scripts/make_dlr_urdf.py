@@ -38,14 +38,14 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from make_barrett_urdf import (
+from make_barrett_urdf import (  # noqa: E402  (a sibling script: after the path)
     DEG,
     MM,
     box_xml,
     dh_tail,
     joint_xml,
     link_xml,
-    rot,  # noqa: E402
+    rot,
     sphere_xml,
     trans,
     urdf_document,

@@ -20,6 +20,7 @@ Conventions other modules rely on:
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
 from grasp_quality.errors import GraspInputError
@@ -30,7 +31,9 @@ from grasp_quality.validate import as_finite_array, cone_edges, friction
 MIN_NORMAL_LENGTH = 1e-9
 
 
-def friction_cone_edges(normals, mu, edges=DEFAULT_CONE_EDGES):
+def friction_cone_edges(
+    normals: ArrayLike, mu: ArrayLike, edges: int = DEFAULT_CONE_EDGES
+) -> np.ndarray:
     """Edge forces of each contact's inscribed friction pyramid.
 
     Parameters
@@ -52,7 +55,7 @@ def friction_cone_edges(normals, mu, edges=DEFAULT_CONE_EDGES):
     return cone_edges_unchecked(n, friction(mu, len(n)), cone_edges(edges))
 
 
-def cone_edges_unchecked(normals, mu, edges):
+def cone_edges_unchecked(normals: np.ndarray, mu: np.ndarray, edges: int) -> np.ndarray:
     """:func:`friction_cone_edges` for validated (n, 3) normals, (n,) mu and int edges."""
     length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     if (length < MIN_NORMAL_LENGTH).any():
@@ -70,7 +73,7 @@ def cone_edges_unchecked(normals, mu, edges):
     return n[:, None, :] + mu[:, None, None] * ring
 
 
-def tangent_basis(normals):
+def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Deterministic tangents ``t1, t2``, each (n, 3) unit, with ``(t1, t2, n)`` right-handed.
 
     ``normals`` is (n, 3) unit.

@@ -42,7 +42,9 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -64,6 +66,12 @@ from grasp_quality.geometry.polygons import (
 )
 from grasp_quality.model.shapes import MESH, SPHERE
 from grasp_quality.status import PatchType
+
+if TYPE_CHECKING:
+    import trimesh
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.model.shapes import Shape
 
 POINT, LINE, PLANE = PatchType.POINT, PatchType.LINE, PatchType.PLANE
 
@@ -124,15 +132,15 @@ class DroppedContact:
 
 
 def find_patches(
-    link_name,
-    shapes,
-    link_pose_in_object,
-    object_mesh,
+    link_name: str,
+    shapes: Sequence[Shape],
+    link_pose_in_object: ArrayLike,
+    object_mesh: trimesh.Trimesh,
     *,
-    mu,
-    tolerance=DEFAULT_CONTACT_TOLERANCE,
-    narrow_width=NARROW_PLANE_WIDTH,
-):
+    mu: float,
+    tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+    narrow_width: float = NARROW_PLANE_WIDTH,
+) -> tuple[list[ContactPatch], list[DroppedContact]]:
     """Contact patches of one link on the object (see the module docstring).
 
     link_name: str; shapes: sequence of `shapes.Shape` (kind 'mesh' or 'sphere') in the link
@@ -599,7 +607,7 @@ def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
     if len(o_corners):  # corner on corner
         dist = np.linalg.norm(L.C[:, None, :] - W[None, :, :], axis=2)
         free = ~(v_touch | v_edge)[:, None] & ~(w_touch | w_edge)[None, :]
-        for c, k in zip(*np.nonzero((dist <= tol) & free)):
+        for k in np.nonzero((dist <= tol) & free)[1]:
             ctx.drop(W[k], "link corner on an object corner: no tangent plane")
 
 

@@ -19,9 +19,10 @@ Whether volume ranks the grasps as epsilon does (the paper found it did) is repo
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
@@ -29,6 +30,12 @@ from scipy.optimize import linprog
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.installed import NODE_PACKAGE, installed
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.engine import Engine, GraspEvaluation
+    from grasp_quality.wrench_space.quality import QualityResult
 
 #: The paper's Table 1: grasp -> (epsilon, volume).
 PAPER_TABLE = {
@@ -71,7 +78,7 @@ class Example:
     note: str = ""
     paper: tuple | None = field(default=None)  # (epsilon, volume) of Table 1, or None
 
-    def evaluate(self, engine, **kwargs):
+    def evaluate(self, engine: Engine, **kwargs: object) -> GraspEvaluation:
         """`engine.evaluate` of this preset (fingers closed as in the paper)."""
         return engine.evaluate(
             self.hand, self.object, self.position, self.quaternion, dict(self.joints), **kwargs
@@ -90,7 +97,7 @@ def examples_path() -> Path:
     )
 
 
-def load_examples(path=None) -> dict[str, Example]:
+def load_examples(path: str | Path | None = None) -> dict[str, Example]:
     """name -> Example, in file order. GraspInputError naming the file and field when bad."""
     path = Path(path) if path else examples_path()
     try:
@@ -137,7 +144,7 @@ class Check:
     detail: str
 
 
-def search_params(path) -> dict:
+def search_params(path: str | Path) -> dict:
     """The ros__parameters of a node's params file (e.g. config/search.yaml), nested keys
     flattened to ROS's dotted names ({'grid.step': [...], ...})."""
     data = yaml.safe_load(Path(path).read_text())
@@ -154,7 +161,7 @@ def search_params(path) -> dict:
     return flat
 
 
-def max_force_along(quality, direction) -> float:
+def max_force_along(quality: QualityResult, direction: ArrayLike) -> float:
     """max over the grasp wrench space of direction . f (force part). The hull's vertices are
     the contact wrenches, so the maximum of a linear function is attained at one of them.
     -inf when there are no wrenches."""
@@ -164,7 +171,7 @@ def max_force_along(quality, direction) -> float:
     return float(np.max(w[:, :3] @ np.asarray(direction, dtype=float)))
 
 
-def holds_pure_wrench(quality, wrench) -> bool:
+def holds_pure_wrench(quality: QualityResult, wrench: ArrayLike) -> bool:
     """True when `wrench` (6,) is a non-negative combination of the contact wrenches, i.e. the
     contacts can apply it with some total normal force (an LP feasibility problem)."""
     w = np.asarray(quality.wrenches, dtype=float)
@@ -266,7 +273,10 @@ def paper_checks(results: Mapping) -> list[Check]:
     return out
 
 
-def volume_ranking(results: Mapping, names=("grasp1", "grasp2", "grasp3", "grasp4")):
+def volume_ranking(
+    results: Mapping[str, QualityResult],
+    names: Sequence[str] = ("grasp1", "grasp2", "grasp3", "grasp4"),
+) -> tuple[bool, list[str], list[str]]:
     """(same, by_epsilon, by_volume): the grasps of Table 1 ranked best first by each measure,
     and whether the two rankings agree (the paper: they did)."""
     names = [n for n in names if n in results]

@@ -67,7 +67,9 @@ def clip_polygon(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -
     return np.array(poly, dtype=float).reshape(-1, 3)
 
 
-def clip_segment(p0, p1, normals, offsets):
+def clip_segment(
+    p0: np.ndarray, p1: np.ndarray, normals: np.ndarray, offsets: np.ndarray
+) -> tuple[float, float] | None:
     """Parameters (t0, t1), 0 <= t0 <= t1 <= 1, of segment p0 + t (p1 - p0) inside the
     halfspaces, or None when no part of it is."""
     d = p1 - p0
@@ -117,7 +119,7 @@ def convex_hull_2d(xy: np.ndarray, eps: float) -> np.ndarray:
     return np.array(hull if len(hull) >= 2 else keep[:1] + keep[-1:])
 
 
-def width_and_axis(xy: np.ndarray):
+def width_and_axis(xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     """Minimum width of a convex polygon (k, 2) (CCW, k >= 2), its long axis (2,) unit, and the
     extents (lo, hi) of the vertices along the axis and (lo, hi) across it."""
     best = None

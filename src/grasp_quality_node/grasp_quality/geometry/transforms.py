@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from grasp_quality.defaults import QUATERNION_NORM_TOL
@@ -10,7 +11,7 @@ from grasp_quality.errors import GraspInputError
 from grasp_quality.validate import vector
 
 
-def quaternion_to_matrix(q) -> np.ndarray:
+def quaternion_to_matrix(q: ArrayLike) -> np.ndarray:
     """(3, 3) rotation matrix of the unit quaternion q = (x, y, z, w)."""
     x, y, z, w = q
     return np.array(
@@ -28,7 +29,7 @@ def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
-def normalize_quaternion(quaternion, field: str = "quaternion") -> np.ndarray:
+def normalize_quaternion(quaternion: ArrayLike, field: str = "quaternion") -> np.ndarray:
     """(4,) the unit quaternion (x, y, z, w); GraspInputError when its norm differs from 1 by
     more than QUATERNION_NORM_TOL (a zero quaternion included) or it is not finite."""
     q = vector(quaternion, 4, f"{field} (x, y, z, w)")
@@ -41,7 +42,7 @@ def normalize_quaternion(quaternion, field: str = "quaternion") -> np.ndarray:
     return q / norm
 
 
-def pose_matrix(position, quaternion) -> np.ndarray:
+def pose_matrix(position: ArrayLike, quaternion: ArrayLike) -> np.ndarray:
     """(4, 4) homogeneous pose from position (3,) m and unit quaternion (x, y, z, w)."""
     T = np.eye(4)
     T[:3, :3] = quaternion_to_matrix(normalize_quaternion(quaternion))

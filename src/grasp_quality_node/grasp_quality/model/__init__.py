@@ -1,1 +1,2 @@
-"""The models: shapes, hands (URDF + grasp profile), objects, materials, the registry of installed ids, configurations."""
+"""The models: shapes, hands (URDF + grasp profile), objects, materials, the registry of installed
+ids, configurations."""

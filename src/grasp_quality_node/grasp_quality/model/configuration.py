@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,11 @@ from grasp_quality import validate
 from grasp_quality.defaults import JOINT_LIMIT_SLACK
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion, pose_matrix
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.model.hand import Hand
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,9 +72,9 @@ def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[
 
 
 def make_configuration(
-    hand,
-    position,
-    quaternion,
+    hand: Hand,
+    position: ArrayLike,
+    quaternion: ArrayLike,
     joints: Mapping[str, float] | None = None,
     *,
     allow_closing: bool = False,

@@ -11,6 +11,7 @@ element at fault.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
@@ -31,6 +32,7 @@ from grasp_quality.model.hand import (
     _followers,
     _subtree,
 )
+from grasp_quality.model.materials import FrictionTable
 from grasp_quality.model.shapes import (
     Shape,
     box_shape,
@@ -56,7 +58,7 @@ def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
             from ament_index_python.packages import get_package_share_directory
 
             return Path(get_package_share_directory(pkg)) / rel
-        except Exception:
+        except (ImportError, LookupError, ValueError):  # not installed (PackageNotFoundError)
             return Path(rel)
     p = Path(filename)
     return p if p.is_absolute() else urdf_path.parent / p
@@ -109,7 +111,11 @@ def _check_material(material: str, known, where: str):
         )
 
 
-def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
+def load_hand(
+    urdf_path: str | Path,
+    profile_path: str | Path,
+    friction_table: FrictionTable | Iterable[str] | None = None,
+) -> Hand:
     """Load a hand from its URDF and grasp profile.
 
     `friction_table`: a `FrictionTable` (or any collection of material names); when given, every
@@ -165,7 +171,7 @@ def _read_urdf(urdf_path: Path):
 
     try:
         etree.parse(str(urdf_path))
-    except Exception as e:  # noqa: BLE001
+    except Exception as e:
         raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
     try:
         model = yourdfpy.URDF.load(
@@ -175,7 +181,7 @@ def _read_urdf(urdf_path: Path):
             build_collision_scene_graph=False,
             load_collision_meshes=False,
         )
-    except Exception as e:  # noqa: BLE001 - lxml / yourdfpy parse errors
+    except Exception as e:  # lxml / yourdfpy parse errors
         raise GraspInputError(f"{urdf_path}: cannot parse URDF: {e}") from e
     return model.robot
 
@@ -185,7 +191,7 @@ def _read_profile(profile_path: Path) -> dict:
     try:
         with open(profile_path) as fh:
             prof = yaml.safe_load(fh)
-    except Exception as e:  # noqa: BLE001
+    except Exception as e:
         raise GraspInputError(f"{profile_path}: cannot read grasp profile YAML: {e}") from e
     if not isinstance(prof, dict):
         raise GraspInputError(f"{profile_path}: the grasp profile must be a YAML mapping")

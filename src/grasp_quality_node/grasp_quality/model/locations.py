@@ -1,4 +1,5 @@
-"""Where the installed models are: model roots, the files of a hand or object id, the friction table.
+"""Where the installed models are: model roots, the files of a hand or object id, the friction
+table.
 
 A model root holds
 
@@ -19,7 +20,8 @@ Ids match ^[A-Za-z0-9_-]+$ and must be one of the listed ids; an id is never joi
 before that check, so no request can make this module read an arbitrary file.
 
 The friction table: GRASP_QUALITY_MATERIALS (a file), else
-share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else <repo>/config/materials.yaml.
+share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else
+<repo>/config/materials.yaml.
 """
 
 from __future__ import annotations

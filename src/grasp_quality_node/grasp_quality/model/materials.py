@@ -107,7 +107,7 @@ class FrictionTable:
         return cls(materials, MappingProxyType(coef), source)
 
 
-def load_friction_table(path=None) -> FrictionTable:
+def load_friction_table(path: str | Path | None = None) -> FrictionTable:
     """Load (once: cached per file and modification time) the friction table at `path`.
 
     path None: the installed table (`grasp_quality.model.registry.materials_path()`).
@@ -147,7 +147,7 @@ def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
     p = Path(path)
     try:
         with open(p) as fh:
-            data = yaml.load(fh, Loader=_UniqueKeyLoader)  # noqa: S506 - safe loader
+            data = yaml.load(fh, Loader=_UniqueKeyLoader)  # safe loader
     except (OSError, yaml.YAMLError) as e:
         raise GraspInputError(f"friction table {p}: cannot read it: {e}") from e
     if not isinstance(data, dict) or "static_friction" not in data:

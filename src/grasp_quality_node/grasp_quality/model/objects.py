@@ -16,8 +16,10 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -27,6 +29,9 @@ from grasp_quality import validate
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.validate import ID_PATTERN
+
+if TYPE_CHECKING:
+    from grasp_quality.model.materials import FrictionTable
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -106,7 +111,9 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     return mesh
 
 
-def load_object(yaml_path, friction_table=None) -> GraspObject:
+def load_object(
+    yaml_path: str | Path, friction_table: FrictionTable | Iterable[str] | None = None
+) -> GraspObject:
     """Load an object from its YAML (see the module docstring).
 
     friction_table: a `FrictionTable`; when given, the material must be one of its materials.

@@ -10,6 +10,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model.hand import Hand
 from grasp_quality.model.hand_loader import load_hand
 from grasp_quality.model.locations import (
     MATERIALS_ENV,
@@ -23,7 +24,7 @@ from grasp_quality.model.locations import (
     object_path,
 )
 from grasp_quality.model.materials import load_friction_table
-from grasp_quality.model.objects import load_object
+from grasp_quality.model.objects import GraspObject, load_object
 
 __all__ = [
     "MATERIALS_ENV",
@@ -50,7 +51,7 @@ def _stamp(*paths: Path) -> tuple:
     return tuple(out)
 
 
-def load_hand_by_id(hand_id: str, materials: Path | None = None):
+def load_hand_by_id(hand_id: str, materials: Path | None = None) -> Hand:
     """The hand `hand_id` (a `grasp_quality.model.hand.Hand`), loaded once and cached; its link
     materials are checked against the friction table `materials` (default: the one in use)."""
     urdf, profile = hand_paths(hand_id)
@@ -58,7 +59,7 @@ def load_hand_by_id(hand_id: str, materials: Path | None = None):
     return _load_hand_cached(hand_id, urdf, profile, mats, _stamp(urdf, profile, mats))
 
 
-def load_object_by_id(object_id: str, materials: Path | None = None):
+def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObject:
     """The object `object_id` (a `grasp_quality.model.objects.GraspObject`), loaded once and cached;
     its material is checked against the friction table `materials` (default: the one in use)."""
     path = object_path(object_id)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from numpy.typing import ArrayLike
 
 from grasp_quality.errors import GraspInputError
 
@@ -68,7 +69,7 @@ def _origin(origin) -> np.ndarray:
     return np.eye(4) if origin is None else np.asarray(origin, dtype=float)
 
 
-def box_shape(extents, origin=None) -> Shape:
+def box_shape(extents: ArrayLike, origin: ArrayLike | None = None) -> Shape:
     """A box of full side lengths `extents` (x, y, z), centred on the shape frame."""
     ext = np.asarray(extents, dtype=float).reshape(3)
     if np.any(ext <= 0):
@@ -77,7 +78,10 @@ def box_shape(extents, origin=None) -> Shape:
 
 
 def cylinder_shape(
-    radius: float, length: float, origin=None, sections: int = CYLINDER_SECTIONS
+    radius: float,
+    length: float,
+    origin: ArrayLike | None = None,
+    sections: int = CYLINDER_SECTIONS,
 ) -> Shape:
     """A cylinder along the shape frame's z axis, centred on the origin (URDF convention)."""
     if not (radius > 0 and length > 0):
@@ -89,12 +93,14 @@ def cylinder_shape(
     )
 
 
-def sphere_shape(radius: float, origin=None) -> Shape:
+def sphere_shape(radius: float, origin: ArrayLike | None = None) -> Shape:
     """An analytic sphere of `radius` centred on the shape frame origin."""
     return Shape(SPHERE, _origin(origin), None, float(radius))
 
 
-def mesh_shape(mesh: trimesh.Trimesh, origin=None, scale=None) -> Shape:
+def mesh_shape(
+    mesh: trimesh.Trimesh, origin: ArrayLike | None = None, scale: ArrayLike | None = None
+) -> Shape:
     """A triangle mesh (copied; scaled by `scale`, a scalar or (3,), when given)."""
     m = mesh.copy()
     if scale is not None:
@@ -112,7 +118,7 @@ def shape_to_mesh(shape: Shape, sphere_subdivisions: int = 2) -> trimesh.Trimesh
     return shape.mesh_in_link()
 
 
-def load_mesh(path, where: str, *, process: bool) -> trimesh.Trimesh:
+def load_mesh(path: str | Path, where: str, *, process: bool) -> trimesh.Trimesh:
     """Read a mesh file (any format trimesh reads) as one Trimesh with at least one triangle.
 
     where : what the mesh is, for error messages (file and element); process : trimesh's vertex
@@ -123,7 +129,7 @@ def load_mesh(path, where: str, *, process: bool) -> trimesh.Trimesh:
         raise GraspInputError(f"{where}: mesh file {path} does not exist")
     try:
         mesh = trimesh.load(str(path), force="mesh", process=process)
-    except Exception as e:  # noqa: BLE001 - any reader failure is bad input
+    except Exception as e:  # any reader failure is bad input
         raise GraspInputError(f"{where}: cannot read mesh file {path}: {e}") from e
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise GraspInputError(f"{where}: mesh file {path} holds no triangles")

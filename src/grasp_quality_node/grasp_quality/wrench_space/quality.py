@@ -4,9 +4,9 @@ The grasp wrench space is the convex hull of all contacts' edge wrenches (sum of
 <= 1), built by Qhull through ``scipy.spatial.ConvexHull`` with ``QHULL_OPTIONS``: scipy's
 default for 6-D input (``Qx``, plus the always-on ``Qt``) and ``Q12``, which lets Qhull merge a
 "dupridge" by a wide merge instead of failing (seen on real grasps with near-coplanar patch
-vertices; identical hulls where the default succeeds). Joggle (``QJ``) is never used: degeneracy is decided
-before Qhull by an SVD rank test, and a Qhull precision error on input that passed it is reported
-as a degenerate result, not retried with joggle.
+vertices; identical hulls where the default succeeds). Joggle (``QJ``) is never used: degeneracy
+is decided before Qhull by an SVD rank test, and a Qhull precision error on input that passed it
+is reported as a degenerate result, not retried with joggle.
 
 Tolerances (relative to the largest wrench norm ``s`` of the set):
 
@@ -23,6 +23,7 @@ the origin is not force closure either, but keeps the hull's volume and equation
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import ConvexHull, QhullError
 
 from grasp_quality import validate
@@ -64,17 +65,17 @@ class QualityResult:
     equations: np.ndarray | None = field(repr=False)
 
     @property
-    def worst_force(self):
+    def worst_force(self) -> np.ndarray | None:
         """(3,) force part of ``worst_wrench``, or None."""
         return None if self.worst_wrench is None else self.worst_wrench[:3]
 
     @property
-    def worst_torque(self):
+    def worst_torque(self) -> np.ndarray | None:
         """(3,) torque part of ``worst_wrench`` (already divided by r), or None."""
         return None if self.worst_wrench is None else self.worst_wrench[3:]
 
 
-def evaluate_wrenches(wrenches):
+def evaluate_wrenches(wrenches: ArrayLike) -> QualityResult:
     """Force closure, epsilon, volume and worst-case wrench of a wrench set.
 
     ``wrenches`` is (k, 6) float ``[f, tau]``; returns a :class:`QualityResult`.
@@ -85,14 +86,14 @@ def evaluate_wrenches(wrenches):
 
 
 def evaluate_contacts(
-    points,
-    normals,
-    friction,
+    points: ArrayLike,
+    normals: ArrayLike,
+    friction: ArrayLike,
     *,
-    torque_origin=(0.0, 0.0, 0.0),
-    max_radius=None,
-    cone_edges=DEFAULT_CONE_EDGES,
-):
+    torque_origin: ArrayLike = (0.0, 0.0, 0.0),
+    max_radius: float | None = None,
+    cone_edges: int = DEFAULT_CONE_EDGES,
+) -> QualityResult:
     """Quality of a grasp given by its point contacts.
 
     Parameters

@@ -13,13 +13,16 @@ it only touches the hull's boundary, or is flat).
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.validate import as_finite_array
+from grasp_quality.wrench_space.quality import QualityResult
 
-#: Slices whose largest inscribed ball is smaller than this (times the largest wrench norm) are empty.
+#: Slices whose largest inscribed ball is smaller than this (times the largest wrench norm) are
+#: empty.
 SLICE_MIN_RADIUS = 1e-9
 #: A halfspace whose free part has a norm below this is a constant constraint (kept or violated).
 _FLAT_NORMAL = 1e-12
@@ -51,7 +54,9 @@ class Slice:
     reason: str
 
 
-def slice_hull(result, space, fixed, *, name=None):
+def slice_hull(
+    result: QualityResult, space: str, fixed: ArrayLike, *, name: str | None = None
+) -> Slice:
     """Slice ``result``'s hull with three coordinates fixed.
 
     Parameters
@@ -89,7 +94,7 @@ def slice_hull(result, space, fixed, *, name=None):
     return _intersect(name, space, fixed, halfspaces, scale)
 
 
-def standard_slices(result):
+def standard_slices(result: QualityResult) -> tuple[Slice, ...]:
     """The paper's four slices of ``result``: a tuple of four :class:`Slice`.
 
     force_at_zero_torque, torque_at_zero_force, force_at_worst_torque (torque fixed at

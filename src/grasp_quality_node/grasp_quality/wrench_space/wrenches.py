@@ -7,13 +7,16 @@ vertex (GraspIt's ``computeDefaultMaxRadius``, the paper's lambda = 1 / r), whic
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.polygons import cross
 from grasp_quality.validate import as_finite_array, radius
 
 
-def contact_wrenches(points, edges, torque_origin, max_radius):
+def contact_wrenches(
+    points: ArrayLike, edges: ArrayLike, torque_origin: ArrayLike, max_radius: float
+) -> np.ndarray:
     """Wrenches of every cone edge of every contact.
 
     Parameters
@@ -41,7 +44,9 @@ def contact_wrenches(points, edges, torque_origin, max_radius):
     return wrenches_unchecked(p, f, origin, radius(max_radius))
 
 
-def wrenches_unchecked(points, edges, torque_origin, max_radius):
+def wrenches_unchecked(
+    points: np.ndarray, edges: np.ndarray, torque_origin: np.ndarray, max_radius: float
+) -> np.ndarray:
     """:func:`contact_wrenches` for validated arrays and a float ``max_radius > 0``."""
     d = (points - torque_origin)[:, None, :]
     torque = cross(d, edges) / max_radius
