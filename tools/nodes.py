@@ -21,6 +21,7 @@ import re
 import signal
 import subprocess
 import time
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -30,7 +31,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
 
 
-def isolate_ros():
+def isolate_ros() -> None:
     """A domain of our own and discovery on this machine only, unless the user set them."""
     os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -55,7 +56,12 @@ def _executable(name: str) -> pathlib.Path:
 class AnalyzerProcess:
     """The grasp_analyzer node in its own process group, log in `log_path`."""
 
-    def __init__(self, log_path, params_file=CONFIG / "analyzer.yaml", namespace=""):
+    def __init__(
+        self,
+        log_path: str | pathlib.Path,
+        params_file: str | pathlib.Path = CONFIG / "analyzer.yaml",
+        namespace: str = "",
+    ) -> None:
         self.log_path = pathlib.Path(log_path)
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(self.log_path, "wb")
@@ -71,13 +77,13 @@ class AnalyzerProcess:
             start_new_session=True,
         )
 
-    def alive(self):
+    def alive(self) -> bool:
         return self.popen.poll() is None
 
-    def output(self):
+    def output(self) -> str:
         return self.log_path.read_text(errors="replace")
 
-    def stop(self, timeout=10.0):
+    def stop(self, timeout: float = 10.0) -> int | None:
         """SIGINT (rclpy shuts down cleanly), then SIGTERM, then SIGKILL; returns the exit code."""
         for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
             if self.popen.poll() is not None:
@@ -95,8 +101,12 @@ class AnalyzerProcess:
 
 
 def run_search(
-    bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=300.0, services=None
-):
+    bag_path: str | pathlib.Path,
+    log_path: str | pathlib.Path,
+    params_file: str | pathlib.Path = CONFIG / "search.yaml",
+    timeout: float = 300.0,
+    services: Sequence[str] | None = None,
+) -> tuple[int, float, str, list[tuple[float, str]]]:
     """Run the grasp_search node to completion.
 
     services : evaluate_grasp service names (None: the params file's).
@@ -145,7 +155,7 @@ def run_search(
     return code, seconds, output, lines
 
 
-def search_timeline(lines):
+def search_timeline(lines: list[tuple[float, str]]) -> dict[str, float | None]:
     """Seconds since the process start at which the search node logged its start (models
     loaded), its pre-check result and its summary (the search done), from `run_search`'s lines;
     None for one not found."""
@@ -160,7 +170,7 @@ def search_timeline(lines):
     }
 
 
-def search_wall_time(output):
+def search_wall_time(output: str) -> tuple[float, float, float | None] | None:
     """From the search node's summary: (wall time, pre-check, evaluation phase) in seconds,
     the evaluation phase (first request to last answer) None when not printed; None when the
     summary has no wall time."""
@@ -174,7 +184,7 @@ def search_wall_time(output):
 class ExampleClient:
     """An rclpy node in this process calling evaluate_grasp."""
 
-    def __init__(self, service="/evaluate_grasp"):
+    def __init__(self, service: str = "/evaluate_grasp") -> None:
         import rclpy
 
         from grasp_quality_msgs.srv import EvaluateGrasp
@@ -186,7 +196,12 @@ class ExampleClient:
         self.client = self.node.create_client(EvaluateGrasp, service, qos_profile=service_qos())
         self.request_type = EvaluateGrasp.Request
 
-    def wait(self, timeout, analyzers=(), services=()):
+    def wait(
+        self,
+        timeout: float,
+        analyzers: Sequence[AnalyzerProcess] = (),
+        services: Sequence[str] = (),
+    ) -> bool:
         """Wait until this client's service (and the other `services`) are discovered: True;
         False when an analyzer process died or time ran out."""
         from grasp_quality_msgs.srv import EvaluateGrasp
@@ -204,7 +219,15 @@ class ExampleClient:
             for c in clients[1:]:
                 self.node.destroy_client(c)
 
-    def call(self, hand, object_id, position, quaternion, joints, timeout=60.0):
+    def call(
+        self,
+        hand: str,
+        object_id: str,
+        position: Sequence[float],
+        quaternion: Sequence[float],
+        joints: Mapping[str, float],
+        timeout: float = 60.0,
+    ) -> tuple[object, float]:
         """(response, round trip seconds) of one request (fingers closed as in the paper)."""
         from sensor_msgs.msg import JointState
 
@@ -221,12 +244,12 @@ class ExampleClient:
             raise RunError(f"evaluate_grasp: no answer within {timeout:g} s")
         return future.result(), rtt
 
-    def close(self):
+    def close(self) -> None:
         self.node.destroy_node()
         self.rclpy.try_shutdown()
 
 
-def read_search_bag(bag_path):
+def read_search_bag(bag_path: str | pathlib.Path) -> list[dict]:
     """The grid search's records from its bag (rosbags): a list of dicts with index, values,
     status, message, position (3,), quaternion (4,), force_closure, epsilon, volume,
     compute_time, ordered by index."""
