@@ -22,12 +22,12 @@ import tempfile
 import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import bench_ros  # noqa: E402  (sets an isolated ROS domain)
-import numpy as np  # noqa: E402
+import bench_ros
+import numpy as np
 
-from grasp_quality.wrench_space.contact_models import contact_wrench_groups  # noqa: E402
-from grasp_quality.wrench_space.measures.linf import linf_quality  # noqa: E402
-from grasp_quality.wrench_space.quality import evaluate_wrenches  # noqa: E402
+from grasp_quality.wrench_space.contact_models import contact_wrench_groups
+from grasp_quality.wrench_space.measures.linf import linf_quality
+from grasp_quality.wrench_space.quality import evaluate_wrenches
 
 GRID = {
     "grid.minimum": [0.0, 0.0],

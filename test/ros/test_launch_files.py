@@ -21,6 +21,8 @@ import xml.etree.ElementTree as ET
 import pytest
 import yaml
 
+from grasp_quality.installed import prefixes
+
 pytestmark = pytest.mark.ros
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -86,10 +88,6 @@ TAGS = {
     "timer": {"period"},
 }
 _SUBST = re.compile(r"\$\(([^$()]*)\)")
-
-
-def prefixes():
-    return [pathlib.Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
 
 
 def package_share(pkg):
@@ -369,8 +367,12 @@ def test_the_checker_catches_mistakes(tmp_path):
     params.write_text("/**/grasp_analyzer:\n  ros__parameters: {hand: barrett, max_rte: 3.0}\n")
     other = tmp_path / "other.launch.xml"
     other.write_text(f"""<launch>
-      <node pkg="grasp_quality_node" exec="grasp_analyzer" namespace="a"><param from="{params}"/></node>
-      <node pkg="grasp_quality_node" exec="grasp_analyzer" name="other"><param from="{params}"/></node>
+      <node pkg="grasp_quality_node" exec="grasp_analyzer" namespace="a">
+        <param from="{params}"/>
+      </node>
+      <node pkg="grasp_quality_node" exec="grasp_analyzer" name="other">
+        <param from="{params}"/>
+      </node>
     </launch>""")
     errors = "\n".join(check_launch_file(other).errors)
     assert "max_rte" in errors and "no entry for node /other" in errors

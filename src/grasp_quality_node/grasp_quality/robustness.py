@@ -19,9 +19,11 @@ collision, or not force closure, has epsilon 0.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from grasp_quality.engine import Engine, GraspEvaluation, Status
@@ -56,12 +58,18 @@ class MeasuredEvaluation:
     measures: dict
 
 
-def perturbations(samples: int, seed: int):
+def perturbations(samples: int, seed: int) -> np.ndarray:
     """(samples, 7) standard normal draws: 3 translation, 3 rotation, 1 friction per sample."""
     return np.random.default_rng(int(seed)).standard_normal((int(samples), 7))
 
 
-def perturbed_pose(position, quaternion, draw, translation_sigma, rotation_sigma):
+def perturbed_pose(
+    position: ArrayLike,
+    quaternion: ArrayLike,
+    draw: np.ndarray,
+    translation_sigma: float,
+    rotation_sigma: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """(position, quaternion, friction draw) of one sample; a zero sigma leaves its part as
     given (the same array values)."""
     p = np.asarray(position, dtype=float)
@@ -83,15 +91,15 @@ def shifted_mean(values: np.ndarray) -> float:
 
 def robust_quality(
     engine: Engine,
-    hand,
-    object_id,
-    position,
-    quaternion,
-    joints=None,
+    hand: str,
+    object_id: str,
+    position: ArrayLike,
+    quaternion: ArrayLike,
+    joints: Mapping[str, float] | None = None,
     *,
-    close=True,
-    cone_edges=None,
-    contact_model=None,
+    close: bool = True,
+    cone_edges: int | None = None,
+    contact_model: str | None = None,
     samples: int,
     translation_sigma: float = 0.0,
     rotation_sigma: float = 0.0,
@@ -129,15 +137,15 @@ def robust_quality(
 
 def evaluate_measured(
     engine: Engine,
-    hand,
-    object_id,
-    position,
-    quaternion,
-    joints=None,
+    hand: str,
+    object_id: str,
+    position: ArrayLike,
+    quaternion: ArrayLike,
+    joints: Mapping[str, float] | None = None,
     *,
-    close=True,
-    cone_edges=None,
-    contact_model=None,
+    close: bool = True,
+    cone_edges: int | None = None,
+    contact_model: str | None = None,
     request: MeasureRequest | None = None,
 ) -> MeasuredEvaluation:
     """The nominal evaluation and the measures of `request` (None: the paper's two). A pose in

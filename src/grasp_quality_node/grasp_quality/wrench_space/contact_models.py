@@ -19,6 +19,7 @@ wrench space hulls all rows, the L-infinity one sums the groups' cones.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality import validate
 from grasp_quality.contact.friction import friction_cone_edges
@@ -33,7 +34,7 @@ from grasp_quality.validate import as_finite_array
 from grasp_quality.wrench_space.wrenches import contact_wrenches
 
 
-def torsion_coefficients(mu, radius: float = DEFAULT_SOFT_CONTACT_RADIUS) -> np.ndarray:
+def torsion_coefficients(mu: ArrayLike, radius: float = DEFAULT_SOFT_CONTACT_RADIUS) -> np.ndarray:
     """(n,) torsional friction limits gamma, metres (N m of torsion per N of normal force), of
     contacts with friction ``mu`` (n,) and patch radius ``radius`` (m): (2/3) mu a."""
     mu = as_finite_array("mu", mu, (None,))
@@ -42,11 +43,11 @@ def torsion_coefficients(mu, radius: float = DEFAULT_SOFT_CONTACT_RADIUS) -> np.
 
 
 def contact_wrench_groups(
-    points,
-    normals,
-    mu,
+    points: ArrayLike,
+    normals: ArrayLike,
+    mu: ArrayLike,
     *,
-    torque_origin,
+    torque_origin: ArrayLike,
     max_radius: float,
     cone_edges: int = DEFAULT_CONE_EDGES,
     contact_model: str = "hard",

@@ -11,9 +11,11 @@ All are pure functions of contacts' wrenches, in the wrench units of `wrench_spa
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality import validate
 from grasp_quality.defaults import MAX_ROBUST_SAMPLES
@@ -28,6 +30,7 @@ from grasp_quality.wrench_space.measures.registry import (
 )
 from grasp_quality.wrench_space.measures.singular import isotropy, min_singular_value
 from grasp_quality.wrench_space.measures.task import task_scale
+from grasp_quality.wrench_space.quality import QualityResult
 
 
 @dataclass(frozen=True)
@@ -61,15 +64,15 @@ class MeasureRequest:
 
 
 def measure_request(
-    names=(),
+    names: Sequence[str] = (),
     *,
-    gravity_direction=None,
-    task_wrenches=None,
-    samples=0,
-    translation_sigma=0.0,
-    rotation_sigma=0.0,
-    friction_sigma=0.0,
-    seed=0,
+    gravity_direction: ArrayLike | None = None,
+    task_wrenches: ArrayLike | None = None,
+    samples: int = 0,
+    translation_sigma: float = 0.0,
+    rotation_sigma: float = 0.0,
+    friction_sigma: float = 0.0,
+    seed: int = 0,
 ) -> MeasureRequest:
     """A validated MeasureRequest. A zero / None gravity direction or an empty task set is
     "not given"; a measure that needs a missing input, samples 0 for a robust measure, samples
@@ -103,7 +106,9 @@ def measure_request(
     return MeasureRequest(names, g, t, n, seed=int(seed), **sigmas)
 
 
-def compute(request: MeasureRequest, groups, l1, max_radius: float) -> dict[str, MeasureValue]:
+def compute(
+    request: MeasureRequest, groups: np.ndarray | None, l1: QualityResult, max_radius: float
+) -> dict[str, MeasureValue]:
     """The requested non-robust measures of one grasp: {name: MeasureValue}.
 
     groups : (n, g, 6) wrench groups (contact_models.contact_wrench_groups); l1 : the

@@ -10,12 +10,14 @@ gravity; this is the number for that. Units: newtons per newton of total normal 
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality import validate
 from grasp_quality.wrench_space.measures.rays import reach
+from grasp_quality.wrench_space.quality import QualityResult
 
 
-def gravity_resistance(quality, gravity_direction) -> float:
+def gravity_resistance(quality: QualityResult, gravity_direction: ArrayLike) -> float:
     """k of the L1 `quality` (QualityResult) against (3,) `gravity_direction` (object frame,
     any length but zero)."""
     g = validate.direction(gravity_direction, "gravity_direction")

@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
@@ -76,7 +77,9 @@ def hull_vertices(points: np.ndarray) -> np.ndarray:
     return points[_hull(y).vertices]
 
 
-def minkowski_vertices(groups: np.ndarray, limit: int | None = LINF_EXACT_CANDIDATES):
+def minkowski_vertices(
+    groups: np.ndarray, limit: int | None = LINF_EXACT_CANDIDATES
+) -> np.ndarray | None:
     """Vertices (k, 6) of the sum of the cones conv(0, group rows), or None when a step would
     hull more than `limit` candidate sums (None: no limit)."""
     s = np.zeros((1, groups.shape[2]))
@@ -88,7 +91,7 @@ def minkowski_vertices(groups: np.ndarray, limit: int | None = LINF_EXACT_CANDID
     return s
 
 
-def support(groups: np.ndarray, directions: np.ndarray):
+def support(groups: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Support function of the cone sum along (b, 6) `directions`: values (b,) and support
     points (b, 6) (each contact adds its best edge, or nothing when every edge points away)."""
     s = np.einsum("nmk,bk->bnm", groups, directions)
@@ -100,10 +103,10 @@ def support(groups: np.ndarray, directions: np.ndarray):
     return h, np.einsum("bn,bnk->bk", use, chosen)
 
 
-def linf_epsilon(groups: np.ndarray, start: np.ndarray):
+def linf_epsilon(groups: np.ndarray, start: np.ndarray) -> tuple[float, float, int, bool]:
     """(lower, upper, rounds, converged): bounds on the distance from the origin to the
-    boundary of the cone sum, refined from the hull of `start` (points of the sum with the origin strictly
-    inside their hull, e.g. all edge wrenches of a force-closure grasp)."""
+    boundary of the cone sum, refined from the hull of `start` (points of the sum with the
+    origin strictly inside their hull, e.g. all edge wrenches of a force-closure grasp)."""
     pts = start
     upper, rounds = np.inf, 0
     scale = max(1.0, float(np.abs(groups).sum(axis=(0, 1)).max()))
@@ -144,14 +147,18 @@ def radial_lp(groups: np.ndarray, u: np.ndarray) -> float:
     return float(-res.fun) if res.status == 0 else 0.0
 
 
-def volume_directions(count: int = LINF_VOLUME_DIRECTIONS, seed: int = LINF_VOLUME_SEED):
+def volume_directions(
+    count: int = LINF_VOLUME_DIRECTIONS, seed: int = LINF_VOLUME_SEED
+) -> np.ndarray:
     """(count, 6) unit directions, seeded, in antithetic pairs (u, -u)."""
     half = np.random.default_rng(seed).normal(size=((count + 1) // 2, 6))
     half /= np.linalg.norm(half, axis=1)[:, None]
     return np.vstack([half, -half])[:count]
 
 
-def linf_volume_estimate(groups: np.ndarray, directions=None):
+def linf_volume_estimate(
+    groups: np.ndarray, directions: np.ndarray | None = None
+) -> tuple[float, float, float]:
     """(estimate, relative standard error, vol(B)) of the cone sum's volume, B = conv(0, all
     edge wrenches) hulled exactly (full rank assumed)."""
     u = volume_directions() if directions is None else directions
@@ -174,7 +181,7 @@ def linf_volume_estimate(groups: np.ndarray, directions=None):
     return float(b.volume) * r, se / r if r > 0 else float("nan"), float(b.volume)
 
 
-def linf_quality(groups) -> LinfResult:
+def linf_quality(groups: ArrayLike) -> LinfResult:
     """epsilon and volume of the L-infinity wrench space of (n, g, 6) wrench groups."""
     groups = as_finite_array("wrench groups", groups, (None, None, 6))
     n, g, _ = groups.shape

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 
+from grasp_quality.wrench_space.quality import QualityResult
+
 
 def reach_from_equations(equations: np.ndarray, direction: np.ndarray) -> float:
     """Largest t with t * direction inside a hull that holds the origin strictly inside:
@@ -43,7 +45,7 @@ def reach_lp(wrenches: np.ndarray, direction: np.ndarray) -> float:
     return max(0.0, float(-res.fun)) if res.status == 0 else 0.0
 
 
-def reach(quality, direction: np.ndarray) -> float:
+def reach(quality: QualityResult, direction: np.ndarray) -> float:
     """reach(direction) of the L1 space of a `QualityResult` (wrench_space.quality): from its
     hull when force closure (the origin is inside), by the linear program otherwise."""
     d = np.asarray(direction, dtype=float)

@@ -7,6 +7,7 @@ engine and are computed by `grasp_quality.robustness`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from grasp_quality.errors import GraspInputError
@@ -129,7 +130,7 @@ MEASURES = {
 DEFAULT_MEASURES = ("epsilon_l1", "volume_l1")
 
 
-def measure_names(names) -> tuple[str, ...]:
+def measure_names(names: Sequence[str] | None) -> tuple[str, ...]:
     """The requested names in order, duplicates dropped; empty -> DEFAULT_MEASURES.
     GraspInputError naming `measures` for an unknown name."""
     out = []

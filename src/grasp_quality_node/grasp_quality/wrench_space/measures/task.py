@@ -10,12 +10,14 @@ worst-case direction (a unit wrench-space vector) s equals epsilon.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality import validate
 from grasp_quality.wrench_space.measures.rays import reach
+from grasp_quality.wrench_space.quality import QualityResult
 
 
-def task_scale(quality, task_wrenches, max_radius: float) -> float:
+def task_scale(quality: QualityResult, task_wrenches: ArrayLike, max_radius: float) -> float:
     """s of the L1 `quality` (QualityResult) for (k, 6) `task_wrenches` [N, N m]; torque scale
     `max_radius` r (m)."""
     w = validate.task_wrenches(task_wrenches)
