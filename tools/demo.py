@@ -274,7 +274,7 @@ def ask_measures(req):
     req.friction_sigma, req.seed = 0.1, 0
 
 
-def format_measures(examples, responses):
+def format_measures(examples, responses, seconds):
     """The measures table: one row per example grasp, one column per DEMO_MEASURES name."""
     short = {
         "epsilon_l1": "eps_L1",
@@ -286,7 +286,7 @@ def format_measures(examples, responses):
         "robust_epsilon_mean": "robust_eps",
         "force_closure_probability": "P(FC)",
     }
-    head = f"{'grasp':<22}" + "".join(f"{short[n]:>11}" for n in DEMO_MEASURES)
+    head = f"{'grasp':<28}" + "".join(f"{short[n]:>11}" for n in DEMO_MEASURES)
     lines = [
         "Measures beyond the paper (evaluate_grasp measures; gravity along -z; robust: 8 "
         "samples, 1 mm, 0.01 rad, 10 % friction, seed 0):",
@@ -296,14 +296,15 @@ def format_measures(examples, responses):
     for name, ex in examples.items():
         r = responses[name]
         if not r.success:
-            lines.append(f"{ex.label:<22} refused: {r.message}")
+            lines.append(f"{ex.label:<28} refused: {r.message}")
             continue
         got = {m.name: m.value for m in r.measures}
-        lines.append(f"{ex.label:<22}" + "".join(f"{got[n]:>11.4g}" for n in DEMO_MEASURES))
+        lines.append(f"{ex.label:<28}" + "".join(f"{got[n]:>11.4g}" for n in DEMO_MEASURES))
     lines.append(
         "eps: N per N of total (L1) or each contact's (Linf) normal force; vol_Linf estimated "
         "beyond small grasps; gravity: N per N of total normal force (README, Measures)."
     )
+    lines.append(f"These {len(responses)} requests took {seconds:.1f} s (not in the times above).")
     return "\n".join(lines)
 
 
@@ -382,6 +383,7 @@ def main():
             )[0]
             for name, ex in examples.items()
         }
+        measures_seconds = time.perf_counter() - t_examples
     finally:
         if client is not None:
             client.close()
@@ -424,9 +426,10 @@ def main():
         "setup": t_setup - t0,
         "search": t_search - t_setup,
         "examples": t_examples - t_search,
-        "report": t_end - t_examples,
-        "work": t_end - t_setup,
-        "total": t_end - t0,
+        # the measures beyond the paper are timed apart (printed with their own table)
+        "report": t_end - t_examples - measures_seconds,
+        "work": t_end - t_setup - measures_seconds,
+        "total": t_end - t0 - measures_seconds,
     }
     table = format_table(
         examples,
@@ -443,7 +446,7 @@ def main():
     print()
     print(table)
     (OUT / "demo_table.txt").write_text(table + "\n")
-    extra = format_measures(examples, measures)
+    extra = format_measures(examples, measures, measures_seconds)
     print()
     print(extra)
     (OUT / "demo_measures.txt").write_text(extra + "\n")

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2406886182
+    nanoseconds: 5797192855
   files:
   - duration:
-      nanoseconds: 2406886182
+      nanoseconds: 5797192855
     message_count: 138
     path: paper_grid.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797195653378906381
+      nanoseconds_since_epoch: 1797445185244665599
   message_count: 138
   relative_file_paths:
   - paper_grid.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797195653378906381
+    nanoseconds_since_epoch: 1797445185244665599
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 105
@@ -26,7 +26,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: grasp_quality_msgs/msg/SearchRecord
       type_description_hash: 
-        RIHS01_661b636a3b2bae6cc0eddcc674edd9ef222f122fd1d444ebf6d0a9db3c8d5a56
+        RIHS01_321ad76bbd6aad428bddac1b3ca5c26ee1eb163ee33e8862158588a98dfaaa3f
   - message_count: 26
     topic_metadata:
       name: /search_progress
@@ -42,5 +42,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: grasp_quality_msgs/msg/SearchRecord
       type_description_hash: 
-        RIHS01_661b636a3b2bae6cc0eddcc674edd9ef222f122fd1d444ebf6d0a9db3c8d5a56
+        RIHS01_321ad76bbd6aad428bddac1b3ca5c26ee1eb163ee33e8862158588a98dfaaa3f
   version: 9

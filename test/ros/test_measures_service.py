@@ -71,3 +71,56 @@ def test_bad_measure_requests_name_the_field(ros, client, make_request, setup, f
     r = ros.call(client, req)
     assert not r.success and field in r.message
     assert ros.call(client, make_request()).success  # still serving
+
+
+def test_topic_path_publishes_the_measure_parameters(ros, launch_node, barrett_grasp):
+    """An analyzer with measures, a soft contact model and gravity as parameters: its
+    grasp_quality carries them, and its markers list them."""
+    from grasp_quality_node.markers import NS_MEASURES
+    from test.ros.test_analyzer import Stream
+
+    proc = launch_node(
+        "grasp_analyzer",
+        namespace="/measures_topic",
+        params_file="config/analyzer.yaml",
+        params={
+            "measures": ["epsilon_l1", "gravity_resistance", "isotropy"],
+            "contact_model": "soft",
+            "gravity_direction": [0.0, 0.0, -1.0],
+        },
+    )
+    stream = Stream(ros, proc)
+    stream.send(barrett_grasp)
+    stream.wait()
+    q = stream.quality[-1]
+    assert q.contact_model == "soft"
+    assert [m.name for m in q.measures] == ["epsilon_l1", "gravity_resistance", "isotropy"]
+    assert q.measures[0].value == q.epsilon and q.measures[1].value > 0
+    text = [m for m in stream.markers[-1].markers if m.ns == NS_MEASURES]
+    assert text and "gravity_resistance" in text[0].text
+
+
+def test_search_records_carry_the_measures(analyzer, launch_node, tmp_path):
+    from test.ros.test_search import SEARCH_YAML, read_bag
+
+    bag = tmp_path / "measured"
+    proc = launch_node(
+        "grasp_search",
+        params_file=SEARCH_YAML,
+        params={
+            "services": [analyzer.name_of("evaluate_grasp")],
+            "bag_path": str(bag),
+            "grid.minimum": [0.0, 0.0],
+            "grid.maximum": [0.015, 0.0],
+            "grid.step": [0.015, 0.015],
+            "measures": ["epsilon_l1", "min_singular_value"],
+        },
+    )
+    assert proc.wait(60) == 0, proc.log_path.read_text(errors="replace")
+    records = read_bag(bag)["/search_records"]
+    evaluated = [r for r in records if r.status == "evaluated"]
+    assert evaluated
+    for r in evaluated:
+        assert list(r.request.measures) == ["epsilon_l1", "min_singular_value"]
+        assert [m.name for m in r.quality.measures] == list(r.request.measures)
+        assert r.quality.measures[0].value == r.quality.epsilon
