@@ -12,7 +12,9 @@ force (all ``(g + 1)^n`` edge sums) and refuses beyond about 10 contacts. Here:
 * **epsilon_linf by support-function refinement** (the expanding-polytope idea of collision
   detection): the support function of the sum is cheap, ``h(u) = sum_i max(0, max_j w_ij . u)``.
   Start from the L1 hull (inside K); each round queries ``h`` along the normals of the facets
-  nearest the origin and adds the support points (vertices of K) beyond them. The nearest facet
+  nearest the origin and adds the support points (vertices of K) beyond them, and hulls again
+  (not with Qhull's incremental mode: after a precision error in an addition it ends the whole
+  process, exit code 7, seen on a paper grasp). The nearest facet
   distance is a lower bound of epsilon (the polytope lies inside K) and the smallest ``h(u)`` seen
   over unit ``u`` an upper bound; it stops when they agree to LINF_EPSILON_RTOL.
 * **volume_linf estimated** by the radial function, ``vol = (1/6) integral of rho(u)^6`` over unit
