@@ -34,7 +34,7 @@ import demo  # noqa: E402  (sets the ROS isolation before rclpy loads)
 
 from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments import paper  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.experiments.grid import grid_from_params  # noqa: E402
 
 TARGET_SECONDS = 5.0  # the paper's 82-position grid, wall time
 
@@ -48,15 +48,7 @@ def in_process_phases(records, examples):
     """Engine.evaluate of the grid's evaluated points and the examples, in this process:
     (phase -> seconds summed, evaluations, seconds of the whole loop)."""
     p = search_params()
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        p["grid.minimum"],
-        p["grid.maximum"],
-        p["grid.step"],
-        frame=p.get("grid.frame", "object"),
-    )
+    grid = grid_from_params(p)
     joints = dict(zip(p["joint_names"], (float(v) for v in p["joint_positions"])))
     engine = Engine()
     engine.load(p["hand"], p["object"])

@@ -21,7 +21,7 @@ from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
 from grasp_quality.engine import OK, Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.experiments.grid import grid_from_params  # noqa: E402
 from grasp_quality.experiments.paper import search_params  # noqa: E402
 from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
 
@@ -31,15 +31,7 @@ PAPER_S_PER_GRASP = (88 * 60) / 82
 
 def grid_points():
     p = search_params(CONFIG)
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        p["grid.minimum"],
-        p["grid.maximum"],
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )
+    grid = grid_from_params(p)
     return grid, dict(zip(p["joint_names"], p["joint_positions"]))
 
 

@@ -35,10 +35,10 @@ os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
-import yaml  # noqa: E402
 
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.experiments import paper  # noqa: E402
+from grasp_quality.experiments.grid import grid_from_params  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from grasp_quality_node import convert  # noqa: E402
 
@@ -84,21 +84,12 @@ def stop(proc):
 
 
 def search_params():
-    (p,) = [v["ros__parameters"] for v in yaml.safe_load(SEARCH_YAML.read_text()).values()]
-    return p
+    return paper.search_params(SEARCH_YAML)
 
 
 def configuration():
     p = search_params()
-    point = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        OFFSET,
-        OFFSET,
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )[0]
+    point = grid_from_params({**p, "grid.minimum": OFFSET, "grid.maximum": OFFSET})[0]
     return point, dict(zip(p["joint_names"], p["joint_positions"]))
 
 

@@ -54,7 +54,8 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.experiments import paper  # noqa: E402
+from grasp_quality.experiments.grid import grid_from_params  # noqa: E402
 from grasp_quality.model import registry  # noqa: E402
 from grasp_quality_node import bags, convert  # noqa: E402
 
@@ -91,17 +92,8 @@ ABS_TOL, REL_TOL = 1e-9, 1e-6
 
 
 def final_pose():
-    params = yaml.safe_load((ROOT / "config" / "search.yaml").read_text())
-    (p,) = [v["ros__parameters"] for v in params.values()]
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        FINAL_OFFSET,
-        FINAL_OFFSET,
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )
+    p = paper.search_params(ROOT / "config" / "search.yaml")
+    grid = grid_from_params({**p, "grid.minimum": FINAL_OFFSET, "grid.maximum": FINAL_OFFSET})
     point = grid[0]
     return point.position, point.quaternion, dict(zip(p["joint_names"], p["joint_positions"]))
 

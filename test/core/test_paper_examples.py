@@ -7,7 +7,7 @@ import pytest
 
 from grasp_quality.engine import Engine
 from grasp_quality.experiments import paper
-from grasp_quality.experiments.grid import make_grid
+from grasp_quality.experiments.grid import grid_from_params
 from grasp_quality.wrench_space.quality import evaluate_wrenches
 
 CONFIG = paper._SOURCE_CONFIG.parent
@@ -86,15 +86,7 @@ def test_grasp3_is_the_best_point_of_the_grid_search(engine, examples):
     """The grasp-3 preset is the grid point of config/search.yaml with the highest epsilon (the
     search the demo runs over ROS, here in-process)."""
     p = _search_params()
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        p["grid.minimum"],
-        p["grid.maximum"],
-        p["grid.step"],
-        frame=p.get("grid.frame", "object"),
-    )
+    grid = grid_from_params(p)
     joints = dict(zip(p["joint_names"], (float(v) for v in p["joint_positions"])))
     best, best_key = None, (-1.0, -1.0)
     for point in grid:

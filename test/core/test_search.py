@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.experiments.grid import axis_values, grid_from_mapping, make_grid
+from grasp_quality.experiments.grid import axis_values, grid_from_params, make_grid
 
 # palm flat against the +x side of the handset (config/search.yaml): palm +z -> object -x,
 # palm +y -> object +z, palm +x -> object -y
@@ -105,27 +105,42 @@ def test_hand_frame_offsets_follow_the_base_orientation():
     assert "hand frame" in g.describe()
 
 
+BASE = {"base_position": (0.0, 0.0, 0.0), "base_orientation": (0.0, 0.0, 0.0, 1.0)}
+
+
+def _axis(names, lo, hi, step):
+    return {"grid.coordinates": names, "grid.minimum": lo, "grid.maximum": hi, "grid.step": step}
+
+
 @pytest.mark.parametrize(
-    "kwargs, words",
+    "params, words",
     [
-        (dict(coordinates=["w"], minimum=[0], maximum=[1], step=[1]), "one of x, y, z"),
-        (dict(coordinates=["y", "y"], minimum=[0, 0], maximum=[1, 1], step=[1, 1]), "twice"),
-        (dict(coordinates=["y"], minimum=[0, 0], maximum=[1], step=[1]), "'minimum'"),
-        (dict(coordinates=["y"], minimum=[0], maximum=[1], step=[]), "'step'"),
-        (dict(position=(0, 0), coordinates=[]), "base position"),
-        (dict(position=(0, float("nan"), 0)), "base position"),
-        (dict(orientation=(0, 0, 0, 0)), "base orientation"),
-        (dict(orientation=(0, 0, 0, 2)), "norm"),
-        (dict(frame="palm"), "frame"),
-        (
-            dict(coordinates=["x", "y", "z"], minimum=[0] * 3, maximum=[1] * 3, step=[0.001] * 3),
-            "exceeds",
-        ),
+        (_axis(["w"], [0], [1], [1]), "one of x, y, z"),
+        (_axis(["y", "y"], [0, 0], [1, 1], [1, 1]), "twice"),
+        (_axis(["y"], [0, 0], [1], [1]), "'minimum'"),
+        (_axis(["y"], [0], [1], []), "'step'"),
+        ({"base_position": (0, 0), "grid.coordinates": []}, "base position"),
+        ({"base_position": (0, float("nan"), 0)}, "base position"),
+        ({"base_orientation": (0, 0, 0, 0)}, "base orientation"),
+        ({"base_orientation": (0, 0, 0, 2)}, "norm"),
+        ({"grid.frame": "palm"}, "frame"),
+        (_axis(["x", "y", "z"], [0] * 3, [1] * 3, [0.001] * 3), "exceeds"),
     ],
 )
-def test_bad_grids_name_the_problem(kwargs, words):
+def test_bad_grids_name_the_problem(params, words):
     with pytest.raises(GraspInputError, match=words):
-        grid_from_mapping(kwargs)
+        grid_from_params({**BASE, **params})
+
+
+def test_grid_from_params_is_make_grid_of_the_dotted_names_and_caps():
+    params = {**BASE, **_axis(["z"], [0.0], [0.02], [0.01]), "unrelated": 1}
+    g = grid_from_params(params)
+    assert g.coordinates == ("z",) and len(g) == 3 and g.frame == "object"
+    assert [p.position[2] for p in g] == pytest.approx([0.0, 0.01, 0.02])
+    with pytest.raises(GraspInputError, match="cap of 2 points"):
+        grid_from_params(params, max_points=2)
+    with pytest.raises(GraspInputError, match="base_orientation"):
+        grid_from_params({"base_position": (0, 0, 0)})
 
 
 # --------------------------------------------------------------- the shipped search vs the models
@@ -136,15 +151,7 @@ def _shipped_search():
 
     path = pathlib.Path(__file__).resolve().parents[2] / "config" / "search.yaml"
     (params,) = [v["ros__parameters"] for v in yaml.safe_load(path.read_text()).values()]
-    return params, make_grid(
-        params["base_position"],
-        params["base_orientation"],
-        params["grid.coordinates"],
-        params["grid.minimum"],
-        params["grid.maximum"],
-        params["grid.step"],
-        frame=params["grid.frame"],
-    )
+    return params, grid_from_params(params)
 
 
 def test_shipped_search_is_the_papers():

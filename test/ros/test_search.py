@@ -21,7 +21,8 @@ from rosbags.highlevel import AnyReader  # noqa: E402
 
 from grasp_quality.defaults import MAX_CONE_EDGES
 from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.experiments import paper  # noqa: E402
+from grasp_quality.experiments.grid import grid_from_params  # noqa: E402
 from grasp_quality_msgs.msg import SearchRecord  # noqa: E402
 from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
 from grasp_quality_node import bags, search_node  # noqa: E402
@@ -88,17 +89,9 @@ def wait_on_disk(bag, predicate, proc, timeout=30.0):
 
 def expected_statuses(overrides):
     """index -> 'collision' or 'evaluated', from the core's pre-check of the same grid."""
-    params = yaml.safe_load(SEARCH_YAML.read_text())["/**/grasp_search"]["ros__parameters"]
+    params = paper.search_params(SEARCH_YAML)
     p = {**params, **overrides}
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        p["grid.minimum"],
-        p["grid.maximum"],
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )
+    grid = grid_from_params(p)
     engine = Engine()
     joints = dict(zip(params["joint_names"], params["joint_positions"]))
     return {
@@ -357,3 +350,52 @@ def test_launch_file_names_what_is_installed():
     # every parameter of the shipped file is one the node declares
     params = yaml.safe_load(SEARCH_YAML.read_text())["/**/grasp_search"]["ros__parameters"]
     assert set(params) <= set(search_node.PARAMETERS)
+
+
+@pytest.mark.parametrize("where", ["under_a_file", "/proc/grasp_search_bag", "/dev/null/bag"])
+def test_a_bag_path_that_cannot_be_written_is_one_line(launch_node, tmp_path, where):
+    if where == "under_a_file":
+        (tmp_path / "file").write_text("not a directory")
+        where = str(tmp_path / "file" / "bag")
+    proc = start_search(launch_node, where, ["evaluate_grasp"])
+    assert proc.wait(30) == 1
+    out = log(proc)
+    assert "Traceback" not in out, out
+    (line,) = [x for x in out.splitlines() if "cannot start" in x]
+    assert "bag_path" in line and where in line and "cannot write" in line, out
+
+
+def run_recover(installed, *args):
+    import subprocess
+
+    exe = installed("grasp_search")
+    return subprocess.run(
+        [str(exe), "--recover", *map(str, args)], capture_output=True, text=True, timeout=60
+    )
+
+
+def one_error_line(result, *words):
+    assert result.returncode == 1, (result.returncode, result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    for word in words:
+        assert str(word) in lines[0], (word, lines[0])
+
+
+def test_every_recover_error_is_one_line(installed, tmp_path):
+    one_error_line(run_recover(installed, tmp_path / "missing"), tmp_path / "missing", "no such")
+    (tmp_path / "empty").mkdir()
+    one_error_line(run_recover(installed, tmp_path / "empty"), tmp_path / "empty", "no .mcap")
+    garbage = tmp_path / "garbage"
+    garbage.mkdir()
+    (garbage / "garbage.mcap").write_bytes(b"\x89MCAP0\r\n" + os.urandom(500))
+    one_error_line(run_recover(installed, garbage), "garbage.mcap", "no readable MCAP")
+    # a real (complete) bag recovers once; the second run finds its output there
+    good = tmp_path / "good"
+    with bags.BagWriter(good) as bag:
+        bag.write("/search_records", SearchRecord(index=3), 1)
+    first = run_recover(installed, good)
+    assert first.returncode == 0 and "recovered 1 messages" in first.stdout, first.stderr
+    assert read_bag(tmp_path / "good_recovered")["/search_records"][0].index == 3
+    one_error_line(run_recover(installed, good), tmp_path / "good_recovered", "exists")
+    one_error_line(run_recover(installed, good, "/dev/null/out"), "/dev/null/out", "cannot write")

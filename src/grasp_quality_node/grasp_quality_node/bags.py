@@ -14,7 +14,15 @@ import re
 import struct
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 PACKAGE = "grasp_quality_msgs"
@@ -88,6 +96,31 @@ def serialize(msg, store=None):
     return bytes(store.serialize_cdr(to_rosbags(msg, store), ros_type_name(msg)))
 
 
+def rosbags_qos(profile) -> Qos:
+    """The rosbags Qos of an rclpy QoSProfile (what the bag records as offered_qos_profiles, so
+    that a replay offers the same durability: a latched topic stays latched)."""
+
+    def enum(cls, value):
+        name = getattr(value, "name", str(value)).upper()
+        return cls[name] if name in cls.__members__ else cls.UNKNOWN
+
+    def span(duration):
+        ns = int(getattr(duration, "nanoseconds", 0))
+        return QosTime(ns // 10**9, ns % 10**9)
+
+    return Qos(
+        history=enum(QosHistory, profile.history),
+        depth=int(profile.depth),
+        reliability=enum(QosReliability, profile.reliability),
+        durability=enum(QosDurability, profile.durability),
+        deadline=span(profile.deadline),
+        lifespan=span(profile.lifespan),
+        liveliness=enum(QosLiveliness, profile.liveliness),
+        liveliness_lease_duration=span(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
 class BagWriter:
     """Append rclpy messages to an MCAP bag, one connection per topic.
 
@@ -96,12 +129,16 @@ class BagWriter:
     leave an empty file. After a kill the file holds every message written (no footer, no
     metadata.yaml): `recover_bag` makes a complete bag of it. One chunk per message.
 
+    qos : {topic: rclpy QoSProfile} offered by the publisher of each topic; recorded as the
+    connection's offered_qos_profiles (`ros2 bag play` offers them again).
+
     >>> with BagWriter("bags/run") as bag:
     ...     bag.write("/grasp_quality", msg, stamp_ns)
     """
 
-    def __init__(self, path):
+    def __init__(self, path, qos=None):
         self.path = pathlib.Path(path)
+        self.qos = dict(qos or {})
         self.store = typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._connections = {}
@@ -122,8 +159,9 @@ class BagWriter:
         """Write one rclpy message at `stamp_ns` (int nanoseconds) on `topic`."""
         name = ros_type_name(msg)
         if topic not in self._connections:
+            offered = [rosbags_qos(self.qos[topic])] if topic in self.qos else []
             self._connections[topic] = self._writer.add_connection(
-                topic, name, typestore=self.store
+                topic, name, typestore=self.store, offered_qos_profiles=offered
             )
         self._writer.write(self._connections[topic], int(stamp_ns), serialize(msg, self.store))
         # put the message on disk now (rosbags 0.11 MCAP storage: close the chunk, flush);
@@ -161,27 +199,53 @@ def read_unfinished_mcap(path):
     return channels, messages
 
 
+class RecoverError(ValueError):
+    """A bag that cannot be recovered: the message is one line naming the path and why."""
+
+
 def recover_bag(src, dst=None):
     """Rebuild a complete bag from the MCAP file of a bag whose writer was killed.
 
     src : the bag directory (or its .mcap file); dst : the new bag directory (default
-    <src>_recovered). Schemas, channels and messages are copied byte for byte.
-    Returns (dst, number of messages).
+    <src>_recovered, which must not exist). Schemas, channels and messages are copied byte for
+    byte. Returns (dst, number of messages). RecoverError (one line: the path and the problem)
+    for a missing source, a directory without .mcap, a file without readable records, an
+    existing or unwritable output.
     """
     src = pathlib.Path(src)
-    files = [src] if src.is_file() else sorted(src.glob("*.mcap"))
+    if not src.exists():
+        raise RecoverError(f"{src}: no such bag directory or file")
+    try:
+        files = [src] if src.is_file() else sorted(src.glob("*.mcap"))
+    except OSError as exc:
+        raise RecoverError(f"{src}: cannot read: {exc.strerror or exc}") from None
     if not files:
-        raise FileNotFoundError(f"{src}: no .mcap file")
-    channels, messages = read_unfinished_mcap(files[0])
+        raise RecoverError(f"{src}: no .mcap file in it")
+    try:
+        channels, messages = read_unfinished_mcap(files[0])
+    except OSError as exc:
+        raise RecoverError(f"{files[0]}: cannot read: {exc.strerror or exc}") from None
+    except ValueError:
+        raise RecoverError(f"{files[0]}: no readable MCAP records (not an MCAP bag?)") from None
     dst = (
         pathlib.Path(dst) if dst else files[0].parent.with_name(files[0].parent.name + "_recovered")
     )
+    if dst.exists():
+        raise RecoverError(f"{dst}: exists (not overwriting; remove it or name another output)")
     store = typestore()
-    with Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = {
-            cid: writer.add_connection(topic, msgtype, typestore=store)
-            for cid, (topic, msgtype) in channels.items()
-        }
-        for cid, stamp, data in messages:
-            writer.write(conns[cid], stamp, data)
+    try:
+        with Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+            conns = {
+                cid: writer.add_connection(topic, msgtype, typestore=store)
+                for cid, (topic, msgtype) in channels.items()
+            }
+            for cid, stamp, data in messages:
+                writer.write(conns[cid], stamp, data)
+    except (OSError, WriterError) as exc:
+        cause = exc.__cause__ if exc.__cause__ is not None else exc
+        raise RecoverError(
+            f"{dst}: cannot write: {getattr(cause, 'strerror', None) or cause}"
+        ) from None
+    except KeyError as exc:
+        raise RecoverError(f"{files[0]}: unknown message type {exc} in the bag") from None
     return dst, len(messages)

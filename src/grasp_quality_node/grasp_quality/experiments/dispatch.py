@@ -95,6 +95,16 @@ class Dispatcher:
         self.duplicates = 0  # answers dropped (late or repeated)
         self._ids = itertools.count()
 
+    def add(self, indices: Iterable[int]) -> None:
+        """More work: `indices` (none seen before) join the end of the queue, e.g. the next
+        points a search strategy proposes. `finished` is False again until they are settled."""
+        new = tuple(int(i) for i in indices)
+        if len(set(new)) != len(new) or set(new) & set(self._indices):
+            raise GraspInputError("grid indices given twice")
+        self._indices += new
+        self._queue.extend(new)
+        self._total += len(new)
+
     # state ---------------------------------------------------------------------------------
     @property
     def total(self) -> int:

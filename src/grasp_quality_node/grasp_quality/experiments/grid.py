@@ -208,18 +208,47 @@ def make_grid(
     return grid
 
 
-def grid_from_mapping(spec: Mapping) -> PoseGrid:
-    """A PoseGrid from a plain mapping with the keys of `make_grid` (position, orientation,
-    coordinates, minimum, maximum, step, frame): handy for YAML and tests."""
-    return make_grid(
-        spec.get("position", (0.0, 0.0, 0.0)),
-        spec.get("orientation", (0.0, 0.0, 0.0, 1.0)),
-        spec.get("coordinates", ()),
-        spec.get("minimum", ()),
-        spec.get("maximum", ()),
-        spec.get("step", ()),
-        frame=spec.get("frame", "object"),
+#: The search parameters a grid is made of (config/search.yaml, the grasp_search node's
+#: parameters, a SearchGrasps goal): ROS's dotted names -> the `make_grid` argument.
+GRID_PARAMETERS = {
+    "base_position": "base_position",
+    "base_orientation": "base_quaternion",
+    "grid.coordinates": "coordinates",
+    "grid.minimum": "minimum",
+    "grid.maximum": "maximum",
+    "grid.step": "step",
+    "grid.frame": "frame",
+}
+
+
+def grid_from_params(params: Mapping, *, max_points: int | None = None) -> PoseGrid:
+    """The PoseGrid of a search's parameters, the one way every caller builds it.
+
+    params : a mapping with the dotted names of GRID_PARAMETERS (as `paper.search_params` reads
+      config/search.yaml, the node reads its parameters, the action server a goal); other keys
+      are ignored. base_position and base_orientation are required; a missing grid.* key is
+      the empty list (grid.frame: 'object').
+    max_points : a tighter cap than MAX_POINTS (e.g. a goal's, defaults.MAX_GOAL_GRID_POINTS).
+    Raises GraspInputError naming the bad parameter.
+    """
+    for key in ("base_position", "base_orientation"):
+        if key not in params:
+            raise GraspInputError(f"grid parameters: '{key}' missing")
+    grid = make_grid(
+        params["base_position"],
+        params["base_orientation"],
+        params.get("grid.coordinates", ()),
+        params.get("grid.minimum", ()),
+        params.get("grid.maximum", ()),
+        params.get("grid.step", ()),
+        frame=params.get("grid.frame", "object"),
     )
+    if max_points is not None and len(grid) > max_points:
+        raise GraspInputError(
+            f"grid of {len(grid)} points ({' x '.join(map(str, grid.shape))}) exceeds the "
+            f"cap of {max_points} points"
+        )
+    return grid
 
 
 __all__ = [
@@ -230,5 +259,6 @@ __all__ = [
     "PoseGrid",
     "axis_values",
     "make_grid",
-    "grid_from_mapping",
+    "grid_from_params",
+    "GRID_PARAMETERS",
 ]

@@ -1,0 +1,354 @@
+"""The ROS side of one grasp search, shared by `grasp_search` (one-shot) and
+`grasp_search_server` (the SearchGrasps action): it drives a core
+`grasp_quality.experiments.search.SearchRun` with evaluate_grasp clients, records every settled
+point to an MCAP bag and publishes it.
+
+    topics = SearchTopics(node)                    # search_records, search_progress, best_grasp
+    clients = make_clients(node, config.services)  # resolved name -> client (ConfigError: twice)
+    driver = SearchDriver(node, config, clients, topics, engine, bag_path=path,
+                          on_progress=..., on_done=..., should_cancel=...)
+    driver.start()                                 # a 20 ms timer does the rest
+    ...
+    driver.close(); print(driver.summary())
+
+Records: grasp_quality_msgs/SearchRecord on `search_records` (and in the bag), each point once,
+on disk before it is published; `search_progress` (SearchProgress) after every record;
+`best_grasp` when the best grasp changes (both latched: transient local, depth 1). The bag's
+connections carry the publishers' QoS (bags.BagWriter).
+"""
+
+from __future__ import annotations
+
+import pathlib
+import time
+from collections.abc import Callable
+
+import rclpy.time
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rosbags.rosbag2 import WriterError
+from sensor_msgs.msg import JointState
+
+from grasp_quality.errors import GraspInputError
+from grasp_quality.experiments.search import (
+    COLLISION,
+    ERROR,
+    EVALUATED,
+    Outcome,
+    SearchConfig,
+    SearchRun,
+    Settled,
+    Strategy,
+)
+from grasp_quality.status import Status
+from grasp_quality_msgs.msg import SearchProgress, SearchRecord
+from grasp_quality_msgs.srv import EvaluateGrasp
+
+from . import bags, convert, params
+from .params import ConfigError
+
+RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress", "best_grasp"
+#: progress and best grasp: the latest stays available to a late subscriber
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RECORDS_QOS = QoSProfile(depth=100)
+TICK = 0.02  # s
+
+
+class SearchTopics:
+    """The search's publishers on `node` (created once per node, used by every search)."""
+
+    def __init__(self, node: Node):
+        self.records = node.create_publisher(SearchRecord, RECORDS_TOPIC, RECORDS_QOS)
+        self.progress = node.create_publisher(SearchProgress, PROGRESS_TOPIC, LATCHED)
+        self.best = node.create_publisher(SearchRecord, BEST_TOPIC, LATCHED)
+
+    def qos(self) -> dict:
+        """topic name -> offered QoS profile (for the bag's connections)."""
+        return {
+            self.records.topic_name: RECORDS_QOS,
+            self.progress.topic_name: LATCHED,
+            self.best.topic_name: LATCHED,
+        }
+
+
+def make_clients(node: Node, services) -> dict:
+    """evaluate_grasp clients of `services`: resolved name -> client (ConfigError when two
+    names resolve to the same service)."""
+    clients = {}
+    for name in services:
+        client = node.create_client(EvaluateGrasp, name, qos_profile=params.service_qos())
+        if client.service_name in clients:
+            node.destroy_client(client)
+            raise ConfigError(
+                f"parameter services: {name} given twice (resolves to {client.service_name})"
+            )
+        clients[client.service_name] = client
+    return clients
+
+
+def open_bag(path, qos=None) -> bags.BagWriter:
+    """A new BagWriter at `path`; ConfigError (one line, naming the path) when it exists or
+    cannot be written."""
+    path = pathlib.Path(path)
+    if path.exists():
+        raise ConfigError(f"parameter bag_path: {path} exists (not overwriting)")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        writer = bags.BagWriter(path, qos=qos)
+        writer.__enter__()
+    except (OSError, WriterError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        if isinstance(exc, WriterError) and exc.__cause__ is not None:
+            cause = exc.__cause__
+            reason = getattr(cause, "strerror", None) or str(cause)
+        raise ConfigError(f"parameter bag_path: {path}: cannot write the bag: {reason}") from None
+    return writer
+
+
+class SearchDriver:
+    """One search on `node`: the core SearchRun, its requests, bag and topics.
+
+    config : the checked SearchConfig; clients : make_clients(); topics : SearchTopics;
+    engine : the pre-check's Engine; bag_path : the bag directory to create (must not exist);
+    on_progress(SearchProgress) after every record; on_done() once, when the search ended and
+    the bag is closed; should_cancel() polled every tick (an action's cancel request);
+    strategy : the core strategy (default: the whole grid).
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        config: SearchConfig,
+        clients: dict,
+        topics: SearchTopics,
+        engine,
+        *,
+        bag_path,
+        title: str = "",
+        on_progress: Callable[[SearchProgress], None] | None = None,
+        on_done: Callable[[], None] | None = None,
+        should_cancel: Callable[[], bool] | None = None,
+        strategy: Strategy | None = None,
+    ):
+        self.node, self.config, self.clients, self.topics = node, config, clients, topics
+        self.on_progress, self.on_done, self.should_cancel = on_progress, on_done, should_cancel
+        self.title = title or f"grasp_search: {config.hand} on {config.object}: " + (
+            config.grid.describe()
+        )
+        self.bag_path = pathlib.Path(bag_path)
+        self.bag = open_bag(self.bag_path, topics.qos())
+        self.bag_messages = 0
+        self.best_record: SearchRecord | None = None
+        self._futures: dict = {}  # attempt id -> (future, request)
+        self.timer = None
+        self.run = SearchRun(
+            config,
+            list(clients),
+            engine,
+            strategy=strategy,
+            on_record=self._record,
+            on_forget=self._forget,
+            on_log=self._log,
+        )
+
+    # ---- running ------------------------------------------------------------------------
+    def start(self) -> None:
+        self.node.get_logger().info(
+            f"{self.config.hand} on {self.config.object}: {self.config.grid.describe()}; "
+            f"servers {', '.join(self.clients)}; in_flight {self.config.in_flight}; "
+            f"bag {self.bag_path}"
+        )
+        self._publish_progress()
+        self.timer = self.node.create_timer(TICK, self.tick)
+
+    @property
+    def finished(self) -> bool:
+        return self.run.finished
+
+    def _ready(self) -> set:
+        return {name for name, c in self.clients.items() if c.service_is_ready()}
+
+    def tick(self) -> None:
+        if self.run.finished:
+            self._end()
+            return
+        if self.should_cancel is not None and self.should_cancel():
+            self.node.get_logger().info("search cancelled: no more requests are sent")
+            self.run.cancel()
+        else:
+            try:
+                self._send(self.run.tick(time.monotonic(), self._ready()))
+            except GraspInputError as exc:
+                self.node.get_logger().error(f"cannot start: {exc}")
+                self.run.stop(f"cannot start: {exc}")
+        if self.run.finished:
+            self._end()
+
+    def _send(self, attempts) -> None:
+        for a in attempts:
+            req = self.request(a.index)
+            future = self.clients[a.server].call_async(req)
+            self._futures[a.id] = (future, req)
+            future.add_done_callback(lambda f, aid=a.id: self._on_answer(aid, f))
+
+    def _forget(self, attempt) -> None:
+        """Drop a given-up attempt's future here and from its client's pending requests, so
+        lost requests do not pile up; an answer that still comes is dropped by rclpy."""
+        future, _ = self._futures.pop(attempt.id, (None, None))
+        if future is not None:
+            self.clients[attempt.server].remove_pending_request(future)
+
+    def _on_answer(self, attempt_id, future) -> None:
+        if self.run.finished:
+            return
+        attempt = self.run.dispatcher.attempt(attempt_id)
+        entry = self._futures.pop(attempt_id, None)
+        if entry is None:  # lost (and forgotten) before its answer was handled
+            self.node.get_logger().debug(
+                f"answer from {attempt.server} for grid point {attempt.index} dropped: "
+                "the request was given up"
+            )
+            return
+        _, req = entry
+        now = time.monotonic()
+        exc = future.exception() if not future.cancelled() else RuntimeError("cancelled")
+        if exc is not None:
+            self._log(
+                "warning", f"{attempt.server}: request for grid point {attempt.index} failed: {exc}"
+            )
+            self.run.failed(attempt_id, now, f"request failed: {exc}")
+            return
+        response = future.result()
+        if response.success:
+            outcome = Outcome(
+                EVALUATED,
+                force_closure=bool(response.force_closure),
+                epsilon=float(response.epsilon),
+                volume=float(response.volume),
+            )
+        elif response.quality.status == Status.COLLISION:
+            outcome = Outcome(COLLISION, message=response.message)
+        else:
+            outcome = Outcome(ERROR, message=response.message)
+        # recorded (on disk) first: what was answered is never lost; then the next point
+        if self.run.answered(attempt_id, now, outcome, (req, response)):
+            self._send(self.run.dispatch(now, self._ready()))
+        if self.run.finished:
+            self._end()
+
+    def _end(self) -> None:
+        if self.timer is not None:
+            self.timer.cancel()
+            self.node.destroy_timer(self.timer)
+            self.timer = None
+            self._publish_progress()
+            self.close()
+            if self.on_done is not None:
+                self.on_done()
+
+    # ---- requests and records -----------------------------------------------------------
+    def request(self, index: int) -> EvaluateGrasp.Request:
+        point = self.config.grid[index]
+        req = EvaluateGrasp.Request(
+            hand=self.config.hand,
+            object=self.config.object,
+            as_given=not self.config.close_fingers,
+            cone_edges=int(self.config.cone_edges),
+        )
+        req.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
+        req.joints = JointState(
+            name=list(self.config.joints),
+            position=[float(v) for v in self.config.joints.values()],
+        )
+        return req
+
+    def _record(self, settled: Settled) -> None:
+        point = self.config.grid[settled.index]
+        stamp = self.node.get_clock().now()
+        request, response = settled.answer if settled.answer is not None else (None, None)
+        o = settled.outcome
+        rec = SearchRecord(
+            index=settled.index,
+            coordinates=list(point.coordinates),
+            values=[float(v) for v in point.values],
+            status=str(o.status),
+            message=o.message,
+            server=settled.server,
+        )
+        rec.header.frame_id = self.config.object_frame
+        rec.header.stamp = stamp.to_msg()
+        rec.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
+        rec.request = convert.request_msg(
+            request if request is not None else self.request(settled.index)
+        )
+        if response is not None and o.status == EVALUATED:
+            rec.quality = response.quality
+        if settled.best:
+            self.best_record = rec
+            self._write(self.topics.best.topic_name, rec, stamp.nanoseconds)
+            self.topics.best.publish(rec)
+        # on disk first: whatever a subscriber has seen survives a crash of this node
+        self._write(self.topics.records.topic_name, rec, stamp.nanoseconds)
+        self.topics.records.publish(rec)
+        self._publish_progress()
+
+    def _write(self, topic, msg, stamp_ns) -> None:
+        if self.bag is not None:
+            self.bag.write(topic, msg, stamp_ns)
+            self.bag_messages += 1
+
+    def progress(self) -> SearchProgress:
+        t = self.run.tally
+        msg = SearchProgress(
+            total=t.total,
+            done=t.done,
+            collisions=t.counts[COLLISION],
+            errors=t.counts[ERROR],
+            force_closure=t.force_closure,
+        )
+        msg.header.frame_id = self.config.object_frame
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        if t.best is not None:
+            msg.best_epsilon = float(t.best.epsilon)
+            msg.best_index = int(t.best.index)
+        return msg
+
+    def _publish_progress(self) -> None:
+        msg = self.progress()
+        self._write(
+            self.topics.progress.topic_name,
+            msg,
+            rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds,
+        )
+        self.topics.progress.publish(msg)
+        if self.on_progress is not None:
+            self.on_progress(msg)
+
+    def _log(self, level: str, text: str) -> None:
+        # one call site per severity: rclpy refuses a call site whose severity changes
+        logger = self.node.get_logger()
+        if level == "error":
+            logger.error(text)
+        elif level == "warning":
+            logger.warning(text)
+        else:
+            logger.info(text)
+
+    # ---- the end ------------------------------------------------------------------------
+    def close(self) -> None:
+        """Close the bag (complete and readable), once; forget requests in flight."""
+        for aid in list(self._futures):
+            self._forget(self.run.dispatcher.attempt(aid))
+        if self.bag is not None:
+            self.bag.close()
+            self.bag = None
+
+    def summary(self, interrupted: bool = False) -> str:
+        return self.run.summary(
+            self.title,
+            interrupted=interrupted,
+            bag=f"{self.bag_path} ({self.bag_messages} messages)",
+        )
+
+
+__all__ = ["SearchDriver", "SearchTopics", "make_clients", "open_bag", "LATCHED"]
