@@ -14,7 +14,8 @@
     object_frame: object        # frame id of the object frame: hand_pose must be in it (or empty)
     close_fingers: true         # true: close the fingers as in the paper; false: evaluate the
                                 # measured joint_states as given
-    ignore_unknown_joints: false  # false: joint_states naming a joint the hand lacks is an error
+    # left to the launch argument (set before this file: a value here wins over it):
+    # ignore_unknown_joints: false  # false: joint_states naming a joint the hand lacks is an error
                                 # (warned, not evaluated); true: such joints are left out with
                                 # one warning naming them (a robot's /joint_states with its arm)
     max_rate: 10.0              # at most this many topic evaluations per second (Hz)

@@ -46,10 +46,11 @@
     precheck: true
     contact_tolerance: 0.0001                   # m, the pre-check's (as the servers': a link
                                                 # penetrating deeper is in collision)
-    services: [evaluate_grasp]                  # e.g. [/a/evaluate_grasp, /b/evaluate_grasp]
+    # left to the launch arguments (set before this file: a value here wins over them):
+    # services: [evaluate_grasp]                  # e.g. [/a/evaluate_grasp, /b/evaluate_grasp]
     in_flight: 2                                # per server
     request_timeout: 30.0                       # s, then the request is re-sent
     retries: 3
     server_wait: 30.0                           # s
-    bag_path: ""                                # "": bags/search_barrett_phone_<timestamp>
+    # bag_path: ""                                # "": bags/search_barrett_phone_<timestamp>
     materials_file: ""                          # "": the installed config/materials.yaml

@@ -57,7 +57,7 @@ from grasp_quality.engine import Engine  # noqa: E402
 from grasp_quality.experiments import paper  # noqa: E402
 from grasp_quality.experiments.grid import grid_from_params  # noqa: E402
 from grasp_quality.model import registry  # noqa: E402
-from grasp_quality_node import bags, convert  # noqa: E402
+from grasp_quality_node import bags, convert, params  # noqa: E402
 
 OUT = ROOT / "bags" / "replay"
 BAG_NAME = "barrett_phone_approach"
@@ -181,16 +181,17 @@ def write(out_dir):
     bag_dir = out_dir / BAG_NAME
     if bag_dir.exists():
         shutil.rmtree(bag_dir)
-    with bags.BagWriter(bag_dir) as bag:
+    # the analyzer's offered QoS: grasp_quality latched, so a replay keeps it latched
+    with bags.BagWriter(bag_dir, qos={TOPICS["quality"]: params.LATCHED_QOS}) as bag:
         for i, (topic, msg, t) in enumerate(inputs):
             bag.write(topic, msg, t)
             if i in answers:
                 bag.write(TOPICS["quality"], answers[i], t + 1000)
-    params = {"/**/grasp_analyzer": {"ros__parameters": ANALYZER}}
+    analyzer_params = {"/**/grasp_analyzer": {"ros__parameters": ANALYZER}}
     (out_dir / PARAMS_NAME).write_text(
         "# grasp_analyzer parameters the replay bag's expected answers were computed with\n"
         "# (written by tools/make_replay_bag.py; test/ros/test_replay.py starts the analyzer\n"
-        "# with this file).\n" + yaml.safe_dump(params, sort_keys=False)
+        "# with this file).\n" + yaml.safe_dump(analyzer_params, sort_keys=False)
     )
     return inputs, answers
 

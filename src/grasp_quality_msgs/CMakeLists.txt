@@ -6,6 +6,8 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
+find_package(shape_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Contact.msg"
@@ -14,7 +16,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SearchRecord.msg"
   "msg/SearchProgress.msg"
   "srv/EvaluateGrasp.srv"
-  DEPENDENCIES std_msgs geometry_msgs sensor_msgs
+  "srv/RegisterObject.srv"
+  "action/SearchGrasps.action"
+  DEPENDENCIES std_msgs geometry_msgs sensor_msgs shape_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

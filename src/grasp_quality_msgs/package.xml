@@ -3,7 +3,7 @@
 <package format="3">
   <name>grasp_quality_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the grasp quality suite: contacts, grasp quality, search records, the EvaluateGrasp service.</description>
+  <description>Interfaces of the grasp quality suite: contacts, grasp quality, search records, the EvaluateGrasp and RegisterObject services, the SearchGrasps action.</description>
   <maintainer email="grasp-quality@example.org">grasp quality suite</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,6 +12,8 @@
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>
+  <depend>shape_msgs</depend>
+  <depend>action_msgs</depend>
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>
 

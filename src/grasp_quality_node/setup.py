@@ -31,6 +31,7 @@ setup(
         "console_scripts": [
             "grasp_analyzer = grasp_quality_node.analyzer:main",
             "grasp_search = grasp_quality_node.search_node:main",
+            "grasp_search_server = grasp_quality_node.search_server:main",
             "evaluate_grasp = grasp_quality_node.call:main",
         ],
     },

@@ -14,7 +14,7 @@ from grasp_quality.defaults import MAX_CONE_EDGES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.status import PatchType
 from grasp_quality.wrench_space.quality import evaluate_contacts
-from grasp_quality_msgs.msg import Contact, GraspRequest
+from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
 from grasp_quality_msgs.srv import EvaluateGrasp
 from grasp_quality_node import convert, markers
 
@@ -103,11 +103,18 @@ def test_quality_message_carries_contacts_cones_and_measures():
         np.testing.assert_allclose([c.position.x, c.position.y, c.position.z], p.vertices.mean(0))
     assert msg.force_closure and msg.epsilon == pytest.approx(ev.quality.epsilon)
     assert msg.epsilon > 0 and msg.volume == pytest.approx(ev.quality.volume) and msg.volume > 0
-    w = msg.worst_wrench
+    scaled = msg.worst_wrench_torque_over_r  # the hull's space: (force, torque / r)
     np.testing.assert_allclose(
-        [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z],
+        [scaled.force.x, scaled.force.y, scaled.force.z]
+        + [scaled.torque.x, scaled.torque.y, scaled.torque.z],
         ev.quality.worst_wrench,
     )
+    w = msg.worst_wrench  # physical: N and N m (torque / r times r)
+    np.testing.assert_allclose([w.force.x, w.force.y, w.force.z], ev.quality.worst_wrench[:3])
+    np.testing.assert_allclose(
+        [w.torque.x, w.torque.y, w.torque.z], np.asarray(ev.quality.worst_wrench[3:]) * R
+    )
+    assert msg.status == "ok" and msg.status_code == GraspQuality.OK
     assert msg.reason == ""
     assert msg.dropped == ["f3_proximal: vertex on an object edge"]
     assert list(msg.joint_state.name) == ["spread", "f1_proximal", "f1_distal"]

@@ -38,9 +38,24 @@ rosbag2_bagfile_information:
   - message_count: 16
     topic_metadata:
       name: /grasp_quality
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: grasp_quality_msgs/msg/GraspQuality
       type_description_hash: 
-        RIHS01_73ed9e019e7c7766dbb695eaa27dc04d26d5f844cfdc16ce33d1a4abf0aa861e
+        RIHS01_fa56657f5c03359fd0f128aa935f1c1572f9c6a6d1fdb9b94c6910c55219fd47
   version: 9

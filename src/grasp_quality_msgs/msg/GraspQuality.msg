@@ -1,7 +1,11 @@
 # The quality of one grasp: the hand configuration after closing, its contacts and the measures of
 # the grasp wrench space (Miller & Allen 1999, section 3.3.2: sum of normal forces <= 1).
-# Wrenches are (force, torque / r): force in newtons per unit total normal force, torque divided by
-# the torque scale r (max_radius), so both parts share the unit of force (the paper's lambda = 1/r).
+# The hull is built from wrenches (force, torque / r): force in newtons per unit total normal force,
+# torque divided by the torque scale r (max_radius), so both parts share the unit of force (the
+# paper's lambda = 1/r); epsilon and volume are measured in that space.
+
+uint8 OK=0                        # status_code: evaluated (force closure or not)
+uint8 COLLISION=1                 # status_code: the hand penetrates the object, not scored
 
 std_msgs/Header header            # frame_id: the object frame; stamp: time of the evaluated input
 string hand                       # installed hand id, e.g. "barrett"
@@ -10,6 +14,7 @@ geometry_msgs/Pose hand_pose      # the hand base link's pose in the object fram
 sensor_msgs/JointState joint_state  # final value of every movable joint (radians or metres)
 
 string status                     # "ok" (evaluated) or "collision" (hand penetrates the object)
+uint8 status_code                 # the same as a constant: OK or COLLISION
 string reason                     # why the grasp is not force closure ("" when it is)
 Contact[] contacts                # contact patches, palm included
 string[] dropped                  # unstable contacts dropped (vertex on edge or vertex), with why
@@ -19,7 +24,10 @@ float64 epsilon                   # radius of the largest origin-centred ball in
 float64 volume                    # 6-D volume of the hull (0 when the wrenches span fewer than 6 dims)
 # The wrench the grasp can apply least: epsilon times the outward unit normal of the hull facet
 # nearest the origin. The hardest external disturbance to resist is its opposite. Zero if not FC.
-geometry_msgs/Wrench worst_wrench
+geometry_msgs/Wrench worst_wrench # physical units per unit total normal force: force in N, torque
+                                  # in N m about torque_origin (the hull's torque part times r)
+geometry_msgs/Wrench worst_wrench_torque_over_r  # the same in the hull's space: force in N,
+                                  # torque / r in N (as epsilon is measured)
 geometry_msgs/Point torque_origin # torque origin, object frame (the object's centre of gravity)
 float64 max_radius                # torque scale r, metres: largest distance from the torque origin
                                   # to an object vertex

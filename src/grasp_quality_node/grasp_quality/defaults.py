@@ -31,3 +31,12 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+#: A SearchGrasps goal (anyone on the network may send one) may ask for at most this many grid
+#: points: the paper's grid has 105; 10,000 points at ~0.2 s each is half an hour on one server.
+MAX_GOAL_GRID_POINTS = 10_000
+
+#: Ranges the nodes declare in their parameter descriptors (inclusive): the analyzer's topic
+#: rate in Hz and the contact tolerance in metres (a positive length up to 5 cm).
+MAX_RATE_RANGE = (0.01, 1000.0)
+CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)

@@ -56,6 +56,7 @@ from grasp_quality.defaults import (
     DEFAULT_HAND,
     DEFAULT_OBJECT,
     MAX_CONE_EDGES,
+    MAX_RATE_RANGE,
     MIN_CONE_EDGES,
 )
 from grasp_quality.errors import GraspInputError
@@ -86,6 +87,7 @@ PARAMETERS = {
         f"default sides of the friction pyramids "
         f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
         "cone_edges 0 means this",
+        (MIN_CONE_EDGES, MAX_CONE_EDGES),
     ),
     "close_fingers": (
         True,
@@ -100,7 +102,12 @@ PARAMETERS = {
         "lacks; true leaves them out (one warning naming them), e.g. a "
         "robot's /joint_states with its arm joints",
     ),
-    "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
+    "max_rate": (
+        10.0,
+        True,
+        "topic path: at most this many evaluations per second (Hz)",
+        MAX_RATE_RANGE,
+    ),
     **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance, model_paths
 }
 
@@ -117,9 +124,13 @@ class GraspAnalyzer(Node):
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
 
-        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
-        self.joints_pub = self.create_publisher(JointState, "closed_joint_states", 10)
-        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", 10)
+        self._pending_markers = None  # (evaluation, frame, stamp) whose markers nobody asked for
+        # latched (transient local, depth 1): a late subscriber (RViz, Foxglove) gets the last
+        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", params.LATCHED_QOS)
+        self.joints_pub = self.create_publisher(
+            JointState, "closed_joint_states", params.LATCHED_QOS
+        )
+        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", params.LATCHED_QOS)
         # depth 1: only the latest input matters; a deeper queue would make the outputs lag
         # behind a stream faster than max_rate
         self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
@@ -207,6 +218,8 @@ class GraspAnalyzer(Node):
         )
 
     def _on_timer(self):
+        if self._pending_markers is not None and self.markers_pub.get_subscription_count():
+            self._publish_markers(*self._pending_markers)  # a subscriber came: draw the last
         if self._pose is None or self._joints is None:
             return
         key = self.input_key()
@@ -259,7 +272,14 @@ class GraspAnalyzer(Node):
         self.quality_pub.publish(quality)
         self.joints_pub.publish(joints)
         if self.markers_pub.get_subscription_count() == 0:
-            return  # the slices cost more than the evaluation: only on demand
+            # the slices cost more than the evaluation: only on demand (the timer draws them
+            # when a subscriber comes)
+            self._pending_markers = (evaluation, frame, stamp)
+            return
+        self._publish_markers(evaluation, frame, stamp)
+
+    def _publish_markers(self, evaluation, frame, stamp):
+        self._pending_markers = None
         try:
             slices = (
                 standard_slices(evaluation.quality)
@@ -282,6 +302,7 @@ class GraspAnalyzer(Node):
     def _clear_markers(self, frame, stamp):
         """Delete every marker published so far (once: nothing is published when none is
         live)."""
+        self._pending_markers = None
         if self._tracker.live:
             self.markers_pub.publish(self._tracker.clear(frame, stamp))
 

@@ -45,8 +45,8 @@ from grasp_quality.engine import Status
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion
 from grasp_quality.model.configuration import joints_from_lists
-from grasp_quality.status import PatchType
-from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
+from grasp_quality.status import PatchType, RecordStatus
+from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest, SearchRecord
 
 #: Contact patch type of the core (grasp_quality.status.PatchType) -> Contact.msg constant.
 CONTACT_TYPES = {
@@ -54,6 +54,23 @@ CONTACT_TYPES = {
     PatchType.LINE: Contact.LINE,
     PatchType.PLANE: Contact.PLANE,
 }
+
+#: Engine status (grasp_quality.status.Status) -> GraspQuality.msg status_code constant.
+STATUS_CODES = {Status.OK: GraspQuality.OK, Status.COLLISION: GraspQuality.COLLISION}
+#: Search record status (grasp_quality.status.RecordStatus) -> SearchRecord.msg constant.
+RECORD_STATUS_CODES = {
+    RecordStatus.EVALUATED: SearchRecord.EVALUATED,
+    RecordStatus.COLLISION: SearchRecord.COLLISION,
+    RecordStatus.ERROR: SearchRecord.ERROR,
+}
+
+
+def set_record_status(record: SearchRecord, status) -> SearchRecord:
+    """Set a SearchRecord's status word and its status_code constant from a RecordStatus."""
+    status = RecordStatus(status)
+    record.status = str(status)
+    record.status_code = RECORD_STATUS_CODES[status]
+    return record
 
 
 @dataclass(frozen=True)
@@ -266,6 +283,7 @@ def quality_msg(evaluation, frame_id, stamp=None):
     """
     ev = evaluation
     msg = GraspQuality(hand=str(ev.hand), object=str(ev.object), status=str(ev.status))
+    msg.status_code = STATUS_CODES[Status(ev.status)]
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
@@ -289,9 +307,12 @@ def quality_msg(evaluation, frame_id, stamp=None):
     msg.volume = float(q.volume)
     msg.reason = str(q.reason)
     if q.worst_wrench is not None:
+        # the hull's wrench is (force, torque / r); worst_wrench in N and N m: torque times r
         w = np.asarray(q.worst_wrench, dtype=float)
         msg.worst_wrench.force = vector_msg(w[:3])
-        msg.worst_wrench.torque = vector_msg(w[3:])
+        msg.worst_wrench.torque = vector_msg(w[3:] * msg.max_radius)
+        msg.worst_wrench_torque_over_r.force = vector_msg(w[:3])
+        msg.worst_wrench_torque_over_r.torque = vector_msg(w[3:])
     return msg
 
 

@@ -1,7 +1,10 @@
 """Parameter plumbing shared by the nodes: declaring them from a table, reading them typed, and
 making the node's `grasp_quality.engine.Engine` from them.
 
-A node lists its parameters in a table ``PARAMETERS``: name -> (default, read_only, description).
+A node lists its parameters in a table ``PARAMETERS``: name -> (default, read_only, description)
+or (default, read_only, description, (lowest, highest)): the range goes into the descriptor
+(IntegerRange for an int default, FloatingPointRange for a float one; inclusive), so `ros2
+param describe` shows it and rclpy refuses values outside it.
 The default gives the type; a default of None declares a string array without a default (unset
 reads as []). Floats and float lists are declared with dynamic typing, so that a params file may
 write ``5`` for ``5.0``; `get` turns them back into floats (and refuses anything else)::
@@ -19,7 +22,12 @@ from __future__ import annotations
 
 import os
 
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+)
 from rclpy.exceptions import (
     InvalidParameterTypeException,
     InvalidParameterValueException,
@@ -29,7 +37,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import (
+    CONTACT_TOLERANCE_RANGE,
+    DEFAULT_CONTACT_TOLERANCE,
+    MAX_CONE_EDGES,
+    MIN_CONE_EDGES,
+)
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model import registry
@@ -43,6 +56,7 @@ ENGINE_PARAMETERS = {
         "contact distance tolerance, metres: a link this close "
         "to the object is in contact, one penetrating it deeper "
         "is in collision (the pre-check)",
+        CONTACT_TOLERANCE_RANGE,
     ),
     "model_paths": (
         None,
@@ -72,7 +86,9 @@ _is_number = validate.is_number
 def declare(node, table):
     """Declare every parameter of `table` on `node` (overrides from the command line and params
     files applied); ConfigError when an override has the wrong type."""
-    for name, (default, read_only, text) in table.items():
+    for name, entry in table.items():
+        default, read_only, text = entry[:3]
+        bounds = entry[3] if len(entry) > 3 else None
         try:
             if default is None:
                 descriptor = ParameterDescriptor(
@@ -85,10 +101,31 @@ def declare(node, table):
                     read_only=read_only,
                     dynamic_typing=_is_float(default) or _is_float_list(default),
                 )
+                if bounds is not None and _is_float(default):
+                    lo, hi = map(float, bounds)
+                    descriptor.floating_point_range = [
+                        FloatingPointRange(from_value=lo, to_value=hi, step=0.0)
+                    ]
+                elif bounds is not None:
+                    lo, hi = map(int, bounds)
+                    descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
                 node.declare_parameter(name, default, descriptor)
-        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        except InvalidParameterValueException:
+            if bounds is not None:
+                raise ConfigError(
+                    f"parameter {name}: {_override(node, name)} is out of range "
+                    f"[{bounds[0]:g}, {bounds[1]:g}]"
+                ) from None
+            raise ConfigError(f"parameter {name}: invalid value {_override(node, name)}") from None
+        except InvalidParameterTypeException as exc:
             kind = "string array" if default is None else type(default).__name__
             raise ConfigError(f"parameter {name}: expected a {kind} ({exc})") from None
+
+
+def _override(node, name):
+    """The value a params file or -p gave parameter `name` (for messages), or '?'."""
+    value = node._parameter_overrides.get(name)
+    return "?" if value is None else repr(value.value)
 
 
 def get(node, table, name):
@@ -171,6 +208,15 @@ def make_engine(
         raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
     return engine
 
+
+#: QoS of outputs whose latest message stays available to a late subscriber (RViz started
+#: after the evaluation, a search's progress): reliable, transient local, depth 1.
+LATCHED_QOS = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 #: Requests the service queues: with the default depth of 10, requests beyond the 10th in flight
 #: are dropped unanswered (a search sends many at once). Clients sending that many need the same

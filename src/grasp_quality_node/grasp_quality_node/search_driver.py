@@ -25,7 +25,7 @@ from collections.abc import Callable
 
 import rclpy.time
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.qos import QoSProfile
 from rosbags.rosbag2 import WriterError
 from sensor_msgs.msg import JointState
 
@@ -49,7 +49,7 @@ from .params import ConfigError
 
 RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress", "best_grasp"
 #: progress and best grasp: the latest stays available to a late subscriber
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = params.LATCHED_QOS
 RECORDS_QOS = QoSProfile(depth=100)
 TICK = 0.02  # s
 
@@ -275,6 +275,7 @@ class SearchDriver:
             message=o.message,
             server=settled.server,
         )
+        convert.set_record_status(rec, o.status)
         rec.header.frame_id = self.config.object_frame
         rec.header.stamp = stamp.to_msg()
         rec.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)

@@ -22,17 +22,19 @@
   <arg name="params_file" default="$(find-pkg-share grasp_quality_node)/config/search.yaml"
        description="parameters of grasp_search (hand, object, base pose, grid, services, ...)"/>
   <arg name="services" default="['evaluate_grasp']"
-       description="evaluate_grasp service names, a YAML list"/>
+       description="evaluate_grasp service names, a YAML list (a params file's services win)"/>
   <arg name="bag_path" default=""
        description="output bag directory; empty: bags/search_HAND_OBJECT_TIMESTAMP"/>
   <arg name="namespace" default="" description="namespace of the search node"/>
   <arg name="log_level" default="info" description="ROS log level of the node"/>
 
+  <!-- services and bag_path first: a value in the params file wins over the arguments (the
+       shipped search.yaml leaves both to them) -->
   <node pkg="grasp_quality_node" exec="grasp_search" name="grasp_search"
         namespace="$(var namespace)" output="screen"
         ros_args="--log-level $(var log_level)">
-    <param from="$(var params_file)"/>
     <param name="services" value="$(var services)"/>
     <param name="bag_path" value="$(var bag_path)"/>
+    <param from="$(var params_file)"/>
   </node>
 </launch>

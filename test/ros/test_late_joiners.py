@@ -1,0 +1,49 @@
+"""Late joiners: the analyzer's outputs are latched (transient local, depth 1), so a subscriber
+that comes after an evaluation (RViz started late) still gets its result, and the markers of an
+evaluation nobody was watching are drawn when the first marker subscriber comes."""
+
+from __future__ import annotations
+
+import pytest
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
+
+from grasp_quality_msgs.msg import GraspQuality
+from grasp_quality_node import params
+
+pytestmark = pytest.mark.ros
+
+
+def test_a_subscriber_after_the_evaluation_gets_its_result(launch_node, ros, barrett_grasp):
+    proc = launch_node("grasp_analyzer", namespace="/late", params={"max_rate": 20.0})
+    pose_pub = ros.publisher(PoseStamped, proc.name_of("hand_pose"))
+    joints_pub = ros.publisher(JointState, proc.name_of("joint_states"))
+    ros.wait_for_subscribers(pose_pub, timeout=30)
+    ros.wait_for_subscribers(joints_pub)
+    # a volatile subscriber only to learn that the evaluation happened
+    first = ros.subscribe(GraspQuality, proc.name_of("grasp_quality"))
+    ros.spin_until(lambda: ros.node.count_publishers(proc.name_of("grasp_quality")), 10)
+    pose = PoseStamped()
+    pose.header.frame_id = "object"
+    pose.header.stamp.sec = 42
+    p, q = barrett_grasp["position"], barrett_grasp["quaternion"]
+    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, p)
+    o = pose.pose.orientation
+    o.x, o.y, o.z, o.w = map(float, q)
+    joints = JointState(name=list(barrett_grasp["joints"]), position=[0.0])
+    pose_pub.publish(pose)
+    joints_pub.publish(joints)
+    assert ros.spin_until(lambda: first, 30), proc.output()
+    ros.spin_for(0.3)  # the evaluation is over: nothing more comes
+    # now the late joiners, with the QoS the analyzer offers
+    late_q = ros.subscribe(GraspQuality, proc.name_of("grasp_quality"), qos=params.LATCHED_QOS)
+    late_j = ros.subscribe(JointState, proc.name_of("closed_joint_states"), qos=params.LATCHED_QOS)
+    late_m = ros.subscribe(MarkerArray, proc.name_of("grasp_markers"), qos=params.LATCHED_QOS)
+    assert ros.spin_until(lambda: late_q and late_j and late_m, 15), proc.output()
+    got = late_q[-1]
+    assert got.header.stamp.sec == 42 and got.epsilon == first[-1].epsilon and got.force_closure
+    assert got.status_code == GraspQuality.OK
+    assert late_j[-1].header.stamp.sec == 42 and "f1_proximal" in late_j[-1].name
+    assert any(m.header.stamp.sec == 42 for m in late_m[-1].markers)
+    assert len(late_q) == 1  # depth 1: the last result only
