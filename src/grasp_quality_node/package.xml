@@ -3,23 +3,40 @@
 <package format="3">
   <name>grasp_quality_node</name>
   <version>0.1.0</version>
-  <description>Grasp analysis after Miller and Allen (1999): the ROS-free core library grasp_quality and the ROS 2 nodes grasp_analyzer and grasp_search.</description>
+  <description>Grasp analysis after Miller and Allen (1999): the ROS-free core library grasp_quality and the ROS 2 nodes grasp_analyzer, grasp_search and grasp_search_server.</description>
   <maintainer email="grasp-quality@example.org">grasp quality suite</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>shape_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>grasp_quality_msgs</exec_depend>
   <exec_depend>hand_description</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <!-- trimesh, python-fcl, yourdfpy, rosbags: pip (requirements-core.txt); no rosdep keys -->
+
+  <!-- every imported non-ROS module, by its rosdep key (rosdistro rosdep/python.yaml);
+       `rosdep install from-paths src ignore-src -y` installs them (options with two dashes) -->
+  <exec_depend>python3-numpy</exec_depend>        <!-- numpy -->
+  <exec_depend>python3-scipy</exec_depend>        <!-- scipy (Qhull, linprog) -->
+  <exec_depend>python3-yaml</exec_depend>         <!-- yaml -->
+  <exec_depend>python3-lxml</exec_depend>         <!-- lxml (URDF parsing via yourdfpy) -->
+  <exec_depend>python3-matplotlib</exec_depend>   <!-- matplotlib, mpl_toolkits (figures) -->
+  <exec_depend>python3-trimesh-pip</exec_depend>  <!-- trimesh -->
+  <exec_depend>python-fcl-pip</exec_depend>       <!-- fcl (python-fcl) -->
+  <exec_depend>python3-yourdfpy-pip</exec_depend> <!-- yourdfpy -->
+  <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags -->
+  <!-- mcap (the stream reader of bags.read_unfinished_mcap, grasp_search recover): no rosdep
+       key exists (only mcap-ros2-support); install it with pip: pip install mcap==1.6.0
+       (requirements-core.txt pins it) -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

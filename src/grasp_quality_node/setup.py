@@ -19,9 +19,13 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/launch", glob("launch/*")),
+        ("share/" + PACKAGE + "/rviz", glob("rviz/*.rviz")),
         ("share/" + PACKAGE + "/config", sorted(glob(os.path.join(CONFIG, "*.yaml")))),
     ],
     install_requires=["setuptools"],
+    # colcon test runs pytest on test/ (one test that runs the repository suite)
+    tests_require=["pytest"],
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="grasp quality suite",
     maintainer_email="grasp-quality@example.org",

@@ -47,3 +47,25 @@ def test_a_subscriber_after_the_evaluation_gets_its_result(launch_node, ros, bar
     assert late_j[-1].header.stamp.sec == 42 and "f1_proximal" in late_j[-1].name
     assert any(m.header.stamp.sec == 42 for m in late_m[-1].markers)
     assert len(late_q) == 1  # depth 1: the last result only
+
+
+def test_the_installed_rviz_config_shows_the_latched_markers_in_the_object_frame():
+    import yaml
+
+    (config,) = (_find_share() / "rviz").glob("*.rviz")
+    view = yaml.safe_load(config.read_text())["Visualization Manager"]
+    assert view["Global Options"]["Fixed Frame"] == "object"
+    (markers,) = [d for d in view["Displays"] if d["Class"].endswith("/MarkerArray")]
+    assert markers["Topic"]["Value"] == "/grasp_markers"
+    assert markers["Topic"]["Durability Policy"] == "Transient Local"  # as the analyzer offers
+
+
+def _find_share():
+    import os
+    import pathlib
+
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        share = pathlib.Path(prefix, "share", "grasp_quality_node")
+        if prefix and (share / "package.xml").is_file():
+            return share
+    pytest.fail("grasp_quality_node not installed (run `bash tools/setup.sh`)")

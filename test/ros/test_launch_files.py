@@ -374,3 +374,38 @@ def test_the_checker_catches_mistakes(tmp_path):
     </launch>""")
     errors = "\n".join(check_launch_file(other).errors)
     assert "max_rte" in errors and "no entry for node /other" in errors
+
+
+@pytest.mark.parametrize(
+    "name, exe, args",
+    [
+        ("search.launch.xml", "grasp_search", {"services", "bag_path"}),
+        ("search_server.launch.xml", "grasp_search_server", {"services", "bag_directory"}),
+        ("analyzer.launch.xml", "grasp_analyzer", {"ignore_unknown_joints"}),
+    ],
+)
+def test_arguments_come_before_the_params_file_so_the_file_wins(name, exe, args):
+    """launch_ros applies a node's <param> elements in order, the last value winning: the
+    arguments are set first, then the user's params file; the shipped files leave them unset."""
+    path = package_share(PACKAGE) / "launch" / name
+    (node,) = [n for n in ET.parse(path).getroot().iter("node") if n.get("exec") == exe]
+    params = [p for p in node if p.tag == "param"]
+    [file_at] = [i for i, p in enumerate(params) if p.get("from")]
+    named = {p.get("name"): i for i, p in enumerate(params) if p.get("name")}
+    assert args <= set(named), (name, named)
+    assert all(named[a] < file_at for a in args), f"{name}: an argument comes after the file"
+    checker = check_launch_file(path)
+    [(_, _, _, _, files)] = checker.nodes
+    shipped = yaml.safe_load(files[0].read_text())
+    (values,) = [v["ros__parameters"] for v in shipped.values()]
+    assert not args & set(values), (
+        f"{files[0].name} sets {args & set(values)}: the argument is dead"
+    )
+
+
+def test_analyzer_launch_exposes_its_topics_as_remaps():
+    root = ET.parse(package_share(PACKAGE) / "launch" / "analyzer.launch.xml").getroot()
+    remaps = {r.get("from"): r.get("to") for r in root.iter("remap")}
+    topics = ("hand_pose", "joint_states", "grasp_quality", "grasp_markers", "closed_joint_states")
+    assert set(topics) <= set(remaps)
+    assert all(remaps[t] == f"$(var {t})" for t in topics)
