@@ -40,3 +40,9 @@ MAX_GOAL_GRID_POINTS = 10_000
 #: rate in Hz and the contact tolerance in metres (a positive length up to 5 cm).
 MAX_RATE_RANGE = (0.01, 1000.0)
 CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)
+
+#: Objects registered at runtime (register_object): at most this many triangles each (the
+#: shipped handset has 2,000; collision and contact cost grow with the triangles) ...
+MAX_OBJECT_TRIANGLES = 100_000
+#: ... and at most this many held at once: registering one more drops the oldest.
+MAX_REGISTERED_OBJECTS = 16

@@ -61,6 +61,10 @@ class GraspEvaluation:
     timings: dict = field(default_factory=dict)
 
 
+#: collision scenes (hand, object pairs) an Engine keeps, oldest dropped first
+MAX_SCENES = 64
+
+
 class Engine:
     """Evaluates hand configurations against objects; models and collision scenes are cached.
 
@@ -101,6 +105,9 @@ class Engine:
         if cached is None or cached[0] is not hand or cached[1] is not obj:
             for link in hand.links.values():  # an unknown pair fails here, naming both
                 self.friction.mu(link.material, obj.material)
+            self._scenes.pop(key, None)
+            while len(self._scenes) >= MAX_SCENES:  # bounded: registered objects come and go
+                self._scenes.pop(next(iter(self._scenes)))
             self._scenes[key] = (hand, obj, build_scene(hand, obj.mesh))
         return self._scenes[key]
 

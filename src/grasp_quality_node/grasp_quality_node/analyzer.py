@@ -19,7 +19,13 @@ Topics and services (relative names: push the node into a namespace to run sever
   and ``grasp_markers`` (visualization_msgs/MarkerArray, see markers.py; computed only while
   someone subscribes, since the four hull slices cost more than the evaluation);
 * serves ``evaluate_grasp`` (grasp_quality_msgs/srv/EvaluateGrasp) for any installed hand and
-  object named in the request.
+  object named in the request;
+* serves ``register_object`` (grasp_quality_msgs/srv/RegisterObject): an object sent at runtime
+  (a mesh, or a box / sphere / cylinder), checked as an object file is, held in this process's
+  model registry (grasp_quality.model.registry.register_object) and from then on usable by
+  evaluate_grasp, the topic path (parameter ``object``) and searches served by this analyzer
+  like an installed object. An installed id is refused; at most MAX_REGISTERED_OBJECTS are
+  held, the oldest registration dropped when one more comes.
 
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
@@ -64,7 +70,7 @@ from grasp_quality.model import registry
 from grasp_quality.status import Status
 from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
-from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_msgs.srv import EvaluateGrasp, RegisterObject
 
 from . import convert, markers, params
 from .params import ConfigError
@@ -138,6 +144,7 @@ class GraspAnalyzer(Node):
         self.create_service(
             EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
         )
+        self.create_service(RegisterObject, "register_object", self._on_register)
         self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -345,6 +352,29 @@ class GraspAnalyzer(Node):
             self.get_logger().error("evaluate_grasp failed:\n" + traceback.format_exc())
             return convert.error_response(response, f"internal error: {type(exc).__name__}: {exc}")
         self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
+        return response
+
+    def _on_register(self, request, response):
+        try:
+            obj = convert.registered_object(request, self.engine.friction)
+            dropped = registry.register_object(obj)
+        except GraspInputError as exc:
+            self.get_logger().info(f"register_object refused: {exc}")
+            response.success, response.message = False, str(exc)
+            return response
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self.get_logger().error("register_object failed:\n" + traceback.format_exc())
+            response.success = False
+            response.message = f"internal error: {type(exc).__name__}: {exc}"
+            return response
+        self._evaluated = None  # the topic path may be evaluating this id: evaluate again
+        response.success = True
+        response.message = (
+            f"registered object '{obj.id}': {len(obj.mesh.faces)} triangles, "
+            f"{obj.volume * 1e6:.1f} cm^3, {obj.mass:g} kg, material {obj.material}"
+            + (f"; dropped the oldest: {', '.join(dropped)}" if dropped else "")
+        )
+        self.get_logger().info(response.message)
         return response
 
 

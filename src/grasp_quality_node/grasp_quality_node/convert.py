@@ -341,6 +341,50 @@ def error_response(response, message):
     return response
 
 
+#: shape_msgs/SolidPrimitive type -> grasp_quality.model.objects.primitive_mesh kind
+PRIMITIVE_KINDS = {1: "box", 2: "sphere", 3: "cylinder"}
+
+
+def registered_object(request, friction_table=None):
+    """RegisterObject.Request -> a checked GraspObject (grasp_quality.model.objects): the mesh
+    when it has triangles, else the primitive (BOX, SPHERE, CYLINDER). GraspInputError naming
+    the field."""
+    from grasp_quality.model.objects import object_from_mesh, primitive_mesh
+
+    mesh = request.mesh
+    if len(mesh.triangles):
+        from grasp_quality.defaults import MAX_OBJECT_TRIANGLES
+
+        if len(mesh.triangles) > MAX_OBJECT_TRIANGLES:
+            raise GraspInputError(
+                f"mesh: {len(mesh.triangles)} triangles is more than {MAX_OBJECT_TRIANGLES} "
+                f"(decimate it)"
+            )
+        vertices = np.array([(v.x, v.y, v.z) for v in mesh.vertices], dtype=float).reshape(-1, 3)
+        faces = np.array([tuple(t.vertex_indices) for t in mesh.triangles], dtype=np.int64).reshape(
+            -1, 3
+        )
+        where = "mesh"
+    else:
+        kind = PRIMITIVE_KINDS.get(int(request.primitive.type))
+        if kind is None:
+            raise GraspInputError(
+                f"mesh has no triangles and primitive.type {request.primitive.type} is not "
+                f"BOX (1), SPHERE (2) or CYLINDER (3)"
+            )
+        vertices, faces = primitive_mesh(kind, list(request.primitive.dimensions))
+        where = f"primitive ({kind})"
+    return object_from_mesh(
+        request.id,
+        vertices,
+        faces,
+        request.material,
+        request.mass,
+        friction_table=friction_table,
+        where=f"register_object {where}",
+    )
+
+
 def point_msg(v):
     """A 3-vector -> geometry_msgs/Point."""
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))

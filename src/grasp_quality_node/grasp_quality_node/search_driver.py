@@ -19,6 +19,7 @@ connections carry the publishers' QoS (bags.BagWriter).
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 import time
 from collections.abc import Callable
@@ -29,6 +30,7 @@ from rclpy.qos import QoSProfile
 from rosbags.rosbag2 import WriterError
 from sensor_msgs.msg import JointState
 
+from grasp_quality.defaults import DEFAULT_OBJECT
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments.search import (
     COLLISION,
@@ -40,6 +42,7 @@ from grasp_quality.experiments.search import (
     Settled,
     Strategy,
 )
+from grasp_quality.model import registry
 from grasp_quality.status import Status
 from grasp_quality_msgs.msg import SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
@@ -84,6 +87,27 @@ def make_clients(node: Node, services) -> dict:
             )
         clients[client.service_name] = client
     return clients
+
+
+def local_models(engine, config: SearchConfig, warn=lambda text: None) -> SearchConfig:
+    """Load the search's hand and object into the pre-check's `engine`. An object that is not
+    installed here (registered at runtime on the servers with register_object) cannot be
+    pre-checked here: the pre-check is left to the servers (the config returned has precheck
+    false, and `warn` says so). GraspInputError for an unknown hand, or a broken model."""
+    try:
+        engine.load(config.hand, config.object)
+        return config
+    except GraspInputError:
+        if config.object in registry.object_ids():
+            raise  # installed here, so the hand (or a model file) is at fault
+        engine.load(config.hand, DEFAULT_OBJECT)  # the hand must be known: raises otherwise
+    if not config.precheck:
+        return config
+    warn(
+        f"object '{config.object}' is not installed here (registered on the servers?): no "
+        f"local pre-check, the servers check every point for collision"
+    )
+    return dataclasses.replace(config, precheck=False)
 
 
 def open_bag(path, qos=None) -> bags.BagWriter:
@@ -352,4 +376,4 @@ class SearchDriver:
         )
 
 
-__all__ = ["SearchDriver", "SearchTopics", "make_clients", "open_bag", "LATCHED"]
+__all__ = ["SearchDriver", "SearchTopics", "make_clients", "local_models", "open_bag", "LATCHED"]

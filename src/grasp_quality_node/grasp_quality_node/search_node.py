@@ -10,7 +10,8 @@ What it does, in order:
    among x, y, z with ranges and steps, offsets along the object frame's axes or the hand's own);
 2. after start-up, in the spin loop (so Ctrl-C during it still prints the summary), pre-checks
    every grid point in-process with `Engine.precheck` (the same core code the servers run
-   before closing, with this node's `contact_tolerance`: keep it the servers'): a point whose open hand penetrates the object is recorded with status 'collision' and not sent;
+   before closing, with this node's `contact_tolerance`: keep it the servers'): a point whose
+   open hand penetrates the object is recorded with status 'collision' and not sent;
 3. sends the remaining points to the `evaluate_grasp` services named in `services`, at most
    `in_flight` requests outstanding per server, the next point to the least-loaded ready server
    (ties round robin). A request unanswered after `request_timeout` seconds, or whose server
@@ -64,7 +65,7 @@ from grasp_quality.experiments.search import SearchConfig, default_bag_path, rea
 
 from . import bags, params
 from .params import ConfigError
-from .search_driver import SearchDriver, SearchTopics, make_clients
+from .search_driver import SearchDriver, SearchTopics, local_models, make_clients
 
 NODE_NAME = "grasp_search"
 
@@ -157,16 +158,22 @@ def read_node_config(node: Node) -> SearchConfig:
         raise ConfigError(str(exc)) from None
 
 
-def make_search_engine(config: SearchConfig):
-    """The pre-check's engine: friction table and models as the servers', the contact
-    tolerance of `contact_tolerance` (the servers' default is the same 1e-4 m)."""
-    return params.make_engine(
+def make_search_engine(config: SearchConfig, warn=lambda text: None):
+    """(the pre-check's engine, the config): friction table and models as the servers', the
+    contact tolerance of `contact_tolerance` (the servers' default is the same 1e-4 m). An
+    object registered on the servers but not installed here turns the local pre-check off
+    (search_driver.local_models)."""
+    engine = params.make_engine(
         hand=config.hand,
-        object_id=config.object,
+        object_id=DEFAULT_OBJECT,
         materials_file=config.materials_file,
         model_paths=config.model_paths,
         tolerance=config.contact_tolerance,
     )
+    try:
+        return engine, local_models(engine, config, warn)
+    except GraspInputError as exc:
+        raise ConfigError(f"parameters hand/object/materials_file/model_paths: {exc}") from None
 
 
 class ProgressBar:
@@ -206,8 +213,8 @@ class GraspSearch(Node):
     def __init__(self, *, progress=None, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
-        self.config = read_node_config(self)
-        self.engine = make_search_engine(self.config)
+        config = read_node_config(self)
+        self.engine, self.config = make_search_engine(config, self.get_logger().warning)
         self.eval_clients = make_clients(self, self.config.services)
         self.topics = SearchTopics(self)
         bag_path = (

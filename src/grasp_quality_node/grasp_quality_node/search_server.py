@@ -1,7 +1,8 @@
 """The `grasp_search_server` node: the grasp search as the action `search_grasps`
 (grasp_quality_msgs/action/SearchGrasps).
 
-    ros2 run grasp_quality_node grasp_search_server --ros-args --params-file config/search_server.yaml
+    ros2 run grasp_quality_node grasp_search_server \
+        --ros-args --params-file config/search_server.yaml
     ros2 launch grasp_quality_node search_server.launch.xml
 
 A goal names the hand, the object, the base pose, the grid (coordinates, minimum, maximum,
@@ -45,7 +46,7 @@ from grasp_quality_msgs.action import SearchGrasps
 
 from . import params, search_node
 from .params import ConfigError
-from .search_driver import SearchDriver, SearchTopics, make_clients
+from .search_driver import SearchDriver, SearchTopics, local_models, make_clients
 
 NODE_NAME = "grasp_search_server"
 ACTION_NAME = "search_grasps"
@@ -147,7 +148,9 @@ class GraspSearchServer(Node):
         """The checked SearchConfig of a goal (GraspInputError naming the field) and its bag
         path."""
         config = read_config({**self.shared, **goal_params(goal)}, max_points=MAX_GOAL_GRID_POINTS)
-        self.engine.load(config.hand, config.object)  # unknown ids: refused here
+        # an unknown hand is refused here; an object registered on the servers only is
+        # evaluated without the local pre-check
+        config = local_models(self.engine, config, self.get_logger().warning)
         bag = (
             pathlib.Path(config.bag_path)
             if config.bag_path

@@ -24,6 +24,7 @@ import numpy as np
 import trimesh
 import yaml
 
+from grasp_quality.defaults import MAX_OBJECT_TRIANGLES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.validate import ID_PATTERN
@@ -74,17 +75,33 @@ def _number(data: dict, key: str, where: str) -> float | None:
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     mesh = load_mesh(path, where, process=False)
-    vertices = np.asarray(mesh.vertices, dtype=float)
+    return checked_mesh(mesh.vertices, mesh.faces, f"{where}: mesh file {path}", scale=scale)
+
+
+def checked_mesh(vertices, faces, where: str, *, scale: float = 1.0) -> trimesh.Trimesh:
+    """A closed, outward-wound, finite Trimesh of `vertices` (n, 3) (times `scale`, metres) and
+    `faces` (m, 3) vertex indices, as every object needs (a file's or a registered one):
+    zero-area triangles dropped; GraspInputError starting with `where` when it is not finite,
+    indexes a missing vertex, is not watertight or consistently wound, encloses no volume, or
+    is more than MAX_EXTENT_M across."""
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or not len(vertices):
+        raise GraspInputError(f"{where}: vertices must be (n, 3), got shape {vertices.shape}")
+    if faces.ndim != 2 or faces.shape[1] != 3 or not len(faces):
+        raise GraspInputError(f"{where}: holds no triangles (faces shape {faces.shape})")
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
+        raise GraspInputError(f"{where}: {bad} vertices with NaN or infinite coordinates")
+    if faces.min() < 0 or faces.max() >= len(vertices):
         raise GraspInputError(
-            f"{where}: mesh file {path} has {bad} vertices with NaN or infinite coordinates"
+            f"{where}: a triangle names vertex {int(faces.max())} of {len(vertices)} vertices"
         )
     mesh = trimesh.Trimesh(
         vertices=vertices * scale,
-        faces=np.asarray(mesh.faces),
+        faces=faces.astype(np.int64),
         process=True,
-        metadata={"file_path": str(path)},
+        metadata={"where": where},
     )
     # zero-area triangles carry no surface; drop them (and any vertex left unused)
     keep = mesh.nondegenerate_faces()
@@ -93,23 +110,97 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
         mesh.remove_unreferenced_vertices()
     if not mesh.is_watertight:
         raise GraspInputError(
-            f"{where}: mesh file {path} is not watertight (a closed surface "
+            f"{where} is not watertight (a closed surface "
             f"is needed for the volume, centre of mass and contacts)"
         )
     if not mesh.is_winding_consistent:
-        raise GraspInputError(f"{where}: mesh file {path}: triangle winding is not consistent")
+        raise GraspInputError(f"{where}: triangle winding is not consistent")
     if not mesh.volume > 0:
         raise GraspInputError(
-            f"{where}: mesh file {path} encloses volume {mesh.volume:g} m^3 "
+            f"{where} encloses volume {mesh.volume:g} m^3 "
             f"(faces wound inward, or flat); outward winding is needed"
         )
     extent = float(np.max(mesh.extents))
     if extent > MAX_EXTENT_M:
         raise GraspInputError(
-            f"{where}: mesh file {path} is {extent:g} m across: meshes are "
+            f"{where} is {extent:g} m across: meshes are "
             f"in metres (set 'scale: 0.001' for millimetres)"
         )
     return mesh
+
+
+def _finish(oid, mesh, material, mass, density, source) -> GraspObject:
+    mesh.density = density
+    com = np.array(mesh.center_mass, dtype=float)
+    com.setflags(write=False)
+    max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
+    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius, source)
+
+
+def object_from_mesh(
+    object_id: str,
+    vertices,
+    faces,
+    material: str,
+    mass: float,
+    *,
+    friction_table=None,
+    max_triangles: int = MAX_OBJECT_TRIANGLES,
+    where: str = "object",
+) -> GraspObject:
+    """A GraspObject from a mesh in memory (e.g. sent by a perception stack), checked as an
+    object file is: `vertices` (n, 3) metres in the object frame, `faces` (m, 3) indices, at
+    most `max_triangles`; `material` of `friction_table` (when given); `mass` kg > 0.
+    GraspInputError naming `where` and the field."""
+    oid = object_id
+    if not isinstance(oid, str) or not ID_PATTERN.fullmatch(oid):
+        raise GraspInputError(f"{where}: id must match {ID_PATTERN.pattern}, got {oid!r}")
+    if not isinstance(material, str) or not material.strip():
+        raise GraspInputError(f"{where}: material: missing or empty")
+    material = material.strip()
+    if friction_table is not None and material not in friction_table.materials:
+        raise GraspInputError(
+            f"{where}: unknown material '{material}'; known: {', '.join(friction_table.materials)}"
+        )
+    mass = _number({"mass": mass}, "mass", where)
+    if mass is None:
+        raise GraspInputError(f"{where}: 'mass' (kg) missing")
+    n_faces = int(np.shape(faces)[0]) if np.ndim(faces) else 0
+    if n_faces > max_triangles:
+        raise GraspInputError(
+            f"{where}: mesh of {n_faces} triangles is more than {max_triangles} (decimate it)"
+        )
+    if np.ndim(vertices) and np.shape(vertices)[0] > 3 * max_triangles:
+        raise GraspInputError(f"{where}: {np.shape(vertices)[0]} vertices for {n_faces} triangles")
+    mesh = checked_mesh(vertices, faces, f"{where}: mesh")
+    return _finish(oid, mesh, material, mass, mass / float(mesh.volume), Path(f"<{where}>"))
+
+
+#: solid primitives an object can be registered as (centred at the origin)
+PRIMITIVES = ("box", "sphere", "cylinder")
+
+
+def primitive_mesh(kind: str, dimensions) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of a primitive centred at the origin: 'box' (x, y, z sizes, m),
+    'sphere' (radius), 'cylinder' (height, radius; axis along z), as shape_msgs/SolidPrimitive
+    lays out its dimensions. GraspInputError for another kind or bad dimensions."""
+    want = {"box": 3, "sphere": 1, "cylinder": 2}
+    if kind not in want:
+        raise GraspInputError(f"primitive: type {kind!r} must be one of {', '.join(PRIMITIVES)}")
+    d = np.asarray(dimensions, dtype=float).reshape(-1)
+    if d.shape != (want[kind],) or not np.all(np.isfinite(d)) or not np.all(d > 0):
+        raise GraspInputError(
+            f"primitive: a {kind} needs {want[kind]} positive dimension(s), got {d.tolist()}"
+        )
+    if np.max(d) > MAX_EXTENT_M:
+        raise GraspInputError(f"primitive: {d.tolist()} m is more than {MAX_EXTENT_M} m across")
+    if kind == "box":
+        m = trimesh.creation.box(extents=d)
+    elif kind == "sphere":
+        m = trimesh.creation.icosphere(subdivisions=3, radius=d[0])
+    else:
+        m = trimesh.creation.cylinder(radius=d[1], height=d[0], sections=48)
+    return np.asarray(m.vertices), np.asarray(m.faces)
 
 
 def load_object(yaml_path, friction_table=None) -> GraspObject:
@@ -168,9 +259,4 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
             f"volume is {volume:g} m^3, so density * volume = {density * volume:g} kg "
             f"(give one of them)"
         )
-    mesh.density = density
-
-    com = np.array(mesh.center_mass, dtype=float)
-    com.setflags(write=False)
-    max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius, yaml_path)
+    return _finish(oid, mesh, material, mass, density, yaml_path)

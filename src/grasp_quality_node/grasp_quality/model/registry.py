@@ -1,14 +1,23 @@
-"""The installed models, known by id: hands, objects and the friction table, loaded once.
+"""The models, known by id: hands, objects and the friction table, loaded once.
 
 Where the files are is `grasp_quality.model.locations` (roots, ids, the friction table's path);
 this module loads them and caches them until a file changes.
+
+Objects may also be registered at runtime, in memory (`register_object(GraspObject)`, e.g. from
+the analyzer's register_object service): `load_object_by_id` and so every Engine of the process
+then find them like installed ones. An installed id cannot be registered; registering an id
+again replaces it; at most MAX_REGISTERED_OBJECTS are held, the oldest registration dropped
+when one more comes.
 """
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from functools import lru_cache
 from pathlib import Path
 
+from grasp_quality.defaults import MAX_REGISTERED_OBJECTS
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.hand_loader import load_hand
 from grasp_quality.model.locations import (
@@ -23,7 +32,7 @@ from grasp_quality.model.locations import (
     object_path,
 )
 from grasp_quality.model.materials import load_friction_table
-from grasp_quality.model.objects import load_object
+from grasp_quality.model.objects import GraspObject, load_object
 
 __all__ = [
     "MATERIALS_ENV",
@@ -38,7 +47,13 @@ __all__ = [
     "load_hand_by_id",
     "load_object_by_id",
     "clear_caches",
+    "register_object",
+    "registered_object_ids",
+    "unregister_object",
 ]
+
+_registered: OrderedDict[str, GraspObject] = OrderedDict()  # id -> object, oldest first
+_registered_lock = threading.Lock()
 
 
 def _stamp(*paths: Path) -> tuple:
@@ -59,8 +74,20 @@ def load_hand_by_id(hand_id: str, materials: Path | None = None):
 
 
 def load_object_by_id(object_id: str, materials: Path | None = None):
-    """The object `object_id` (a `grasp_quality.model.objects.GraspObject`), loaded once and cached;
-    its material is checked against the friction table `materials` (default: the one in use)."""
+    """The object `object_id` (a `grasp_quality.model.objects.GraspObject`): a registered one,
+    else the installed one, loaded once and cached; its material is checked against the friction
+    table `materials` (default: the one in use)."""
+    with _registered_lock:
+        registered = _registered.get(object_id) if isinstance(object_id, str) else None
+    if registered is not None:
+        mats = Path(materials) if materials else materials_path()
+        table = load_friction_table(mats)
+        if registered.material not in table.materials:
+            raise GraspInputError(
+                f"registered object '{object_id}': material '{registered.material}' is not in "
+                f"the friction table {mats}"
+            )
+        return registered
     path = object_path(object_id)
     mats = Path(materials) if materials else materials_path()
     return _load_object_cached(object_id, path, mats, _stamp(path, mats))
@@ -86,6 +113,36 @@ def _load_object_cached(object_id, path, mats, _stamp):
             f"'{object_id}' (the id requests use)"
         )
     return obj
+
+
+def register_object(obj: GraspObject, *, limit: int = MAX_REGISTERED_OBJECTS) -> tuple[str, ...]:
+    """Hold `obj` in memory under `obj.id` (checked already: `objects.object_from_mesh`).
+    GraspInputError when an installed object has that id. Returns the ids dropped to stay
+    within `limit` (oldest first)."""
+    if obj.id in object_ids():
+        raise GraspInputError(
+            f"object id '{obj.id}' is an installed object: choose another id "
+            f"(installed objects cannot be replaced at runtime)"
+        )
+    dropped = []
+    with _registered_lock:
+        _registered.pop(obj.id, None)
+        _registered[obj.id] = obj
+        while len(_registered) > max(1, int(limit)):
+            dropped.append(_registered.popitem(last=False)[0])
+    return tuple(dropped)
+
+
+def unregister_object(object_id: str) -> bool:
+    """Forget a registered object; False when none had that id."""
+    with _registered_lock:
+        return _registered.pop(object_id, None) is not None
+
+
+def registered_object_ids() -> tuple[str, ...]:
+    """Ids of the objects registered at runtime, oldest first."""
+    with _registered_lock:
+        return tuple(_registered)
 
 
 def clear_caches() -> None:
