@@ -293,7 +293,10 @@ class GraspAnalyzer(Node):
                 if evaluation.quality.equations is not None
                 else None
             )
-            found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
+            hand_model, object_model = self.engine.load(evaluation.hand, evaluation.object)
+            found = markers.evaluation_markers(
+                evaluation, frame, stamp, slices=slices, hand=hand_model, obj=object_model
+            )
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
             self._clear_markers(frame, stamp)

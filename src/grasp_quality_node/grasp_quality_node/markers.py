@@ -14,6 +14,10 @@ Namespaces (each can be switched on and off in RViz's MarkerArray display):
   parts, arrows from the torque origin (the object's centre of gravity). The external disturbance
   hardest to resist is the opposite of this wrench.
 * ``summary``: text above the object (epsilon, volume, force closure or why not).
+* ``hand_links``: the closed hand, one TRIANGLE_LIST per link (its collision shapes at the final
+  joints; id = the link's index in the hand), grey; and ``object``: the object's mesh
+  (TRIANGLE_LIST, id 0), translucent blue. Both in the object frame, so RViz shows the grasp
+  without TF or robot_state_publisher (given the hand and object models).
 * ``force_at_zero_torque``, ``torque_at_zero_force``, ``force_at_worst_torque``,
   ``torque_at_worst_force``: the four 3-D slices of the grasp wrench space (slices.py) as
   TRIANGLE_LIST meshes, id 0; id 1 is a small sphere at the wrench-space origin, id 2 the label.
@@ -34,6 +38,7 @@ pairs of the previous array that the new one lacks.
 from __future__ import annotations
 
 import colorsys
+import functools
 
 import numpy as np
 from builtin_interfaces.msg import Duration
@@ -42,6 +47,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.model.shapes import shape_to_mesh
 from grasp_quality.status import PatchType
 from grasp_quality.wrench_space.slices import standard_slices
 
@@ -53,6 +59,8 @@ NS_PYRAMIDS = "friction_pyramids"
 NS_WORST_FORCE = "worst_force"
 NS_WORST_TORQUE = "worst_torque"
 NS_SUMMARY = "summary"
+NS_HAND = "hand_links"
+NS_OBJECT = "object"
 #: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its order.
 SLICE_NAMESPACES = (
     "force_at_zero_torque",
@@ -93,11 +101,12 @@ def mu_color(mu, alpha=0.6):
     return _color(colorsys.hsv_to_rgb((1.0 - t) * 2.0 / 3.0, 1.0, 1.0), alpha)
 
 
-def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
+def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None, hand=None, obj=None):
     """The markers (a list of ADD markers) of one GraspEvaluation.
 
     slices: the evaluation's `standard_slices`, if already computed (computed here otherwise;
-    none for a pose in collision).
+    none for a pose in collision). hand, obj: the Hand and GraspObject models (engine.load):
+    when given, the closed hand's links and the object's mesh are drawn too.
     """
     ev = evaluation
     r = float(getattr(ev, "max_radius", 0.0) or 0.0) or 0.1
@@ -190,7 +199,44 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
 
     if q is not None and q.equations is not None:
         out += slice_markers(standard_slices(q) if slices is None else slices, r, origin, new)
+    if hand is not None:
+        out += hand_markers(hand, getattr(ev, "link_poses", None) or {}, new)
+    if obj is not None:
+        out.append(object_marker(obj, new))
     return out
+
+
+@functools.lru_cache(maxsize=256)
+def _shape_triangles(shape) -> np.ndarray:
+    """(3k, 3) triangle corners of one collision shape in its link frame (cached: shapes are
+    immutable model data)."""
+    m = shape_to_mesh(shape)
+    return np.asarray(m.vertices, dtype=float)[np.asarray(m.faces)].reshape(-1, 3)
+
+
+def hand_markers(hand, link_poses, new) -> list:
+    """One TRIANGLE_LIST per link with shapes, at `link_poses` (link -> (4, 4) in the object
+    frame; links without a pose are left out)."""
+    out = []
+    for i, (name, link) in enumerate(hand.links.items()):
+        pose = link_poses.get(name)
+        if pose is None or not link.shapes:
+            continue
+        corners = np.concatenate([_shape_triangles(sh) for sh in link.shapes])
+        T = np.asarray(pose, dtype=float)
+        world = corners @ T[:3, :3].T + T[:3, 3]
+        m = new(NS_HAND, i, Marker.TRIANGLE_LIST, color=_color((0.6, 0.6, 0.65), 1.0))
+        m.points = [point_msg(v) for v in world]
+        out.append(m)
+    return out
+
+
+def object_marker(obj, new):
+    """The object's mesh as one TRIANGLE_LIST (object frame)."""
+    corners = np.asarray(obj.mesh.vertices, dtype=float)[np.asarray(obj.mesh.faces)]
+    m = new(NS_OBJECT, 0, Marker.TRIANGLE_LIST, color=_color((0.3, 0.55, 0.9), 0.5))
+    m.points = [point_msg(v) for v in corners.reshape(-1, 3)]
+    return m
 
 
 def slice_markers(slices, r, origin, new):

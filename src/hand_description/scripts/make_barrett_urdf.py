@@ -86,30 +86,30 @@ def origin_xml(T: np.ndarray) -> str:
     return f'<origin xyz="{fmt(T[:3, 3])}" rpy="{fmt(rpy(T[:3, :3]))}"/>'
 
 
+def shape_xml(T: np.ndarray, geometry: str, indent: str = "    ") -> str:
+    """One shape of a link, as a <visual> (what RViz and robot_state_publisher draw) and the
+    same <collision> (what the grasp analysis uses)."""
+    body = f"{origin_xml(T)}<geometry>{geometry}</geometry>"
+    return f"{indent}<visual>{body}</visual>\n{indent}<collision>{body}</collision>"
+
+
 def box_xml(frame: np.ndarray, lo_mm, hi_mm, indent: str = "    ") -> str:
     """A box spanning lo..hi (mm) along the axes of `frame` (4x4, in the URDF link frame)."""
     lo, hi = np.asarray(lo_mm, float) * MM, np.asarray(hi_mm, float) * MM
     T = frame @ trans(*((lo + hi) / 2))
-    return (
-        f'{indent}<collision>{origin_xml(T)}<geometry><box size="{fmt(hi - lo)}"/>'
-        f"</geometry></collision>"
-    )
+    return shape_xml(T, f'<box size="{fmt(hi - lo)}"/>', indent)
 
 
 def cylinder_xml(frame: np.ndarray, centre_mm, radius_mm, length_mm, indent="    ") -> str:
     T = frame @ trans(*(np.asarray(centre_mm, float) * MM))
-    return (
-        f'{indent}<collision>{origin_xml(T)}<geometry><cylinder radius="{radius_mm * MM:.12g}" '
-        f'length="{length_mm * MM:.12g}"/></geometry></collision>'
+    return shape_xml(
+        T, f'<cylinder radius="{radius_mm * MM:.12g}" length="{length_mm * MM:.12g}"/>', indent
     )
 
 
 def sphere_xml(frame: np.ndarray, centre_mm, radius_mm, indent="    ") -> str:
     T = frame @ trans(*(np.asarray(centre_mm, float) * MM))
-    return (
-        f'{indent}<collision>{origin_xml(T)}<geometry><sphere radius="{radius_mm * MM:.12g}"/>'
-        f"</geometry></collision>"
-    )
+    return shape_xml(T, f'<sphere radius="{radius_mm * MM:.12g}"/>', indent)
 
 
 def link_xml(name: str, collisions: list[str], comment: str = "") -> str:

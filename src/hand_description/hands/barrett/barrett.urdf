@@ -28,9 +28,13 @@ bounding box).
 <robot name="barrett">
   <!-- palm frame: origin at the centre of the palm face, +z = approach direction out of the face; x, y as GraspIt's Barrett palm (fingers 1, 2 at x = +/-25 mm, finger 3 at y = -50 mm) -->
   <link name="palm">
+    <visual><origin xyz="0 0 -0.0049" rpy="0 0 0"/><geometry><box size="0.0886 0.053 0.0098"/></geometry></visual>
     <collision><origin xyz="0 0 -0.0049" rpy="0 0 0"/><geometry><box size="0.0886 0.053 0.0098"/></geometry></collision>
+    <visual><origin xyz="0 -0.02625 -0.02215" rpy="0 0 0"/><geometry><box size="0.0248 0.0763 0.0247"/></geometry></visual>
     <collision><origin xyz="0 -0.02625 -0.02215" rpy="0 0 0"/><geometry><box size="0.0248 0.0763 0.0247"/></geometry></collision>
+    <visual><origin xyz="0 -0.0492 0.000849999999999999" rpy="0 0 0"/><geometry><box size="0.0248 0.0304 0.0213"/></geometry></visual>
     <collision><origin xyz="0 -0.0492 0.000849999999999999" rpy="0 0 0"/><geometry><box size="0.0248 0.0304 0.0213"/></geometry></collision>
+    <visual><origin xyz="0 0 -0.0587" rpy="0 0 0"/><geometry><cylinder radius="0.0445" length="0.0484"/></geometry></visual>
     <collision><origin xyz="0 0 -0.0587" rpy="0 0 0"/><geometry><cylinder radius="0.0445" length="0.0484"/></geometry></collision>
   </link>
   <!-- finger 1 spread, 0..180 deg, set by callers -->
@@ -42,7 +46,9 @@ bounding box).
     <limit lower="0" upper="3.141592653589793" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="f1_knuckle">
+    <visual><origin xyz="0.02625 0 0.02115" rpy="-1.5707963267949 0 0"/><geometry><box size="0.0763 0.0247 0.0248"/></geometry></visual>
     <collision><origin xyz="0.02625 0 0.02115" rpy="-1.5707963267949 0 0"/><geometry><box size="0.0763 0.0247 0.0248"/></geometry></collision>
+    <visual><origin xyz="0.0492 0 -0.00185" rpy="-1.5707963267949 0 0"/><geometry><box size="0.0304 0.0213 0.0248"/></geometry></visual>
     <collision><origin xyz="0.0492 0 -0.00185" rpy="-1.5707963267949 0 0"/><geometry><box size="0.0304 0.0213 0.0248"/></geometry></collision>
   </link>
   <!-- f1 proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); closing joint -->
@@ -54,6 +60,7 @@ bounding box).
     <limit lower="0" upper="2.443460952792061" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="f1_proximal">
+    <visual><origin xyz="0.03185 0.0016 -4.99999999999997e-05" rpy="0 0 0"/><geometry><box size="0.0917 0.0268 0.0189"/></geometry></visual>
     <collision><origin xyz="0.03185 0.0016 -4.99999999999997e-05" rpy="0 0 0"/><geometry><box size="0.0917 0.0268 0.0189"/></geometry></collision>
   </link>
   <!-- f1 distal: q = q_proximal / 3 + 40 deg (= DH theta3); breakaway lets it close alone up to 88 deg -->
@@ -67,6 +74,7 @@ bounding box).
   </joint>
   <!-- fingertip: (0.055, 0, 0) in this frame -->
   <link name="f1_distal">
+    <visual><origin xyz="0.02325 0.000799999999999999 0" rpy="0 0 0"/><geometry><box size="0.0675 0.0198 0.023"/></geometry></visual>
     <collision><origin xyz="0.02325 0.000799999999999999 0" rpy="0 0 0"/><geometry><box size="0.0675 0.0198 0.023"/></geometry></collision>
   </link>
   <!-- finger 2 spread: mimics `spread` (synchronous, mirrored by the base) -->
@@ -79,7 +87,9 @@ bounding box).
     <mimic joint="spread" multiplier="1" offset="0"/>
   </joint>
   <link name="f2_knuckle">
+    <visual><origin xyz="0.02625 0 -0.02115" rpy="1.5707963267949 0 0"/><geometry><box size="0.0763 0.0247 0.0248"/></geometry></visual>
     <collision><origin xyz="0.02625 0 -0.02115" rpy="1.5707963267949 0 0"/><geometry><box size="0.0763 0.0247 0.0248"/></geometry></collision>
+    <visual><origin xyz="0.0492 0 0.00185" rpy="1.5707963267949 0 0"/><geometry><box size="0.0304 0.0213 0.0248"/></geometry></visual>
     <collision><origin xyz="0.0492 0 0.00185" rpy="1.5707963267949 0 0"/><geometry><box size="0.0304 0.0213 0.0248"/></geometry></collision>
   </link>
   <!-- f2 proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); closing joint -->
@@ -91,6 +101,7 @@ bounding box).
     <limit lower="0" upper="2.443460952792061" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="f2_proximal">
+    <visual><origin xyz="0.03185 0.0016 -4.99999999999997e-05" rpy="0 0 0"/><geometry><box size="0.0917 0.0268 0.0189"/></geometry></visual>
     <collision><origin xyz="0.03185 0.0016 -4.99999999999997e-05" rpy="0 0 0"/><geometry><box size="0.0917 0.0268 0.0189"/></geometry></collision>
   </link>
   <!-- f2 distal: q = q_proximal / 3 + 40 deg (= DH theta3); breakaway lets it close alone up to 88 deg -->
@@ -104,6 +115,7 @@ bounding box).
   </joint>
   <!-- fingertip: (0.055, 0, 0) in this frame -->
   <link name="f2_distal">
+    <visual><origin xyz="0.02325 0.000799999999999999 0" rpy="0 0 0"/><geometry><box size="0.0675 0.0198 0.023"/></geometry></visual>
     <collision><origin xyz="0.02325 0.000799999999999999 0" rpy="0 0 0"/><geometry><box size="0.0675 0.0198 0.023"/></geometry></collision>
   </link>
   <!-- f3 proximal: DH theta2 = q + 5 deg (the 5 deg is in the origin); closing joint -->
@@ -115,6 +127,7 @@ bounding box).
     <limit lower="0" upper="2.443460952792061" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="f3_proximal">
+    <visual><origin xyz="0.03185 0.0016 -4.99999999999997e-05" rpy="0 0 0"/><geometry><box size="0.0917 0.0268 0.0189"/></geometry></visual>
     <collision><origin xyz="0.03185 0.0016 -4.99999999999997e-05" rpy="0 0 0"/><geometry><box size="0.0917 0.0268 0.0189"/></geometry></collision>
   </link>
   <!-- f3 distal: q = q_proximal / 3 + 40 deg (= DH theta3); breakaway lets it close alone up to 88 deg -->
@@ -128,6 +141,7 @@ bounding box).
   </joint>
   <!-- fingertip: (0.055, 0, 0) in this frame -->
   <link name="f3_distal">
+    <visual><origin xyz="0.02325 0.000799999999999999 0" rpy="0 0 0"/><geometry><box size="0.0675 0.0198 0.023"/></geometry></visual>
     <collision><origin xyz="0.02325 0.000799999999999999 0" rpy="0 0 0"/><geometry><box size="0.0675 0.0198 0.023"/></geometry></collision>
   </link>
 </robot>

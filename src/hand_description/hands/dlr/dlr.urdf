@@ -30,9 +30,13 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
 <robot name="dlr">
   <!-- palm frame: GraspIt's DLR palm; face near x = -28 mm facing -x (approach -x), fingers along +y -->
   <link name="palm">
+    <visual><origin xyz="-0.003 0.075 0" rpy="0 0 0"/><geometry><box size="0.05 0.15 0.04"/></geometry></visual>
     <collision><origin xyz="-0.003 0.075 0" rpy="0 0 0"/><geometry><box size="0.05 0.15 0.04"/></geometry></collision>
+    <visual><origin xyz="-0.0049662007229771 0.075 0.0400173447506361" rpy="0 -0.10471975511966 0"/><geometry><box size="0.05 0.15 0.035"/></geometry></visual>
     <collision><origin xyz="-0.0049662007229771 0.075 0.0400173447506361" rpy="0 -0.10471975511966 0"/><geometry><box size="0.05 0.15 0.035"/></geometry></collision>
+    <visual><origin xyz="-0.0049662007229771 0.075 -0.0400173447506361" rpy="0 0.10471975511966 0"/><geometry><box size="0.05 0.15 0.035"/></geometry></visual>
     <collision><origin xyz="-0.0049662007229771 0.075 -0.0400173447506361" rpy="0 0.10471975511966 0"/><geometry><box size="0.05 0.15 0.035"/></geometry></collision>
+    <visual><origin xyz="-0.039 0.0265 0.02" rpy="0 0 0"/><geometry><box size="0.022 0.029 0.028"/></geometry></visual>
     <collision><origin xyz="-0.039 0.0265 0.02" rpy="0 0 0"/><geometry><box size="0.022 0.029 0.028"/></geometry></collision>
   </link>
   <!-- thumb base joint 1 (DH J1, flexion; set by callers) -->
@@ -53,6 +57,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="-0.5235987755982988" upper="0.5235987755982988" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="thumb_proximal">
+    <visual><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></visual>
     <collision><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></collision>
   </link>
   <!-- thumb proximal-medial joint: closing joint -->
@@ -64,6 +69,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="0" upper="1.74532925199433" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="thumb_medial">
+    <visual><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></visual>
     <collision><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></collision>
   </link>
   <!-- thumb medial-distal joint: q = 1.047619 q_j3 + 90 deg -->
@@ -77,7 +83,9 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
   </joint>
   <!-- rounded fingertip: sphere r 10.6 mm at 36 mm along the distal axis -->
   <link name="thumb_distal">
+    <visual><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></visual>
     <collision><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></collision>
+    <visual><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></visual>
     <collision><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></collision>
   </link>
   <!-- fore base joint 1 (DH J1, flexion; set by callers) -->
@@ -98,6 +106,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="-0.5235987755982988" upper="0.1745329251994329" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="fore_proximal">
+    <visual><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></visual>
     <collision><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></collision>
   </link>
   <!-- fore proximal-medial joint: closing joint -->
@@ -109,6 +118,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="0" upper="1.74532925199433" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="fore_medial">
+    <visual><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></visual>
     <collision><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></collision>
   </link>
   <!-- fore medial-distal joint: q = 1.047619 q_j3 + 90 deg -->
@@ -122,7 +132,9 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
   </joint>
   <!-- rounded fingertip: sphere r 10.6 mm at 36 mm along the distal axis -->
   <link name="fore_distal">
+    <visual><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></visual>
     <collision><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></collision>
+    <visual><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></visual>
     <collision><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></collision>
   </link>
   <!-- middle base joint 1 (DH J1, flexion; set by callers) -->
@@ -143,6 +155,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="-0.5235987755982988" upper="0.5235987755982988" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="middle_proximal">
+    <visual><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></visual>
     <collision><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></collision>
   </link>
   <!-- middle proximal-medial joint: closing joint -->
@@ -154,6 +167,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="0" upper="1.74532925199433" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="middle_medial">
+    <visual><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></visual>
     <collision><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></collision>
   </link>
   <!-- middle medial-distal joint: q = 1.047619 q_j3 + 90 deg -->
@@ -167,7 +181,9 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
   </joint>
   <!-- rounded fingertip: sphere r 10.6 mm at 36 mm along the distal axis -->
   <link name="middle_distal">
+    <visual><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></visual>
     <collision><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></collision>
+    <visual><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></visual>
     <collision><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></collision>
   </link>
   <!-- ring base joint 1 (DH J1, flexion; set by callers) -->
@@ -188,6 +204,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="-0.1745329251994329" upper="0.5235987755982988" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="ring_proximal">
+    <visual><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></visual>
     <collision><origin xyz="0.06435 0 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.084 0.026 0.026"/></geometry></collision>
   </link>
   <!-- ring proximal-medial joint: closing joint -->
@@ -199,6 +216,7 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
     <limit lower="0" upper="1.74532925199433" effort="5.0" velocity="1.0"/>
   </joint>
   <link name="ring_medial">
+    <visual><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></visual>
     <collision><origin xyz="0.026 0 0" rpy="0 0 0"/><geometry><box size="0.04 0.024 0.024"/></geometry></collision>
   </link>
   <!-- ring medial-distal joint: q = 1.047619 q_j3 + 90 deg -->
@@ -212,7 +230,9 @@ geometry), <f>_proximal, <f>_medial, <f>_distal (rounded tip: a sphere).
   </joint>
   <!-- rounded fingertip: sphere r 10.6 mm at 36 mm along the distal axis -->
   <link name="ring_distal">
+    <visual><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></visual>
     <collision><origin xyz="0 -0.019 0" rpy="1.5707963267949 0 0"/><geometry><box size="0.0212 0.0212 0.034"/></geometry></collision>
+    <visual><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></visual>
     <collision><origin xyz="0 -0.036 0" rpy="1.5707963267949 0 0"/><geometry><sphere radius="0.0106"/></geometry></collision>
   </link>
 </robot>
