@@ -9,8 +9,8 @@ import pytest
 import trimesh
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from shape_msgs.msg import MeshTriangle, SolidPrimitive
 from shape_msgs.msg import Mesh as MeshMsg
+from shape_msgs.msg import MeshTriangle, SolidPrimitive
 
 from grasp_quality.defaults import MAX_REGISTERED_OBJECTS
 from grasp_quality_msgs.msg import GraspQuality

@@ -39,6 +39,8 @@ from __future__ import annotations
 
 import colorsys
 import functools
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from builtin_interfaces.msg import Duration
@@ -53,6 +55,15 @@ from grasp_quality.wrench_space.slices import standard_slices
 
 from .convert import point_msg
 
+if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.engine import GraspEvaluation
+    from grasp_quality.model.hand import Hand
+    from grasp_quality.model.objects import GraspObject
+    from grasp_quality.wrench_space.slices import Slice
+
 NS_POINTS = "contact_points"
 NS_PATCHES = "contact_patches"
 NS_PYRAMIDS = "friction_pyramids"
@@ -61,7 +72,8 @@ NS_WORST_TORQUE = "worst_torque"
 NS_SUMMARY = "summary"
 NS_HAND = "hand_links"
 NS_OBJECT = "object"
-#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its order.
+#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its
+#: order.
 SLICE_NAMESPACES = (
     "force_at_zero_torque",
     "torque_at_zero_force",
@@ -95,13 +107,21 @@ _SLICE_COLORS = {
 }
 
 
-def mu_color(mu, alpha=0.6):
+def mu_color(mu: float, alpha: float = 0.6) -> ColorRGBA:
     """Colour of a friction coefficient: hue from blue (mu = 0) to red (mu >= MU_COLOR_MAX)."""
     t = min(max(float(mu) / MU_COLOR_MAX, 0.0), 1.0)
     return _color(colorsys.hsv_to_rgb((1.0 - t) * 2.0 / 3.0, 1.0, 1.0), alpha)
 
 
-def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None, hand=None, obj=None):
+def evaluation_markers(
+    evaluation: GraspEvaluation,
+    frame_id: str,
+    stamp: Time | None = None,
+    *,
+    slices: Sequence[Slice] | None = None,
+    hand: Hand | None = None,
+    obj: GraspObject | None = None,
+) -> list[Marker]:
     """The markers (a list of ADD markers) of one GraspEvaluation.
 
     slices: the evaluation's `standard_slices`, if already computed (computed here otherwise;
@@ -207,14 +227,14 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None, hand=No
 
 
 @functools.lru_cache(maxsize=256)
-def _shape_triangles(shape) -> np.ndarray:
+def _shape_triangles(shape: object) -> np.ndarray:
     """(3k, 3) triangle corners of one collision shape in its link frame (cached: shapes are
     immutable model data)."""
     m = shape_to_mesh(shape)
     return np.asarray(m.vertices, dtype=float)[np.asarray(m.faces)].reshape(-1, 3)
 
 
-def hand_markers(hand, link_poses, new) -> list:
+def hand_markers(hand: Hand, link_poses: dict, new: Callable[..., Marker]) -> list[Marker]:
     """One TRIANGLE_LIST per link with shapes, at `link_poses` (link -> (4, 4) in the object
     frame; links without a pose are left out)."""
     out = []
@@ -225,13 +245,18 @@ def hand_markers(hand, link_poses, new) -> list:
         corners = np.concatenate([_shape_triangles(sh) for sh in link.shapes])
         T = np.asarray(pose, dtype=float)
         world = corners @ T[:3, :3].T + T[:3, 3]
-        m = new(NS_HAND, i, Marker.TRIANGLE_LIST, color=_color((0.6, 0.6, 0.65), 1.0))
+        m = new(
+            NS_HAND,
+            i,
+            Marker.TRIANGLE_LIST,
+            color=_color(getattr(link, "color", (0.6, 0.6, 0.6)), 1.0),
+        )
         m.points = [point_msg(v) for v in world]
         out.append(m)
     return out
 
 
-def object_marker(obj, new):
+def object_marker(obj: GraspObject, new: Callable[..., Marker]) -> Marker:
     """The object's mesh as one TRIANGLE_LIST (object frame)."""
     corners = np.asarray(obj.mesh.vertices, dtype=float)[np.asarray(obj.mesh.faces)]
     m = new(NS_OBJECT, 0, Marker.TRIANGLE_LIST, color=_color((0.3, 0.55, 0.9), 0.5))
@@ -239,7 +264,9 @@ def object_marker(obj, new):
     return m
 
 
-def slice_markers(slices, r, origin, new):
+def slice_markers(
+    slices: Sequence[Slice], r: float, origin: ArrayLike, new: Callable[..., Marker]
+) -> list[Marker]:
     """Markers of the four slices beside the object (see the module docstring)."""
     out = []
     reach = max(
@@ -273,13 +300,16 @@ def slice_markers(slices, r, origin, new):
     return out
 
 
-def summary_text(evaluation):
+def summary_text(evaluation: GraspEvaluation) -> str:
     """One line: epsilon, volume and force closure (or the status and why)."""
     q = evaluation.quality
     if q is None:
         return f"{evaluation.status}: {evaluation.message}"
     head = "force closure" if q.force_closure else "not force closure"
-    return f"{head}  epsilon {q.epsilon:.4g}  volume {q.volume:.4g}  ({len(evaluation.patches)} contacts)"
+    return (
+        f"{head}  epsilon {q.epsilon:.4g}  volume {q.volume:.4g}  "
+        f"({len(evaluation.patches)} contacts)"
+    )
 
 
 class MarkerTracker:
@@ -292,7 +322,9 @@ class MarkerTracker:
     def __init__(self):
         self._live = None
 
-    def update(self, markers, frame_id, stamp=None):
+    def update(
+        self, markers: Sequence[Marker], frame_id: str, stamp: Time | None = None
+    ) -> MarkerArray:
         array = MarkerArray()
         new = _Factory(frame_id, stamp)
         keys = {(m.ns, m.id) for m in markers}
@@ -310,11 +342,11 @@ class MarkerTracker:
         return array
 
     @property
-    def live(self):
+    def live(self) -> bool:
         """True when markers published through this tracker are still shown (not deleted)."""
         return bool(self._live)
 
-    def clear(self, frame_id, stamp=None):
+    def clear(self, frame_id: str, stamp: Time | None = None) -> MarkerArray:
         """A MarkerArray deleting every marker published so far."""
         return self.update([], frame_id, stamp)
 

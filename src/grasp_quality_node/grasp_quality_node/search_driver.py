@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy.time
 from rclpy.node import Node
@@ -31,6 +31,7 @@ from rosbags.rosbag2 import WriterError
 from sensor_msgs.msg import JointState
 
 from grasp_quality.defaults import DEFAULT_OBJECT
+from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments.search import (
     COLLISION,
@@ -74,7 +75,7 @@ class SearchTopics:
         }
 
 
-def make_clients(node: Node, services) -> dict:
+def make_clients(node: Node, services: Sequence[str]) -> dict:
     """evaluate_grasp clients of `services`: resolved name -> client (ConfigError when two
     names resolve to the same service)."""
     clients = {}
@@ -89,7 +90,9 @@ def make_clients(node: Node, services) -> dict:
     return clients
 
 
-def local_models(engine, config: SearchConfig, warn=lambda text: None) -> SearchConfig:
+def local_models(
+    engine: Engine, config: SearchConfig, warn: Callable[[str], None] = lambda text: None
+) -> SearchConfig:
     """Load the search's hand and object into the pre-check's `engine`. An object that is not
     installed here (registered at runtime on the servers with register_object) cannot be
     pre-checked here: the pre-check is left to the servers (the config returned has precheck
@@ -110,7 +113,7 @@ def local_models(engine, config: SearchConfig, warn=lambda text: None) -> Search
     return dataclasses.replace(config, precheck=False)
 
 
-def open_bag(path, qos=None) -> bags.BagWriter:
+def open_bag(path: str | pathlib.Path, qos: dict | None = None) -> bags.BagWriter:
     """A new BagWriter at `path`; ConfigError (one line, naming the path) when it exists or
     cannot be written."""
     path = pathlib.Path(path)
@@ -145,9 +148,9 @@ class SearchDriver:
         config: SearchConfig,
         clients: dict,
         topics: SearchTopics,
-        engine,
+        engine: Engine,
         *,
-        bag_path,
+        bag_path: str | pathlib.Path,
         title: str = "",
         on_progress: Callable[[SearchProgress], None] | None = None,
         on_done: Callable[[], None] | None = None,

@@ -54,12 +54,15 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
+from collections.abc import Callable, Sequence
+from typing import TextIO
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments.search import SearchConfig, default_bag_path, read_config
 
@@ -158,7 +161,9 @@ def read_node_config(node: Node) -> SearchConfig:
         raise ConfigError(str(exc)) from None
 
 
-def make_search_engine(config: SearchConfig, warn=lambda text: None):
+def make_search_engine(
+    config: SearchConfig, warn: Callable[[str], None] = lambda text: None
+) -> tuple[Engine, SearchConfig]:
     """(the pre-check's engine, the config): friction table and models as the servers', the
     contact tolerance of `contact_tolerance` (the servers' default is the same 1e-4 m). An
     object registered on the servers but not installed here turns the local pre-check off
@@ -181,7 +186,7 @@ class ProgressBar:
 
     WIDTH = 30
 
-    def __init__(self, stream=None):
+    def __init__(self, stream: TextIO | None = None) -> None:
         self.stream = stream or sys.stdout
         self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
         self.shown = False
@@ -210,7 +215,7 @@ class GraspSearch(Node):
     """The one-shot search: parameters -> SearchConfig -> one SearchDriver. `start()` begins
     (pre-check and dispatch run in the spin loop)."""
 
-    def __init__(self, *, progress=None, **kwargs):
+    def __init__(self, *, progress: Callable | None = None, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         config = read_node_config(self)
@@ -251,7 +256,7 @@ class GraspSearch(Node):
         return self.driver.summary(interrupted=interrupted)
 
 
-def recover(argv) -> int:
+def recover(argv: Sequence[str]) -> int:
     """`grasp_search --recover BAG_DIR [OUT_DIR]`: one line, exit 0 on success, 1 on error."""
     parser = argparse.ArgumentParser(
         prog="grasp_search --recover",
@@ -269,7 +274,7 @@ def recover(argv) -> int:
     return 0
 
 
-def main(args=None):
+def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     if "--recover" in argv:
         return recover(argv[argv.index("--recover") + 1 :])

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import pathlib
 import sys
+from collections.abc import Sequence
 
 import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -40,7 +41,7 @@ from rclpy.task import Future
 
 from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_GOAL_GRID_POINTS
 from grasp_quality.errors import GraspInputError
-from grasp_quality.experiments.search import default_bag_path, read_config
+from grasp_quality.experiments.search import SearchConfig, default_bag_path, read_config
 from grasp_quality.status import RecordStatus
 from grasp_quality_msgs.action import SearchGrasps
 
@@ -77,7 +78,7 @@ PARAMETERS = {
 }
 
 
-def goal_params(goal) -> dict:
+def goal_params(goal: SearchGrasps.Goal) -> dict:
     """The search parameters a goal gives (the grasp_search node's names)."""
     p, q = goal.base_pose.position, goal.base_pose.orientation
     return {
@@ -97,7 +98,7 @@ def goal_params(goal) -> dict:
 
 
 class GraspSearchServer(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         shared = {name: self.param(name) for name in SHARED}
@@ -134,17 +135,18 @@ class GraspSearchServer(Node):
             cancel_callback=lambda handle: CancelResponse.ACCEPT,
         )
         self.get_logger().info(
-            f"ready: action {self.resolve_action_name()}, servers {', '.join(self.eval_clients)}, bags in {self.param('bag_directory')}"
+            f"ready: action {self.resolve_action_name()}, servers "
+            f"{', '.join(self.eval_clients)}, bags in {self.param('bag_directory')}"
         )
 
-    def param(self, name):
+    def param(self, name: str) -> object:
         return params.get(self, PARAMETERS, name)
 
     def resolve_action_name(self) -> str:
         ns = self.get_namespace().rstrip("/")
         return f"{ns}/{ACTION_NAME}"
 
-    def goal_config(self, goal):
+    def goal_config(self, goal: SearchGrasps.Goal) -> tuple[SearchConfig, pathlib.Path]:
         """The checked SearchConfig of a goal (GraspInputError naming the field) and its bag
         path."""
         config = read_config({**self.shared, **goal_params(goal)}, max_points=MAX_GOAL_GRID_POINTS)
@@ -210,7 +212,7 @@ class GraspSearchServer(Node):
         return result
 
     @staticmethod
-    def result(driver, summary) -> SearchGrasps.Result:
+    def result(driver: SearchDriver, summary: str) -> SearchGrasps.Result:
         """The goal's result: best record, counts, bag path; success false with the reason
         when cancelled or aborted."""
         run, t = driver.run, driver.run.tally
@@ -232,7 +234,7 @@ class GraspSearchServer(Node):
         return result
 
 
-def main(args=None):
+def main(args: Sequence[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0

@@ -73,7 +73,9 @@ class GridPoint:
         return T
 
 
-def axis_values(start, stop, step, name="coordinate") -> tuple[float, ...]:
+def axis_values(
+    start: float, stop: float, step: float, name: str = "coordinate"
+) -> tuple[float, ...]:
     """start, start + step, ... <= stop (inclusive within STEP_SLACK of a step), as floats.
 
     Values are computed as start + i * step (no accumulated rounding) and rounded to 1e-12 m,
@@ -155,8 +157,8 @@ class PoseGrid:
 
 
 def make_grid(
-    base_position,
-    base_quaternion,
+    base_position: Sequence[float],
+    base_quaternion: Sequence[float],
     coordinates: Sequence[str] = (),
     minimum: Sequence[float] = (),
     maximum: Sequence[float] = (),

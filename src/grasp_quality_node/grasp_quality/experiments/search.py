@@ -54,7 +54,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MIN_CONE_EDGES
@@ -64,6 +64,9 @@ from grasp_quality.experiments.grid import PoseGrid, grid_from_params
 from grasp_quality.experiments.tally import SearchTally
 from grasp_quality.model.configuration import joints_from_lists
 from grasp_quality.status import RecordStatus
+
+if TYPE_CHECKING:
+    from grasp_quality.engine import Engine
 
 EVALUATED, COLLISION, ERROR = RecordStatus.EVALUATED, RecordStatus.COLLISION, RecordStatus.ERROR
 
@@ -177,7 +180,12 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
     )
 
 
-def default_bag_path(hand: str, obj: str, directory="bags", now=None) -> pathlib.Path:
+def default_bag_path(
+    hand: str,
+    obj: str,
+    directory: str | pathlib.Path = "bags",
+    now: datetime.datetime | None = None,
+) -> pathlib.Path:
     """directory/search_<hand>_<object>_<YYYYmmdd-HHMMSS>[_n]: a path that does not exist."""
     stamp = (now or datetime.datetime.now()).strftime("%Y%m%d-%H%M%S")
     path = pathlib.Path(directory) / f"search_{hand}_{obj}_{stamp}"
@@ -260,7 +268,7 @@ class SearchRun:
         self,
         config: SearchConfig,
         servers: Sequence[str],
-        engine=None,
+        engine: Engine | None = None,
         *,
         strategy: Strategy | None = None,
         on_record: Callable[[Settled], None] = lambda s: None,
@@ -419,7 +427,9 @@ class SearchRun:
             self.tally.sent(now)
         return sends
 
-    def answered(self, attempt_id: int, now: float, outcome: Outcome, answer=None) -> bool:
+    def answered(
+        self, attempt_id: int, now: float, outcome: Outcome, answer: object = None
+    ) -> bool:
         """A server answered attempt `attempt_id`: True when it is its point's record (False:
         late or duplicate, dropped)."""
         if self.finished:

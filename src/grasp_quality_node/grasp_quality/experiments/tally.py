@@ -16,8 +16,12 @@ import statistics
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from grasp_quality.status import RecordStatus
+
+if TYPE_CHECKING:
+    from grasp_quality.experiments.grid import PoseGrid
 
 
 @dataclass(frozen=True)
@@ -92,7 +96,7 @@ class SearchTally:
     def summary(
         self,
         title: str,
-        grid,
+        grid: PoseGrid,
         *,
         interrupted: bool = False,
         aborted: str = "",

@@ -16,18 +16,25 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 
 from __future__ import annotations
 
-import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
 import yaml
 
+from grasp_quality import validate
 from grasp_quality.defaults import MAX_OBJECT_TRIANGLES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.validate import ID_PATTERN
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.model.materials import FrictionTable
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -64,13 +71,7 @@ class GraspObject:
 def _number(data: dict, key: str, where: str) -> float | None:
     if key not in data or data[key] is None:
         return None
-    v = data[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise GraspInputError(f"{where}: '{key}' must be a number, got {v!r}")
-    v = float(v)
-    if not math.isfinite(v) or v <= 0:
-        raise GraspInputError(f"{where}: '{key}' must be a finite positive number, got {v!r}")
-    return v
+    return validate.number(data[key], f"{where}: '{key}'", positive=True)
 
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
@@ -78,7 +79,9 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     return checked_mesh(mesh.vertices, mesh.faces, f"{where}: mesh file {path}", scale=scale)
 
 
-def checked_mesh(vertices, faces, where: str, *, scale: float = 1.0) -> trimesh.Trimesh:
+def checked_mesh(
+    vertices: ArrayLike, faces: ArrayLike, where: str, *, scale: float = 1.0
+) -> trimesh.Trimesh:
     """A closed, outward-wound, finite Trimesh of `vertices` (n, 3) (times `scale`, metres) and
     `faces` (m, 3) vertex indices, as every object needs (a file's or a registered one):
     zero-area triangles dropped; GraspInputError starting with `where` when it is not finite,
@@ -139,12 +142,12 @@ def _finish(oid, mesh, material, mass, density, source) -> GraspObject:
 
 def object_from_mesh(
     object_id: str,
-    vertices,
-    faces,
+    vertices: ArrayLike,
+    faces: ArrayLike,
     material: str,
     mass: float,
     *,
-    friction_table=None,
+    friction_table: FrictionTable | Iterable[str] | None = None,
     max_triangles: int = MAX_OBJECT_TRIANGLES,
     where: str = "object",
 ) -> GraspObject:
@@ -180,7 +183,7 @@ def object_from_mesh(
 PRIMITIVES = ("box", "sphere", "cylinder")
 
 
-def primitive_mesh(kind: str, dimensions) -> tuple[np.ndarray, np.ndarray]:
+def primitive_mesh(kind: str, dimensions: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, faces) of a primitive centred at the origin: 'box' (x, y, z sizes, m),
     'sphere' (radius), 'cylinder' (height, radius; axis along z), as shape_msgs/SolidPrimitive
     lays out its dimensions. GraspInputError for another kind or bad dimensions."""
@@ -203,7 +206,9 @@ def primitive_mesh(kind: str, dimensions) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(m.vertices), np.asarray(m.faces)
 
 
-def load_object(yaml_path, friction_table=None) -> GraspObject:
+def load_object(
+    yaml_path: str | Path, friction_table: FrictionTable | Iterable[str] | None = None
+) -> GraspObject:
     """Load an object from its YAML (see the module docstring).
 
     friction_table: a `FrictionTable`; when given, the material must be one of its materials.

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from grasp_quality.defaults import MAX_REGISTERED_OBJECTS
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model.hand import Hand
 from grasp_quality.model.hand_loader import load_hand
 from grasp_quality.model.locations import (
     MATERIALS_ENV,
@@ -65,7 +66,7 @@ def _stamp(*paths: Path) -> tuple:
     return tuple(out)
 
 
-def load_hand_by_id(hand_id: str, materials: Path | None = None):
+def load_hand_by_id(hand_id: str, materials: Path | None = None) -> Hand:
     """The hand `hand_id` (a `grasp_quality.model.hand.Hand`), loaded once and cached; its link
     materials are checked against the friction table `materials` (default: the one in use)."""
     urdf, profile = hand_paths(hand_id)
@@ -73,7 +74,7 @@ def load_hand_by_id(hand_id: str, materials: Path | None = None):
     return _load_hand_cached(hand_id, urdf, profile, mats, _stamp(urdf, profile, mats))
 
 
-def load_object_by_id(object_id: str, materials: Path | None = None):
+def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObject:
     """The object `object_id` (a `grasp_quality.model.objects.GraspObject`): a registered one,
     else the installed one, loaded once and cached; its material is checked against the friction
     table `materials` (default: the one in use)."""
