@@ -69,3 +69,23 @@ def _find_share():
         if prefix and (share / "package.xml").is_file():
             return share
     pytest.fail("grasp_quality_node not installed (run `bash tools/setup.sh`)")
+
+
+def test_bags_record_the_offered_qos(tmp_path):
+    """A latched topic's connection carries transient local durability and depth 1, so a
+    replay (`ros2 bag play`) offers it latched again; a topic given no QoS records none."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.interfaces import QosDurability
+
+    from grasp_quality_msgs.msg import SearchProgress
+    from grasp_quality_node import bags
+
+    path = tmp_path / "qos"
+    with bags.BagWriter(path, qos={"/search_progress": params.LATCHED_QOS}) as bag:
+        bag.write("/search_progress", SearchProgress(total=3), 1)
+        bag.write("/other", SearchProgress(total=4), 2)
+    with AnyReader([path], default_typestore=bags.typestore()) as reader:
+        offered = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    (latched,) = offered["/search_progress"]
+    assert latched.durability == QosDurability.TRANSIENT_LOCAL and latched.depth == 1
+    assert offered["/other"] == []
