@@ -3,44 +3,89 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2406886182
+    nanoseconds: 4657659044
   files:
   - duration:
-      nanoseconds: 2406886182
-    message_count: 138
+      nanoseconds: 4657659044
+    message_count: 219
     path: paper_grid.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797195653378906381
-  message_count: 138
+      nanoseconds_since_epoch: 1797445602217619825
+  message_count: 219
   relative_file_paths:
   - paper_grid.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797195653378906381
+    nanoseconds_since_epoch: 1797445602217619825
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 105
-    topic_metadata:
-      name: /search_records
-      offered_qos_profiles: []
-      serialization_format: cdr
-      type: grasp_quality_msgs/msg/SearchRecord
-      type_description_hash: 
-        RIHS01_661b636a3b2bae6cc0eddcc674edd9ef222f122fd1d444ebf6d0a9db3c8d5a56
-  - message_count: 26
+  - message_count: 107
     topic_metadata:
       name: /search_progress
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: grasp_quality_msgs/msg/SearchProgress
       type_description_hash: 
         RIHS01_54376ff04e012701e5599d0f30c7b9eee180c157832fa436c0e497c56438ed5b
-  - message_count: 7
+  - message_count: 105
     topic_metadata:
-      name: /best_grasp
-      offered_qos_profiles: []
+      name: /search_records
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
       serialization_format: cdr
       type: grasp_quality_msgs/msg/SearchRecord
       type_description_hash: 
-        RIHS01_661b636a3b2bae6cc0eddcc674edd9ef222f122fd1d444ebf6d0a9db3c8d5a56
+        RIHS01_31a0aea0f7f8a1521731e98418a611b2ad1851541cd674f7812a018825c77dfa
+  - message_count: 7
+    topic_metadata:
+      name: /best_grasp
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: grasp_quality_msgs/msg/SearchRecord
+      type_description_hash: 
+        RIHS01_31a0aea0f7f8a1521731e98418a611b2ad1851541cd674f7812a018825c77dfa
   version: 9
