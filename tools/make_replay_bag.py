@@ -55,10 +55,11 @@ from sensor_msgs.msg import JointState
 
 from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.engine import Engine
-from grasp_quality.experiments.grid import make_grid
+from grasp_quality.experiments import paper
+from grasp_quality.experiments.grid import grid_from_params
 from grasp_quality.model import registry
 from grasp_quality.status import Status
-from grasp_quality_node import bags, convert
+from grasp_quality_node import bags, convert, params
 
 OUT = ROOT / "bags" / "replay"
 BAG_NAME = "barrett_phone_approach"
@@ -93,17 +94,8 @@ ABS_TOL, REL_TOL = 1e-9, 1e-6
 
 
 def final_pose():
-    params = yaml.safe_load((ROOT / "config" / "search.yaml").read_text())
-    (p,) = [v["ros__parameters"] for v in params.values()]
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        FINAL_OFFSET,
-        FINAL_OFFSET,
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )
+    p = paper.search_params(ROOT / "config" / "search.yaml")
+    grid = grid_from_params({**p, "grid.minimum": FINAL_OFFSET, "grid.maximum": FINAL_OFFSET})
     point = grid[0]
     return point.position, point.quaternion, dict(zip(p["joint_names"], p["joint_positions"]))
 
@@ -191,16 +183,17 @@ def write(out_dir):
     bag_dir = out_dir / BAG_NAME
     if bag_dir.exists():
         shutil.rmtree(bag_dir)
-    with bags.BagWriter(bag_dir) as bag:
+    # the analyzer's offered QoS: grasp_quality latched, so a replay keeps it latched
+    with bags.BagWriter(bag_dir, qos={TOPICS["quality"]: params.LATCHED_QOS}) as bag:
         for i, (topic, msg, t) in enumerate(inputs):
             bag.write(topic, msg, t)
             if i in answers:
                 bag.write(TOPICS["quality"], answers[i], t + 1000)
-    params = {"/**/grasp_analyzer": {"ros__parameters": ANALYZER}}
+    analyzer_params = {"/**/grasp_analyzer": {"ros__parameters": ANALYZER}}
     (out_dir / PARAMS_NAME).write_text(
         "# grasp_analyzer parameters the replay bag's expected answers were computed with\n"
         "# (written by tools/make_replay_bag.py; test/ros/test_replay.py starts the analyzer\n"
-        "# with this file).\n" + yaml.safe_dump(params, sort_keys=False)
+        "# with this file).\n" + yaml.safe_dump(analyzer_params, sort_keys=False)
     )
     return inputs, answers
 

@@ -70,3 +70,17 @@ FINGER_PALETTE = (
     (0.90, 0.55, 0.15),
 )
 DEFAULT_LINK_COLOR = (0.6, 0.6, 0.6)
+#: A SearchGrasps goal (anyone on the network may send one) may ask for at most this many grid
+#: points: the paper's grid has 105; 10,000 points at ~0.2 s each is half an hour on one server.
+MAX_GOAL_GRID_POINTS = 10_000
+
+#: Ranges the nodes declare in their parameter descriptors (inclusive): the analyzer's topic
+#: rate in Hz and the contact tolerance in metres (a positive length up to 5 cm).
+MAX_RATE_RANGE = (0.01, 1000.0)
+CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)
+
+#: Objects registered at runtime (register_object): at most this many triangles each (the
+#: shipped handset has 2,000; collision and contact cost grow with the triangles) ...
+MAX_OBJECT_TRIANGLES = 100_000
+#: ... and at most this many held at once: registering one more drops the oldest.
+MAX_REGISTERED_OBJECTS = 16

@@ -19,7 +19,13 @@ Topics and services (relative names: push the node into a namespace to run sever
   and ``grasp_markers`` (visualization_msgs/MarkerArray, see markers.py; computed only while
   someone subscribes, since the four hull slices cost more than the evaluation);
 * serves ``evaluate_grasp`` (grasp_quality_msgs/srv/EvaluateGrasp) for any installed hand and
-  object named in the request.
+  object named in the request;
+* serves ``register_object`` (grasp_quality_msgs/srv/RegisterObject): an object sent at runtime
+  (a mesh, or a box / sphere / cylinder), checked as an object file is, held in this process's
+  model registry (grasp_quality.model.registry.register_object) and from then on usable by
+  evaluate_grasp, the topic path (parameter ``object``) and searches served by this analyzer
+  like an installed object. An installed id is refused; at most MAX_REGISTERED_OBJECTS are
+  held, the oldest registration dropped when one more comes.
 
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
@@ -57,6 +63,7 @@ from grasp_quality.defaults import (
     DEFAULT_HAND,
     DEFAULT_OBJECT,
     MAX_CONE_EDGES,
+    MAX_RATE_RANGE,
     MIN_CONE_EDGES,
 )
 from grasp_quality.errors import GraspInputError
@@ -64,7 +71,7 @@ from grasp_quality.model import registry
 from grasp_quality.status import Status
 from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
-from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_msgs.srv import EvaluateGrasp, RegisterObject
 
 from . import convert, markers, params
 from .params import ConfigError
@@ -87,6 +94,7 @@ PARAMETERS = {
         f"default sides of the friction pyramids "
         f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
         "cone_edges 0 means this",
+        (MIN_CONE_EDGES, MAX_CONE_EDGES),
     ),
     "close_fingers": (
         True,
@@ -101,7 +109,12 @@ PARAMETERS = {
         "lacks; true leaves them out (one warning naming them), e.g. a "
         "robot's /joint_states with its arm joints",
     ),
-    "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
+    "max_rate": (
+        10.0,
+        True,
+        "topic path: at most this many evaluations per second (Hz)",
+        MAX_RATE_RANGE,
+    ),
     "measures": (
         None,
         False,
@@ -130,9 +143,13 @@ class GraspAnalyzer(Node):
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
 
-        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
-        self.joints_pub = self.create_publisher(JointState, "closed_joint_states", 10)
-        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", 10)
+        self._pending_markers = None  # (evaluation, frame, stamp) whose markers nobody asked for
+        # latched (transient local, depth 1): a late subscriber (RViz, Foxglove) gets the last
+        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", params.LATCHED_QOS)
+        self.joints_pub = self.create_publisher(
+            JointState, "closed_joint_states", params.LATCHED_QOS
+        )
+        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", params.LATCHED_QOS)
         # depth 1: only the latest input matters; a deeper queue would make the outputs lag
         # behind a stream faster than max_rate
         self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
@@ -140,6 +157,7 @@ class GraspAnalyzer(Node):
         self.create_service(
             EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
         )
+        self.create_service(RegisterObject, "register_object", self._on_register)
         self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -222,6 +240,8 @@ class GraspAnalyzer(Node):
         )
 
     def _on_timer(self):
+        if self._pending_markers is not None and self.markers_pub.get_subscription_count():
+            self._publish_markers(*self._pending_markers)  # a subscriber came: draw the last
         if self._pose is None or self._joints is None:
             return
         key = self.input_key()
@@ -276,14 +296,24 @@ class GraspAnalyzer(Node):
         self.quality_pub.publish(quality)
         self.joints_pub.publish(joints)
         if self.markers_pub.get_subscription_count() == 0:
-            return  # the slices cost more than the evaluation: only on demand
+            # the slices cost more than the evaluation: only on demand (the timer draws them
+            # when a subscriber comes)
+            self._pending_markers = (evaluation, frame, stamp, measures)
+            return
+        self._publish_markers(evaluation, frame, stamp, measures)
+
+    def _publish_markers(self, evaluation, frame, stamp, measures=()):
+        self._pending_markers = None
         try:
             slices = (
                 standard_slices(evaluation.quality)
                 if evaluation.quality.equations is not None
                 else None
             )
-            found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
+            hand_model, object_model = self.engine.load(evaluation.hand, evaluation.object)
+            found = markers.evaluation_markers(
+                evaluation, frame, stamp, slices=slices, hand=hand_model, obj=object_model
+            )
             found += markers.measure_markers(evaluation, measures, frame, stamp)
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
@@ -318,6 +348,7 @@ class GraspAnalyzer(Node):
     def _clear_markers(self, frame, stamp):
         """Delete every marker published so far (once: nothing is published when none is
         live)."""
+        self._pending_markers = None
         if self._tracker.live:
             self.markers_pub.publish(self._tracker.clear(frame, stamp))
 
@@ -376,6 +407,29 @@ class GraspAnalyzer(Node):
         convert.add_measures(response.quality, measured.evaluation, measured.measures)
         response.measures = list(response.quality.measures)
         return measured.evaluation
+
+    def _on_register(self, request, response):
+        try:
+            obj = convert.registered_object(request, self.engine.friction)
+            dropped = registry.register_object(obj)
+        except GraspInputError as exc:
+            self.get_logger().info(f"register_object refused: {exc}")
+            response.success, response.message = False, str(exc)
+            return response
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self.get_logger().error("register_object failed:\n" + traceback.format_exc())
+            response.success = False
+            response.message = f"internal error: {type(exc).__name__}: {exc}"
+            return response
+        self._evaluated = None  # the topic path may be evaluating this id: evaluate again
+        response.success = True
+        response.message = (
+            f"registered object '{obj.id}': {len(obj.mesh.faces)} triangles, "
+            f"{obj.volume * 1e6:.1f} cm^3, {obj.mass:g} kg, material {obj.material}"
+            + (f"; dropped the oldest: {', '.join(dropped)}" if dropped else "")
+        )
+        self.get_logger().info(response.message)
+        return response
 
 
 def main(args: list[str] | None = None) -> int:
