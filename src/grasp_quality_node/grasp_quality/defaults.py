@@ -31,3 +31,19 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+#: Search strategies (grasp_quality.status.SearchStrategy): the grid by default (the paper's).
+DEFAULT_STRATEGY = "grid"
+#: The optimiser's budget when none is given: the paper's grid of config/search.yaml has 105
+#: points.
+DEFAULT_EVALUATIONS = 105
+#: Budgets above this are refused (as MAX_GRID_POINTS for grids).
+MAX_EVALUATIONS = 100_000
+#: The optimiser's seed when none is given.
+DEFAULT_SEED = 0
+#: Measures of an answer a search can maximise (fields of grasp_quality_msgs/GraspQuality).
+OBJECTIVES = ("epsilon", "volume")
+DEFAULT_OBJECTIVE = "epsilon"
+#: The optimiser's score of a collision or a failed evaluation: below every measure (epsilon
+#: and volume are >= 0, and 0 when not force closure).
+FAILURE_SCORE = -1.0

@@ -1,7 +1,8 @@
 """The status words of the suite, as string enums (each compares equal to its word).
 
 `Status` is an engine evaluation's, `PatchType` a contact patch's, `FingerStatus` how a finger's
-closing ended and `RecordStatus` a search record's. Messages carry the words (`str(member)`).
+closing ended, `RecordStatus` a search record's and `SearchStrategy` how a search chooses its
+points. Messages carry the words (`str(member)`).
 """
 
 from __future__ import annotations
@@ -41,4 +42,11 @@ class RecordStatus(StrEnum):
     ERROR = "error"  # refused, or no server answered
 
 
-__all__ = ["Status", "PatchType", "FingerStatus", "RecordStatus"]
+class SearchStrategy(StrEnum):
+    """How a grasp search chooses the configurations it evaluates."""
+
+    GRID = "grid"  # every point of a pose grid (the paper's search)
+    OPTIMIZE = "optimize"  # an optimiser's proposals within bounds, up to a budget
+
+
+__all__ = ["Status", "PatchType", "FingerStatus", "RecordStatus", "SearchStrategy"]

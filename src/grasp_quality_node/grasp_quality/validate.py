@@ -11,8 +11,9 @@ import re
 
 import numpy as np
 
-from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import MAX_CONE_EDGES, MAX_EVALUATIONS, MIN_CONE_EDGES, OBJECTIVES
 from grasp_quality.errors import GraspInputError
+from grasp_quality.status import SearchStrategy
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
@@ -140,3 +141,40 @@ def model_id(kind: str, value) -> str:
     if not isinstance(value, str) or not ID_PATTERN.fullmatch(value):
         raise GraspInputError(f"invalid {kind} id {value!r}: ids match {ID_PATTERN.pattern}")
     return value
+
+
+def strategy(value) -> SearchStrategy:
+    """A search strategy's name: 'grid' or 'optimize'."""
+    try:
+        return SearchStrategy(str(value))
+    except ValueError:
+        raise GraspInputError(
+            f"strategy {value!r} must be one of {', '.join(s.value for s in SearchStrategy)}"
+        ) from None
+
+
+def evaluations(value) -> int:
+    """An optimiser's budget: an integer from 1 to MAX_EVALUATIONS."""
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or not 1 <= value <= MAX_EVALUATIONS
+    ):
+        raise GraspInputError(
+            f"evaluations: {value!r} must be an integer from 1 to {MAX_EVALUATIONS}"
+        )
+    return int(value)
+
+
+def seed(value) -> int:
+    """An optimiser's seed: an integer >= 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise GraspInputError(f"seed: {value!r} must be an integer >= 0")
+    return int(value)
+
+
+def objective(value) -> str:
+    """The measure a search maximises: one of OBJECTIVES."""
+    if value not in OBJECTIVES:
+        raise GraspInputError(f"objective: {value!r} must be one of {', '.join(OBJECTIVES)}")
+    return str(value)
