@@ -1,4 +1,5 @@
-"""Pose grids of the grid search (grasp_quality.experiments.grid); the dispatcher is in test_dispatch.py."""
+"""Pose grids of the grid search (grasp_quality.experiments.grid) and the shipped presets; the
+dispatcher is in test_dispatch.py."""
 
 import math
 
@@ -129,12 +130,12 @@ def test_bad_grids_name_the_problem(kwargs, words):
 
 
 # --------------------------------------------------------------- the shipped search vs the models
-def _shipped_search():
+def _shipped_search(name="search.yaml"):
     import pathlib
 
     import yaml
 
-    path = pathlib.Path(__file__).resolve().parents[2] / "config" / "search.yaml"
+    path = pathlib.Path(__file__).resolve().parents[2] / "config" / name
     (params,) = [v["ros__parameters"] for v in yaml.safe_load(path.read_text()).values()]
     return params, make_grid(
         params["base_position"],
@@ -176,3 +177,35 @@ def test_shipped_base_pose_puts_the_palm_flat_on_the_side_face():
         p for p in grid if not engine.precheck("barrett", "phone", p.position, p.quaternion, joints)
     ]
     assert 10 <= len(clear) < len(grid)
+
+
+def test_large_preset_is_the_paper_search_on_a_larger_grid():
+    """config/search_large.yaml differs from config/search.yaml in the grid's extent only; on it
+    the open hand is clear of the handset at least at the paper's 82 positions (on the side-face
+    grid far fewer), most of them with the palm centre past the handset's ends."""
+    from grasp_quality.engine import Engine
+    from grasp_quality.experiments.paper import PAPER_GRID_VALID
+    from grasp_quality.model import registry
+
+    small_params, small = _shipped_search()
+    params, large = _shipped_search("search_large.yaml")
+    differ = {
+        k for k in params.keys() | small_params.keys() if params.get(k) != small_params.get(k)
+    }
+    assert differ == {"grid.minimum", "grid.maximum"}
+    assert large.shape[0] > small.shape[0] and large.shape[1] > small.shape[1]
+    engine = Engine()
+    joints = dict(zip(params["joint_names"], params["joint_positions"]))
+
+    def clear(grid):
+        return [
+            p
+            for p in grid
+            if not engine.precheck("barrett", "phone", p.position, p.quaternion, joints)
+        ]
+
+    clear_small, clear_large = clear(small), clear(large)
+    assert len(clear_small) < PAPER_GRID_VALID <= len(clear_large)
+    ends = registry.load_object_by_id("phone").mesh.bounds[:, 1]  # the handset's y extent
+    past = [p for p in clear_large if not ends[0] <= p.position[1] <= ends[1]]
+    assert len(past) > len(clear_large) / 2
