@@ -6,14 +6,21 @@ Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
 1. starts the grasp_analyzer node (config/analyzer.yaml) as a subprocess, with its
    evaluate_grasp service (set-up ends when the service answers);
 2. runs the grasp_search node over the paper's grid (config/search.yaml), its bag to
-   bags/paper_grid (replaced on every run);
+   bags/paper_grid (replaced on every run), and over the larger grid the paper's 82 valid
+   positions call for (config/search_large.yaml, bag bags/paper_grid_large);
 3. evaluates the paper's example grasps (config/examples.yaml) through the evaluate_grasp
    service (an rclpy client in this process);
 4. reads the search records back from the bag (rosbags), draws the paper's figures 2 to 8 into
    out/figures/ and prints the table beside the paper's Table 1, with the comparisons that must
-   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also goes to
-   out/demo_table.txt;
-5. stops the node (SIGINT) and checks that it exited cleanly.
+   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also
+   goes to out/demo_table.txt;
+5. stops the node (SIGINT) and checks that it exited cleanly;
+6. runs the grasp planner (grasp_quality.experiments.planner.OptimizeStrategy, differential
+   evolution, seed 0) on the paper's set-up with the grid's budget of 105 evaluations, in this
+   process through the Engine: y and z within the grid's bounds (spread 0), then with the
+   spread and with the hand's rotation about its approach axis (yaw) freed; compares the best
+   epsilon with the grid's and draws the convergence figure (best epsilon against evaluations,
+   grid and planner on one plot).
 
 Isolation: a ROS_DOMAIN_ID of its own and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the
 environment sets them. Exit status 0 when every comparison passes, 1 when one fails, 2 when the
@@ -57,7 +64,7 @@ from grasp_quality.contact.patches import ContactPatch  # noqa: E402
 from grasp_quality.engine import GraspEvaluation, patch_point_contacts  # noqa: E402
 from grasp_quality.experiments import paper  # noqa: E402
 from grasp_quality.geometry.transforms import pose_matrix  # noqa: E402
-from grasp_quality.model import registry
+from grasp_quality.model import registry  # noqa: E402
 from grasp_quality.model.hand import full_joint_values, link_poses  # noqa: E402
 from grasp_quality.wrench_space.quality import evaluate_contacts  # noqa: E402
 
@@ -254,7 +261,8 @@ class ExampleClient:
 def evaluation_from_response(response):
     """The core GraspEvaluation of an evaluate_grasp response: contacts, final joints and pose
     from the message; link poses from the hand model; the wrench space recomputed from the
-    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own computation)."""
+    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own
+    computation)."""
     from grasp_quality_node.convert import CONTACT_TYPES, pose_arrays
 
     types = {v: k for k, v in CONTACT_TYPES.items()}
@@ -363,13 +371,107 @@ def preset_matches(record, example, tol=1e-9):
     )
 
 
+# ------------------------------------------------------------------------------------ planner
+#: the planner's set-ups on the paper's search (config/search.yaml): label -> extra coordinates
+#: (name, minimum, maximum) freed besides the grid's y and z within the grid's bounds
+PLANNER_SETUPS = {
+    "y, z (spread 0)": (),
+    "y, z, spread": (("spread", 0.0, float(np.pi)),),
+    "y, z, yaw (spread 0)": (("yaw", -float(np.pi) / 2, float(np.pi) / 2),),
+}
+PLANNER_SEED = 0
+
+
+def run_planner(params, extra, evaluations, seed=PLANNER_SEED, engine=None):
+    """The optimiser on the search of `params` (config/search.yaml's ros__parameters): the
+    grid's coordinates within its minimum and maximum, plus `extra` [(name, lo, hi)], in this
+    process through the Engine (pre-check as the search node). Returns (strategy, history,
+    seconds)."""
+    from grasp_quality.engine import Engine
+    from grasp_quality.experiments.planner import OptimizeStrategy, evaluate_in_process, make_space
+
+    engine = engine or Engine(tolerance=float(params["contact_tolerance"]))
+    coords = list(params["grid.coordinates"]) + [e[0] for e in extra]
+    lo = list(params["grid.minimum"]) + [e[1] for e in extra]
+    hi = list(params["grid.maximum"]) + [e[2] for e in extra]
+    joints = dict(zip(params["joint_names"], params["joint_positions"]))
+    hand = registry.load_hand_by_id(params["hand"])
+    space = make_space(
+        params["base_position"],
+        params["base_orientation"],
+        coords,
+        lo,
+        hi,
+        frame=params["grid.frame"],
+        joints=joints,
+        hand=hand,
+    )
+    strategy = OptimizeStrategy(space, evaluations, seed)
+    t = time.perf_counter()
+    history = evaluate_in_process(
+        strategy,
+        engine,
+        params["hand"],
+        params["object"],
+        close=bool(params["close_fingers"]),
+        batch=2 * int(params["in_flight"]),
+    )
+    return strategy, history, time.perf_counter() - t
+
+
+def planner_lines(runs, grid_best, evaluations):
+    """The report's lines on the planner runs [(label, strategy, history, seconds)] and the
+    verdicts: (lines, the y-z run matches the grid, a run with orientation freed beats it)."""
+    lines = [
+        f"Grasp planner (grasp_quality.experiments.planner: differential evolution, seed "
+        f"{PLANNER_SEED}, {evaluations} evaluations = the grid's points, bounds = the grid's; "
+        "in process through the Engine):"
+    ]
+    matched = freed_higher = False
+    for label, strategy, history, seconds in runs:
+        best = strategy.best
+        scored = sum(o.scored for _, o in history)
+        collisions = sum(o.status == "collision" for _, o in history)
+        if best is None:
+            lines.append(f"  {label}: no force-closure grasp in {len(history)} evaluations")
+            continue
+        c, o = best
+        values = ", ".join(
+            f"{n} {v * 1000:+.1f} mm" if n in ("x", "y", "z") else f"{n} {np.degrees(v):+.1f} deg"
+            for n, v in zip(c.coordinates, c.values)
+        )
+        verdict = ">=" if o.score >= grid_best else "<"
+        lines.append(
+            f"  {label}: best epsilon {o.score:.4f} {verdict} grid best {grid_best:.4f}, at "
+            f"evaluation {c.index + 1} (generation {c.iteration}; {values}); "
+            f"{len(history)} evaluations, {scored} scored, {collisions} in collision; "
+            f"{seconds:.1f} s"
+        )
+        if label.startswith("y, z (") and o.score >= grid_best:
+            matched = True
+        if "yaw" in label and o.score > grid_best:
+            freed_higher = True
+    return lines, matched, freed_higher
+
+
 # ------------------------------------------------------------------------------------ table
 def contact_counts(patches):
     return tuple(sum(p.type == k for p in patches) for k in ("point", "line", "plane"))
 
 
 def format_table(
-    examples, evaluations, checks, ranking, grid, grid_ok, times, figures, bag, search_line=""
+    examples,
+    evaluations,
+    checks,
+    ranking,
+    grid,
+    grid_ok,
+    times,
+    figures,
+    bag,
+    search_line="",
+    large=None,
+    planner=None,
 ):
     """The demo's report as text."""
     lines = []
@@ -453,12 +555,45 @@ def format_table(
     if search_line:
         add(f"  {search_line}")
     add(f"  bag: {bag} (rosbags / any MCAP reader)")
+    if large is not None:
+        lg, lbag = large
+        add(
+            f"Larger grid (config/search_large.yaml, y -150..150 mm, z -90..90 mm): "
+            f"{lg['points']} grid points, {lg['valid']} valid (the paper had "
+            f"{paper.PAPER_GRID_VALID}), {lg['collision']} in collision, {lg['errors']} errors; "
+            f"{lg['evaluated']} evaluated, {lg['force_closure']} force closure"
+        )
+        if lg["best"]:
+            add(
+                f"  best: epsilon {lg['best']['epsilon']:.4f} at palm centre "
+                f"{_pos(lg['best']['position'])}; {lg['past_ends']} of the valid points have "
+                "the palm centre past the handset's ends"
+            )
+        add(f"  bag: {lbag}")
+    if planner is not None:
+        lines_, matched, freed = planner
+        add("")
+        for line in lines_:
+            add(line)
+        add(
+            f"  {'PASS' if matched else 'FAIL'}  the planner on y, z reaches the grid's best "
+            "epsilon within the grid's number of points"
+        )
+        add(
+            f"  {'PASS' if freed else 'FAIL'}  with the orientation freed (yaw) it finds a "
+            "higher epsilon than the grid's best"
+        )
     add("")
     add(
         f"Wall time: set-up {times['setup']:.1f} s (analyzer node start until its service "
         f"is up), work {times['work']:.1f} s = grid search {times['search']:.1f} s + "
         f"{len(examples)} example grasps through the service {times['examples']:.2f} s + "
-        f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
+        + (
+            f"larger grid {times['large']:.1f} s + planner {times['planner']:.1f} s + "
+            if "large" in times
+            else ""
+        )
+        + f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
     )
     add(
         f"  (the paper's grid search: {paper.PAPER_SEARCH_SECONDS / 60:.0f} min for "
@@ -488,15 +623,17 @@ def _rel(path):
 
 # ------------------------------------------------------------------------------------ main
 def main():
-    from grasp_quality import figures as figs
+    from grasp_quality.experiments import figures as figs
 
     t0 = time.perf_counter()
     OUT.mkdir(parents=True, exist_ok=True)
     FIGURES.mkdir(parents=True, exist_ok=True)
     examples = paper.load_examples(CONFIG / "examples.yaml")
-    bag = BAGS / "paper_grid"  # the demo's own bag, replaced on every run
-    if bag.exists():
-        shutil.rmtree(bag)
+    bag = BAGS / "paper_grid"  # the demo's own bags, replaced on every run
+    bag_large = BAGS / "paper_grid_large"
+    for b in (bag, bag_large):
+        if b.exists():
+            shutil.rmtree(b)
     print(
         f"demo: ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery "
         f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; starting grasp_analyzer ...",
@@ -539,6 +676,20 @@ def main():
                 )
             evaluations[name], answers[name] = ev, (response, rtt)
         t_examples = time.perf_counter()
+
+        print(
+            f"demo: grid search on the larger grid (config/search_large.yaml), bag "
+            f"{_rel(bag_large)} ...",
+            flush=True,
+        )
+        code, _, large_out, _ = run_search(
+            bag_large, OUT / "demo_search_large.log", params_file=CONFIG / "search_large.yaml"
+        )
+        if code != 0:
+            raise DemoError(
+                f"grasp_search (search_large.yaml) exited with {code}:\n{large_out[-3000:]}"
+            )
+        t_large = time.perf_counter()
     finally:
         if client is not None:
             client.close()
@@ -563,8 +714,58 @@ def main():
         if grid["best"] is None
         else [r["index"] for r in records].index(grid["best"]["index"]),
     }
+    large_records = read_search_bag(bag_large)
+    large = grid_summary(large_records)
+    ends = registry.load_object_by_id("phone").mesh.bounds[:, 1]
+    large["past_ends"] = sum(
+        r["status"] != "collision" and not ends[0] <= r["position"][1] <= ends[1]
+        for r in large_records
+    )
+    large_data = {
+        "positions": np.array([r["position"] for r in large_records]),
+        "epsilon": np.array([r["epsilon"] for r in large_records]),
+        "status": np.array([r["status"] for r in large_records]),
+        "best": None
+        if large["best"] is None
+        else [r["index"] for r in large_records].index(large["best"]["index"]),
+    }
+
+    from grasp_quality.experiments.planner import best_so_far
+
+    params = paper.search_params(CONFIG / "search.yaml")
+    budget = grid["points"]
+    runs = []
+    for label, extra in PLANNER_SETUPS.items():
+        print(f"demo: grasp planner, {label}, {budget} evaluations ...", flush=True)
+        runs.append((label, *run_planner(params, extra, budget)))
+    grid_best = grid["best"]["epsilon"] if grid["best"] else 0.0
+    planner = planner_lines(runs, grid_best, budget)
+    t_planner = time.perf_counter()
+
     print("demo: figures ...", flush=True)
-    written = figs.paper_figures(FIGURES, evaluations, examples, grid=grid_data)
+    written = figs.paper_figures(
+        FIGURES, evaluations, examples, grid=grid_data, large_grid=large_data
+    )
+    grid_curve = np.maximum.accumulate(
+        np.where([r["force_closure"] for r in records], [r["epsilon"] for r in records], 0.0)
+    )
+    written.append(
+        (
+            figs.convergence_figure(
+                FIGURES / "convergence.png",
+                [("grid search (config/search.yaml), index order", grid_curve)]
+                + [
+                    (f"planner, {label}, seed {PLANNER_SEED}", best_so_far(history))
+                    for label, _, history, _ in runs
+                ],
+                title="Best epsilon against evaluations: the paper's grid and the grasp planner",
+                caption=f"Palm against the handset's +x side face; the planner (differential "
+                f"evolution) within the grid's bounds and its {budget} points. Collisions "
+                "count as evaluations (the pre-check rejects them before any server).",
+            ),
+            "convergence: best epsilon against evaluations, grid search and planner",
+        )
+    )
     t_end = time.perf_counter()
     own = search_wall_time(search_out)
     search_line = (
@@ -581,7 +782,9 @@ def main():
         "setup": t_setup - t0,
         "search": t_search - t_setup,
         "examples": t_examples - t_search,
-        "report": t_end - t_examples,
+        "large": t_large - t_examples,
+        "planner": t_planner - t_large,
+        "report": t_end - t_planner,
         "work": t_end - t_setup,
         "total": t_end - t0,
     }
@@ -596,12 +799,14 @@ def main():
         written,
         _rel(bag),
         search_line,
+        large=(large, _rel(bag_large)),
+        planner=planner,
     )
     print()
     print(table)
     (OUT / "demo_table.txt").write_text(table + "\n")
     print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
-    return 0 if all(c.passed for c in checks) and grid_ok else 1
+    return 0 if all(c.passed for c in checks) and grid_ok and all(planner[1:]) else 1
 
 
 if __name__ == "__main__":

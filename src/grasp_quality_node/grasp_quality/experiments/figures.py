@@ -18,8 +18,9 @@ forces a contact applies points into the object. The worst-case directions are t
 "most difficult wrench for the grasp to resist", the opposite of the hull point nearest the
 origin (`QualityResult.worst_wrench`).
 
-Figures (`panels_figure` of `Panel`s, `slices_figure`, `quality_surface_figure`, and
-`paper_figures`, the whole set) take core objects: a
+Figures (`panels_figure` of `Panel`s, `slices_figure`, `quality_surface_figure`,
+`convergence_figure` (grid search against the planner), and `paper_figures`, the whole set) take
+core objects: a
 `GraspEvaluation` (engine.py) or anything with its attributes (hand, pose, joints, link_poses,
 patches, quality, torque_origin, cone_edges), the `Hand` and `GraspObject` models, and for the
 quality surface plain arrays of the grid search's records.
@@ -520,6 +521,7 @@ def quality_surface_figure(
     face_axis=0,
     title="Quality surface",
     caption=None,
+    more=(),
 ):
     """The paper's figure 5: the quality of every grid position of the search.
 
@@ -529,19 +531,43 @@ def quality_surface_figure(
     obj : the GraspObject (its side face outline is drawn behind the map); best : index of the
     best point (marked with the larger ball), None: the highest epsilon.
     face_axis : the object axis the side face is normal to (0: x, the paper's search).
-    Left: the surface epsilon(y, z) over the valid positions in 3-D; right: the map over the
-    side face (collision points as crosses, evaluated points coloured by epsilon).
+    more : further grids drawn below, each a mapping with 'positions', 'epsilon', 'status' and
+    optionally 'best' and 'label' (e.g. the larger grid of config/search_large.yaml).
+    Per grid, one row: left the surface epsilon(y, z) over the valid positions in 3-D; right the
+    map over the side face (collision points as crosses, evaluated points coloured by epsilon).
     """
-    positions = np.asarray(positions, dtype=float) * MM
-    eps = np.asarray(epsilon, dtype=float)
-    status = np.asarray(status)
+    rows = [{"positions": positions, "epsilon": epsilon, "status": status, "best": best}]
+    rows += [dict(m) for m in more]
+    fig = new_figure(13.5, 6.0 * len(rows))
+    for r, row in enumerate(rows):
+        _surface_row(fig, r, len(rows), row, obj, face_axis)
+    fig.suptitle(title, fontsize=12)
+    if caption:
+        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
+    n = len(rows)
+    fig.subplots_adjust(
+        left=0.03,
+        right=0.97,
+        top=1 - 0.1 / n,
+        bottom=(0.1 if caption else 0.06) / n,
+        wspace=0.12,
+        hspace=0.25,
+    )
+    return save(fig, path)
+
+
+def _surface_row(fig, r, nrows, row, obj, face_axis):
+    positions = np.asarray(row["positions"], dtype=float) * MM
+    eps = np.asarray(row["epsilon"], dtype=float)
+    status = np.asarray(row["status"])
+    best = row.get("best")
+    label = row.get("label", "")
     valid = status == "evaluated"
     a, b = [k for k in range(3) if k != face_axis]
     names = "xyz"
     if best is None and valid.any():
         best = int(np.flatnonzero(valid)[np.argmax(eps[valid])])
-    fig = new_figure(13.5, 6.0)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax = fig.add_subplot(nrows, 2, 2 * r + 1, projection="3d")
     ax.view_init(28, -62)
     u, v = positions[:, a], positions[:, b]
     vmax = max(eps.max(initial=0), 1e-9)
@@ -581,9 +607,12 @@ def quality_surface_figure(
     ax.set_ylabel(f"palm centre {names[b]} (mm)", fontsize=8)
     ax.set_zlabel("epsilon", fontsize=8)
     ax.tick_params(labelsize=7)
-    ax.set_title(f"epsilon over the {valid.sum()} valid grid positions", fontsize=10)
+    ax.set_title(
+        (f"{label}: " if label else "") + f"epsilon over the {valid.sum()} valid grid positions",
+        fontsize=10,
+    )
 
-    ax2 = fig.add_subplot(1, 2, 2)
+    ax2 = fig.add_subplot(nrows, 2, 2 * r + 2)
     if obj is not None:
         m = obj.mesh
         side = m.face_normals[:, face_axis] > 0.99
@@ -642,15 +671,45 @@ def quality_surface_figure(
     ax2.set_ylabel(f"palm centre {names[b]} (mm)")
     ax2.legend(loc="lower left", fontsize=7, framealpha=0.85)
     ax2.set_title(
-        f"grid over the side face ({names[face_axis]} side), handset outline behind", fontsize=10
+        (f"{label}: " if label else "")
+        + f"grid over the side face ({names[face_axis]} side), handset outline behind",
+        fontsize=10,
     )
     ax2.grid(alpha=0.3)
-    fig.suptitle(title, fontsize=12)
+
+
+def convergence_figure(path, curves, *, title="Best epsilon against evaluations", caption=None):
+    """Best score so far against the number of evaluations, one line per search.
+
+    curves : [(label, (n,) best score after each of n evaluations)], e.g. the grid search in
+    index order and the optimiser's runs (planner.best_so_far); every proposed point counts,
+    collisions included (they cost a pre-check, not a server's evaluation).
+    """
+    fig = new_figure(8.5, 5.2)
+    ax = fig.add_subplot(1, 1, 1)
+    styles = ["-", "--", "-.", ":"]
+    for k, (label, curve) in enumerate(curves):
+        y = np.asarray(curve, dtype=float)
+        x = np.arange(1, len(y) + 1)
+        ax.step(
+            x,
+            y,
+            where="post",
+            lw=2.6 if k == 0 else 1.8,
+            ls=styles[k % len(styles)],
+            color="0.25" if k == 0 else None,
+            label=f"{label}: {y[-1]:.4f}" if len(y) else label,
+        )
+    ax.set_xlabel("evaluations (points proposed, collisions included)")
+    ax.set_ylabel("best epsilon so far")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title, fontsize=11)
     if caption:
-        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
-    fig.subplots_adjust(
-        left=0.03, right=0.97, top=0.9, bottom=0.1 if caption else 0.06, wspace=0.12
-    )
+        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8, wrap=True)
+    fig.subplots_adjust(left=0.09, right=0.97, top=0.92, bottom=0.2 if caption else 0.11)
     return save(fig, path)
 
 
@@ -708,7 +767,7 @@ VIEWS = {
 }
 
 
-def paper_figures(out_dir, evaluations, examples, *, grid=None):
+def paper_figures(out_dir, evaluations, examples, *, grid=None, large_grid=None):
     """Write the paper's figures 2 to 8 (and the four slices of each force-closure example) to
     `out_dir`; returns [(path, one line on what it shows)].
 
@@ -716,7 +775,8 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
     'figure3', 'grasp2', 'grasp3', 'grasp4'; missing ones skip their figures); examples :
     name -> paper.Example (labels, and the joints set before closing); grid : None, or a
     mapping with 'positions' (n, 3), 'epsilon' (n,), 'status' (n,) and optionally 'best'
-    (index) of the grid search's records.
+    (index) of the grid search's records; large_grid : None, or the same for the larger grid
+    (config/search_large.yaml), drawn below it in figure 5.
     """
     from grasp_quality.model import registry
 
@@ -820,6 +880,27 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
             else None
         )
         n_valid = int(np.sum(np.asarray(grid["status"]) == "evaluated"))
+        caption = (
+            f"{n_valid} valid positions of {len(grid['status'])} on the side-face grid "
+            "(config/search.yaml)"
+        )
+        more = ()
+        if large_grid is not None:
+            n_large = int(np.sum(np.asarray(large_grid["status"]) == "evaluated"))
+            caption += (
+                f"; {n_large} of {len(large_grid['status'])} on the larger grid "
+                "(config/search_large.yaml, below), most past the handset's ends"
+            )
+            more = [
+                {
+                    **large_grid,
+                    "label": "larger grid",
+                }
+            ]
+        caption += (
+            ". The paper: 82 valid positions. The highest quality position is marked with the "
+            "larger ball."
+        )
         written.append(
             (
                 quality_surface_figure(
@@ -829,12 +910,13 @@ def paper_figures(out_dir, evaluations, examples, *, grid=None):
                     grid["status"],
                     obj=obj,
                     best=grid.get("best"),
-                    title="Figure 5: quality surface of the grid search (palm flat against the +x side "
-                    "face, spread 0, 15 mm steps in y and z)",
-                    caption=f"{n_valid} valid positions of {len(grid['status'])} (the paper: 82). The "
-                    "highest quality position is marked with the larger ball.",
+                    title="Figure 5: quality surface of the grid search (palm flat against "
+                    "the +x side face, spread 0, 15 mm steps in y and z)",
+                    caption=caption,
+                    more=more,
                 ),
-                "figure 5: epsilon over the grid search's positions, the best one marked",
+                "figure 5: epsilon over the grid search's positions, the best one marked"
+                + ("; the larger grid below" if more else ""),
             )
         )
     if have("grasp3"):
