@@ -39,6 +39,14 @@
     grid.maximum: [0.105, 0.045]
     grid.step: [0.015, 0.015]
     grid.frame: object                          # offsets along the object frame's axes
+    strategy: grid                              # grid: every grid point (the paper's);
+                                                # optimize: differential evolution within the
+                                                # grid's minimum and maximum (or optimize.*:
+                                                # coordinates, minimum, maximum, which may also
+                                                # name roll, pitch, yaw and spread)
+    evaluations: 105                            # optimize: points proposed in all
+    seed: 0                                     # optimize: the same seed, the same points
+    objective: epsilon                          # optimize: the measure maximised (or volume)
     joint_names: [spread]
     joint_positions: [0.0]                      # rad: fingers 1 and 2 opposite finger 3
     close_fingers: true                         # the servers close the fingers (section 3.2)

@@ -26,16 +26,24 @@
     grid.maximum: [0.15, 0.09]
     grid.step: [0.015, 0.015]
     grid.frame: object
+    strategy: grid                              # grid: every grid point (the paper's);
+                                                # optimize: differential evolution within the
+                                                # grid's minimum and maximum (or optimize.*:
+                                                # coordinates, minimum, maximum, which may also
+                                                # name roll, pitch, yaw and spread)
+    evaluations: 105                            # optimize: points proposed in all
+    seed: 0                                     # optimize: the same seed, the same points
+    objective: epsilon                          # optimize: the measure maximised (or volume)
     joint_names: [spread]
     joint_positions: [0.0]
     close_fingers: true
     cone_edges: 0
     precheck: true
     contact_tolerance: 0.0001
-    services: [evaluate_grasp]
+    # services: [evaluate_grasp]                # left to the launch arguments
     in_flight: 2
     request_timeout: 30.0
     retries: 3
     server_wait: 30.0
-    bag_path: ""
+    # bag_path: ""
     materials_file: ""

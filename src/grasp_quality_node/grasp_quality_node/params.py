@@ -83,6 +83,10 @@ def _is_float_list(default):
 _is_number = validate.is_number
 
 
+#: the default of a double-array parameter that is unset unless given (read as [])
+DOUBLE_ARRAY = ()
+
+
 def declare(node, table):
     """Declare every parameter of `table` on `node` (overrides from the command line and params
     files applied); ConfigError when an override has the wrong type."""
@@ -95,6 +99,11 @@ def declare(node, table):
                     description=text, read_only=read_only, type=ParameterType.PARAMETER_STRING_ARRAY
                 )
                 node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
+            elif default == DOUBLE_ARRAY:
+                descriptor = ParameterDescriptor(
+                    description=text, read_only=read_only, type=ParameterType.PARAMETER_DOUBLE_ARRAY
+                )
+                node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, descriptor)
             else:
                 descriptor = ParameterDescriptor(
                     description=text,
@@ -137,6 +146,8 @@ def get(node, table, name):
     except ParameterUninitializedException:
         return []
     default = table[name][0]
+    if default == DOUBLE_ARRAY:
+        return [float(v) for v in value]
     if _is_float(default):
         if not _is_number(value):
             raise ConfigError(f"parameter {name}: expected a number, got {value!r}")

@@ -133,7 +133,7 @@ class SearchDriver:
         self.node, self.config, self.clients, self.topics = node, config, clients, topics
         self.on_progress, self.on_done, self.should_cancel = on_progress, on_done, should_cancel
         self.title = title or f"grasp_search: {config.hand} on {config.object}: " + (
-            config.grid.describe()
+            config.describe()
         )
         self.bag_path = pathlib.Path(bag_path)
         self.bag = open_bag(self.bag_path, topics.qos())
@@ -154,7 +154,7 @@ class SearchDriver:
     # ---- running ------------------------------------------------------------------------
     def start(self) -> None:
         self.node.get_logger().info(
-            f"{self.config.hand} on {self.config.object}: {self.config.grid.describe()}; "
+            f"{self.config.hand} on {self.config.object}: {self.config.describe()}; "
             f"servers {', '.join(self.clients)}; in_flight {self.config.in_flight}; "
             f"bag {self.bag_path}"
         )
@@ -248,7 +248,7 @@ class SearchDriver:
 
     # ---- requests and records -----------------------------------------------------------
     def request(self, index: int) -> EvaluateGrasp.Request:
-        point = self.config.grid[index]
+        point = self.run.point(index)
         req = EvaluateGrasp.Request(
             hand=self.config.hand,
             object=self.config.object,
@@ -257,13 +257,13 @@ class SearchDriver:
         )
         req.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
         req.joints = JointState(
-            name=list(self.config.joints),
-            position=[float(v) for v in self.config.joints.values()],
+            name=list(point.joints),
+            position=[float(v) for v in point.joints.values()],
         )
         return req
 
     def _record(self, settled: Settled) -> None:
-        point = self.config.grid[settled.index]
+        point = self.run.point(settled.index)
         stamp = self.node.get_clock().now()
         request, response = settled.answer if settled.answer is not None else (None, None)
         o = settled.outcome
@@ -274,6 +274,8 @@ class SearchDriver:
             status=str(o.status),
             message=o.message,
             server=settled.server,
+            strategy=str(self.config.strategy),
+            iteration=int(point.iteration),
         )
         convert.set_record_status(rec, o.status)
         rec.header.frame_id = self.config.object_frame

@@ -104,6 +104,23 @@ PARAMETERS = {
         "axes of the offsets: 'object' (object frame) or 'hand' "
         "(the base link's own axes at the base orientation)",
     ),
+    "strategy": (
+        "grid",
+        True,
+        "how the points are chosen: 'grid' (every grid point, the paper's) or 'optimize' "
+        "(differential evolution within optimize.* bounds, or the grid's)",
+    ),
+    "evaluations": (105, True, "optimize: points proposed in all (the budget)"),
+    "seed": (0, True, "optimize: the seed (the same seed, the same points and best grasp)"),
+    "objective": ("epsilon", True, "optimize: the measure maximised, 'epsilon' or 'volume'"),
+    "optimize.coordinates": (
+        None,
+        True,
+        "optimize: varied coordinates among x, y, z, roll, pitch, yaw (rad, about the base "
+        "link at the base orientation) and settable joints; unset: the grid's coordinates",
+    ),
+    "optimize.minimum": (params.DOUBLE_ARRAY, True, "optimize: per coordinate, lowest value"),
+    "optimize.maximum": (params.DOUBLE_ARRAY, True, "optimize: per coordinate, highest value"),
     "joint_names": (["spread"], True, "joints set at every grid point (the settable ones)"),
     "joint_positions": ([0.0], True, "their values, radians or metres (same order)"),
     "close_fingers": (

@@ -37,7 +37,13 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 
-from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_GOAL_GRID_POINTS
+from grasp_quality.defaults import (
+    DEFAULT_EVALUATIONS,
+    DEFAULT_HAND,
+    DEFAULT_OBJECT,
+    DEFAULT_OBJECTIVE,
+    MAX_GOAL_GRID_POINTS,
+)
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments.search import default_bag_path, read_config
 from grasp_quality.status import RecordStatus
@@ -92,6 +98,15 @@ def goal_params(goal) -> dict:
         "joint_positions": [float(v) for v in goal.joints.position],
         "cone_edges": int(goal.cone_edges),
         "bag_path": goal.bag_path,
+        "strategy": goal.strategy or "grid",
+        "evaluations": int(goal.evaluations) or DEFAULT_EVALUATIONS,
+        "seed": int(goal.seed),
+        "objective": goal.objective or DEFAULT_OBJECTIVE,
+        # optimize: the goal's coordinates and bounds are the optimiser's (any pose coordinate
+        # or settable joint; the step is not used)
+        "optimize.coordinates": list(goal.coordinates),
+        "optimize.minimum": [float(v) for v in goal.minimum],
+        "optimize.maximum": [float(v) for v in goal.maximum],
     }
 
 
@@ -178,7 +193,7 @@ class GraspSearchServer(Node):
                 self.topics,
                 self.engine,
                 bag_path=bag,
-                title=f"search_grasps: {config.hand} on {config.object}: {config.grid.describe()}",
+                title=f"search_grasps: {config.hand} on {config.object}: {config.describe()}",
                 on_progress=lambda m: goal_handle.publish_feedback(
                     SearchGrasps.Feedback(progress=m)
                 ),

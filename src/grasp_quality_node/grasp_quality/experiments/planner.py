@@ -591,6 +591,76 @@ class OptimizeStrategy(Strategy):
         )
 
 
+# --------------------------------------------------------------- parameters and the run
+#: the optimiser's parameters (ROS's dotted names); empty coordinates: the grid's
+OPTIMIZE_PARAMETERS = ("optimize.coordinates", "optimize.minimum", "optimize.maximum")
+
+
+def space_from_params(params: Mapping, joints: Mapping[str, float] | None = None) -> SearchSpace:
+    """The SearchSpace of a search's parameters: base_position, base_orientation, grid.frame and
+    optimize.coordinates / optimize.minimum / optimize.maximum, or, when optimize.coordinates is
+    empty or missing, the grid's coordinates and bounds (grid.coordinates, grid.minimum,
+    grid.maximum; grid.step is not used). `joints`: set at every point (joint_names /
+    joint_positions). GraspInputError naming the bad parameter."""
+    for key in ("base_position", "base_orientation"):
+        if key not in params:
+            raise GraspInputError(f"optimize parameters: '{key}' missing")
+    prefix = "optimize" if list(params.get("optimize.coordinates", ()) or ()) else "grid"
+    try:
+        return make_space(
+            params["base_position"],
+            params["base_orientation"],
+            list(params.get(f"{prefix}.coordinates", ())),
+            list(params.get(f"{prefix}.minimum", ())),
+            list(params.get(f"{prefix}.maximum", ())),
+            frame=params.get("grid.frame", "object"),
+            joints=joints,
+        )
+    except GraspInputError as exc:
+        raise GraspInputError(f"parameters {prefix}.*: {exc}") from None
+
+
+class RunStrategy:
+    """An ask/tell `Strategy` in the protocol of grasp_quality.experiments.search.SearchRun
+    (propose / observe / exhausted, by index), maximising `objective` of the outcomes.
+
+    The run looks the points up with `candidate(index)` (pose, joints, coordinates and values,
+    the iteration) and counts `total` points."""
+
+    def __init__(self, strategy: Strategy, objective: str = DEFAULT_OBJECTIVE):
+        self.inner = strategy
+        self.objective = validate.objective(objective)
+        self.name = strategy.name
+
+    @property
+    def total(self) -> int:
+        return self.inner.total
+
+    def propose(self) -> list[int]:
+        return [c.index for c in self.inner.ask()]
+
+    def observe(self, index: int, outcome) -> None:
+        """`outcome`: a search Outcome (status, force_closure, epsilon, volume)."""
+        status = str(outcome.status)
+        score = (
+            float(getattr(outcome, self.objective)) if status == RecordStatus.EVALUATED else None
+        )
+        self.inner.tell([Outcome(int(index), status, score)])
+
+    @property
+    def exhausted(self) -> bool:
+        return not self.inner.proposing
+
+    def candidate(self, index: int) -> Candidate:
+        return self.inner._asked[index]
+
+    def close(self) -> None:
+        self.inner.close()
+
+    def describe(self) -> str:
+        return self.inner.describe()
+
+
 # ------------------------------------------------------------------------ in-process run
 def evaluate_in_process(
     strategy: Strategy,
@@ -676,6 +746,9 @@ __all__ = [
     "GridStrategy",
     "OptimizeStrategy",
     "evaluate_in_process",
+    "OPTIMIZE_PARAMETERS",
+    "space_from_params",
+    "RunStrategy",
     "best_so_far",
     "score_of",
 ]

@@ -57,13 +57,22 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import (
+    DEFAULT_CONTACT_TOLERANCE,
+    DEFAULT_EVALUATIONS,
+    DEFAULT_OBJECTIVE,
+    DEFAULT_SEED,
+    DEFAULT_STRATEGY,
+    MAX_CONE_EDGES,
+    MIN_CONE_EDGES,
+)
 from grasp_quality.errors import GraspInputError
+from grasp_quality.experiments import planner
 from grasp_quality.experiments.dispatch import Attempt, Dispatcher
 from grasp_quality.experiments.grid import PoseGrid, grid_from_params
 from grasp_quality.experiments.tally import SearchTally
 from grasp_quality.model.configuration import joints_from_lists
-from grasp_quality.status import RecordStatus
+from grasp_quality.status import RecordStatus, SearchStrategy
 
 EVALUATED, COLLISION, ERROR = RecordStatus.EVALUATED, RecordStatus.COLLISION, RecordStatus.ERROR
 
@@ -99,6 +108,24 @@ class SearchConfig:
     materials_file: str = ""
     contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE
     model_paths: tuple[str, ...] = field(default_factory=tuple)
+    strategy: SearchStrategy = SearchStrategy(DEFAULT_STRATEGY)
+    evaluations: int = DEFAULT_EVALUATIONS
+    seed: int = DEFAULT_SEED
+    objective: str = DEFAULT_OBJECTIVE
+    space: planner.SearchSpace | None = None  # the optimiser's (strategy 'optimize')
+
+    def describe(self) -> str:
+        """One line: the grid's description, or the optimiser's box and budget."""
+        if self.strategy == SearchStrategy.OPTIMIZE and self.space is not None:
+            s = self.space
+            box = ", ".join(
+                f"{c} [{lo:g}, {hi:g}]" for c, lo, hi in zip(s.coordinates, s.minimum, s.maximum)
+            )
+            return (
+                f"optimize {box} ({self.evaluations} evaluations, seed {self.seed}, "
+                f"maximising {self.objective}; offsets along the {s.frame} frame's axes)"
+            )
+        return self.grid.describe()
 
 
 def _integer(value, name: str, minimum: int) -> int:
@@ -123,13 +150,33 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
         obj = validate.model_id("object", p["object"])
     except KeyError as exc:
         raise GraspInputError(f"parameter {exc.args[0]} missing") from None
-    grid = grid_from_params(p, max_points=max_points)
     names, positions = list(p.get("joint_names", [])), list(p.get("joint_positions", []))
     try:
         joints = joints_from_lists(names, positions)
     except GraspInputError as exc:
         raise GraspInputError(f"parameters joint_names / joint_positions: {exc}") from None
     joints = {n: validate.number(v, f"joint_positions ({n})") for n, v in joints.items()}
+    try:
+        strategy = validate.strategy(p.get("strategy", DEFAULT_STRATEGY) or DEFAULT_STRATEGY)
+        evaluations = validate.evaluations(p.get("evaluations", DEFAULT_EVALUATIONS))
+        seed = validate.seed(p.get("seed", DEFAULT_SEED))
+        objective = validate.objective(p.get("objective", DEFAULT_OBJECTIVE) or DEFAULT_OBJECTIVE)
+    except GraspInputError as exc:
+        raise GraspInputError(f"parameter {exc}") from None
+    space = None
+    if strategy == SearchStrategy.OPTIMIZE:
+        if max_points is not None and evaluations > max_points:
+            raise GraspInputError(
+                f"parameter evaluations: {evaluations} exceeds the cap of {max_points} points"
+            )
+        space = planner.space_from_params(p, joints)
+        # the base pose alone: the optimiser's points are its own, not a grid's
+        grid = grid_from_params(
+            {k: p[k] for k in ("base_position", "base_orientation")}
+            | {"grid.frame": p.get("grid.frame", "object")}
+        )
+    else:
+        grid = grid_from_params(p, max_points=max_points)
     edges = p.get("cone_edges", 0)
     if isinstance(edges, bool) or not isinstance(edges, int):
         raise GraspInputError(f"parameter cone_edges: {edges!r} is not an integer")
@@ -174,7 +221,23 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
         materials_file=str(p.get("materials_file", "")),
         contact_tolerance=tolerance,
         model_paths=_strings(p.get("model_paths", []), "model_paths"),
+        strategy=strategy,
+        evaluations=evaluations,
+        seed=seed,
+        objective=objective,
+        space=space,
     )
+
+
+def make_strategy(config: SearchConfig):
+    """The strategy of `config`: GridStrategy over its grid, or the optimiser
+    (planner.OptimizeStrategy over config.space, seeded) in the run's protocol."""
+    if config.strategy == SearchStrategy.OPTIMIZE:
+        return planner.RunStrategy(
+            planner.OptimizeStrategy(config.space, config.evaluations, config.seed),
+            config.objective,
+        )
+    return GridStrategy(config.grid)
 
 
 def default_bag_path(hand: str, obj: str, directory="bags", now=None) -> pathlib.Path:
@@ -271,11 +334,12 @@ class SearchRun:
         self.config = config
         self.grid = config.grid
         self.engine = engine
-        self.strategy = strategy or GridStrategy(config.grid)
+        self.strategy = strategy or make_strategy(config)
+        self.total = int(getattr(self.strategy, "total", len(self.grid)))
         self.servers = list(servers)
         self.on_record, self.on_forget, self.log = on_record, on_forget, on_log
         self.clock = clock
-        self.tally = SearchTally(len(self.grid), self.servers, started=clock())
+        self.tally = SearchTally(self.total, self.servers, started=clock())
         self.dispatcher = Dispatcher(
             [],
             self.servers,
@@ -304,10 +368,8 @@ class SearchRun:
                 if not batch:
                     return
                 for i in batch:
-                    if not 0 <= i < len(self.grid):
-                        raise GraspInputError(
-                            f"strategy proposed grid index {i} of {len(self.grid)}"
-                        )
+                    if not 0 <= i < self.total:
+                        raise GraspInputError(f"strategy proposed point {i} of {self.total}")
                 self._proposed.update(batch)
                 self._checking.extend(batch)
                 self._batch, self._clear, self._batch_collisions = len(batch), [], 0
@@ -332,14 +394,14 @@ class SearchRun:
         if not self.config.precheck:
             self._clear.append(index)
             return
-        point = self.grid[index]
+        point = self.point(index)
         try:
             links = self.engine.precheck(
                 self.config.hand,
                 self.config.object,
                 point.position,
                 point.quaternion,
-                dict(self.config.joints),
+                dict(point.joints),
             )
         except GraspInputError as exc:
             if not self.tally.done and not self._clear:
@@ -407,6 +469,7 @@ class SearchRun:
                     self.on_forget(a)
             d.fail_all(self.aborted)
             self._settle_failures()
+            self._close_strategy()
             self.finished = True
         return sends
 
@@ -455,13 +518,30 @@ class SearchRun:
             self.aborted = reason
             self._drop(reason)
 
+    def point(self, index: int) -> planner.Candidate:
+        """The configuration of point `index`: pose, the joints set, the varied coordinates and
+        their values, and the strategy's iteration (0 for the grid)."""
+        lookup = getattr(self.strategy, "candidate", None)
+        if lookup is not None:
+            return lookup(index)
+        p = self.grid[index]
+        return planner.Candidate(
+            p.index, 0, p.coordinates, p.values, p.position, p.quaternion, self.config.joints
+        )
+
     def _drop(self, reason: str) -> None:
         for s in self.dispatcher.servers.values():
             for a in list(s.outstanding.values()):
                 self.on_forget(a)
                 s.outstanding.pop(a.id, None)
         self._checking.clear()
+        self._close_strategy()
         self.finished = True
+
+    def _close_strategy(self) -> None:
+        close = getattr(self.strategy, "close", None)
+        if close is not None:
+            close()
 
     # ---- records ------------------------------------------------------------------------
     def _settle_failures(self) -> None:
@@ -493,6 +573,7 @@ class SearchRun:
             and not self._checking
             and self.dispatcher.finished
         ):
+            self._close_strategy()
             self.finished = True
         return self.finished
 
@@ -501,7 +582,7 @@ class SearchRun:
         d = self.dispatcher
         return self.tally.summary(
             title,
-            self.grid,
+            _Points(self),
             interrupted=interrupted,
             aborted=self.aborted,
             cancelled=self.cancelled,
@@ -510,6 +591,16 @@ class SearchRun:
             bag=bag,
             now=self.clock(),
         )
+
+
+class _Points:
+    """run.point by index (what the tally's summary looks the best grasp up in)."""
+
+    def __init__(self, run: SearchRun):
+        self._run = run
+
+    def __getitem__(self, index: int) -> planner.Candidate:
+        return self._run.point(index)
 
 
 __all__ = [
@@ -524,5 +615,6 @@ __all__ = [
     "Settled",
     "Strategy",
     "default_bag_path",
+    "make_strategy",
     "read_config",
 ]
