@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 
 import pytest
@@ -43,7 +44,7 @@ def test_read_config_reads_the_shipped_file():
     assert len(c.grid) == len(grid_from_params(paper.search_params(SEARCH_YAML))) == 105
     assert dict(c.joints) == {"spread": 0.0} and c.cone_edges == 0 and c.precheck
     assert c.services == ("evaluate_grasp",) and c.in_flight == 2 and c.retries == 3
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         c.hand = "dlr"  # frozen
 
 

@@ -116,7 +116,7 @@ def test_cancel_mid_search_leaves_a_complete_bag(ros, server, tmp_path):
         ),
         lambda f: feedback.append(f.feedback.progress),
     )
-    evaluated = lambda: feedback and feedback[-1].done - feedback[-1].collisions >= 3  # noqa: E731
+    evaluated = lambda: feedback and feedback[-1].done - feedback[-1].collisions >= 3
     assert ros.spin_until(evaluated, 60), proc.output()
     cancel = handle.cancel_goal_async()
     ros.spin_until(cancel.done, 10)

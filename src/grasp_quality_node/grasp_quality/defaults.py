@@ -56,3 +56,16 @@ MAX_GOAL_GRID_POINTS = 10_000
 #: rate in Hz and the contact tolerance in metres (a positive length up to 5 cm).
 MAX_RATE_RANGE = (0.01, 1000.0)
 CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)
+
+#: Link colours (RGB in [0, 1]) when a grasp profile gives none (its `colors` and the fingers'
+#: `color`): the palm and base link, finger k from FINGER_PALETTE (cycled; links light, the tip
+#: link dark), any other link.
+PALM_COLOR = (0.95, 0.85, 0.25)
+FINGER_PALETTE = (
+    (0.85, 0.30, 0.30),
+    (0.25, 0.40, 0.85),
+    (0.20, 0.65, 0.25),
+    (0.70, 0.35, 0.80),
+    (0.90, 0.55, 0.15),
+)
+DEFAULT_LINK_COLOR = (0.6, 0.6, 0.6)

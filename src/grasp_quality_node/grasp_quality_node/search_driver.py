@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import pathlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy.time
 from rclpy.node import Node
@@ -71,7 +71,7 @@ class SearchTopics:
         }
 
 
-def make_clients(node: Node, services) -> dict:
+def make_clients(node: Node, services: Sequence[str]) -> dict:
     """evaluate_grasp clients of `services`: resolved name -> client (ConfigError when two
     names resolve to the same service)."""
     clients = {}
@@ -86,7 +86,7 @@ def make_clients(node: Node, services) -> dict:
     return clients
 
 
-def open_bag(path, qos=None) -> bags.BagWriter:
+def open_bag(path: str | pathlib.Path, qos: dict | None = None) -> bags.BagWriter:
     """A new BagWriter at `path`; ConfigError (one line, naming the path) when it exists or
     cannot be written."""
     path = pathlib.Path(path)
@@ -121,9 +121,9 @@ class SearchDriver:
         config: SearchConfig,
         clients: dict,
         topics: SearchTopics,
-        engine,
+        engine: object,
         *,
-        bag_path,
+        bag_path: str | pathlib.Path,
         title: str = "",
         on_progress: Callable[[SearchProgress], None] | None = None,
         on_done: Callable[[], None] | None = None,

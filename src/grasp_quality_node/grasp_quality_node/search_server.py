@@ -1,7 +1,8 @@
 """The `grasp_search_server` node: the grasp search as the action `search_grasps`
 (grasp_quality_msgs/action/SearchGrasps).
 
-    ros2 run grasp_quality_node grasp_search_server --ros-args --params-file config/search_server.yaml
+    ros2 run grasp_quality_node grasp_search_server \
+        --ros-args --params-file config/search_server.yaml
     ros2 launch grasp_quality_node search_server.launch.xml
 
 A goal names the hand, the object, the base pose, the grid (coordinates, minimum, maximum,
@@ -82,7 +83,7 @@ PARAMETERS = {
 }
 
 
-def goal_params(goal) -> dict:
+def goal_params(goal: SearchGrasps.Goal) -> dict:
     """The search parameters a goal gives (the grasp_search node's names)."""
     p, q = goal.base_pose.position, goal.base_pose.orientation
     return {
@@ -111,7 +112,7 @@ def goal_params(goal) -> dict:
 
 
 class GraspSearchServer(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         shared = {name: self.param(name) for name in SHARED}
@@ -148,17 +149,18 @@ class GraspSearchServer(Node):
             cancel_callback=lambda handle: CancelResponse.ACCEPT,
         )
         self.get_logger().info(
-            f"ready: action {self.resolve_action_name()}, servers {', '.join(self.eval_clients)}, bags in {self.param('bag_directory')}"
+            f"ready: action {self.resolve_action_name()}, servers "
+            f"{', '.join(self.eval_clients)}, bags in {self.param('bag_directory')}"
         )
 
-    def param(self, name):
+    def param(self, name: str) -> object:
         return params.get(self, PARAMETERS, name)
 
     def resolve_action_name(self) -> str:
         ns = self.get_namespace().rstrip("/")
         return f"{ns}/{ACTION_NAME}"
 
-    def goal_config(self, goal):
+    def goal_config(self, goal: SearchGrasps.Goal) -> tuple:
         """The checked SearchConfig of a goal (GraspInputError naming the field) and its bag
         path."""
         config = read_config({**self.shared, **goal_params(goal)}, max_points=MAX_GOAL_GRID_POINTS)
@@ -222,7 +224,7 @@ class GraspSearchServer(Node):
         return result
 
     @staticmethod
-    def result(driver, summary) -> SearchGrasps.Result:
+    def result(driver: SearchDriver, summary: str) -> SearchGrasps.Result:
         """The goal's result: best record, counts, bag path; success false with the reason
         when cancelled or aborted."""
         run, t = driver.run, driver.run.tally
@@ -244,7 +246,7 @@ class GraspSearchServer(Node):
         return result
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0

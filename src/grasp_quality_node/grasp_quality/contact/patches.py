@@ -42,7 +42,9 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -64,6 +66,12 @@ from grasp_quality.geometry.polygons import (
 )
 from grasp_quality.model.shapes import MESH, SPHERE
 from grasp_quality.status import PatchType
+
+if TYPE_CHECKING:
+    import trimesh
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.model.shapes import Shape
 
 POINT, LINE, PLANE = PatchType.POINT, PatchType.LINE, PatchType.PLANE
 
@@ -124,15 +132,15 @@ class DroppedContact:
 
 
 def find_patches(
-    link_name,
-    shapes,
-    link_pose_in_object,
-    object_mesh,
+    link_name: str,
+    shapes: Sequence[Shape],
+    link_pose_in_object: ArrayLike,
+    object_mesh: trimesh.Trimesh,
     *,
-    mu,
-    tolerance=DEFAULT_CONTACT_TOLERANCE,
-    narrow_width=NARROW_PLANE_WIDTH,
-):
+    mu: float,
+    tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+    narrow_width: float = NARROW_PLANE_WIDTH,
+) -> tuple[list[ContactPatch], list[DroppedContact]]:
     """Contact patches of one link on the object (see the module docstring).
 
     link_name: str; shapes: sequence of `shapes.Shape` (kind 'mesh' or 'sphere') in the link
@@ -148,10 +156,8 @@ def find_patches(
     if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
         raise GraspInputError(f"link {link_name!r}: link_pose_in_object must be a finite 4x4")
     tolerance = validate.tolerance(tolerance)
-    if not (math.isfinite(mu) and mu >= 0):
-        raise GraspInputError(f"link {link_name!r}: mu must be finite and >= 0, got {mu!r}")
-    if not (math.isfinite(narrow_width) and narrow_width >= 0):
-        raise GraspInputError(f"narrow_width must be finite and >= 0, got {narrow_width!r}")
+    mu = validate.coefficient(mu, f"link {link_name!r}")
+    narrow_width = validate.number(narrow_width, "narrow_width", nonnegative=True)
     obj = mesh_features(object_mesh)
     ctx = _Context(
         link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance), float(narrow_width)
@@ -601,7 +607,7 @@ def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
     if len(o_corners):  # corner on corner
         dist = np.linalg.norm(L.C[:, None, :] - W[None, :, :], axis=2)
         free = ~(v_touch | v_edge)[:, None] & ~(w_touch | w_edge)[None, :]
-        for c, k in zip(*np.nonzero((dist <= tol) & free)):
+        for k in np.nonzero((dist <= tol) & free)[1]:
             ctx.drop(W[k], "link corner on an object corner: no tangent plane")
 
 

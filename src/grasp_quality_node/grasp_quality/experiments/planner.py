@@ -222,15 +222,15 @@ class SearchSpace:
 
 
 def make_space(
-    base_position,
-    base_quaternion,
+    base_position: Sequence[float],
+    base_quaternion: Sequence[float],
     coordinates: Sequence[str],
     minimum: Sequence[float],
     maximum: Sequence[float],
     *,
     frame: str = "object",
     joints: Mapping[str, float] | None = None,
-    hand=None,
+    hand: object = None,
 ) -> SearchSpace:
     """A SearchSpace from parallel lists (as ROS parameters come); GraspInputError naming the
     bad field. `hand` (a grasp_quality.model.hand.Hand), when given, checks that every varied
@@ -639,7 +639,7 @@ class RunStrategy:
     def propose(self) -> list[int]:
         return [c.index for c in self.inner.ask()]
 
-    def observe(self, index: int, outcome) -> None:
+    def observe(self, index: int, outcome: object) -> None:
         """`outcome`: a search Outcome (status, force_closure, epsilon, volume)."""
         status = str(outcome.status)
         score = (
@@ -664,7 +664,7 @@ class RunStrategy:
 # ------------------------------------------------------------------------ in-process run
 def evaluate_in_process(
     strategy: Strategy,
-    engine,
+    engine: object,
     hand: str,
     object_id: str,
     *,

@@ -229,7 +229,7 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
     )
 
 
-def make_strategy(config: SearchConfig):
+def make_strategy(config: SearchConfig) -> Strategy:
     """The strategy of `config`: GridStrategy over its grid, or the optimiser
     (planner.OptimizeStrategy over config.space, seeded) in the run's protocol."""
     if config.strategy == SearchStrategy.OPTIMIZE:
@@ -240,7 +240,12 @@ def make_strategy(config: SearchConfig):
     return GridStrategy(config.grid)
 
 
-def default_bag_path(hand: str, obj: str, directory="bags", now=None) -> pathlib.Path:
+def default_bag_path(
+    hand: str,
+    obj: str,
+    directory: str | pathlib.Path = "bags",
+    now: datetime.datetime | None = None,
+) -> pathlib.Path:
     """directory/search_<hand>_<object>_<YYYYmmdd-HHMMSS>[_n]: a path that does not exist."""
     stamp = (now or datetime.datetime.now()).strftime("%Y%m%d-%H%M%S")
     path = pathlib.Path(directory) / f"search_{hand}_{obj}_{stamp}"
@@ -323,7 +328,7 @@ class SearchRun:
         self,
         config: SearchConfig,
         servers: Sequence[str],
-        engine=None,
+        engine: object = None,
         *,
         strategy: Strategy | None = None,
         on_record: Callable[[Settled], None] = lambda s: None,
@@ -482,7 +487,9 @@ class SearchRun:
             self.tally.sent(now)
         return sends
 
-    def answered(self, attempt_id: int, now: float, outcome: Outcome, answer=None) -> bool:
+    def answered(
+        self, attempt_id: int, now: float, outcome: Outcome, answer: object = None
+    ) -> bool:
         """A server answered attempt `attempt_id`: True when it is its point's record (False:
         late or duplicate, dropped)."""
         if self.finished:

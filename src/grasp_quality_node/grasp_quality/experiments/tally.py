@@ -92,7 +92,7 @@ class SearchTally:
     def summary(
         self,
         title: str,
-        grid,
+        grid: Sequence,
         *,
         interrupted: bool = False,
         aborted: str = "",
