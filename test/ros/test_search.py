@@ -309,7 +309,7 @@ def test_bad_parameters_stop_the_node_with_a_message(launch_node, tmp_path):
     "params, words",
     [
         ({"cone_edges": MAX_CONE_EDGES + 1}, ["cone_edges", "17", "16"]),
-        ({"contact_tolerance": 0.0}, ["contact_tolerance", "> 0"]),
+        ({"contact_tolerance": 0.0}, ["contact_tolerance", "out of range"]),
     ],
 )
 def test_parameters_the_servers_would_refuse_stop_the_start(launch_node, tmp_path, params, words):
