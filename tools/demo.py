@@ -15,12 +15,12 @@ Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
    hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also
    goes to out/demo_table.txt;
 5. stops the node (SIGINT) and checks that it exited cleanly;
-6. runs the grasp planner (grasp_quality.experiments.planner.OptimizeStrategy, differential
-   evolution, seed 0) on the paper's set-up with the grid's budget of 105 evaluations, in this
-   process through the Engine: y and z within the grid's bounds (spread 0), then with the
-   spread and with the hand's rotation about its approach axis (yaw) freed; compares the best
-   epsilon with the grid's and draws the convergence figure (best epsilon against evaluations,
-   grid and planner on one plot).
+6. runs the grasp planner (grasp_search with strategy optimize: differential evolution, seed
+   0, grasp_quality.experiments.planner) on the paper's set-up with the grid's budget of 105
+   evaluations, through the same evaluate_grasp server (bags bags/paper_planner_<k>): y and z
+   within the grid's bounds (spread 0), then with the spread and with the hand's rotation
+   about its approach axis (yaw) freed; compares the best epsilon with the grid's and draws
+   the convergence figure (best epsilon against evaluations, grid and planner on one plot).
 
 Isolation: a ROS_DOMAIN_ID of its own and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the
 environment sets them. Exit status 0 when every comparison passes, 1 when one fails, 2 when the
@@ -165,76 +165,72 @@ PLANNER_SETUPS = {
 PLANNER_SEED = 0
 
 
-def run_planner(params, extra, evaluations, seed=PLANNER_SEED, engine=None):
-    """The optimiser on the search of `params` (config/search.yaml's ros__parameters): the
-    grid's coordinates within its minimum and maximum, plus `extra` [(name, lo, hi)], in this
-    process through the Engine (pre-check as the search node). Returns (strategy, history,
-    seconds)."""
-    from grasp_quality.engine import Engine
-    from grasp_quality.experiments.planner import OptimizeStrategy, evaluate_in_process, make_space
+def planner_params_file(path, extra, evaluations, seed=PLANNER_SEED):
+    """Write a grasp_search params file: config/search.yaml with strategy optimize, the grid's
+    coordinates and bounds plus `extra` [(name, lo, hi)], `evaluations` and `seed`."""
+    import yaml
 
-    engine = engine or Engine(tolerance=float(params["contact_tolerance"]))
-    coords = list(params["grid.coordinates"]) + [e[0] for e in extra]
-    lo = list(params["grid.minimum"]) + [e[1] for e in extra]
-    hi = list(params["grid.maximum"]) + [e[2] for e in extra]
-    joints = dict(zip(params["joint_names"], params["joint_positions"]))
-    hand = registry.load_hand_by_id(params["hand"])
-    space = make_space(
-        params["base_position"],
-        params["base_orientation"],
-        coords,
-        lo,
-        hi,
-        frame=params["grid.frame"],
-        joints=joints,
-        hand=hand,
+    data = yaml.safe_load((CONFIG / "search.yaml").read_text())
+    (node,) = data.values()
+    p = node["ros__parameters"]
+    p["strategy"], p["evaluations"], p["seed"] = "optimize", int(evaluations), int(seed)
+    p["optimize.coordinates"] = list(p["grid.coordinates"]) + [e[0] for e in extra]
+    p["optimize.minimum"] = [float(v) for v in p["grid.minimum"]] + [float(e[1]) for e in extra]
+    p["optimize.maximum"] = [float(v) for v in p["grid.maximum"]] + [float(e[2]) for e in extra]
+
+    class Quoted(yaml.SafeDumper):  # every string quoted: rcl reads a bare y as a bool
+        pass
+
+    Quoted.add_representer(
+        str, lambda d, v: d.represent_scalar("tag:yaml.org,2002:str", v, style='"')
     )
-    strategy = OptimizeStrategy(space, evaluations, seed)
-    t = time.perf_counter()
-    history = evaluate_in_process(
-        strategy,
-        engine,
-        params["hand"],
-        params["object"],
-        close=bool(params["close_fingers"]),
-        batch=2 * int(params["in_flight"]),
-    )
-    return strategy, history, time.perf_counter() - t
+    pathlib.Path(path).write_text(yaml.dump(data, Dumper=Quoted, sort_keys=False))
+    return path
 
 
 def planner_lines(runs, grid_best, evaluations):
-    """The report's lines on the planner runs [(label, strategy, history, seconds)] and the
+    """The report's lines on the planner runs [(label, records from its bag, seconds)] and the
     verdicts: (lines, the y-z run matches the grid, a run with orientation freed beats it)."""
     lines = [
-        f"Grasp planner (grasp_quality.experiments.planner: differential evolution, seed "
+        f"Grasp planner (grasp_search, strategy optimize: differential evolution, seed "
         f"{PLANNER_SEED}, {evaluations} evaluations = the grid's points, bounds = the grid's; "
-        "in process through the Engine):"
+        "through the evaluate_grasp server):"
     ]
     matched = freed_higher = False
-    for label, strategy, history, seconds in runs:
-        best = strategy.best
-        scored = sum(o.scored for _, o in history)
-        collisions = sum(o.status == RecordStatus.COLLISION for _, o in history)
-        if best is None:
-            lines.append(f"  {label}: no force-closure grasp in {len(history)} evaluations")
+    for label, records, seconds in runs:
+        fc = [r for r in records if r["force_closure"]]
+        evaluated = sum(r["status"] == RecordStatus.EVALUATED for r in records)
+        collisions = sum(r["status"] == RecordStatus.COLLISION for r in records)
+        if not fc:
+            lines.append(f"  {label}: no force-closure grasp in {len(records)} evaluations")
             continue
-        c, o = best
+        best = max(fc, key=lambda r: (r["epsilon"], r["volume"]))
         values = ", ".join(
             f"{n} {v * 1000:+.1f} mm" if n in ("x", "y", "z") else f"{n} {np.degrees(v):+.1f} deg"
-            for n, v in zip(c.coordinates, c.values)
+            for n, v in zip(best["coordinates"], best["values"])
         )
-        verdict = ">=" if o.score >= grid_best else "<"
+        verdict = ">=" if best["epsilon"] >= grid_best else "<"
         lines.append(
-            f"  {label}: best epsilon {o.score:.4f} {verdict} grid best {grid_best:.4f}, at "
-            f"evaluation {c.index + 1} (generation {c.iteration}; {values}); "
-            f"{len(history)} evaluations, {scored} scored, {collisions} in collision; "
-            f"{seconds:.1f} s"
+            f"  {label}: best epsilon {best['epsilon']:.4f} {verdict} grid best {grid_best:.4f}, "
+            f"at evaluation {best['index'] + 1} (generation {best['iteration']}; {values}); "
+            f"{len(records)} evaluations, {evaluated} evaluated by the server, {collisions} "
+            f"in collision (pre-check); {seconds:.1f} s"
         )
-        if label.startswith("y, z (") and o.score >= grid_best:
+        if label.startswith("y, z (") and best["epsilon"] >= grid_best:
             matched = True
-        if "yaw" in label and o.score > grid_best:
+        if "yaw" in label and best["epsilon"] > grid_best:
             freed_higher = True
     return lines, matched, freed_higher
+
+
+def best_curve(records):
+    """(n,) the best epsilon after each of the records in index order (0 before any force
+    closure): a convergence curve."""
+    eps = [
+        r["epsilon"] if r["force_closure"] else 0.0
+        for r in sorted(records, key=lambda r: r["index"])
+    ]
+    return np.maximum.accumulate(np.array(eps)) if eps else np.zeros(0)
 
 
 def format_table(
@@ -470,6 +466,26 @@ def main():
                 f"grasp_search (search_large.yaml) exited with {code}:\n{large_out[-3000:]}"
             )
         t_large = time.perf_counter()
+
+        planner_runs = []
+        for k, (label, extra) in enumerate(PLANNER_SETUPS.items()):
+            n = len(read_search_bag(bag))
+            pbag = BAGS / f"paper_planner_{k}"
+            if pbag.exists():
+                shutil.rmtree(pbag)
+            params_file = planner_params_file(OUT / f"demo_planner_{k}.yaml", extra, n)
+            print(
+                f"demo: grasp planner, {label}, {n} evaluations, bag {_rel(pbag)} ...", flush=True
+            )
+            code, seconds, p_out, _ = run_search(
+                pbag, OUT / f"demo_planner_{k}.log", params_file=params_file
+            )
+            if code != 0:
+                raise RunError(
+                    f"grasp_search (planner, {label}) exited with {code}:\n{p_out[-3000:]}"
+                )
+            planner_runs.append((label, pbag, seconds))
+        t_planner = time.perf_counter()
     finally:
         if client is not None:
             client.close()
@@ -510,36 +526,27 @@ def main():
         else [r["index"] for r in large_records].index(large["best"]["index"]),
     }
 
-    from grasp_quality.experiments.planner import best_so_far
-
-    params = paper.search_params(CONFIG / "search.yaml")
     budget = grid["points"]
-    runs = []
-    for label, extra in PLANNER_SETUPS.items():
-        print(f"demo: grasp planner, {label}, {budget} evaluations ...", flush=True)
-        runs.append((label, *run_planner(params, extra, budget)))
+    runs = [(label, read_search_bag(pbag), seconds) for label, pbag, seconds in planner_runs]
     grid_best = grid["best"]["epsilon"] if grid["best"] else 0.0
     planner = planner_lines(runs, grid_best, budget)
-    t_planner = time.perf_counter()
 
     print("demo: figures ...", flush=True)
     written = paper_figures(FIGURES, evaluations, examples, grid=grid_data, large_grid=large_data)
-    grid_curve = np.maximum.accumulate(
-        np.where([r["force_closure"] for r in records], [r["epsilon"] for r in records], 0.0)
-    )
     written.append(
         (
             convergence_figure(
                 FIGURES / "convergence.png",
-                [("grid search (config/search.yaml), index order", grid_curve)]
+                [("grid search (config/search.yaml), index order", best_curve(records))]
                 + [
-                    (f"planner, {label}, seed {PLANNER_SEED}", best_so_far(history))
-                    for label, _, history, _ in runs
+                    (f"planner, {label}, seed {PLANNER_SEED}", best_curve(recs))
+                    for label, recs, _ in runs
                 ],
                 title="Best epsilon against evaluations: the paper's grid and the grasp planner",
                 caption=f"Palm against the handset's +x side face; the planner (differential "
-                f"evolution) within the grid's bounds and its {budget} points. Collisions "
-                "count as evaluations (the pre-check rejects them before any server).",
+                "evolution, through grasp_search and the evaluate_grasp server) within the grid's "
+                f"bounds and its {budget} points. Collisions count as evaluations (the pre-check "
+                "rejects them before any server).",
             ),
             "convergence: best epsilon against evaluations, grid search and planner",
         )

@@ -252,7 +252,7 @@ class ExampleClient:
 def read_search_bag(bag_path: str | pathlib.Path) -> list[dict]:
     """The grid search's records from its bag (rosbags): a list of dicts with index, values,
     status, message, position (3,), quaternion (4,), force_closure, epsilon, volume,
-    compute_time, ordered by index."""
+    compute_time, coordinates, strategy and iteration, ordered by index."""
     from rosbags.rosbag2 import Reader
 
     from grasp_quality_node.bags import typestore
@@ -276,6 +276,9 @@ def read_search_bag(bag_path: str | pathlib.Path) -> list[dict]:
                     "epsilon": float(rec.quality.epsilon),
                     "volume": float(rec.quality.volume),
                     "compute_time": float(rec.quality.compute_time),
+                    "coordinates": list(rec.coordinates),
+                    "strategy": rec.strategy,
+                    "iteration": int(rec.iteration),
                 }
             )
     return sorted(out, key=lambda r: r["index"])
