@@ -12,9 +12,15 @@ import re
 import numpy as np
 from numpy.typing import ArrayLike
 
-from grasp_quality.defaults import DEFAULT_CONTACT_MODEL, MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import (
+    DEFAULT_CONTACT_MODEL,
+    MAX_CONE_EDGES,
+    MAX_EVALUATIONS,
+    MIN_CONE_EDGES,
+    OBJECTIVES,
+)
 from grasp_quality.errors import GraspInputError
-from grasp_quality.status import ContactModel
+from grasp_quality.status import ContactModel, SearchStrategy
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
@@ -185,6 +191,43 @@ def samples(value: object, cap: int, name: str = "samples") -> int:
     if value > cap:
         raise GraspInputError(f"{name}: {value} is more than the cap {cap}")
     return int(value)
+
+
+def strategy(value: object) -> SearchStrategy:
+    """A search strategy's name: 'grid' or 'optimize'."""
+    try:
+        return SearchStrategy(str(value))
+    except ValueError:
+        raise GraspInputError(
+            f"strategy {value!r} must be one of {', '.join(s.value for s in SearchStrategy)}"
+        ) from None
+
+
+def evaluations(value: object) -> int:
+    """An optimiser's budget: an integer from 1 to MAX_EVALUATIONS."""
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or not 1 <= value <= MAX_EVALUATIONS
+    ):
+        raise GraspInputError(
+            f"evaluations: {value!r} must be an integer from 1 to {MAX_EVALUATIONS}"
+        )
+    return int(value)
+
+
+def seed(value: object) -> int:
+    """An optimiser's seed: an integer >= 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise GraspInputError(f"seed: {value!r} must be an integer >= 0")
+    return int(value)
+
+
+def objective(value: object) -> str:
+    """The measure a search maximises: one of OBJECTIVES."""
+    if value not in OBJECTIVES:
+        raise GraspInputError(f"objective: {value!r} must be one of {', '.join(OBJECTIVES)}")
+    return str(value)
 
 
 def rgb(value: object, where: str) -> tuple[float, float, float]:

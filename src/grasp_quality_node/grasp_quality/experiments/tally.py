@@ -16,12 +16,8 @@ import statistics
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from grasp_quality.status import RecordStatus
-
-if TYPE_CHECKING:
-    from grasp_quality.experiments.grid import PoseGrid
 
 
 @dataclass(frozen=True)
@@ -96,7 +92,7 @@ class SearchTally:
     def summary(
         self,
         title: str,
-        grid: PoseGrid,
+        grid: Sequence,
         *,
         interrupted: bool = False,
         aborted: str = "",
