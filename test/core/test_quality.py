@@ -15,6 +15,9 @@ from grasp_quality import GraspInputError, QualityResult, evaluate_contacts, eva
 CROSS = np.vstack([np.eye(6), -np.eye(6)])  # conv{+-e_i}
 CUBE = np.array(list(itertools.product([-1.0, 1.0], repeat=6)))  # [-1, 1]^6
 TETRA = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]) / math.sqrt(3)
+METHODS = ["fast", "exact"]
+#: The fast method's volume is its perturbed hull's (module docstring: within about delta * area).
+VOLUME_RTOL = {"exact": 1e-12, "fast": 1e-8}
 
 
 def random_rotation(rng):
@@ -38,11 +41,12 @@ def ray_length(wrenches, u):
     return lp.x[-1]
 
 
-def test_cross_polytope():
-    r = evaluate_wrenches(CROSS)
-    assert r.force_closure and r.reason == ""
+@pytest.mark.parametrize("method", METHODS)
+def test_cross_polytope(method):
+    r = evaluate_wrenches(CROSS, method=method)
+    assert r.force_closure and r.reason == "" and r.method == method
     assert r.epsilon == pytest.approx(1 / math.sqrt(6), rel=1e-13)
-    assert r.volume == pytest.approx(2**6 / math.factorial(6), rel=1e-12)
+    assert r.volume == pytest.approx(2**6 / math.factorial(6), rel=VOLUME_RTOL[method])
     # the nearest facet is one of the 64 facets sum(s_i x_i) = 1: worst wrench = s / 6
     np.testing.assert_allclose(np.abs(r.worst_wrench), 1 / 6, rtol=0, atol=1e-14)
     np.testing.assert_array_equal(r.worst_force, r.worst_wrench[:3])
@@ -50,20 +54,22 @@ def test_cross_polytope():
     assert r.equations.shape[1] == 7
 
 
-def test_cube():
-    r = evaluate_wrenches(CUBE)
+@pytest.mark.parametrize("method", METHODS)
+def test_cube(method):
+    r = evaluate_wrenches(CUBE, method=method)
     assert r.force_closure
     assert r.epsilon == pytest.approx(1.0, rel=1e-13)
-    assert r.volume == pytest.approx(64.0, rel=1e-12)
+    assert r.volume == pytest.approx(64.0, rel=VOLUME_RTOL[method])
     np.testing.assert_allclose(np.sort(np.abs(r.worst_wrench)), [0, 0, 0, 0, 0, 1], atol=1e-14)
 
 
 @pytest.mark.parametrize("shift", [[3, 0, 0, 0, 0, 0], [0, 0, 0, 0, -1.5, 0.5]])
-def test_translated_set_not_force_closure_volume_unchanged(shift):
-    r = evaluate_wrenches(CUBE + shift)
+@pytest.mark.parametrize("method", METHODS)
+def test_translated_set_not_force_closure_volume_unchanged(shift, method):
+    r = evaluate_wrenches(CUBE + shift, method=method)
     assert not r.force_closure
     assert r.epsilon == 0.0 and r.worst_wrench is None and r.worst_force is None
-    assert r.volume == pytest.approx(64.0, rel=1e-12)
+    assert r.volume == pytest.approx(64.0, rel=VOLUME_RTOL[method])
     assert "outside the hull" in r.reason
     assert r.equations is not None
 
@@ -87,18 +93,19 @@ def sphere_grasp(points=TETRA, mu=0.5, radius=1.0, centre=(0.0, 0.0, 0.0), **kwa
     )
 
 
-def test_rotation_invariance():
+@pytest.mark.parametrize("method", METHODS)
+def test_rotation_invariance(method):
     rng = np.random.default_rng(3)
     p = rng.normal(size=(5, 3))
     p /= np.linalg.norm(p, axis=1)[:, None]
-    base = sphere_grasp(p, mu=0.6)
+    base = sphere_grasp(p, mu=0.6, method=method)
     assert base.force_closure
     for _ in range(3):
         rot = random_rotation(rng)
         w = base.wrenches
-        r = evaluate_wrenches(np.hstack([w[:, :3] @ rot.T, w[:, 3:] @ rot.T]))
+        r = evaluate_wrenches(np.hstack([w[:, :3] @ rot.T, w[:, 3:] @ rot.T]), method=method)
         assert r.epsilon == pytest.approx(base.epsilon, rel=1e-11)
-        assert r.volume == pytest.approx(base.volume, rel=1e-11)
+        assert r.volume == pytest.approx(base.volume, rel=max(1e-11, 2 * VOLUME_RTOL[method]))
     # a map that is not a rotation of both parts changes epsilon (the test can fail)
     w = base.wrenches
     assert evaluate_wrenches(np.hstack([w[:, :3], 2 * w[:, 3:]])).epsilon != pytest.approx(
@@ -253,15 +260,16 @@ def test_classic_force_closure_grasp_against_lp(points, normals, mu, origin, rad
         assert ray_length(w, v / np.linalg.norm(v)) >= r.epsilon * (1 - 1e-7)
 
 
-def test_frictionless_contact_contributes_its_normal_alone():
+@pytest.mark.parametrize("method", METHODS)
+def test_frictionless_contact_contributes_its_normal_alone(method):
     p = np.vstack([TETRA, [[0, 0, 1]]])
     n = -p
     mu = [0.5, 0.5, 0.5, 0.5, 0.0]
-    r = evaluate_contacts(p, n, mu)
+    r = evaluate_contacts(p, n, mu, method=method)
     assert r.wrenches.shape == (40, 6)
-    single = evaluate_wrenches(r.wrenches[:33])  # 4 x 8 cone wrenches + the normal once
+    single = evaluate_wrenches(r.wrenches[:33], method=method)  # 4 x 8 cone wrenches + the normal
     assert r.epsilon == pytest.approx(single.epsilon, rel=1e-12)
-    assert r.volume == pytest.approx(single.volume, rel=1e-12)
+    assert r.volume == pytest.approx(single.volume, rel=2 * VOLUME_RTOL[method])
     np.testing.assert_array_equal(r.wrenches[32:], np.repeat(r.wrenches[32:33], 8, axis=0))
 
 

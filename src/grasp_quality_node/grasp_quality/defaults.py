@@ -31,3 +31,9 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+#: How evaluate_wrenches builds the hull: "fast" (a perturbed hull whose nearest facet is made
+#: exact from the original wrenches; falls back to "exact" when it cannot certify) or "exact"
+#: (Qhull on the wrenches themselves, the reference).
+QUALITY_METHODS = ("fast", "exact")
+DEFAULT_QUALITY_METHOD = "fast"

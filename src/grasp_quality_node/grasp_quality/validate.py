@@ -11,7 +11,7 @@ import re
 
 import numpy as np
 
-from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES, QUALITY_METHODS
 from grasp_quality.errors import GraspInputError
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
@@ -96,6 +96,13 @@ def cone_edges(edges, *, capped: bool = False) -> int:
             f"cost grows steeply with the sides; 0 means the default)"
         )
     return int(edges)
+
+
+def quality_method(method, name: str = "method") -> str:
+    """One of QUALITY_METHODS ("fast" or "exact")."""
+    if not isinstance(method, str) or method not in QUALITY_METHODS:
+        raise GraspInputError(f"{name}: expected one of {QUALITY_METHODS}, got {method!r}")
+    return method
 
 
 def tolerance(value, name: str = "contact tolerance") -> float:

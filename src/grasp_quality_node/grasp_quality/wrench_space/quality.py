@@ -4,9 +4,9 @@ The grasp wrench space is the convex hull of all contacts' edge wrenches (sum of
 <= 1), built by Qhull through ``scipy.spatial.ConvexHull`` with ``QHULL_OPTIONS``: scipy's
 default for 6-D input (``Qx``, plus the always-on ``Qt``) and ``Q12``, which lets Qhull merge a
 "dupridge" by a wide merge instead of failing (seen on real grasps with near-coplanar patch
-vertices; identical hulls where the default succeeds). Joggle (``QJ``) is never used: degeneracy is decided
-before Qhull by an SVD rank test, and a Qhull precision error on input that passed it is reported
-as a degenerate result, not retried with joggle.
+vertices; identical hulls where the default succeeds). Qhull's joggle (``QJ``) is never used:
+degeneracy is decided before Qhull by an SVD rank test, and a Qhull precision error on input that
+passed it is reported as a degenerate result, not retried with joggle.
 
 Tolerances (relative to the largest wrench norm ``s`` of the set):
 
@@ -14,6 +14,34 @@ Tolerances (relative to the largest wrench norm ``s`` of the set):
   wrench matrix, and affine rank of the centred matrix: a 6-D hull needs affine rank 6).
 * ``FORCE_CLOSURE_TOL``: force closure needs the origin at least ``FORCE_CLOSURE_TOL * s`` inside
   every facet. Without it, joggled Qhull reports epsilon ~1e-11 for rank-deficient sets.
+
+Two methods (``method=``), both exact to the tolerances below:
+
+* ``"exact"``: Qhull with ``QHULL_OPTIONS`` on the wrenches themselves (the reference).
+* ``"fast"`` (default): Qhull without merging (``Q0``) on a copy of the wrenches moved by a fixed
+  pseudo-random amount of at most ``PERTURB_RTOL * s`` per coordinate (so ``delta =
+  sqrt(6) * PERTURB_RTOL * s`` per wrench). Merging coplanar facets is most of the exact hull's
+  time; the moved copy has none. What is reported is still the exact hull's:
+
+  - *volume*: the moved hull's. Both hulls lie within ``delta`` of each other, so the volume
+    differs by at most about ``delta * area``; used only when that is ``<= VOLUME_RTOL * volume``.
+  - *epsilon*: every facet of the moved hull, carried back to the original wrenches, is a simplex
+    inside the exact hull, and these simplices still surround the origin (it is more than
+    ``delta`` inside every moved facet); so epsilon is at least the smallest distance from the
+    origin to their affine hulls (``L``). Along the unit normal of each near simplex (through 6
+    original wrenches) the support ``max_i w_i . u`` bounds epsilon from above (``U``). Only
+    simplices within ``delta`` of the nearest need computing. When ``U - L <= CERTIFY_RTOL * s``
+    the result is ``epsilon = U``, ``worst_wrench = U * u``.
+  - *equations*: the moved hull's (within ``delta`` of the exact facets; one row per simplex).
+
+  When any of these checks fails, or the origin is within ``FORCE_CLOSURE_TOL * s + 4 delta`` of
+  the moved hull's boundary (where force closure could differ), the exact method is used; so
+  force closure is decided as by the exact method.
+
+``volume=False`` asks for epsilon alone (force closure, epsilon, worst wrench; ``volume`` is NaN
+and ``equations`` None): an expanding-polytope search hulls only a growing subset of the wrenches
+(support points along the nearest facets' normals) with the same certificate, the upper bound
+taken over all wrenches. It falls back to the full hull when it cannot certify.
 
 Degenerate input (no wrenches, fewer than 7, rank < 6, flat hull, Qhull error) is normal input:
 ``force_closure=False, epsilon=0, volume=0`` with a ``reason``. A full-rank set whose hull misses
@@ -27,7 +55,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from grasp_quality import validate
 from grasp_quality.contact.friction import cone_edges_unchecked
-from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_QUALITY_METHOD
 from grasp_quality.errors import GraspInputError
 from grasp_quality.validate import as_finite_array
 from grasp_quality.wrench_space.wrenches import wrenches_unchecked
@@ -38,6 +66,21 @@ FORCE_CLOSURE_TOL = 1e-9
 RANK_RTOL = 1e-9
 #: Qhull options of the 6-D hull (see the module docstring).
 QHULL_OPTIONS = "Qx Q12"
+#: Fast method: largest move of a coordinate of the perturbed copy (times s).
+PERTURB_RTOL = 1e-10
+#: Fast method: seed of the perturbation (fixed: the same wrenches give the same result).
+PERTURB_SEED = 20260214
+#: Fast method: epsilon is certified when its two bounds differ by at most this (times s).
+CERTIFY_RTOL = 1e-13
+#: Fast method: largest accepted bound on the volume's relative error.
+VOLUME_RTOL = 1e-7
+#: Epsilon alone: the search gives up (and hulls everything) after this many rounds.
+SEARCH_ROUNDS = 60
+#: Epsilon alone: each round adds the support points along the normals of the facets within this
+#: fraction of the nearest one's distance.
+SEARCH_BAND = 0.05
+#: Epsilon alone: the search gives up when its subset exceeds this fraction of the wrenches.
+SEARCH_MAX_FRACTION = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,13 +89,17 @@ class QualityResult:
 
     force_closure : bool, origin strictly inside the hull (by ``FORCE_CLOSURE_TOL``).
     epsilon : float, distance origin -> nearest facet (wrench units); 0.0 unless force closure.
-    volume : float, 6-D hull volume; 0.0 when the hull is flat (rank < 6) or not built.
+    volume : float, 6-D hull volume; 0.0 when the hull is flat (rank < 6) or not built; NaN when
+      not asked for (``volume=False``).
     worst_wrench : (6,) float or None, epsilon times the nearest facet's outward unit normal;
       None unless force closure.
     reason : str, '' when force closure, else why not.
     wrenches : (k, 6) float, the matrix that was hulled.
     equations : (F, 7) float or None, hull halfspaces ``[n, b]`` with ``n . x + b <= 0`` inside,
-      ``n`` unit (one row per Qhull simplex, so merged facets repeat); None when no hull was built.
+      ``n`` unit (one row per Qhull simplex, so merged facets repeat); None when no hull was built
+      or ``volume=False``. The fast method gives its perturbed hull's (within ``delta``); use
+      :meth:`hull_equations` for the exact hull's.
+    method : str, the method that built ``volume`` and ``equations``: "exact" or "fast".
     """
 
     force_closure: bool
@@ -62,6 +109,21 @@ class QualityResult:
     reason: str
     wrenches: np.ndarray = field(repr=False)
     equations: np.ndarray | None = field(repr=False)
+    method: str = field(default="exact", repr=False)
+
+    def hull_equations(self) -> np.ndarray | None:
+        """(F, 7) halfspaces of the exact hull (as ``equations``), or None without a hull.
+
+        ``equations`` itself when the exact method built them; else Qhull with QHULL_OPTIONS on
+        ``wrenches``, computed on the first call and kept.
+        """
+        if self.method == "exact" or self.equations is None:
+            return self.equations
+        cached = self.__dict__.get("_hull_equations")
+        if cached is None:
+            cached = _exact(self.wrenches, -np.inf).equations
+            object.__setattr__(self, "_hull_equations", cached)
+        return cached
 
     @property
     def worst_force(self):
@@ -74,14 +136,16 @@ class QualityResult:
         return None if self.worst_wrench is None else self.worst_wrench[3:]
 
 
-def evaluate_wrenches(wrenches):
+def evaluate_wrenches(wrenches, *, method=DEFAULT_QUALITY_METHOD, volume=True):
     """Force closure, epsilon, volume and worst-case wrench of a wrench set.
 
     ``wrenches`` is (k, 6) float ``[f, tau]``; returns a :class:`QualityResult`.
-    Raises :class:`GraspInputError` on a bad shape, NaN or infinite values.
+    ``method`` is "fast" or "exact" (see the module docstring; same results to its tolerances);
+    ``volume=False`` computes epsilon alone (``volume`` NaN, ``equations`` None).
+    Raises :class:`GraspInputError` on a bad shape, NaN or infinite values, or a bad method.
     """
     w = as_finite_array("wrenches", wrenches, (None, 6))
-    return _evaluate(w.copy(), "no wrenches")
+    return _evaluate(w.copy(), "no wrenches", validate.quality_method(method), bool(volume))
 
 
 def evaluate_contacts(
@@ -92,6 +156,8 @@ def evaluate_contacts(
     torque_origin=(0.0, 0.0, 0.0),
     max_radius=None,
     cone_edges=DEFAULT_CONE_EDGES,
+    method=DEFAULT_QUALITY_METHOD,
+    volume=True,
 ):
     """Quality of a grasp given by its point contacts.
 
@@ -110,6 +176,8 @@ def evaluate_contacts(
       vertex); None uses ``max |points - torque_origin|`` (1.0 if that is 0).
     cone_edges : int
       Sides of each friction pyramid, ``>= 3``.
+    method, volume
+      As for :func:`evaluate_wrenches`.
 
     Returns
     -------
@@ -128,11 +196,14 @@ def evaluate_contacts(
         d2 = np.einsum("ij,ij->i", p - origin, p - origin)
         max_radius = float(np.sqrt(d2.max(initial=0.0))) or 1.0
     return _evaluate(
-        wrenches_unchecked(p, edges, origin, validate.radius(max_radius)), "no contacts"
+        wrenches_unchecked(p, edges, origin, validate.radius(max_radius)),
+        "no contacts",
+        validate.quality_method(method),
+        bool(volume),
     )
 
 
-def _evaluate(w, empty_reason):
+def _evaluate(w, empty_reason, method=DEFAULT_QUALITY_METHOD, volume=True):
     w.flags.writeable = False
     k = len(w)
     if k == 0:
@@ -147,6 +218,16 @@ def _evaluate(w, empty_reason):
                 w, f"wrench matrix has rank {rank} < 6: some wrenches cannot be resisted"
             )
         return _degenerate(w, "wrenches lie in a hyperplane missing the origin: the hull is flat")
+    s = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w))))
+    tol = FORCE_CLOSURE_TOL * s
+    result = None
+    if method == "fast":
+        result = _fast(w, s, tol) if volume else _epsilon_alone(w, s, tol)
+    return result if result is not None else _exact(w, tol)
+
+
+def _exact(w, tol):
+    """The reference: Qhull with QHULL_OPTIONS on the wrenches themselves."""
     try:
         hull = ConvexHull(w, qhull_options=QHULL_OPTIONS)
     except QhullError as exc:
@@ -155,7 +236,6 @@ def _evaluate(w, empty_reason):
     eq.flags.writeable = False
     nearest = int(np.argmax(eq[:, 6]))
     margin = -float(eq[nearest, 6])
-    tol = FORCE_CLOSURE_TOL * float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w))))
     if margin > tol:
         worst = margin * eq[nearest, :6]
         worst.flags.writeable = False
@@ -165,6 +245,147 @@ def _evaluate(w, empty_reason):
     else:
         why = f"origin outside the hull (by {-margin:.6g})"
     return QualityResult(False, 0.0, float(hull.volume), None, "not force closure: " + why, w, eq)
+
+
+def _fast(w, s, tol):
+    """The fast method with volume (module docstring); None when the exact one must decide."""
+    hull = _perturbed_hull(w, s)
+    if hull is None:
+        return None
+    delta = _delta(s)
+    eq = hull.equations
+    c = -eq[:, 6]
+    margin = float(c.min())
+    if abs(margin - tol) <= 4 * delta or abs(margin + tol) <= 4 * delta:
+        return None  # too close to a force-closure threshold for the moved hull to decide
+    volume = float(hull.volume)
+    if not delta * float(hull.area) <= VOLUME_RTOL * volume:
+        return None
+    eq.flags.writeable = False
+    if margin < -tol:
+        why = f"origin outside the hull (by {-margin:.6g})"
+        return QualityResult(False, 0.0, volume, None, "not force closure: " + why, w, eq, "fast")
+    if margin < tol:
+        why = f"origin on the hull boundary (margin {margin:.3g}, tolerance {tol:.3g})"
+        return QualityResult(False, 0.0, volume, None, "not force closure: " + why, w, eq, "fast")
+    found = _certify(w, hull.simplices, c, s, w)
+    if found is None or not found[0] > tol + 4 * delta:
+        return None
+    epsilon, normal = found
+    worst = epsilon * normal
+    worst.flags.writeable = False
+    return QualityResult(True, epsilon, volume, worst, "", w, eq, "fast")
+
+
+def _epsilon_alone(w, s, tol):
+    """Expanding-polytope search for epsilon (module docstring); None when it cannot certify."""
+    delta = _delta(s)
+    directions = np.vstack([np.eye(6), -np.eye(6)])
+    idx = np.unique(np.argmax(w @ directions.T, axis=0))
+    ctol = CERTIFY_RTOL * s
+    for _ in range(SEARCH_ROUNDS):
+        if len(idx) > SEARCH_MAX_FRACTION * len(w) or len(idx) < 7:
+            return None
+        sub = w[idx]
+        hull = _perturbed_hull(sub, s)
+        if hull is None:
+            return None
+        eq = hull.equations
+        c = -eq[:, 6]
+        margin = float(c.min())
+        if margin <= tol + 4 * delta:  # origin not clearly inside the subset's hull: look past it
+            near = np.flatnonzero(c <= tol + 4 * delta)[:512]
+        else:
+            found = _certify(sub, hull.simplices, c, s, w)
+            if found is not None:
+                epsilon, normal = found
+                if abs(epsilon - tol) <= 4 * delta:
+                    return None
+                if epsilon <= tol:
+                    break
+                worst = epsilon * normal
+                worst.flags.writeable = False
+                return QualityResult(True, epsilon, float("nan"), worst, "", w, None, "fast")
+            near = np.argsort(c)[: int(np.count_nonzero(c <= margin * (1 + SEARCH_BAND)))][:512]
+        support = w @ eq[near, :6].T
+        best = np.argmax(support, axis=0)
+        height = support[best, np.arange(len(near))]
+        if height.min() < 0.5 * tol:  # a direction with (almost) no wrench: not force closure
+            why = (
+                f"origin outside the hull or on its boundary (support {height.min():.3g} "
+                f"along a facet normal, tolerance {tol:.3g})"
+            )
+            return QualityResult(
+                False, 0.0, float("nan"), None, "not force closure: " + why, w, None
+            )
+        new = np.setdiff1d(best[height > c[near] + ctol], idx)
+        if len(new) == 0:
+            return None
+        idx = np.union1d(idx, new)
+    return None
+
+
+def _delta(s):
+    """Largest distance a wrench moves in the perturbed copy."""
+    return float(np.sqrt(6.0)) * PERTURB_RTOL * s
+
+
+def _perturbed_hull(w, s):
+    """Qhull of w moved by at most PERTURB_RTOL * s per coordinate (fixed seed), or None."""
+    rng = np.random.default_rng(PERTURB_SEED)
+    moved = w + rng.uniform(-PERTURB_RTOL * s, PERTURB_RTOL * s, w.shape)
+    for options in ("Q0", QHULL_OPTIONS):
+        try:
+            return ConvexHull(moved, qhull_options=options)
+        except QhullError:
+            continue
+    return None
+
+
+def _certify(points, simplices, c, s, support):
+    """Exact nearest-facet distance of hull(points) from its perturbed hull, or None.
+
+    ``simplices`` (F, 6) index ``points`` and ``c`` (F,) are their moved hyperplanes' distances
+    from the origin (all > delta). Returns ``(U, u)``: ``u`` a unit normal through 6 original
+    points and ``U = max(support @ u)``, when ``U`` exceeds the certified lower bound on the
+    distance from the origin to the boundary of hull(points) by at most CERTIFY_RTOL * s.
+    """
+    delta = _delta(s)
+    ctol = CERTIFY_RTOL * s
+    first = np.flatnonzero(c <= c.min() + 2 * delta)
+    dist, normal, full = _affine_distance(points[simplices[first]], s)
+    if not full.any():
+        return None
+    heights = (support @ normal[full].T).max(axis=0)
+    j = int(np.argmin(heights))
+    upper = float(heights[j])
+    # Simplices whose moved distance cannot settle the bound alone: at most delta farther.
+    need = np.flatnonzero(c - delta < upper - ctol)
+    if len(need) > 4096:
+        return None
+    rest = np.setdiff1d(need, first)
+    lower = float(dist[np.isin(first, need)].min(initial=np.inf))
+    if len(rest):
+        lower = min(lower, float(_affine_distance(points[simplices[rest]], s)[0].min()))
+    if lower < upper - ctol:
+        return None
+    return upper, normal[full][j].copy()
+
+
+def _affine_distance(v, s):
+    """Distances origin -> affine hull of each (6, 6) vertex set of ``v`` (m, 6, 6).
+
+    Returns ``(dist (m,), normal (m, 6), full (m,))``: ``normal`` the outward unit normal of the
+    hyperplane through the 6 points, meaningful where ``full`` (affine rank 5).
+    """
+    d = v[:, 1:] - v[:, :1]
+    _, sv, vt = np.linalg.svd(d)
+    rank = np.count_nonzero(sv > RANK_RTOL * s * 1e-3, axis=1)
+    basis = vt[:, :5] * (np.arange(5)[None, :] < rank[:, None])[:, :, None]
+    v0 = v[:, 0]
+    resid = v0 - np.einsum("mk,mkj->mj", np.einsum("mkj,mj->mk", basis, v0), basis)
+    normal = vt[:, 5] * np.sign(np.einsum("mj,mj->m", vt[:, 5], v0))[:, None]
+    return np.linalg.norm(resid, axis=1), normal, rank == 5
 
 
 def _degenerate(w, reason):

@@ -57,7 +57,7 @@ def slice_hull(result, space, fixed, *, name=None):
     Parameters
     ----------
     result : QualityResult
-      Its ``equations`` (F, 7) are the 6-D halfspaces.
+      Its exact hull's halfspaces (``result.hull_equations()``, (F, 7)) are cut.
     space : str
       'force' (free force coordinates, torque fixed) or 'torque' (free torque, force fixed).
     fixed : (3,) float
@@ -74,9 +74,9 @@ def slice_hull(result, space, fixed, *, name=None):
     fixed = as_finite_array("fixed", fixed, (3,)).copy()
     fixed.flags.writeable = False
     name = name or f"{space}_at_fixed_{_OTHER[space]}"
-    if result.equations is None:
+    eq = result.hull_equations()
+    if eq is None:
         return _empty(name, space, fixed, f"no hull ({result.reason})")
-    eq = result.equations
     a = eq[:, _FREE[space]]
     b = eq[:, 6] + eq[:, _FREE[_OTHER[space]]] @ fixed
     scale = float(np.max(np.linalg.norm(result.wrenches, axis=1)))
