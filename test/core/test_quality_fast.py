@@ -1,0 +1,130 @@
+"""The fast quality method and epsilon alone against the exact method (the reference), on random
+wrench sets and on the real wrench sets of the paper's grid and example grasps."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from grasp_quality import GraspInputError, evaluate_contacts, evaluate_wrenches
+from grasp_quality.engine import Engine
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.experiments.paper import load_examples, search_params
+
+EPS_RTOL = 1e-12  # the issue's bound on epsilon
+VOL_RTOL = 1e-6  # the issue's bound on volume
+SEARCH = Path(__file__).resolve().parents[2] / "config" / "search.yaml"
+
+
+def assert_same(w):
+    """Fast (with and without volume) against exact on one wrench set; returns both."""
+    exact = evaluate_wrenches(w, method="exact")
+    fast = evaluate_wrenches(w)
+    alone = evaluate_wrenches(w, volume=False)
+    assert exact.method == "exact"
+    for r in (fast, alone):
+        assert r.force_closure == exact.force_closure, (r.reason, exact.reason)
+        assert r.epsilon == pytest.approx(exact.epsilon, rel=EPS_RTOL, abs=0)
+        assert r.reason.split(":")[0] == exact.reason.split(":")[0]
+        if exact.force_closure:
+            # the worst wrench lies on the exact hull's boundary: on a facet of it
+            eq = exact.equations
+            assert np.max(eq[:, :6] @ r.worst_wrench + eq[:, 6]) == pytest.approx(0, abs=1e-12)
+            assert np.linalg.norm(r.worst_wrench) == pytest.approx(exact.epsilon, rel=EPS_RTOL)
+        else:
+            assert r.worst_wrench is None and r.epsilon == 0.0
+    assert fast.volume == pytest.approx(exact.volume, rel=VOL_RTOL, abs=0)
+    assert np.isnan(alone.volume) or alone.method == "exact"
+    if fast.equations is not None:
+        # every original wrench inside the fast equations up to the perturbation; the exact
+        # equations on request
+        s = np.max(np.linalg.norm(w, axis=1))
+        assert np.max(w @ fast.equations[:, :6].T + fast.equations[:, 6]) <= 1e-9 * s
+        np.testing.assert_array_equal(fast.hull_equations(), exact.equations)
+    return exact, fast
+
+
+def sphere_points(rng, n):
+    p = rng.normal(size=(n, 3))
+    return p / np.linalg.norm(p, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_random_point_contact_grasps(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 9))
+    p = sphere_points(rng, n) * rng.uniform(0.5, 2.0, (n, 1))
+    normals = -sphere_points(rng, n) * 0.3 - p / np.linalg.norm(p, axis=1)[:, None]
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    mu = rng.uniform(0.0, 1.0, n)
+    edges = int(rng.integers(3, 10))
+    w = np.array(evaluate_contacts(p, normals, mu, cone_edges=edges).wrenches)
+    assert_same(w)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_general_and_translated_sets(seed):
+    rng = np.random.default_rng(100 + seed)
+    w = rng.normal(size=(int(rng.integers(7, 80)), 6)) * rng.uniform(0.01, 100.0)
+    assert_same(w)
+    assert_same(w + rng.normal(size=6) * np.abs(w).max() * 0.5)  # often not force closure
+
+
+def test_origin_on_the_boundary_and_a_vertex_at_the_origin():
+    cross = np.vstack([np.eye(6), -np.eye(6)])
+    assert not assert_same(cross + np.eye(6)[0])[0].force_closure  # -e_1 moved to the origin
+    cube = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T
+    assert not assert_same(cube + np.eye(6)[2])[0].force_closure  # a facet through the origin
+    assert assert_same(np.vstack([cross, np.zeros((1, 6))]))[0].force_closure
+
+
+def test_duplicates_and_interior_points():
+    rng = np.random.default_rng(5)
+    cross = np.vstack([np.eye(6), -np.eye(6)])
+    inner = rng.uniform(-1, 1, (30, 6)) / 12  # inside the cross polytope (1-norm < 1)
+    assert assert_same(np.vstack([cross, cross, inner]))[0].force_closure
+
+
+@pytest.fixture(scope="module")
+def real_sets():
+    """The wrench sets of the paper grid's valid points and of the example grasps."""
+    engine = Engine()
+    p = search_params(SEARCH)
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        p["grid.minimum"],
+        p["grid.maximum"],
+        p["grid.step"],
+        frame=p["grid.frame"],
+    )
+    joints = dict(zip(p["joint_names"], p["joint_positions"]))
+    sets = {}
+    for i, g in enumerate(grid):
+        if engine.precheck("barrett", "phone", g.position, g.quaternion, joints):
+            continue
+        ev = engine.evaluate("barrett", "phone", g.position, g.quaternion, joints)
+        sets[f"grid{i}"] = np.array(ev.quality.wrenches)
+    for name, example in load_examples().items():
+        ev = example.evaluate(engine)
+        if ev.quality is not None:
+            sets[name] = np.array(ev.quality.wrenches)
+    return sets
+
+
+def test_real_sets_of_the_paper_grid_and_examples(real_sets):
+    grid = [k for k in real_sets if k.startswith("grid")]
+    assert len(grid) >= 20 and "grasp1" in real_sets
+    both = {name: assert_same(w) for name, w in real_sets.items()}
+    closure = [exact.force_closure for exact, _ in both.values()]
+    assert any(closure) and not all(closure)
+    # the fast method itself answered (no fall-back to the exact one) for most of them
+    assert sum(fast.method == "fast" for _, fast in both.values()) >= 0.8 * len(both)
+
+
+def test_method_is_checked():
+    with pytest.raises(GraspInputError, match="method"):
+        evaluate_wrenches(np.eye(6), method="joggle")
+    with pytest.raises(GraspInputError, match="method"):
+        evaluate_contacts(np.zeros((1, 3)), [[0, 0, 1]], 0.5, method=None)
