@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import grasp_quality.wrench_space.quality as quality
 from grasp_quality import GraspInputError, evaluate_contacts, evaluate_wrenches
 from grasp_quality.engine import Engine
 from grasp_quality.experiments.grid import make_grid
@@ -83,6 +84,35 @@ def test_duplicates_and_interior_points():
     cross = np.vstack([np.eye(6), -np.eye(6)])
     inner = rng.uniform(-1, 1, (30, 6)) / 12  # inside the cross polytope (1-norm < 1)
     assert assert_same(np.vstack([cross, cross, inner]))[0].force_closure
+
+
+def patch_grasp(rng, fingers, per, radius=0.2, mu=0.5, edges=8):
+    """Wrenches of ``fingers`` flat patches of ``per`` contacts each on the unit sphere."""
+    centres = sphere_points(rng, fingers)
+    points, normals = [], []
+    for c in centres:
+        u = np.cross(c, [0.3, 0.5, 0.8])
+        u /= np.linalg.norm(u)
+        v = np.cross(c, u)
+        r = radius * np.sqrt(rng.uniform(0, 1, per))
+        a = rng.uniform(0, 2 * np.pi, per)
+        points.append(c + r[:, None] * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v))
+        normals.append(np.repeat(-c[None], per, axis=0))
+    p, n = np.vstack(points), np.vstack(normals)
+    return np.array(evaluate_contacts(p, n, mu, cone_edges=edges).wrenches)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_epsilon_alone_search_on_large_patch_sets(seed):
+    """Sets of >= SEARCH_MIN_WRENCHES wrenches take the expanding-polytope search."""
+    rng = np.random.default_rng(200 + seed)
+    w = patch_grasp(rng, 3 + seed % 2, 9 if seed % 2 == 0 else 7)
+    assert len(w) >= quality.SEARCH_MIN_WRENCHES
+    assert_same(w)
+    alone = evaluate_wrenches(w, volume=False)
+    assert alone.method == "fast" and alone.equations is None and np.isnan(alone.volume)
+    shifted = w + 0.6 * np.abs(w).max() * sphere_points(rng, 1)[0].repeat(2)
+    assert_same(shifted)
 
 
 @pytest.fixture(scope="module")

@@ -39,9 +39,13 @@ Two methods (``method=``), both exact to the tolerances below:
   force closure is decided as by the exact method.
 
 ``volume=False`` asks for epsilon alone (force closure, epsilon, worst wrench; ``volume`` is NaN
-and ``equations`` None): an expanding-polytope search hulls only a growing subset of the wrenches
-(support points along the nearest facets' normals) with the same certificate, the upper bound
-taken over all wrenches. It falls back to the full hull when it cannot certify.
+and ``equations`` None): on sets of at least ``SEARCH_MIN_WRENCHES`` an expanding-polytope search
+hulls only a growing subset of the wrenches (starting from the extreme ones along the 12 axis
+directions, adding the support points along the normals of the subset hull's nearest facets) and
+certifies its nearest facet as above, the upper bound taken over all wrenches; a direction with
+support below ``FORCE_CLOSURE_TOL * s / 2`` decides "not force closure". Smaller sets, and sets
+where the search gives up (``SEARCH_ROUNDS``, ``SEARCH_MAX_FRACTION``), take the full hull of the
+fast method (so ``volume`` and ``equations`` are then given).
 
 Degenerate input (no wrenches, fewer than 7, rank < 6, flat hull, Qhull error) is normal input:
 ``force_closure=False, epsilon=0, volume=0`` with a ``reason``. A full-rank set whose hull misses
@@ -73,7 +77,9 @@ PERTURB_SEED = 20260214
 #: Fast method: epsilon is certified when its two bounds differ by at most this (times s).
 CERTIFY_RTOL = 1e-13
 #: Fast method: largest accepted bound on the volume's relative error.
-VOLUME_RTOL = 1e-7
+VOLUME_RTOL = 5e-7
+#: Epsilon alone: smaller sets take the fast method's full hull (as fast as the search there).
+SEARCH_MIN_WRENCHES = 200
 #: Epsilon alone: the search gives up (and hulls everything) after this many rounds.
 SEARCH_ROUNDS = 60
 #: Epsilon alone: each round adds the support points along the normals of the facets within this
@@ -221,8 +227,10 @@ def _evaluate(w, empty_reason, method=DEFAULT_QUALITY_METHOD, volume=True):
     s = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w))))
     tol = FORCE_CLOSURE_TOL * s
     result = None
-    if method == "fast":
-        result = _fast(w, s, tol) if volume else _epsilon_alone(w, s, tol)
+    if method == "fast" and not volume and k >= SEARCH_MIN_WRENCHES:
+        result = _epsilon_alone(w, s, tol)
+    if method == "fast" and result is None:
+        result = _fast(w, s, tol)
     return result if result is not None else _exact(w, tol)
 
 
@@ -315,9 +323,8 @@ def _epsilon_alone(w, s, tol):
                 f"origin outside the hull or on its boundary (support {height.min():.3g} "
                 f"along a facet normal, tolerance {tol:.3g})"
             )
-            return QualityResult(
-                False, 0.0, float("nan"), None, "not force closure: " + why, w, None
-            )
+            reason = "not force closure: " + why
+            return QualityResult(False, 0.0, float("nan"), None, reason, w, None, "fast")
         new = np.setdiff1d(best[height > c[near] + ctol], idx)
         if len(new) == 0:
             return None
