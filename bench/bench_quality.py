@@ -1,13 +1,27 @@
-"""Benchmark: grasp_quality.evaluate_contacts against the bare scipy ConvexHull on the same wrenches.
+"""Benchmark: the quality step against the bare scipy ConvexHull on the same wrenches.
 
-For 3, 6, 10 and 16 contacts (evenly spread points of a randomly rotated Fibonacci sphere of radius
-1, inward normals, mu = 0.5, 8 cone edges, torque origin the centre, r = 1) time the whole ``evaluate_contacts`` call (validation, cones, wrenches, rank test, hull,
-measures) and ``scipy.spatial.ConvexHull(result.wrenches, qhull_options=QHULL_OPTIONS)`` alone, interleaved in one process, and
-print the medians and their ratio. Target: ratio <= 1.2 at 10 contacts.
+1. evaluate_wrenches (fast method, the default) and evaluate_wrenches(method="exact") against
+   ``ConvexHull(W, qhull_options=QHULL_OPTIONS)`` on the real wrench sets: the valid points of
+   the paper's grid (config/search.yaml, Barrett hand on the handset) and the example grasps of
+   config/examples.yaml. Interleaved in one process, repeated; per set the median of each.
+   Prints the ratio of the summed medians (target fast / hull <= 0.6), the largest per-set
+   ratio, and the largest deviations of the fast method from the exact one (force closure must
+   agree; epsilon <= 1e-12 relative, volume <= 1e-6 relative).
+2. Epsilon alone (evaluate_wrenches(W, volume=False)) on 1,000-wrench sets against their bare
+   hull (target <= 0.1): flat contact patches (5 fingers x 25 contacts x 8 edges, 3 fingers x
+   42) and, as the hard case, 125 point contacts spread evenly over a sphere (every facet is
+   near the nearest one there, so the search needs most wrenches and falls back).
+3. evaluate_contacts with the sphere grasps below (the earlier table).
 
-    .venv/bin/python bench/bench_quality.py [--repeats N] [--seed S] [--check]
+For 3, 6, 10 and 16 contacts (evenly spread points of a randomly rotated Fibonacci sphere of
+radius 1, inward normals, mu = 0.5, 8 cone edges, torque origin the centre, r = 1) time the whole
+``evaluate_contacts`` call (validation, cones, wrenches, rank test, hull, measures) and
+``scipy.spatial.ConvexHull(result.wrenches, qhull_options=QHULL_OPTIONS)`` alone, interleaved in
+one process, and print the medians and their ratio. Target: ratio <= 1.2 at 10 contacts.
 
-``--check`` exits with status 1 when the 10-contact ratio exceeds the target.
+    .venv/bin/python bench/bench_quality.py [--repeats N] [--seed S] [--check] [--quick]
+
+``--check`` exits with status 1 when a target is missed; ``--quick`` skips part 2.
 """
 
 import argparse
@@ -23,8 +37,15 @@ import scipy
 from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
-from grasp_quality import evaluate_contacts  # noqa: E402
+from grasp_quality import evaluate_contacts, evaluate_wrenches  # noqa: E402
+from grasp_quality.engine import Engine  # noqa: E402
+from grasp_quality.experiments.grid import make_grid  # noqa: E402
+from grasp_quality.experiments.paper import load_examples, search_params  # noqa: E402
 from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
+
+SEARCH = Path(__file__).resolve().parents[1] / "config" / "search.yaml"
+FAST_TARGET = 0.6
+ALONE_TARGET = 0.1
 
 CONTACTS = (3, 6, 10, 16)
 EDGES = 8
@@ -37,10 +58,15 @@ def main(argv=None):
     rng = np.random.default_rng(args.seed)
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-        f"{os.cpu_count()} cpus, {args.repeats} repeats, mu {MU}, {EDGES} edges"
+        f"{os.cpu_count()} cpus, one process"
     )
+    ok = real_sets_part(max(3, args.repeats // 8))
+    if not args.quick:
+        ok = epsilon_alone_part(rng) and ok
+    print(f"3. evaluate_contacts, sphere grasps: {args.repeats} repeats, mu {MU}, {EDGES} edges")
     print(
-        f"{'contacts':>8} {'wrenches':>8} {'facets':>7} {'hull ms':>9} {'evaluate ms':>11} {'ratio':>6} {'fc':>3}"
+        f"{'contacts':>8} {'wrenches':>8} {'facets':>7} {'hull ms':>9} {'evaluate ms':>11} "
+        f"{'ratio':>6} {'fc':>3}"
     )
     ratios = {}
     for n in CONTACTS:
@@ -51,11 +77,148 @@ def main(argv=None):
             f"{n:>8} {len(result.wrenches):>8} {len(result.equations):>7} {hull_s * 1e3:>9.3f} "
             f"{eval_s * 1e3:>11.3f} {ratios[n]:>6.3f} {'yes' if result.force_closure else 'no':>3}"
         )
-    ok = ratios[10] <= TARGET
+    met = ratios[10] <= TARGET
     print(
-        f"ratio at 10 contacts {ratios[10]:.3f} (target <= {TARGET}): {'met' if ok else 'NOT met'}"
+        f"ratio at 10 contacts {ratios[10]:.3f} (target <= {TARGET}): {'met' if met else 'NOT met'}"
     )
-    return 0 if ok or not args.check else 1
+    return 0 if (ok and met) or not args.check else 1
+
+
+def real_wrench_sets():
+    """{name: (k, 6) wrenches} of the paper grid's valid points and of the example grasps."""
+    engine = Engine()
+    p = search_params(SEARCH)
+    grid = make_grid(
+        p["base_position"],
+        p["base_orientation"],
+        p["grid.coordinates"],
+        p["grid.minimum"],
+        p["grid.maximum"],
+        p["grid.step"],
+        frame=p["grid.frame"],
+    )
+    joints = dict(zip(p["joint_names"], p["joint_positions"]))
+    sets = {}
+    for i, g in enumerate(grid):
+        if not engine.precheck("barrett", "phone", g.position, g.quaternion, joints):
+            ev = engine.evaluate("barrett", "phone", g.position, g.quaternion, joints)
+            sets[f"grid {i}"] = np.array(ev.quality.wrenches)
+    for name, example in load_examples().items():
+        ev = example.evaluate(engine)
+        if ev.quality is not None:
+            sets[name] = np.array(ev.quality.wrenches)
+    return sets
+
+
+def interleaved(calls, repeats):
+    """Median seconds of each callable, run in turn (rotating the order) ``repeats`` times."""
+    times = [[] for _ in calls]
+    for i in range(repeats + 1):
+        for j in range(len(calls)):
+            k = (i + j) % len(calls)
+            t0 = time.perf_counter()
+            calls[k]()
+            times[k].append(time.perf_counter() - t0)
+    return [statistics.median(t[1:]) for t in times]  # the first round warms up
+
+
+def real_sets_part(repeats):
+    sets = real_wrench_sets()
+    n_grid = sum(name.startswith("grid") for name in sets)
+    print(
+        f"1. real wrench sets: {n_grid} valid paper-grid points + {len(sets) - n_grid} example "
+        f"grasps ({min(map(len, sets.values()))}-{max(map(len, sets.values()))} wrenches), "
+        f"{repeats} repeats interleaved"
+    )
+    tot = np.zeros(3)
+    worst_ratio, worst_name, d_eps, d_vol, fallbacks, agree = 0.0, "", 0.0, 0.0, 0, True
+    for name, w in sets.items():
+        hull, fast, exact = interleaved(
+            [
+                lambda w=w: ConvexHull(w, qhull_options=QHULL_OPTIONS),
+                lambda w=w: evaluate_wrenches(w),
+                lambda w=w: evaluate_wrenches(w, method="exact"),
+            ],
+            repeats,
+        )
+        tot += (hull, fast, exact)
+        if fast / hull > worst_ratio:
+            worst_ratio, worst_name = fast / hull, name
+        f, e = evaluate_wrenches(w), evaluate_wrenches(w, method="exact")
+        agree &= f.force_closure == e.force_closure
+        fallbacks += f.method != "fast"
+        if e.force_closure:
+            d_eps = max(d_eps, abs(f.epsilon - e.epsilon) / e.epsilon)
+        if e.volume > 0:
+            d_vol = max(d_vol, abs(f.volume - e.volume) / e.volume)
+    ratio = tot[1] / tot[0]
+    met = ratio <= FAST_TARGET and agree and d_eps <= 1e-12 and d_vol <= 1e-6
+    print(
+        f"   summed medians: bare hull {tot[0] * 1e3:.1f} ms, fast evaluate {tot[1] * 1e3:.1f} ms, "
+        f"exact evaluate {tot[2] * 1e3:.1f} ms"
+    )
+    print(
+        f"   fast / hull {ratio:.3f} (target <= {FAST_TARGET}: {'met' if met else 'NOT met'}); "
+        f"exact / hull {tot[2] / tot[0]:.3f}; largest per-set fast / hull {worst_ratio:.2f} "
+        f"({worst_name})"
+    )
+    print(
+        f"   fast vs exact: force closure {'identical' if agree else 'DIFFERS'}, epsilon "
+        f"<= {d_eps:.1e} rel, volume <= {d_vol:.1e} rel; {fallbacks} of {len(sets)} fell back "
+        f"to exact"
+    )
+    return met
+
+
+def patch_grasp(rng, fingers, per, radius=0.2):
+    """Wrenches of ``fingers`` flat patches of ``per`` contacts each (unit sphere, inward)."""
+    points, normals = [], []
+    for c in sphere_points(fingers) @ random_rotation(rng).T:
+        u = np.cross(c, [0.3, 0.5, 0.8])
+        u /= np.linalg.norm(u)
+        v = np.cross(c, u)
+        r = radius * np.sqrt(rng.uniform(0, 1, per))
+        a = rng.uniform(0, 2 * np.pi, per)
+        points.append(c + r[:, None] * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v))
+        normals.append(np.repeat(-c[None], per, axis=0))
+    p, n = np.vstack(points), np.vstack(normals)
+    return np.array(evaluate_contacts(p, n, MU, cone_edges=EDGES).wrenches)
+
+
+def epsilon_alone_part(rng):
+    print("2. epsilon alone (volume=False) on 1,000-wrench sets, one run each (the hull takes s)")
+    print(f"   {'set':34} {'k':>5} {'hull s':>7} {'alone s':>7} {'ratio':>6} {'method':>6} agree")
+    cases = [
+        ("patches 5 fingers x 25 contacts", patch_grasp(rng, 5, 25)),
+        ("patches 3 fingers x 42 contacts", patch_grasp(rng, 3, 42)),
+    ]
+    p = sphere_points(125) @ random_rotation(rng).T
+    hard = np.array(evaluate_contacts(p, -p, MU, cone_edges=EDGES).wrenches)
+    cases.append(("125 point contacts on a sphere", hard))
+    met = True
+    for i, (name, w) in enumerate(cases):
+        alone_s, hull_s = interleaved(
+            [
+                lambda w=w: evaluate_wrenches(w, volume=False),
+                lambda w=w: ConvexHull(w, qhull_options=QHULL_OPTIONS),
+            ],
+            1,
+        )
+        a, e = evaluate_wrenches(w, volume=False), evaluate_wrenches(w, method="exact")
+        same = a.force_closure == e.force_closure and (
+            not e.force_closure or abs(a.epsilon - e.epsilon) <= 1e-12 * e.epsilon
+        )
+        if i < 2:
+            met &= alone_s / hull_s <= ALONE_TARGET and same
+        print(
+            f"   {name:34} {len(w):>5} {hull_s:7.2f} {alone_s:7.3f} {alone_s / hull_s:6.3f} "
+            f"{a.method:>6} {'yes' if same else 'NO'}"
+        )
+    print(
+        f"   patch sets: ratio <= {ALONE_TARGET} {'met' if met else 'NOT met'} "
+        f"(the sphere case is not part of the target)"
+    )
+    return met
 
 
 def measure(points, normals, repeats):
@@ -93,7 +256,8 @@ def parse(argv):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=41)
     p.add_argument("--seed", type=int, default=7)
-    p.add_argument("--check", action="store_true", help="exit 1 if the 10-contact target is missed")
+    p.add_argument("--check", action="store_true", help="exit 1 if a target is missed")
+    p.add_argument("--quick", action="store_true", help="skip the 1,000-wrench part")
     return p.parse_args(argv)
 
 

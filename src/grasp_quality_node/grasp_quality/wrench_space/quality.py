@@ -18,8 +18,8 @@ Tolerances (relative to the largest wrench norm ``s`` of the set):
 Two methods (``method=``), both exact to the tolerances below:
 
 * ``"exact"``: Qhull with ``QHULL_OPTIONS`` on the wrenches themselves (the reference).
-* ``"fast"`` (default): Qhull without merging (``Q0``) on a copy of the wrenches moved by a fixed
-  pseudo-random amount of at most ``PERTURB_RTOL * s`` per coordinate (so ``delta =
+* ``"fast"`` (default): Qhull without merging (``Q0``; on a precision error, other moves, then
+  ``QHULL_OPTIONS``) on a copy of the wrenches moved by a fixed pseudo-random amount of at most ``PERTURB_RTOL * s`` per coordinate (so ``delta =
   sqrt(6) * PERTURB_RTOL * s`` per wrench). Merging coplanar facets is most of the exact hull's
   time; the moved copy has none. What is reported is still the exact hull's:
 
@@ -338,10 +338,14 @@ def _delta(s):
 
 
 def _perturbed_hull(w, s):
-    """Qhull of w moved by at most PERTURB_RTOL * s per coordinate (fixed seed), or None."""
-    rng = np.random.default_rng(PERTURB_SEED)
-    moved = w + rng.uniform(-PERTURB_RTOL * s, PERTURB_RTOL * s, w.shape)
-    for options in ("Q0", QHULL_OPTIONS):
+    """Qhull of w moved by at most PERTURB_RTOL * s per coordinate, or None.
+
+    Tries ``Q0`` with the moves of PERTURB_SEED, then of PERTURB_SEED + 1 (a Qhull precision
+    error without merging is rare and depends on the moves), then QHULL_OPTIONS.
+    """
+    for seed, options in ((0, "Q0"), (1, "Q0"), (0, QHULL_OPTIONS)):
+        rng = np.random.default_rng(PERTURB_SEED + seed)
+        moved = w + rng.uniform(-PERTURB_RTOL * s, PERTURB_RTOL * s, w.shape)
         try:
             return ConvexHull(moved, qhull_options=options)
         except QhullError:
