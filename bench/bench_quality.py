@@ -37,18 +37,19 @@ import scipy
 from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_quality_node"))
-from grasp_quality import evaluate_contacts, evaluate_wrenches  # noqa: E402
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
-from grasp_quality.experiments.paper import load_examples, search_params  # noqa: E402
-from grasp_quality.wrench_space.quality import QHULL_OPTIONS  # noqa: E402
+from grasp_quality import evaluate_contacts, evaluate_wrenches
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.engine import Engine
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.experiments.paper import load_examples, search_params
+from grasp_quality.wrench_space.quality import QHULL_OPTIONS
 
 SEARCH = Path(__file__).resolve().parents[1] / "config" / "search.yaml"
 FAST_TARGET = 0.6
 ALONE_TARGET = 0.1
 
 CONTACTS = (3, 6, 10, 16)
-EDGES = 8
+EDGES = DEFAULT_CONE_EDGES
 MU = 0.5
 TARGET = 1.2
 

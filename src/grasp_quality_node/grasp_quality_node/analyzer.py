@@ -26,8 +26,8 @@ pose, a non-unit quaternion, unknown joints, joint values out of limits, names a
 different lengths) or a pose in collision is answered with success false and a message naming the
 problem; on the topic path it is logged as one warning, no grasp_quality or closed_joint_states
 is published, and the markers of the last good evaluation are deleted (once: they no longer
-apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything else),
-never a path.
+apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything
+else), never a path.
 
 Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
 ``object_frame``, ``close_fingers`` and ``ignore_unknown_joints`` may change at runtime (ros2 param
@@ -51,6 +51,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
+from grasp_quality import validate
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_HAND,
@@ -106,7 +107,7 @@ PARAMETERS = {
 
 
 class GraspAnalyzer(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         self.engine = self._make_engine()
@@ -140,14 +141,16 @@ class GraspAnalyzer(Node):
         )
 
     # ---- set-up ---------------------------------------------------------------------------
-    def param(self, name):
+    def param(self, name: str) -> object:
         """The current value of a declared parameter (an unset string array is [])."""
         return params.get(self, PARAMETERS, name)
 
     def _make_engine(self):
         rate = self.param("max_rate")
-        if not rate > 0:
-            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
+        try:
+            validate.number(rate, "max_rate", positive=True)
+        except GraspInputError:
+            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)") from None
         return params.make_engine(
             hand=self.param("hand"),
             object_id=self.param("object"),
@@ -192,7 +195,7 @@ class GraspAnalyzer(Node):
     def _on_joints(self, msg):
         self._joints = msg
 
-    def input_key(self):
+    def input_key(self) -> str:
         """What identifies the latest pair: both stamps, the pose and the joints (as text, so
         that a NaN equals itself). A re-sent identical pair is not evaluated again."""
         p, q, j = self._pose.pose.position, self._pose.pose.orientation, self._joints
@@ -327,7 +330,7 @@ class GraspAnalyzer(Node):
         return response
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0

@@ -19,9 +19,9 @@ Two methods (``method=``), both exact to the tolerances below:
 
 * ``"exact"``: Qhull with ``QHULL_OPTIONS`` on the wrenches themselves (the reference).
 * ``"fast"`` (default): Qhull without merging (``Q0``; on a precision error, other moves, then
-  ``QHULL_OPTIONS``) on a copy of the wrenches moved by a fixed pseudo-random amount of at most ``PERTURB_RTOL * s`` per coordinate (so ``delta =
-  sqrt(6) * PERTURB_RTOL * s`` per wrench). Merging coplanar facets is most of the exact hull's
-  time; the moved copy has none. What is reported is still the exact hull's:
+  ``QHULL_OPTIONS``) on a copy of the wrenches moved by a fixed pseudo-random amount of at most
+  ``PERTURB_RTOL * s`` per coordinate (so ``delta = sqrt(6) * PERTURB_RTOL * s`` per wrench).
+  Merging coplanar facets is most of the exact hull's time; the moved copy has none. What is reported is still the exact hull's:
 
   - *volume*: the moved hull's. Both hulls lie within ``delta`` of each other, so the volume
     differs by at most about ``delta * area``; used only when that is ``<= VOLUME_RTOL * volume``.
@@ -55,6 +55,7 @@ the origin is not force closure either, but keeps the hull's volume and equation
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import ConvexHull, QhullError
 
 from grasp_quality import validate
@@ -132,17 +133,19 @@ class QualityResult:
         return cached
 
     @property
-    def worst_force(self):
+    def worst_force(self) -> np.ndarray | None:
         """(3,) force part of ``worst_wrench``, or None."""
         return None if self.worst_wrench is None else self.worst_wrench[:3]
 
     @property
-    def worst_torque(self):
+    def worst_torque(self) -> np.ndarray | None:
         """(3,) torque part of ``worst_wrench`` (already divided by r), or None."""
         return None if self.worst_wrench is None else self.worst_wrench[3:]
 
 
-def evaluate_wrenches(wrenches, *, method=DEFAULT_QUALITY_METHOD, volume=True):
+def evaluate_wrenches(
+    wrenches: ArrayLike, *, method: str = DEFAULT_QUALITY_METHOD, volume: bool = True
+) -> QualityResult:
     """Force closure, epsilon, volume and worst-case wrench of a wrench set.
 
     ``wrenches`` is (k, 6) float ``[f, tau]``; returns a :class:`QualityResult`.
@@ -155,16 +158,16 @@ def evaluate_wrenches(wrenches, *, method=DEFAULT_QUALITY_METHOD, volume=True):
 
 
 def evaluate_contacts(
-    points,
-    normals,
-    friction,
+    points: ArrayLike,
+    normals: ArrayLike,
+    friction: ArrayLike,
     *,
-    torque_origin=(0.0, 0.0, 0.0),
-    max_radius=None,
-    cone_edges=DEFAULT_CONE_EDGES,
-    method=DEFAULT_QUALITY_METHOD,
-    volume=True,
-):
+    torque_origin: ArrayLike = (0.0, 0.0, 0.0),
+    max_radius: float | None = None,
+    cone_edges: int = DEFAULT_CONE_EDGES,
+    method: str = DEFAULT_QUALITY_METHOD,
+    volume: bool = True,
+) -> QualityResult:
     """Quality of a grasp given by its point contacts.
 
     Parameters
