@@ -35,7 +35,10 @@ def assert_same(w):
         else:
             assert r.worst_wrench is None and r.epsilon == 0.0
     assert fast.volume == pytest.approx(exact.volume, rel=VOL_RTOL, abs=0)
-    assert np.isnan(alone.volume) or alone.method == "exact"
+    if np.isnan(alone.volume):  # the search answered: no hull of everything
+        assert alone.equations is None and alone.method == "fast"
+    else:  # small set or the search gave up: the full hull's volume
+        assert alone.volume == pytest.approx(exact.volume, rel=VOL_RTOL, abs=0)
     if fast.equations is not None:
         # every original wrench inside the fast equations up to the perturbation; the exact
         # equations on request

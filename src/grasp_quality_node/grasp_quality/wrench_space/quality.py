@@ -21,7 +21,8 @@ Two methods (``method=``), both exact to the tolerances below:
 * ``"fast"`` (default): Qhull without merging (``Q0``; on a precision error, other moves, then
   ``QHULL_OPTIONS``) on a copy of the wrenches moved by a fixed pseudo-random amount of at most
   ``PERTURB_RTOL * s`` per coordinate (so ``delta = sqrt(6) * PERTURB_RTOL * s`` per wrench).
-  Merging coplanar facets is most of the exact hull's time; the moved copy has none. What is reported is still the exact hull's:
+  Merging coplanar facets is most of the exact hull's time; the moved copy has none. What is
+  reported is still the exact hull's:
 
   - *volume*: the moved hull's. Both hulls lie within ``delta`` of each other, so the volume
     differs by at most about ``delta * area``; used only when that is ``<= VOLUME_RTOL * volume``.
