@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
 import grasp_quality.wrench_space.quality as quality
 from grasp_quality import GraspInputError, evaluate_contacts, evaluate_wrenches
@@ -105,17 +106,35 @@ def patch_grasp(rng, fingers, per, radius=0.2, mu=0.5, edges=8):
     return np.array(evaluate_contacts(p, n, mu, cone_edges=edges).wrenches)
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_epsilon_alone_search_on_large_patch_sets(seed):
-    """Sets of >= SEARCH_MIN_WRENCHES wrenches take the expanding-polytope search."""
+@pytest.mark.parametrize("seed", range(4))
+def test_epsilon_alone_search_on_patch_sets(seed, monkeypatch):
+    """The expanding-polytope search (sets of >= SEARCH_MIN_WRENCHES candidate vertices; here
+    lowered so that sets whose exact hull is quick take it)."""
+    monkeypatch.setattr(quality, "SEARCH_MIN_WRENCHES", 60)
     rng = np.random.default_rng(200 + seed)
     w = patch_grasp(rng, 3 + seed % 2, 9 if seed % 2 == 0 else 7)
-    assert len(w) >= quality.SEARCH_MIN_WRENCHES
+    assert len(quality._vertex_candidates(w)) >= quality.SEARCH_MIN_WRENCHES
     assert_same(w)
     alone = evaluate_wrenches(w, volume=False)
     assert alone.method == "fast" and alone.equations is None and np.isnan(alone.volume)
     shifted = w + 0.6 * np.abs(w).max() * sphere_points(rng, 1)[0].repeat(2)
     assert_same(shifted)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_set_aside_wrenches_are_never_hull_vertices(seed):
+    rng = np.random.default_rng(300 + seed)
+    w = patch_grasp(rng, 3, 6 + seed)
+    w = np.vstack([w, w[: 5 * seed]])  # and some duplicates
+    kept = quality._vertex_candidates(w)
+    assert len(kept) < len(w)  # the patches' inner points and the duplicates went
+    # every wrench set aside lies in the hull of those kept (Qhull's own vertex list is no
+    # reference here: it keeps points within 2e-16 of a facet that are well inside their group)
+    eq = ConvexHull(w[kept], qhull_options=quality.QHULL_OPTIONS).equations
+    aside = np.delete(w, kept, axis=0)
+    s = np.max(np.linalg.norm(w, axis=1))
+    assert np.max(aside @ eq[:, :6].T + eq[:, 6]) <= 1e-13 * s
+    assert_same(w)
 
 
 @pytest.fixture(scope="module")

@@ -21,8 +21,10 @@ Two methods (``method=``), both exact to the tolerances below:
 * ``"fast"`` (default): Qhull without merging (``Q0``; on a precision error, other moves, then
   ``QHULL_OPTIONS``) on a copy of the wrenches moved by a fixed pseudo-random amount of at most
   ``PERTURB_RTOL * s`` per coordinate (so ``delta = sqrt(6) * PERTURB_RTOL * s`` per wrench).
-  Merging coplanar facets is most of the exact hull's time; the moved copy has none. What is
-  reported is still the exact hull's:
+  Merging coplanar facets is most of the exact hull's time; the moved copy has none. Before
+  that, wrenches that cannot be hull vertices are set aside (same force part as others and the
+  torque part inside their hull: a patch's inner points, duplicates; `_vertex_candidates`), as
+  the moved copy would make them vertices. What is reported is still the exact hull's:
 
   - *volume*: the moved hull's. Both hulls lie within ``delta`` of each other, so the volume
     differs by at most about ``delta * area``; used only when that is ``<= VOLUME_RTOL * volume``.
@@ -231,11 +233,45 @@ def _evaluate(w, empty_reason, method=DEFAULT_QUALITY_METHOD, volume=True):
     s = float(np.sqrt(np.max(np.einsum("ij,ij->i", w, w))))
     tol = FORCE_CLOSURE_TOL * s
     result = None
-    if method == "fast" and not volume and k >= SEARCH_MIN_WRENCHES:
-        result = _epsilon_alone(w, s, tol)
-    if method == "fast" and result is None:
-        result = _fast(w, s, tol)
+    if method == "fast":
+        v = w[_vertex_candidates(w)]
+        if not volume and len(v) >= SEARCH_MIN_WRENCHES:
+            result = _epsilon_alone(w, v, s, tol)
+        if result is None:
+            result = _fast(w, v, s, tol)
     return result if result is not None else _exact(w, tol)
+
+
+def _vertex_candidates(w):
+    """Indices of the wrenches that may be hull vertices (the others change no hull).
+
+    Wrenches with the same force part (one contact's, or one patch's edge) differ only in the
+    torque part; one that lies in the convex hull of the others' torque parts (a patch's inner
+    point, a point on an edge between two others, a duplicate) is their convex combination.
+    """
+    _, group = np.unique(w[:, :3], axis=0, return_inverse=True)
+    group = group.ravel()
+    if group.max(initial=-1) + 1 == len(w):
+        return np.arange(len(w))
+    order = np.argsort(group, kind="stable")
+    keep = []
+    for idx in np.split(order, np.cumsum(np.bincount(group))[:-1]):
+        if len(idx) > 1:
+            t = w[idx, 3:] - w[idx, 3:].mean(axis=0)
+            _, sv, vt = np.linalg.svd(t, full_matrices=False)
+            rank = int(np.count_nonzero(sv > 1e-12 * max(float(sv[0]), 1e-300)))
+            if rank == 0:
+                idx = idx[:1]
+            elif rank == 1:
+                x = t @ vt[0]
+                idx = idx[np.unique([np.argmin(x), np.argmax(x)])]
+            elif len(idx) > rank + 1:
+                try:
+                    idx = idx[np.sort(ConvexHull(t @ vt[:rank].T).vertices)]
+                except QhullError:
+                    pass
+        keep.append(idx)
+    return np.sort(np.concatenate(keep))
 
 
 def _exact(w, tol):
@@ -259,9 +295,10 @@ def _exact(w, tol):
     return QualityResult(False, 0.0, float(hull.volume), None, "not force closure: " + why, w, eq)
 
 
-def _fast(w, s, tol):
-    """The fast method with volume (module docstring); None when the exact one must decide."""
-    hull = _perturbed_hull(w, s)
+def _fast(w, v, s, tol):
+    """The fast method with volume (module docstring) on the candidate vertices ``v`` of the
+    wrenches ``w``; None when the exact one must decide."""
+    hull = _perturbed_hull(v, s)
     if hull is None:
         return None
     delta = _delta(s)
@@ -280,7 +317,7 @@ def _fast(w, s, tol):
     if margin < tol:
         why = f"origin on the hull boundary (margin {margin:.3g}, tolerance {tol:.3g})"
         return QualityResult(False, 0.0, volume, None, "not force closure: " + why, w, eq, "fast")
-    found = _certify(w, hull.simplices, c, s, w)
+    found = _certify(v, hull.simplices, c, s, v)
     if found is None or not found[0] > tol + 4 * delta:
         return None
     epsilon, normal = found
@@ -289,8 +326,9 @@ def _fast(w, s, tol):
     return QualityResult(True, epsilon, volume, worst, "", w, eq, "fast")
 
 
-def _epsilon_alone(w, s, tol):
-    """Expanding-polytope search for epsilon (module docstring); None when it cannot certify."""
+def _epsilon_alone(wrenches, w, s, tol):
+    """Expanding-polytope search for epsilon (module docstring) over the candidate vertices
+    ``w`` of ``wrenches``; None when it cannot certify."""
     delta = _delta(s)
     directions = np.vstack([np.eye(6), -np.eye(6)])
     idx = np.unique(np.argmax(w @ directions.T, axis=0))
@@ -317,7 +355,7 @@ def _epsilon_alone(w, s, tol):
                     break
                 worst = epsilon * normal
                 worst.flags.writeable = False
-                return QualityResult(True, epsilon, float("nan"), worst, "", w, None, "fast")
+                return QualityResult(True, epsilon, float("nan"), worst, "", wrenches, None, "fast")
             near = np.argsort(c)[: int(np.count_nonzero(c <= margin * (1 + SEARCH_BAND)))][:512]
         support = w @ eq[near, :6].T
         best = np.argmax(support, axis=0)
@@ -328,7 +366,7 @@ def _epsilon_alone(w, s, tol):
                 f"along a facet normal, tolerance {tol:.3g})"
             )
             reason = "not force closure: " + why
-            return QualityResult(False, 0.0, float("nan"), None, reason, w, None, "fast")
+            return QualityResult(False, 0.0, float("nan"), None, reason, wrenches, None, "fast")
         new = np.setdiff1d(best[height > c[near] + ctol], idx)
         if len(new) == 0:
             return None
