@@ -8,9 +8,10 @@
    ratio, and the largest deviations of the fast method from the exact one (force closure must
    agree; epsilon <= 1e-12 relative, volume <= 1e-6 relative).
 2. Epsilon alone (evaluate_wrenches(W, volume=False)) on 1,000-wrench sets against their bare
-   hull (target <= 0.1): flat contact patches (5 fingers x 25 contacts x 8 edges, 3 fingers x
-   42) and, as the hard case, 125 point contacts spread evenly over a sphere (every facet is
-   near the nearest one there, so the search needs most wrenches and falls back).
+   hull (target <= 0.1; the full fast evaluate alongside): flat contact patches (5 fingers x 25
+   contacts x 8 edges, 3 fingers x 42) and, as the hard case, 125 point contacts spread evenly
+   over a sphere (every facet is near the nearest one there, so the search needs most wrenches
+   and falls back).
 3. evaluate_contacts with the sphere grasps below (the earlier table).
 
 For 3, 6, 10 and 16 contacts (evenly spread points of a randomly rotated Fibonacci sphere of
@@ -188,7 +189,10 @@ def patch_grasp(rng, fingers, per, radius=0.2):
 
 def epsilon_alone_part(rng):
     print("2. epsilon alone (volume=False) on 1,000-wrench sets, one run each (the hull takes s)")
-    print(f"   {'set':34} {'k':>5} {'hull s':>7} {'alone s':>7} {'ratio':>6} {'method':>6} agree")
+    print(
+        f"   {'set':34} {'k':>5} {'hull s':>7} {'alone s':>7} {'ratio':>6} {'method':>6} agree "
+        f"{'fast s':>7} {'ratio':>6}"
+    )
     cases = [
         ("patches 5 fingers x 25 contacts", patch_grasp(rng, 5, 25)),
         ("patches 3 fingers x 42 contacts", patch_grasp(rng, 3, 42)),
@@ -198,10 +202,11 @@ def epsilon_alone_part(rng):
     cases.append(("125 point contacts on a sphere", hard))
     met = True
     for i, (name, w) in enumerate(cases):
-        alone_s, hull_s = interleaved(
+        alone_s, hull_s, fast_s = interleaved(
             [
                 lambda w=w: evaluate_wrenches(w, volume=False),
                 lambda w=w: ConvexHull(w, qhull_options=QHULL_OPTIONS),
+                lambda w=w: evaluate_wrenches(w),
             ],
             1,
         )
@@ -213,7 +218,7 @@ def epsilon_alone_part(rng):
             met &= alone_s / hull_s <= ALONE_TARGET and same
         print(
             f"   {name:34} {len(w):>5} {hull_s:7.2f} {alone_s:7.3f} {alone_s / hull_s:6.3f} "
-            f"{a.method:>6} {'yes' if same else 'NO'}"
+            f"{a.method:>6} {'yes' if same else 'NO':>5} {fast_s:7.3f} {fast_s / hull_s:6.3f}"
         )
     print(
         f"   patch sets: ratio <= {ALONE_TARGET} {'met' if met else 'NOT met'} "
