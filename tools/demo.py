@@ -251,6 +251,63 @@ def format_table(
     return "\n".join(lines)
 
 
+#: The measures the demo asks for beyond the paper's two (README, Measures), and the robust
+#: sampling: 8 samples, 1 mm, 0.01 rad, 10 % friction, seed 0.
+DEMO_MEASURES = [
+    "epsilon_l1",
+    "epsilon_linf",
+    "volume_linf",
+    "gravity_resistance",
+    "min_singular_value",
+    "isotropy",
+    "robust_epsilon_mean",
+    "force_closure_probability",
+]
+
+
+def ask_measures(req):
+    """Set the demo's measure fields on an EvaluateGrasp request: gravity along -z of the
+    handset's frame (the handset lying on its back)."""
+    req.measures = list(DEMO_MEASURES)
+    req.gravity_direction.z = -1.0
+    req.samples, req.translation_sigma, req.rotation_sigma = 8, 1e-3, 0.01
+    req.friction_sigma, req.seed = 0.1, 0
+
+
+def format_measures(examples, responses, seconds):
+    """The measures table: one row per example grasp, one column per DEMO_MEASURES name."""
+    short = {
+        "epsilon_l1": "eps_L1",
+        "epsilon_linf": "eps_Linf",
+        "volume_linf": "vol_Linf",
+        "gravity_resistance": "gravity",
+        "min_singular_value": "sigma_min",
+        "isotropy": "isotropy",
+        "robust_epsilon_mean": "robust_eps",
+        "force_closure_probability": "P(FC)",
+    }
+    head = f"{'grasp':<28}" + "".join(f"{short[n]:>11}" for n in DEMO_MEASURES)
+    lines = [
+        "Measures beyond the paper (evaluate_grasp measures; gravity along -z; robust: 8 "
+        "samples, 1 mm, 0.01 rad, 10 % friction, seed 0):",
+        head,
+        "-" * len(head),
+    ]
+    for name, ex in examples.items():
+        r = responses[name]
+        if not r.success:
+            lines.append(f"{ex.label:<28} refused: {r.message}")
+            continue
+        got = {m.name: m.value for m in r.measures}
+        lines.append(f"{ex.label:<28}" + "".join(f"{got[n]:>11.4g}" for n in DEMO_MEASURES))
+    lines.append(
+        "eps: N per N of total (L1) or each contact's (Linf) normal force; vol_Linf estimated "
+        "beyond small grasps; gravity: N per N of total normal force (README, Measures)."
+    )
+    lines.append(f"These {len(responses)} requests took {seconds:.1f} s (not in the times above).")
+    return "\n".join(lines)
+
+
 def _pos(p):
     return "(" + ", ".join(f"{v * 1000:.2f}" for v in p) + ") mm"
 
@@ -319,6 +376,14 @@ def main():
                 )
             evaluations[name], answers[name] = ev, (response, rtt)
         t_examples = time.perf_counter()
+        print("demo: the measures beyond the paper through evaluate_grasp ...", flush=True)
+        measures = {
+            name: client.call(
+                ex.hand, ex.object, ex.position, ex.quaternion, ex.joints, 300.0, ask_measures
+            )[0]
+            for name, ex in examples.items()
+        }
+        measures_seconds = time.perf_counter() - t_examples
     finally:
         if client is not None:
             client.close()
@@ -361,9 +426,10 @@ def main():
         "setup": t_setup - t0,
         "search": t_search - t_setup,
         "examples": t_examples - t_search,
-        "report": t_end - t_examples,
-        "work": t_end - t_setup,
-        "total": t_end - t0,
+        # the measures beyond the paper are timed apart (printed with their own table)
+        "report": t_end - t_examples - measures_seconds,
+        "work": t_end - t_setup - measures_seconds,
+        "total": t_end - t0 - measures_seconds,
     }
     table = format_table(
         examples,
@@ -380,6 +446,10 @@ def main():
     print()
     print(table)
     (OUT / "demo_table.txt").write_text(table + "\n")
+    extra = format_measures(examples, measures, measures_seconds)
+    print()
+    print(extra)
+    (OUT / "demo_measures.txt").write_text(extra + "\n")
     print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
     return 0 if all(c.passed for c in checks) and grid_ok else 1
 

@@ -227,8 +227,10 @@ class ExampleClient:
         quaternion: Sequence[float],
         joints: Mapping[str, float],
         timeout: float = 60.0,
+        extra=None,
     ) -> tuple[object, float]:
-        """(response, round trip seconds) of one request (fingers closed as in the paper)."""
+        """(response, round trip seconds) of one request (fingers closed as in the paper);
+        `extra(request)` may set more fields (the measures)."""
         from sensor_msgs.msg import JointState
 
         req = self.request_type(hand=hand, object=object_id, as_given=False, cone_edges=0)
@@ -236,6 +238,8 @@ class ExampleClient:
         p.x, p.y, p.z = (float(v) for v in position)
         q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
         req.joints = JointState(name=list(joints), position=[float(v) for v in joints.values()])
+        if extra is not None:
+            extra(req)
         t = time.perf_counter()
         future = self.client.call_async(req)
         self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)

@@ -34,7 +34,7 @@ pairs of the previous array that the new one lacks.
 from __future__ import annotations
 
 import colorsys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -54,6 +54,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from grasp_quality.engine import GraspEvaluation
+    from grasp_quality.wrench_space.measures import MeasureValue
     from grasp_quality.wrench_space.slices import Slice
 
 NS_POINTS = "contact_points"
@@ -331,3 +332,36 @@ def _polygon_triangles(vertices, normal):
 
 def _color(rgb, alpha):
     return ColorRGBA(r=float(rgb[0]), g=float(rgb[1]), b=float(rgb[2]), a=float(alpha))
+
+
+NS_MEASURES = "measures"
+
+
+def measures_text(measures: Mapping[str, MeasureValue]) -> str:
+    """One line per measure: name and value (the summary's companion)."""
+    return "\n".join(f"{m.name} {m.value:.4g}" for m in measures.values())
+
+
+def measure_markers(
+    evaluation: GraspEvaluation,
+    measures: Mapping[str, MeasureValue],
+    frame_id: str,
+    stamp: Time | None = None,
+) -> list[Marker]:
+    """[a TEXT_VIEW_FACING marker (namespace ``measures``) listing every computed measure, below
+    the summary text], or [] when there are none."""
+    if not measures:
+        return []
+    r = float(getattr(evaluation, "max_radius", 0.0) or 0.0) or 0.1
+    origin = getattr(evaluation, "torque_origin", None)
+    origin = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    m = _Factory(frame_id, stamp)(
+        NS_MEASURES,
+        0,
+        Marker.TEXT_VIEW_FACING,
+        scale=(0, 0, 0.08 * r),
+        color=_color((1, 1, 1), 1.0),
+    )
+    m.pose.position = point_msg(origin + [0.0, 0.0, -1.4 * r])
+    m.text = measures_text(measures)
+    return [m]
