@@ -1,0 +1,287 @@
+"""Benchmark: the grid search's overhead (issue 14, item 3), measured in one run.
+
+For the paper grid (config/search.yaml, 25 evaluated points) and the larger grid
+(config/search_large.yaml, 91 evaluated), with 1 and 2 grasp_analyzer processes:
+
+* the action server `grasp_search_server` (already running, its servers discovered and warmed
+  by a one-point goal): wall time from the goal sent to the result received (the bag is closed
+  before the result is sent);
+* the one-shot `grasp_search` process: wall time from the process start to its summary (printed
+  after the bag is closed), start-up and discovery included.
+
+Each against the engine time of the evaluated points divided by the servers: the sum of the
+servers' GraspQuality.compute_time of the recorded answers (and, for reference, an in-process
+Engine.evaluate of the same points on an idle core). Printed: the ratios (target <= 1.25 x),
+the 2-vs-1 speed-up (target >= 1.8 x) and the absolute times. The 2 cores are shared by the two
+servers, the search node, DDS and this client (and, on the project machine, other engineers'
+work: the load average is printed), so the speed-up has a ceiling below 2: it is measured too.
+
+    bash tools/in_env.sh python bench/bench_search.py [--repeats 3]
+
+Needs the built workspace (bash tools/setup.sh). Its own ROS domain (unless ROS_DOMAIN_ID is
+set), localhost only; bags go to a temporary directory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+import nodes  # sets the ROS isolation on import, before rclpy loads
+
+import rclpy
+from rclpy.action import ActionClient
+
+from grasp_quality.engine import Engine
+from grasp_quality.experiments import paper
+from grasp_quality.experiments.grid import grid_from_params
+from grasp_quality.installed import executable
+from grasp_quality.status import RecordStatus
+from grasp_quality_msgs.action import SearchGrasps
+
+GRIDS = {"paper": nodes.CONFIG / "search.yaml", "large": nodes.CONFIG / "search_large.yaml"}
+TARGET_RATIO, TARGET_SPEEDUP = 1.25, 1.8
+
+
+def goal_of(params: dict, bag: pathlib.Path, **over) -> SearchGrasps.Goal:
+    p = {**params, **over}
+    g = SearchGrasps.Goal(hand=p["hand"], object=p["object"], bag_path=str(bag))
+    pos, o = g.base_pose.position, g.base_pose.orientation
+    pos.x, pos.y, pos.z = (float(v) for v in p["base_position"])
+    o.x, o.y, o.z, o.w = (float(v) for v in p["base_orientation"])
+    g.coordinates = list(p["grid.coordinates"])
+    g.minimum = [float(v) for v in p["grid.minimum"]]
+    g.maximum = [float(v) for v in p["grid.maximum"]]
+    g.step = [float(v) for v in p["grid.step"]]
+    g.joints.name = list(p["joint_names"])
+    g.joints.position = [float(v) for v in p["joint_positions"]]
+    return g
+
+
+class SearchServerProcess(nodes.AnalyzerProcess):
+    """grasp_search_server in its own process group (AnalyzerProcess's start and stop)."""
+
+    def __init__(self, log_path, services, bag_dir):  # noqa: D107 - no super().__init__
+        self.log_path = pathlib.Path(log_path)
+        self._log = open(self.log_path, "wb")
+        argv = [
+            str(executable("grasp_search_server")),
+            "--ros-args",
+            "--params-file",
+            str(nodes.CONFIG / "search_server.yaml"),
+            "-p",
+            "services:=[" + ", ".join(f'"{s}"' for s in services) + "]",
+            "-p",
+            f"bag_directory:={bag_dir}",
+        ]
+        self.popen = subprocess.Popen(
+            argv,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+
+
+def spin_until(node, future, timeout):
+    end = time.monotonic() + timeout
+    while not future.done():
+        rclpy.spin_once(node, timeout_sec=0.01)
+        if time.monotonic() > end:
+            raise nodes.RunError("no answer from the action server")
+    return future.result()
+
+
+def run_goal(node, client, goal, timeout=300.0):
+    """(result, seconds from sending the goal to receiving the result)."""
+    t = time.perf_counter()
+    handle = spin_until(node, client.send_goal_async(goal), timeout)
+    if not handle.accepted:
+        raise nodes.RunError("goal rejected")
+    result = spin_until(node, handle.get_result_async(), timeout).result
+    seconds = time.perf_counter() - t
+    if not result.success:
+        raise nodes.RunError(f"search failed: {result.message}")
+    return result, seconds
+
+
+def engine_time(records) -> tuple[float, int]:
+    ev = [r for r in records if r["status"] == RecordStatus.EVALUATED]
+    return sum(r["compute_time"] for r in ev), len(ev)
+
+
+def in_process_engine(params, records) -> float:
+    """Engine.evaluate of the evaluated points, in this process (seconds)."""
+    grid = grid_from_params(params)
+    joints = dict(zip(params["joint_names"], (float(v) for v in params["joint_positions"])))
+    engine = Engine()
+    engine.load(params["hand"], params["object"])
+    t = time.perf_counter()
+    for r in records:
+        if r["status"] == RecordStatus.EVALUATED:
+            p = grid[r["index"]]
+            engine.evaluate(params["hand"], params["object"], p.position, p.quaternion, joints)
+    return time.perf_counter() - t
+
+
+def summarize(records):
+    """The search's result, to check every run gives the same: statuses and the best grasp."""
+    best = max(
+        (r for r in records if r["force_closure"]), key=lambda r: r["epsilon"], default=None
+    )
+    return (
+        tuple((r["index"], r["status"]) for r in records),
+        None if best is None else (best["index"], round(best["epsilon"], 12)),
+    )
+
+
+def measure(servers, repeats, scratch, node):
+    """{grid: {'action': [(wall, engine, evaluated, records)], 'oneshot': [...]}}"""
+    tag = f"s{servers}"
+    analyzers = [
+        nodes.AnalyzerProcess(scratch / f"analyzer_{tag}_{k}.log", namespace=f"bench{tag}{k}")
+        for k in range(servers)
+    ]
+    names = [a.service for a in analyzers]
+    search_server = None
+    client = None
+    out = {g: {"action": [], "oneshot": []} for g in GRIDS}
+    try:
+        search_server = SearchServerProcess(scratch / f"server_{tag}.log", names, scratch)
+        client = ActionClient(node, SearchGrasps, "/search_grasps")
+        end = time.monotonic() + 60
+        while not client.server_is_ready():
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if time.monotonic() > end or not search_server.alive():
+                raise nodes.RunError("grasp_search_server did not start:\n" + search_server.output())
+        # warm-up: a one-point goal per server (discovery of the servers, first requests)
+        paper_p = paper.search_params(GRIDS["paper"])
+        for k in range(2):
+            one = {"grid.minimum": [0.03, 0.0], "grid.maximum": [0.03 + 0.015 * servers, 0.0]}
+            run_goal(node, client, goal_of(paper_p, scratch / f"warm_{tag}_{k}", **one))
+        for grid, path in GRIDS.items():
+            params = paper.search_params(path)
+            for k in range(repeats):
+                bag = scratch / f"action_{tag}_{grid}_{k}"
+                _, wall = run_goal(node, client, goal_of(params, bag))
+                records = nodes.read_search_bag(bag)
+                out[grid]["action"].append((wall, *engine_time(records), records))
+            for k in range(repeats):
+                bag = scratch / f"oneshot_{tag}_{grid}_{k}"
+                code, seconds, output, lines = nodes.run_search(
+                    bag, scratch / f"oneshot_{tag}_{grid}_{k}.log", path, services=names
+                )
+                if code != 0:
+                    raise nodes.RunError(f"grasp_search exited with {code}:\n{output[-2000:]}")
+                closed = nodes.search_timeline(lines)["finished"] or seconds
+                records = nodes.read_search_bag(bag)
+                out[grid]["oneshot"].append((closed, *engine_time(records), records))
+    finally:
+        if client is not None:
+            client.destroy()
+        if search_server is not None:
+            search_server.stop()
+        for a in analyzers:
+            a.stop()
+    return out
+
+
+def parallelism():
+    """Throughput of 2 CPU-bound processes at once relative to 1 (2.0 on 2 idle cores)."""
+    spin = "import time\nt=time.perf_counter()\ns=0\nfor i in range(3*10**6): s+=i\nprint(time.perf_counter()-t)"
+
+    def run(n):
+        procs = [
+            subprocess.Popen([sys.executable, "-c", spin], stdout=subprocess.PIPE, text=True)
+            for _ in range(n)
+        ]
+        return [float(p.communicate()[0]) for p in procs]
+
+    one = statistics.median(run(1) + run(1))
+    two = statistics.median(run(2) + run(2))
+    return 2 * one / two
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="searches per grid, mode and servers")
+    args = ap.parse_args(argv)
+    load = os.getloadavg()
+    print(
+        f"bench_search: grid search overhead on {platform.node()} ({os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, load average {load[0]:.2f} {load[1]:.2f} at start)"
+    )
+    scratch = pathlib.Path(tempfile.mkdtemp(prefix="bench_search_"))
+    rclpy.init()
+    node = rclpy.create_node("bench_search")
+    try:
+        runs = {n: measure(n, args.repeats, scratch, node) for n in (1, 2)}
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        shutil.rmtree(scratch, ignore_errors=True)
+    ceiling = parallelism()
+    print(
+        f"  machine check: 2 CPU-bound processes at once give {ceiling:.2f} x the throughput "
+        f"of one (2.00 on two idle cores): the ceiling of the 2-server speed-up now; load "
+        f"average at the end {os.getloadavg()[0]:.2f}"
+    )
+    status = 0
+    for grid in GRIDS:
+        params = paper.search_params(GRIDS[grid])
+        records = runs[1][grid]["action"][0][3]
+        local = in_process_engine(params, records)
+        evaluated = runs[1][grid]["action"][0][2]
+        print(
+            f"\n{grid} grid ({GRIDS[grid].name}: {len(records)} points, {evaluated} evaluated); "
+            f"in-process Engine.evaluate of those points {local:.2f} s; median of "
+            f"{args.repeats} searches each"
+        )
+        print(
+            f"  {'':32s} {'servers':>7} {'wall s':>7} {'engine s':>8} {'engine/servers':>14} "
+            f"{'ratio':>6} {'target':>6}"
+        )
+        walls = {}
+        for mode, label in (
+            ("action", "action server (goal -> result)"),
+            ("oneshot", "one-shot grasp_search (process)"),
+        ):
+            for n in (1, 2):
+                rs = runs[n][grid][mode]
+                wall = statistics.median(r[0] for r in rs)
+                eng = statistics.median(r[1] for r in rs)
+                walls[mode, n] = wall
+                ratio = wall / (eng / n)
+                ok = ratio <= TARGET_RATIO
+                status = status or (0 if ok else 1)
+                print(
+                    f"  {label:32s} {n:7d} {wall:7.2f} {eng:8.2f} {eng / n:14.2f} "
+                    f"{ratio:6.2f} {'met' if ok else 'NOT met':>6}"
+                )
+            speedup = walls[mode, 1] / walls[mode, 2]
+            print(
+                f"  {'':32s} 2 vs 1: {speedup:.2f} x (target {TARGET_SPEEDUP:g} x: "
+                f"{'met' if speedup >= TARGET_SPEEDUP else 'NOT met'}; ceiling now "
+                f"{ceiling:.2f} x)"
+            )
+        same = {summarize(r[3]) for n in runs.values() for m in n[grid].values() for r in m}
+        print(
+            f"  every search gave the same records and best grasp: "
+            f"{'yes' if len(same) == 1 else f'NO ({len(same)} different results)'}"
+        )
+    return status
+
+
+if __name__ == "__main__":
+    status = main()
+    sys.exit(status if "--check" in sys.argv[1:] else 0)
