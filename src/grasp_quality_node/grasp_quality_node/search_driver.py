@@ -56,6 +56,9 @@ RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress",
 LATCHED = params.LATCHED_QOS
 RECORDS_QOS = QoSProfile(depth=100)
 TICK = 0.02  # s
+#: s, the tick period while points wait for their pre-check: the pre-check runs in chunks of
+#: PRECHECK_BUDGET with the answers (and the next requests) handled in between
+FAST_TICK = 0.001
 
 
 class SearchTopics:
@@ -186,7 +189,7 @@ class SearchDriver:
             f"bag {self.bag_path}"
         )
         self._publish_progress()
-        self.timer = self.node.create_timer(TICK, self.tick)
+        self.timer = self.node.create_timer(FAST_TICK, self.tick)
 
     @property
     def finished(self) -> bool:
@@ -210,6 +213,10 @@ class SearchDriver:
                 self.run.stop(f"cannot start: {exc}")
         if self.run.finished:
             self._end()
+            return
+        period = int(1e9 * (FAST_TICK if self.run.prechecking else TICK))
+        if self.timer is not None and self.timer.timer_period_ns != period:
+            self.timer.timer_period_ns = period
 
     def _send(self, attempts) -> None:
         for a in attempts:

@@ -245,9 +245,11 @@ class GraspSearch(Node):
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         config = read_node_config(self)
-        self.engine, self.config = make_search_engine(config, self.get_logger().warning)
-        self.eval_clients = make_clients(self, self.config.services)
+        # clients and publishers first: DDS discovers the servers (in its own threads) while
+        # the pre-check's models load
+        self.eval_clients = make_clients(self, config.services)
         self.topics = SearchTopics(self)
+        self.engine, self.config = make_search_engine(config, self.get_logger().warning)
         bag_path = (
             pathlib.Path(self.config.bag_path)
             if self.config.bag_path

@@ -122,6 +122,17 @@ class Dispatcher:
     def outstanding(self) -> int:
         return sum(len(s.outstanding) for s in self.servers.values())
 
+    def free_slots(self, now: float, ready: Iterable[str] | None = None) -> int:
+        """Requests `assign(now, ready)` could send beyond the queued points: the free slots of
+        the `ready` (all when None), unblocked servers minus the points waiting in the queue."""
+        ready = set(self.servers if ready is None else ready)
+        slots = sum(
+            self.in_flight - len(s.outstanding)
+            for s in self.servers.values()
+            if s.name in ready and s.blocked_until <= now and len(s.outstanding) < self.in_flight
+        )
+        return slots - len(self._queue)
+
     def attempt(self, attempt_id: int) -> Attempt:
         return self._attempts[attempt_id]
 

@@ -80,8 +80,10 @@ if TYPE_CHECKING:
 
 EVALUATED, COLLISION, ERROR = RecordStatus.EVALUATED, RecordStatus.COLLISION, RecordStatus.ERROR
 
-#: seconds of pre-check per tick: the driver's loop stays responsive (answers, Ctrl-C, cancel)
-PRECHECK_BUDGET = 0.2
+#: seconds of pre-check per tick at most: the driver's loop stays responsive (answers, Ctrl-C,
+#: cancel) and handles an answer (and sends the next request) within about this time; the
+#: driver ticks again at once while points wait for their pre-check (`SearchRun.prechecking`)
+PRECHECK_BUDGET = 0.02
 
 
 # ------------------------------------------------------------------------------- settings
@@ -377,7 +379,10 @@ class SearchRun:
         self._proposed: set[int] = set()
         self._checking: deque[int] = deque()
         self._clear: list[int] = []
-        self._batch = self._batch_collisions = 0
+        self._batch = self._batch_clear = self._batch_collisions = 0
+        self._passed = 0  # points that passed the pre-check (all batches)
+        #: seconds of pre-check per tick at most (SearchRun.PRECHECK_BUDGET)
+        self.precheck_budget = PRECHECK_BUDGET
         self._failed_recorded: set[int] = set()
         self._no_server_since: float | None = None
         self.finished = False
@@ -386,7 +391,15 @@ class SearchRun:
         self.dispatching = False  # a batch reached the dispatcher
 
     # ---- pre-check ----------------------------------------------------------------------
-    def _precheck(self, deadline: float) -> None:
+    @property
+    def prechecking(self) -> bool:
+        """Points proposed and not yet pre-checked: the driver should tick again soon."""
+        return bool(self._checking) and not self.finished
+
+    def _precheck(self, deadline: float, ready: set) -> None:
+        """Pre-check proposed points until `deadline`; points that pass go to the dispatcher at
+        once, and the pre-check stops early when a ready server has a free slot for them (the
+        servers never wait for the whole pre-check)."""
         while True:
             if not self._checking:
                 if self.strategy.exhausted:
@@ -399,27 +412,33 @@ class SearchRun:
                         raise GraspInputError(f"strategy proposed point {i} of {self.total}")
                 self._proposed.update(batch)
                 self._checking.extend(batch)
-                self._batch, self._clear, self._batch_collisions = len(batch), [], 0
+                self._batch, self._batch_clear, self._batch_collisions = len(batch), 0, 0
             t = self.clock()
             while self._checking:
                 self._check(self._checking.popleft())
                 if self.clock() >= deadline:
                     break
+                if self._clear and self.dispatcher.free_slots(t, ready) > len(self._clear):
+                    break  # a server waits: hand the clear points over now
             self.tally.precheck_time += self.clock() - t
+            if self._clear:
+                self.dispatcher.add(self._clear)
+                self._batch_clear += len(self._clear)
+                self._clear = []
+                self.dispatching = True
             if self._checking:
-                return  # the budget is used: go on next tick
-            self.dispatcher.add(self._clear)
-            self.dispatching = True
+                return  # the budget is used, or a server waits: go on next tick
             if self.config.precheck:
                 self.log(
                     "info",
-                    f"pre-check: {len(self._clear)} of {self._batch} points clear, "
+                    f"pre-check: {self._batch_clear} of {self._batch} points clear, "
                     f"{self._batch_collisions} in collision ({self.tally.precheck_time:.2f} s)",
                 )
 
     def _check(self, index: int) -> None:
         if not self.config.precheck:
             self._clear.append(index)
+            self._passed += 1
             return
         point = self.point(index)
         try:
@@ -431,7 +450,7 @@ class SearchRun:
                 dict(point.joints),
             )
         except GraspInputError as exc:
-            if not self.tally.done and not self._clear:
+            if not self.tally.done and not self._passed:
                 # the first point already fails: the set-up is wrong, not the point
                 raise GraspInputError(f"pre-check of grid point {index}: {exc}") from None
             self._record(index, Outcome(ERROR, message=f"pre-check refused the point: {exc}"))
@@ -449,6 +468,7 @@ class SearchRun:
             )
         else:
             self._clear.append(index)
+            self._passed += 1
 
     # ---- dispatch -----------------------------------------------------------------------
     def tick(self, now: float, ready: Iterable[str]) -> list[Attempt]:
@@ -458,7 +478,7 @@ class SearchRun:
         if self.finished:
             return []
         ready = set(ready)
-        self._precheck(now + PRECHECK_BUDGET)
+        self._precheck(now + self.precheck_budget, ready)
         d = self.dispatcher
         for name in self.servers:
             if name not in ready and d.servers[name].outstanding:
@@ -496,6 +516,8 @@ class SearchRun:
                     self.on_forget(a)
             d.fail_all(self.aborted)
             self._settle_failures()
+            while self._checking:  # not pre-checked yet: errors too
+                self._record(self._checking.popleft(), Outcome(ERROR, message=self.aborted))
             self._close_strategy()
             self.finished = True
         return sends
