@@ -38,7 +38,6 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import nodes  # sets the ROS isolation on import, before rclpy loads
-
 import rclpy
 from rclpy.action import ActionClient
 
@@ -71,7 +70,7 @@ def goal_of(params: dict, bag: pathlib.Path, **over) -> SearchGrasps.Goal:
 class SearchServerProcess(nodes.AnalyzerProcess):
     """grasp_search_server in its own process group (AnalyzerProcess's start and stop)."""
 
-    def __init__(self, log_path, services, bag_dir):  # noqa: D107 - no super().__init__
+    def __init__(self, log_path, services, bag_dir):  # AnalyzerProcess's fields, its argv
         self.log_path = pathlib.Path(log_path)
         self._log = open(self.log_path, "wb")
         argv = [
@@ -136,9 +135,7 @@ def in_process_engine(params, records) -> float:
 
 def summarize(records):
     """The search's result, to check every run gives the same: statuses and the best grasp."""
-    best = max(
-        (r for r in records if r["force_closure"]), key=lambda r: r["epsilon"], default=None
-    )
+    best = max((r for r in records if r["force_closure"]), key=lambda r: r["epsilon"], default=None)
     return (
         tuple((r["index"], r["status"]) for r in records),
         None if best is None else (best["index"], round(best["epsilon"], 12)),
@@ -163,7 +160,9 @@ def measure(servers, repeats, scratch, node):
         while not client.server_is_ready():
             rclpy.spin_once(node, timeout_sec=0.05)
             if time.monotonic() > end or not search_server.alive():
-                raise nodes.RunError("grasp_search_server did not start:\n" + search_server.output())
+                raise nodes.RunError(
+                    "grasp_search_server did not start:\n" + search_server.output()
+                )
         # warm-up: a one-point goal per server (discovery of the servers, first requests)
         paper_p = paper.search_params(GRIDS["paper"])
         for k in range(2):
@@ -198,7 +197,10 @@ def measure(servers, repeats, scratch, node):
 
 def parallelism():
     """Throughput of 2 CPU-bound processes at once relative to 1 (2.0 on 2 idle cores)."""
-    spin = "import time\nt=time.perf_counter()\ns=0\nfor i in range(3*10**6): s+=i\nprint(time.perf_counter()-t)"
+    spin = (
+        "import time\nt = time.perf_counter()\ns = 0\nfor i in range(3 * 10**6): s += i\n"
+        "print(time.perf_counter() - t)"
+    )
 
     def run(n):
         procs = [

@@ -216,3 +216,33 @@ def test_a_bad_first_point_means_the_search_cannot_start(engine):
     run = SearchRun(config, ["local"], engine)
     with pytest.raises(GraspInputError, match="pre-check of grid point 0"):
         run.tick(0.0, {"local"})
+
+
+def test_the_runs_prechecker_gives_what_precheck_gives(engine):
+    """The run looks the models up once (Engine.prechecker): the same links at every point of
+    the paper grid as Engine.precheck, collisions and clear points both present."""
+    p = paper.search_params(SEARCH_YAML)
+    grid = grid_from_params(p)
+    check = engine.prechecker(p["hand"], p["object"])
+    results = []
+    for point in grid:
+        joints = {"spread": 0.0}
+        links = check(point.position, point.quaternion, joints)
+        assert links == engine.precheck(
+            p["hand"], p["object"], point.position, point.quaternion, joints
+        )
+        results.append(bool(links))
+    assert any(results) and not all(results)
+
+
+def test_clear_points_are_dispatched_before_the_whole_precheck_ends(engine):
+    """A free server gets the first clear point while later points still wait for their
+    pre-check (the servers do not wait for the whole pre-check)."""
+    p = paper.search_params(SEARCH_YAML)
+    config = read_config(p)
+    run = SearchRun(config, ["local"], engine)
+    now, sends = 0.0, []
+    while not sends and not run.finished:
+        sends = run.tick(now, {"local"})
+        now += 0.02
+    assert sends and run.prechecking

@@ -7,7 +7,7 @@ directories (see `models`) and cached with their collision scenes.
 
 import threading
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -145,6 +145,25 @@ class Engine:
             return self._colliding(
                 hand, scene, config.pose, full_joint_values(hand, config.joints)
             )[1]
+
+    def prechecker(
+        self, hand_id: str, object_id: str
+    ) -> Callable[[ArrayLike, ArrayLike, Mapping[str, float] | None], tuple[str, ...]]:
+        """`precheck` of one hand on one object with the models looked up once: a function
+        (position, quaternion, joints) -> links penetrating the object, as `precheck` gives,
+        for the many points of one search (the model files are not located again per point;
+        a model changed on disk meanwhile is seen by the next `prechecker` or `precheck`)."""
+        with self._lock:
+            hand, _, scene = self._models(hand_id, object_id)
+
+        def check(position, quaternion, joints=None):
+            with self._lock:
+                config = make_configuration(hand, position, quaternion, joints or {})
+                return self._colliding(
+                    hand, scene, config.pose, full_joint_values(hand, config.joints)
+                )[1]
+
+        return check
 
     def _colliding(self, hand, scene, pose, q):
         """(link poses in the object frame, links penetrating the object) at joints q."""

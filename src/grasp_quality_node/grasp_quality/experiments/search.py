@@ -381,6 +381,7 @@ class SearchRun:
         self._clear: list[int] = []
         self._batch = self._batch_clear = self._batch_collisions = 0
         self._passed = 0  # points that passed the pre-check (all batches)
+        self._prechecker = None  # engine.prechecker of the run's hand and object
         #: seconds of pre-check per tick at most (SearchRun.PRECHECK_BUDGET)
         self.precheck_budget = PRECHECK_BUDGET
         self._failed_recorded: set[int] = set()
@@ -442,13 +443,9 @@ class SearchRun:
             return
         point = self.point(index)
         try:
-            links = self.engine.precheck(
-                self.config.hand,
-                self.config.object,
-                point.position,
-                point.quaternion,
-                dict(point.joints),
-            )
+            if self._prechecker is None:  # the models looked up once per run
+                self._prechecker = self.engine.prechecker(self.config.hand, self.config.object)
+            links = self._prechecker(point.position, point.quaternion, dict(point.joints))
         except GraspInputError as exc:
             if not self.tally.done and not self._passed:
                 # the first point already fails: the set-up is wrong, not the point
