@@ -92,6 +92,12 @@ class SearchServerProcess(nodes.AnalyzerProcess):
         )
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of process `pid` so far (/proc)."""
+    fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def spin_until(node, future, timeout):
     end = time.monotonic() + timeout
     while not future.done():
@@ -172,9 +178,14 @@ def measure(servers, repeats, scratch, node):
             params = paper.search_params(path)
             for k in range(repeats):
                 bag = scratch / f"action_{tag}_{grid}_{k}"
+                pids = [search_server.popen.pid] + [a.popen.pid for a in analyzers]
+                cpu0 = [cpu_seconds(pid) for pid in pids]
                 _, wall = run_goal(node, client, goal_of(params, bag))
+                cpu = [cpu_seconds(pid) - c for pid, c in zip(pids, cpu0)]
                 records = nodes.read_search_bag(bag)
-                out[grid]["action"].append((wall, *engine_time(records), records))
+                out[grid]["action"].append(
+                    (wall, *engine_time(records), records, cpu[0], sum(cpu[1:]))
+                )
             for k in range(repeats):
                 bag = scratch / f"oneshot_{tag}_{grid}_{k}"
                 code, seconds, output, lines = nodes.run_search(
@@ -270,6 +281,17 @@ def main(argv=None):
                     f"  {label:32s} {n:7d} {wall:7.2f} {eng:8.2f} {eng / n:14.2f} "
                     f"{ratio:6.2f} {'met' if ok else 'NOT met':>6}"
                 )
+            if mode == "action":
+                for n in (1, 2):
+                    rs = runs[n][grid][mode]
+                    node_cpu = statistics.median(r[4] for r in rs)
+                    servers_cpu = statistics.median(r[5] for r in rs)
+                    eng = statistics.median(r[1] for r in rs)
+                    print(
+                        f"  {'':32s} {n:7d} CPU: search node {node_cpu:.2f} s, servers "
+                        f"{servers_cpu:.2f} s (their engine time {eng:.2f} s, the rest "
+                        f"{servers_cpu - eng:.2f} s: messages, DDS)"
+                    )
             speedup = walls[mode, 1] / walls[mode, 2]
             print(
                 f"  {'':32s} 2 vs 1: {speedup:.2f} x (target {TARGET_SPEEDUP:g} x: "
