@@ -31,3 +31,35 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+# ---- bounds on what one input may cost (issue 11) ----------------------------------------
+#: Longest hand or object id. Ids become file names (<id>.urdf, <id>.yaml, at most 255 bytes on
+#: common file systems): a longer id is refused before any path is built.
+MAX_ID_LENGTH = 128
+#: Most joints one request or joint_states message may name (a robot's /joint_states with its
+#: arm and hand has tens); a larger message is refused before it is turned into a mapping.
+MAX_JOINTS = 1024
+#: Longest joint name accepted.
+MAX_JOINT_NAME_LENGTH = 256
+#: Longest frame id accepted (hand_pose's header.frame_id, the object_frame parameter).
+MAX_FRAME_ID_LENGTH = 256
+#: Largest |coordinate| of a hand base position, metres: objects are at most 10 m across
+#: (model.objects.MAX_EXTENT_M), so a hand farther than this from the object frame's origin is
+#: a unit or sign error (1e308 was accepted and answered "no contacts").
+MAX_POSITION = 100.0
+#: Characters of user input an error or log message quotes at most (validate.excerpt).
+EXCERPT_LENGTH = 80
+#: Longest error answer or warning a node sends or logs (validate.clamp): a safety net behind
+#: the excerpts (a message names a field, a model file and the known ids: a few hundred).
+MAX_MESSAGE_LENGTH = 2000
+
+#: Largest model or config file (YAML, URDF) read, bytes; a larger file is refused unread.
+MAX_MODEL_FILE_BYTES = 1_000_000
+#: Most YAML aliases (*name) one file may use: a handful is normal; an alias "bomb" nests them
+#: so that every level multiplies the size of the value.
+MAX_YAML_ALIASES = 100
+#: Deepest nesting of YAML collections in one file.
+MAX_YAML_DEPTH = 32
+#: Most values (scalars and collections) one YAML file may hold with its aliases expanded (the
+#: shipped files hold a few hundred; an 8-line alias bomb holds 43 million).
+MAX_YAML_NODES = 100_000

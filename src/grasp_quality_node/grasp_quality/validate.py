@@ -11,11 +11,72 @@ import re
 
 import numpy as np
 
-from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import (
+    EXCERPT_LENGTH,
+    MAX_CONE_EDGES,
+    MAX_FRAME_ID_LENGTH,
+    MAX_ID_LENGTH,
+    MAX_JOINT_NAME_LENGTH,
+    MAX_JOINTS,
+    MAX_POSITION,
+    MIN_CONE_EDGES,
+)
 from grasp_quality.errors import GraspInputError
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def excerpt(value, limit: int = EXCERPT_LENGTH) -> str:
+    """`value` quoted for a message, at most about `limit` characters: the repr of a short
+    value; of a long string its first `limit` characters and "... (N characters)"; of a long
+    list, tuple or mapping its first items and "... (N items)". The cost is bounded by `limit`,
+    not by the size of `value` (a 1M-name list or a 10 MB string costs no more than a short one):
+    every message that quotes user input goes through this."""
+    limit = max(int(limit), 8)
+    if isinstance(value, (str, bytes)):
+        if len(value) <= limit:
+            return repr(value)
+        return f"{value[:limit]!r}... ({len(value)} characters)"
+    if isinstance(value, (list, tuple, dict)) or (
+        hasattr(value, "__len__") and hasattr(value, "__getitem__") and not hasattr(value, "shape")
+    ):
+        try:
+            n = len(value)
+        except TypeError:
+            n = None
+        if n is not None:
+            items = value.items() if isinstance(value, dict) else value
+            open_, close = ("{", "}") if isinstance(value, dict) else ("[", "]")
+            parts, used = [], 0
+            for k, item in enumerate(items):
+                if k >= limit:
+                    break
+                text = (
+                    f"{excerpt(item[0], limit)}: {excerpt(item[1], limit)}"
+                    if isinstance(value, dict)
+                    else excerpt(item, limit)
+                )
+                if used + len(text) > limit and parts:
+                    break
+                parts.append(text)
+                used += len(text) + 2
+            if len(parts) == n:
+                return open_ + ", ".join(parts) + close
+            return f"{open_}{', '.join(parts)}, ...{close} ({n} items)"
+    if isinstance(value, np.ndarray):
+        with np.printoptions(threshold=8, edgeitems=3):
+            text = repr(value)
+    else:
+        text = repr(value)
+    return text if len(text) <= 2 * limit else f"{text[: 2 * limit]}... ({len(text)} characters)"
+
+
+def clamp(text: str, limit: int) -> str:
+    """`text` if at most `limit` characters, else its start and "... (N characters)"."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
 
 
 def is_number(value) -> bool:
@@ -29,7 +90,7 @@ def number(value, name: str, *, positive: bool = False, nonnegative: bool = Fals
     if isinstance(value, np.ndarray) and value.shape == ():
         value = value.item()
     if not is_number(value):
-        raise GraspInputError(f"{name}: {value!r} is not a number")
+        raise GraspInputError(f"{name}: {excerpt(value)} is not a number")
     v = float(value)
     if not math.isfinite(v):
         raise GraspInputError(f"{name}: {v} is not finite")
@@ -73,7 +134,7 @@ def vector(value, n: int, name: str) -> np.ndarray:
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as e:
-        raise GraspInputError(f"{name} must be {n} numbers, got {value!r}") from e
+        raise GraspInputError(f"{name} must be {n} numbers, got {excerpt(value)}") from e
     if v.shape != (n,):
         raise GraspInputError(f"{name} must be {n} numbers, got shape {v.shape}")
     if not np.all(np.isfinite(v)):
@@ -89,7 +150,9 @@ def cone_edges(edges, *, capped: bool = False) -> int:
         or not isinstance(edges, (int, np.integer))
         or edges < MIN_CONE_EDGES
     ):
-        raise GraspInputError(f"cone_edges: expected an integer >= {MIN_CONE_EDGES}, got {edges!r}")
+        raise GraspInputError(
+            f"cone_edges: expected an integer >= {MIN_CONE_EDGES}, got {excerpt(edges)}"
+        )
     if capped and edges > MAX_CONE_EDGES:
         raise GraspInputError(
             f"cone_edges: {edges} is more than {MAX_CONE_EDGES} (the hull's "
@@ -101,7 +164,7 @@ def cone_edges(edges, *, capped: bool = False) -> int:
 def tolerance(value, name: str = "contact tolerance") -> float:
     """A contact tolerance: a positive finite number of metres."""
     if not (is_number(value) and math.isfinite(value) and value > 0):
-        raise GraspInputError(f"{name}: {value!r} must be a positive number of metres")
+        raise GraspInputError(f"{name}: {excerpt(value)} must be a positive number of metres")
     return float(value)
 
 
@@ -120,10 +183,10 @@ def friction(mu, count: int, name: str = "mu") -> np.ndarray:
 def coefficient(value, where: str) -> float:
     """One friction coefficient: a finite number >= 0."""
     if not is_number(value):
-        raise GraspInputError(f"{where}: mu must be a number, got {value!r}")
+        raise GraspInputError(f"{where}: mu must be a number, got {excerpt(value)}")
     mu = float(value)
     if not math.isfinite(mu) or mu < 0:
-        raise GraspInputError(f"{where}: mu must be finite and >= 0, got {value!r}")
+        raise GraspInputError(f"{where}: mu must be finite and >= 0, got {excerpt(value)}")
     return mu
 
 
@@ -131,12 +194,84 @@ def radius(max_radius) -> float:
     """A torque scale r: a positive finite float."""
     r = as_finite_array("max_radius", max_radius, ())
     if r.ndim != 0 or not r > 0:
-        raise GraspInputError(f"max_radius: expected a positive scalar, got {max_radius!r}")
+        raise GraspInputError(f"max_radius: expected a positive scalar, got {excerpt(max_radius)}")
     return float(r)
 
 
+def is_model_id(value) -> bool:
+    """True for a string of at most MAX_ID_LENGTH characters matching ID_PATTERN (checked in
+    that order: a long string is never matched)."""
+    return (
+        isinstance(value, str) and len(value) <= MAX_ID_LENGTH and bool(ID_PATTERN.fullmatch(value))
+    )
+
+
+def id_problem(kind: str, value) -> str:
+    """Why `value` is not an id (for a message naming `kind`), quoting at most an excerpt."""
+    if isinstance(value, str) and len(value) > MAX_ID_LENGTH:
+        return (
+            f"invalid {kind} id {excerpt(value, 40)}: {len(value)} characters, ids have at most "
+            f"{MAX_ID_LENGTH}"
+        )
+    return f"invalid {kind} id {excerpt(value)}: ids match {ID_PATTERN.pattern}"
+
+
 def model_id(kind: str, value) -> str:
-    """`value` if it is an id (ID_PATTERN, whole string); GraspInputError naming `kind`."""
-    if not isinstance(value, str) or not ID_PATTERN.fullmatch(value):
-        raise GraspInputError(f"invalid {kind} id {value!r}: ids match {ID_PATTERN.pattern}")
+    """`value` if it is an id (`is_model_id`); GraspInputError naming `kind` otherwise."""
+    if not is_model_id(value):
+        raise GraspInputError(id_problem(kind, value))
     return value
+
+
+def frame_id(value, name: str = "frame_id", *, allow_empty: bool = False) -> str:
+    """A ROS frame id: a string of 1 to MAX_FRAME_ID_LENGTH characters (0 with `allow_empty`);
+    GraspInputError naming `name` otherwise."""
+    if not isinstance(value, str):
+        raise GraspInputError(f"{name}: {excerpt(value)} is not a string")
+    if not value and not allow_empty:
+        raise GraspInputError(f"{name}: empty (a frame id is needed: RViz drops unframed output)")
+    if len(value) > MAX_FRAME_ID_LENGTH:
+        raise GraspInputError(
+            f"{name}: {excerpt(value, 40)} is {len(value)} characters, at most "
+            f"{MAX_FRAME_ID_LENGTH}"
+        )
+    return value
+
+
+def joint_counts(names_count: int, positions_count: int, name: str = "joints") -> None:
+    """Check the sizes of parallel joint lists before anything is built from them: at most
+    MAX_JOINTS names and positions, and as many of each. GraspInputError naming `name`."""
+    for part, n in (("name", names_count), ("position", positions_count)):
+        if n > MAX_JOINTS:
+            raise GraspInputError(
+                f"{name}.{part}: {n} entries, at most {MAX_JOINTS} joints are accepted"
+            )
+    if names_count != positions_count:
+        raise GraspInputError(
+            f"{name}: {names_count} names but {positions_count} positions: {name}.name and "
+            f"{name}.position must have the same length"
+        )
+
+
+def joint_name(value, name: str = "joint name") -> str:
+    """A joint name: a non-empty string of at most MAX_JOINT_NAME_LENGTH characters."""
+    if not isinstance(value, str) or not value:
+        raise GraspInputError(f"{name} {excerpt(value)} must be a non-empty string")
+    if len(value) > MAX_JOINT_NAME_LENGTH:
+        raise GraspInputError(
+            f"{name} {excerpt(value, 40)} is {len(value)} characters, at most "
+            f"{MAX_JOINT_NAME_LENGTH}"
+        )
+    return value
+
+
+def position(value, name: str = "position") -> np.ndarray:
+    """A hand base position: (3,) finite metres, each |coordinate| <= MAX_POSITION."""
+    v = vector(value, 3, name)
+    far = float(np.max(np.abs(v)))
+    if far > MAX_POSITION:
+        raise GraspInputError(
+            f"{name} {excerpt(v.tolist())}: a coordinate of {far:.6g} m is beyond "
+            f"{MAX_POSITION:g} m from the object frame's origin (positions are in metres)"
+        )
+    return v

@@ -6,14 +6,21 @@ service, both served by one `grasp_quality.engine.Engine`.
 Topics and services (relative names: push the node into a namespace to run several):
 
 * subscribes ``hand_pose`` (geometry_msgs/PoseStamped: the hand base link's pose in the object
-  frame; frame_id must be ``object_frame`` or empty, another frame is warned about and ignored)
+  frame; frame_id must be ``object_frame`` or empty: a pose in another frame is warned about and
+  refused, and the last pose is dropped with it, so nothing stale is re-evaluated and the markers
+  are deleted)
   and ``joint_states`` (sensor_msgs/JointState: the measured joints; joints the caller cannot set
   are left out, see convert.topic_inputs; names the hand lacks are an error, or, with
   ``ignore_unknown_joints`` true, left out with one warning naming them, as a robot's
-  /joint_states also carries its arm's joints);
+  /joint_states also carries its arm's joints; a joint state of more than MAX_JOINTS names or
+  positions is refused with one warning before anything is built from it, and drops the last
+  joint state);
 * evaluates the latest (pose, joint state) pair at most ``max_rate`` times a second, and only when
   it differs from the last evaluated pair (a new stamp, pose or joint values) or a parameter
-  changed; the outputs carry the pose's stamp (the joint state's if the pose has none);
+  changed; the callbacks mark new input, so an unchanged pair costs the timer nothing. The timer
+  runs on the steady clock: rate limiting is the same with ``use_sim_time`` true (outputs then
+  carry simulated stamps when the input has none); the outputs carry the pose's stamp (the joint
+  state's if the pose has none);
 * publishes ``grasp_quality`` (grasp_quality_msgs/GraspQuality), ``closed_joint_states``
   (sensor_msgs/JointState: every movable joint after closing, for robot_state_publisher / RViz)
   and ``grasp_markers`` (visualization_msgs/MarkerArray, see markers.py; computed only while
@@ -26,13 +33,18 @@ pose, a non-unit quaternion, unknown joints, joint values out of limits, names a
 different lengths) or a pose in collision is answered with success false and a message naming the
 problem; on the topic path it is logged as one warning, no grasp_quality or closed_joint_states
 is published, and the markers of the last good evaluation are deleted (once: they no longer
-apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything else),
-never a path.
+apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything
+else), never a path.
 
 Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
 ``object_frame``, ``close_fingers`` and ``ignore_unknown_joints`` may change at runtime (ros2 param
 set, or a SetParameters call). A new ``hand`` or ``object`` is loaded before it is accepted: an
-unknown id is rejected with the reason and the parameter keeps its value.
+unknown id is rejected with the reason and the parameter keeps its value. ``object_frame`` must be
+1 to MAX_FRAME_ID_LENGTH characters, at start and at runtime.
+
+Every message that quotes input (ids, joint names, frame ids) quotes at most a short, marked
+excerpt (grasp_quality.validate.excerpt), and every warning and error answer is at most
+MAX_MESSAGE_LENGTH characters.
 
 No algorithm lives here: every callback converts messages (convert.py), calls Engine.evaluate
 and publishes the conversions of its result.
@@ -46,16 +58,20 @@ import traceback
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
+from grasp_quality import validate
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_HAND,
     DEFAULT_OBJECT,
     MAX_CONE_EDGES,
+    MAX_JOINTS,
+    MAX_MESSAGE_LENGTH,
     MIN_CONE_EDGES,
 )
 from grasp_quality.errors import GraspInputError
@@ -112,7 +128,8 @@ class GraspAnalyzer(Node):
         self.engine = self._make_engine()
         self._pose = None  # latest PoseStamped in the object frame
         self._joints = None  # latest JointState
-        self._evaluated = None  # input_key() of the last evaluated pair
+        self._pose_key = self._joints_key = None  # what identifies each (see _mark_input)
+        self._fresh = False  # the latest pair differs from the last evaluated one
         self._last_warning = None
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
@@ -127,7 +144,13 @@ class GraspAnalyzer(Node):
         self.create_service(
             EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
         )
-        self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
+        # the steady clock: ROS time stands still under use_sim_time without /clock, and a
+        # simulated clock must not change how often the node may evaluate
+        self.create_timer(
+            1.0 / self.param("max_rate"),
+            self._on_timer,
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self.get_logger().info(
@@ -148,6 +171,9 @@ class GraspAnalyzer(Node):
         rate = self.param("max_rate")
         if not rate > 0:
             raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
+        problem = self._object_frame_problem(self.param("object_frame"))
+        if problem:
+            raise ConfigError(problem)
         return params.make_engine(
             hand=self.param("hand"),
             object_id=self.param("object"),
@@ -162,6 +188,11 @@ class GraspAnalyzer(Node):
         same check as at start); otherwise the change is rejected with the reason and the
         parameters keep their values."""
         new = {p.name: p.value for p in parameters}
+        if "object_frame" in new:
+            problem = self._object_frame_problem(new["object_frame"])
+            if problem:
+                self.get_logger().warning(f"parameter change rejected: {problem}")
+                return SetParametersResult(successful=False, reason=problem)
         if "hand" not in new and "object" not in new:
             return SetParametersResult(successful=True)
         hand = new.get("hand", self.param("hand"))
@@ -174,45 +205,70 @@ class GraspAnalyzer(Node):
             return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
+    @staticmethod
+    def _object_frame_problem(value):
+        """Why `value` cannot be the object_frame (empty, too long, not a string), or None."""
+        try:
+            validate.frame_id(value, "parameter object_frame")
+        except GraspInputError as exc:
+            return str(exc)
+        return None
+
     def _on_parameters_set(self, parameters):
-        self._evaluated = None  # re-evaluate the latest pair with the new settings
+        self._fresh = True  # re-evaluate the latest pair with the new settings
         self._ignored_joints = ()  # and warn again about joints it leaves out
 
     # ---- topic path -----------------------------------------------------------------------
     def _on_pose(self, msg):
         frame = self.param("object_frame")
         if msg.header.frame_id and msg.header.frame_id != frame:
-            self._warn(
-                f"hand_pose in frame '{msg.header.frame_id}', expected the object frame "
-                f"'{frame}' (no transform is done): pose ignored"
+            self._refuse_input(
+                "pose",
+                f"hand_pose in frame {validate.excerpt(msg.header.frame_id, 60)}, expected the "
+                f"object frame '{frame}' (no transform is done): pose refused, the last pose "
+                f"dropped",
             )
             return
-        self._pose = msg
+        p, q, s = msg.pose.position, msg.pose.orientation, msg.header.stamp
+        self._mark_input("pose", msg, repr((s.sec, s.nanosec, p.x, p.y, p.z, q.x, q.y, q.z, q.w)))
 
     def _on_joints(self, msg):
-        self._joints = msg
-
-    def input_key(self):
-        """What identifies the latest pair: both stamps, the pose and the joints (as text, so
-        that a NaN equals itself). A re-sent identical pair is not evaluated again."""
-        p, q, j = self._pose.pose.position, self._pose.pose.orientation, self._joints
-        return repr(
-            (
-                (self._pose.header.stamp.sec, self._pose.header.stamp.nanosec),
-                (p.x, p.y, p.z, q.x, q.y, q.z, q.w),
-                (j.header.stamp.sec, j.header.stamp.nanosec),
-                list(j.name),
-                [float(v) for v in j.position],
+        if len(msg.name) > MAX_JOINTS or len(msg.position) > MAX_JOINTS:
+            self._refuse_input(
+                "joints",
+                f"joint_states: {len(msg.name)} names and {len(msg.position)} positions, at "
+                f"most {MAX_JOINTS} joints are accepted: refused, the last joint state dropped",
             )
-        )
+            return
+        s = msg.header.stamp
+        # positions as bytes: cheap for any length, and a NaN equals itself
+        key = (s.sec, s.nanosec, tuple(msg.name), bytes(memoryview(msg.position)))
+        self._mark_input("joints", msg, key)
+
+    def _mark_input(self, kind, msg, key):
+        """Keep `msg` as the latest pose or joint state; `key` identifies it (stamp and values):
+        a message with a new key marks the pair as not yet evaluated. Keys are made here, once
+        per message, so the timer never looks at the messages' contents."""
+        if kind == "pose":
+            self._pose, changed, self._pose_key = msg, key != self._pose_key, key
+        else:
+            self._joints, changed, self._joints_key = msg, key != self._joints_key, key
+        self._fresh = self._fresh or changed
+
+    def _refuse_input(self, kind, text):
+        """A pose or joint state that cannot be used: warn (once), drop the last one of its
+        kind (a later message of the other kind must not re-evaluate a stale pair) and delete
+        the markers, which no longer apply."""
+        if kind == "pose":
+            self._pose = self._pose_key = None
+        else:
+            self._joints = self._joints_key = None
+        self._not_evaluated(text, self.param("object_frame"), self.get_clock().now().to_msg())
 
     def _on_timer(self):
-        if self._pose is None or self._joints is None:
+        if not self._fresh or self._pose is None or self._joints is None:
             return
-        key = self.input_key()
-        if key == self._evaluated:
-            return
-        self._evaluated = key
+        self._fresh = False
         hand, obj, close = self.param("hand"), self.param("object"), self.param("close_fingers")
         frame = self.param("object_frame")
         stamp = self._input_stamp()
@@ -292,7 +348,7 @@ class GraspAnalyzer(Node):
             self._ignored_joints = tuple(names)
             self.get_logger().warning(
                 f"joint_states: ignoring joints hand '{hand}' does not have: "
-                f"{', '.join(names)} (ignore_unknown_joints)"
+                f"{validate.excerpt(', '.join(names), 200)} (ignore_unknown_joints)"
             )
 
     def _input_stamp(self):
@@ -303,7 +359,8 @@ class GraspAnalyzer(Node):
 
     def _warn(self, text):
         """Log `text` as a warning once: an identical repeat (a stream of the same bad input)
-        goes to the debug log."""
+        goes to the debug log. At most MAX_MESSAGE_LENGTH characters are logged."""
+        text = validate.clamp(text, MAX_MESSAGE_LENGTH)
         if text == self._last_warning:
             self.get_logger().debug(text)
             return
@@ -322,7 +379,9 @@ class GraspAnalyzer(Node):
             return convert.error_response(response, str(exc))
         except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
             self.get_logger().error("evaluate_grasp failed:\n" + traceback.format_exc())
-            return convert.error_response(response, f"internal error: {type(exc).__name__}: {exc}")
+            return convert.error_response(
+                response, f"internal error: {type(exc).__name__}: {validate.clamp(str(exc), 500)}"
+            )
         self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
         return response
 

@@ -30,6 +30,8 @@ import sys
 import numpy as np
 import yaml
 
+from grasp_quality.model.yaml_files import parse_yaml
+
 SERVICE = "evaluate_grasp"
 TYPE = "grasp_quality_msgs/srv/EvaluateGrasp"
 
@@ -57,7 +59,7 @@ class RequestError(ValueError):
 def parse_request(text, request_type):
     """A request of `request_type` filled from YAML `text` (empty text: all defaults)."""
     try:
-        data = yaml.safe_load(text) if text and text.strip() else {}
+        data = parse_yaml(text) if text and text.strip() else {}
     except yaml.YAMLError as exc:
         raise RequestError(f"request is not valid YAML: {exc}") from None
     if data is None:

@@ -40,7 +40,13 @@ from geometry_msgs.msg import Point, Pose, Vector3
 from sensor_msgs.msg import JointState
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT
+from grasp_quality.defaults import (
+    DEFAULT_CONE_EDGES,
+    DEFAULT_HAND,
+    DEFAULT_OBJECT,
+    MAX_JOINTS,
+    MAX_MESSAGE_LENGTH,
+)
 from grasp_quality.engine import Status
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion
@@ -106,17 +112,21 @@ def pose_from_arrays(position, quaternion):
 
 
 def joint_dict(joint_state, field_name="joints"):
-    """sensor_msgs/JointState -> {name: position} (grasp_quality.model.configuration.joints_from_lists).
+    """sensor_msgs/JointState -> {name: position}
+    (grasp_quality.model.configuration.joints_from_lists).
 
-    Raises GraspInputError naming `field_name` when names and positions differ in length, or a
-    name is empty or repeated. velocity and effort are ignored.
+    Raises GraspInputError naming `field_name` when there are more than MAX_JOINTS names or
+    positions (checked on the lengths alone, before any list is built), names and positions
+    differ in length, or a name is empty, too long or repeated. velocity and effort are ignored.
     """
+    n_names, n_positions = len(joint_state.name), len(joint_state.position)
+    try:
+        validate.joint_counts(n_names, n_positions, field_name)  # the message's own fields
+    except GraspInputError as exc:
+        if n_names != n_positions and max(n_names, n_positions) <= MAX_JOINTS:
+            raise GraspInputError(f"{exc} (names {validate.excerpt(joint_state.name)})") from None
+        raise
     names, positions = list(joint_state.name), [float(v) for v in joint_state.position]
-    if len(names) != len(positions):  # the message's own fields, named
-        raise GraspInputError(
-            f"{field_name}: {len(names)} names {names} but {len(positions)} positions: "
-            f"{field_name}.name and {field_name}.position must have the same length"
-        )
     try:
         return joints_from_lists(names, positions)
     except GraspInputError as exc:
@@ -311,9 +321,10 @@ def fill_response(response, evaluation, frame_id, stamp=None):
 
 
 def error_response(response, message):
-    """An EvaluateGrasp response for a refused request: success false, `message`; returns it."""
+    """An EvaluateGrasp response for a refused request: success false, `message` (at most
+    MAX_MESSAGE_LENGTH characters); returns it."""
     response.success = False
-    response.message = str(message)
+    response.message = validate.clamp(str(message), MAX_MESSAGE_LENGTH)
     response.epsilon = 0.0
     response.volume = 0.0
     response.force_closure = False

@@ -29,6 +29,7 @@ import yaml
 from scipy.optimize import linprog
 
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model.yaml_files import load_yaml
 
 #: The paper's Table 1: grasp -> (epsilon, volume).
 PAPER_TABLE = {
@@ -95,7 +96,7 @@ def load_examples(path=None) -> dict[str, Example]:
     """name -> Example, in file order. GraspInputError naming the file and field when bad."""
     path = Path(path) if path else examples_path()
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path)
     except (OSError, yaml.YAMLError) as exc:
         raise GraspInputError(f"{path}: {exc}") from None
     if not isinstance(data, dict) or not isinstance(data.get("examples"), dict):
@@ -141,7 +142,7 @@ class Check:
 def search_params(path) -> dict:
     """The ros__parameters of a node's params file (e.g. config/search.yaml), nested keys
     flattened to ROS's dotted names ({'grid.step': [...], ...})."""
-    data = yaml.safe_load(Path(path).read_text())
+    data = load_yaml(path)
     flat = {}
 
     def walk(prefix, value):

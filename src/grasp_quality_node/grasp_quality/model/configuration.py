@@ -6,7 +6,10 @@ paper); they may be given only to evaluate a configuration as given (`allow_clos
 Mimic (coupled) joints always follow their leader and cannot be set.
 
 Validation (every failure is a GraspInputError naming the field or joint):
-- position (3,) and quaternion (x, y, z, w) must be finite;
+- position (3,) and quaternion (x, y, z, w) must be finite, each |position coordinate| at most
+  MAX_POSITION (100 m);
+- at most MAX_JOINTS joints, names of at most MAX_JOINT_NAME_LENGTH characters (checked before
+  anything is built from the lists; messages quote at most an excerpt of any input);
 - the quaternion must be unit length within 1e-6 (then it is normalised), else it is rejected;
 - joint names must be joints of the hand, movable, not mimic, not closing (both allowed when
   evaluating as given);
@@ -23,9 +26,11 @@ from types import MappingProxyType
 
 import numpy as np
 
-from grasp_quality.defaults import JOINT_LIMIT_SLACK
+from grasp_quality import validate
+from grasp_quality.defaults import JOINT_LIMIT_SLACK, MAX_JOINTS
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion, pose_matrix
+from grasp_quality.validate import excerpt
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,7 +55,13 @@ class HandConfiguration:
 
 def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[str, float]:
     """{name: value} from parallel lists (as in sensor_msgs/JointState); GraspInputError when
-    the lengths differ, a name is repeated or not a string."""
+    there are more than MAX_JOINTS (checked first), the lengths differ, a name is repeated,
+    empty, too long or not a string."""
+    if len(names) > MAX_JOINTS or len(positions) > MAX_JOINTS:
+        raise GraspInputError(
+            f"{len(names)} joint names and {len(positions)} joint positions: at most "
+            f"{MAX_JOINTS} joints are accepted"
+        )
     names, positions = list(names), list(positions)
     if len(names) != len(positions):
         raise GraspInputError(
@@ -58,10 +69,9 @@ def joints_from_lists(names: Sequence[str], positions: Sequence[float]) -> dict[
         )
     out: dict[str, float] = {}
     for n, v in zip(names, positions):
-        if not isinstance(n, str) or not n:
-            raise GraspInputError(f"joint name {n!r} must be a non-empty string")
+        validate.joint_name(n)
         if n in out:
-            raise GraspInputError(f"joint '{n}' given twice")
+            raise GraspInputError(f"joint {excerpt(n)} given twice")
         out[n] = v
     return out
 
@@ -85,7 +95,9 @@ def make_configuration(
         follows the coupling rule).
     """
     hid = hand.id
-    pose = pose_matrix(position, quaternion)
+    if joints is not None and len(joints) > MAX_JOINTS:
+        raise GraspInputError(f"{len(joints)} joints: at most {MAX_JOINTS} are accepted")
+    pose = pose_matrix(validate.position(position), quaternion)
     pose.setflags(write=False)
 
     closing = set(hand.closing_joints)
@@ -95,7 +107,7 @@ def make_configuration(
         j = hand.joints.get(name) if isinstance(name, str) else None
         if j is None:
             raise GraspInputError(
-                f"hand '{hid}' has no joint {name!r}; settable joints: {settable}"
+                f"hand '{hid}' has no joint {excerpt(name)}; settable joints: {settable}"
             )
         if not j.movable:
             raise GraspInputError(
@@ -119,7 +131,7 @@ def make_configuration(
             value = value.item()
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise GraspInputError(
-                f"joint '{name}' of hand '{hid}': value {value!r} is not a number"
+                f"joint '{name}' of hand '{hid}': value {excerpt(value)} is not a number"
             )
         v = float(value)
         if not math.isfinite(v):

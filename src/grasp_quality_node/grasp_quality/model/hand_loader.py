@@ -14,7 +14,6 @@ from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
-import yaml
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.hand import (
@@ -27,6 +26,7 @@ from grasp_quality.model.hand import (
     _followers,
     _subtree,
 )
+from grasp_quality.model.locations import confined
 from grasp_quality.model.shapes import (
     Shape,
     box_shape,
@@ -35,6 +35,7 @@ from grasp_quality.model.shapes import (
     mesh_shape,
     sphere_shape,
 )
+from grasp_quality.model.yaml_files import check_size, load_yaml
 
 
 def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
@@ -76,8 +77,9 @@ def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
             elif g.mesh is not None:
                 if not g.mesh.filename:
                     raise GraspInputError(f"{where}: <mesh> without filename")
+                where_mesh = f"{urdf_path}: link '{ylink.name}': collision mesh"
                 m = load_mesh(
-                    _resolve_mesh_path(g.mesh.filename, urdf_path),
+                    confined(_resolve_mesh_path(g.mesh.filename, urdf_path), urdf_path, where_mesh),
                     f"{urdf_path}: link '{ylink.name}': collision mesh '{g.mesh.filename}'",
                     process=True,
                 )
@@ -153,11 +155,12 @@ def load_hand(urdf_path, profile_path, friction_table=None) -> Hand:
 
 def _read_urdf(urdf_path: Path):
     """The yourdfpy robot of a well-formed URDF (yourdfpy recovers from malformed XML silently:
-    lxml refuses it first)."""
+    lxml refuses it first); a file over MAX_MODEL_FILE_BYTES is refused unread."""
     import yourdfpy  # local: keeps `import grasp_quality` light
     from lxml import etree
 
     try:
+        check_size(urdf_path)
         etree.parse(str(urdf_path))
     except Exception as e:  # noqa: BLE001
         raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
@@ -177,8 +180,7 @@ def _read_urdf(urdf_path: Path):
 def _read_profile(profile_path: Path) -> dict:
     """The grasp profile as a mapping."""
     try:
-        with open(profile_path) as fh:
-            prof = yaml.safe_load(fh)
+        prof = load_yaml(profile_path)
     except Exception as e:  # noqa: BLE001
         raise GraspInputError(f"{profile_path}: cannot read grasp profile YAML: {e}") from e
     if not isinstance(prof, dict):

@@ -1,4 +1,5 @@
-"""Where the installed models are: model roots, the files of a hand or object id, the friction table.
+"""Where the installed models are: model roots, the files of a hand or object id, the friction
+table, and the confinement of model files to their root.
 
 A model root holds
 
@@ -15,11 +16,19 @@ shipped one of the same id):
 3. the source tree, <repo>/src/hand_description (found relative to this file), so the core works
    and its tests run before a build.
 
-Ids match ^[A-Za-z0-9_-]+$ and must be one of the listed ids; an id is never joined to a path
-before that check, so no request can make this module read an arbitrary file.
+Ids match ^[A-Za-z0-9_-]+$, have at most MAX_ID_LENGTH (128) characters and must be one of the
+listed ids; an id is never joined to a path before that check (validate.is_model_id), so no
+request can make this module read an arbitrary file, nor fail on a file name too long.
+
+Model files are confined to their model root: a mesh a URDF or object YAML names (relative,
+absolute, file:// or package://) must resolve, symlinks followed, to a file inside the model root
+holding that URDF or YAML (`confined`); a model file outside every root is confined to its own
+directory. Set GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 to lift this (e.g. meshes shared with
+another package).
 
 The friction table: GRASP_QUALITY_MATERIALS (a file), else
-share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else <repo>/config/materials.yaml.
+share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else
+<repo>/config/materials.yaml.
 """
 
 from __future__ import annotations
@@ -28,9 +37,11 @@ import os
 from pathlib import Path
 
 from grasp_quality.errors import GraspInputError
-from grasp_quality.validate import ID_PATTERN
+from grasp_quality.validate import excerpt, id_problem, is_model_id
 
 MODEL_PATH_ENV = "GRASP_QUALITY_MODEL_PATH"
+#: "1" (or "true", "yes"): model files may name meshes outside their model root (`confined`).
+EXTERNAL_MESHES_ENV = "GRASP_QUALITY_ALLOW_EXTERNAL_MESHES"
 MATERIALS_ENV = "GRASP_QUALITY_MATERIALS"
 PROFILE_NAME = "grasp_profile.yaml"
 
@@ -86,7 +97,7 @@ def _scan(kind: str) -> dict[str, Path]:
             continue
         for d in sorted(base.iterdir()):
             name = d.name
-            if name in found or not ID_PATTERN.fullmatch(name) or not d.is_dir():
+            if name in found or not is_model_id(name) or not d.is_dir():
                 continue
             ok = _hand_files(root, name) if kind == "hands" else _object_file(root, name)
             if ok:
@@ -106,15 +117,12 @@ def object_ids() -> tuple[str, ...]:
 
 def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     names = ", ".join(sorted(known)) or "(none)"
-    if not isinstance(model_id, str) or not ID_PATTERN.fullmatch(model_id):
-        raise GraspInputError(
-            f"invalid {kind} id {model_id!r}: ids match {ID_PATTERN.pattern}; "
-            f"known {kind}s: {names}"
-        )
+    if not is_model_id(model_id):
+        raise GraspInputError(f"{id_problem(kind, model_id)}; known {kind}s: {names}")
     if model_id not in known:
         roots = os.pathsep.join(str(r) for r in model_roots())
         raise GraspInputError(
-            f"unknown {kind} id '{model_id}'; known {kind}s: {names} "
+            f"unknown {kind} id {excerpt(model_id)}; known {kind}s: {names} "
             f"(searched {roots}; add roots with {MODEL_PATH_ENV})"
         )
     return known[model_id]
@@ -122,8 +130,9 @@ def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
 
 def _find(kind: str, model_id):
     """The files of a listed id (first root wins), or GraspInputError listing the known ids.
-    The id is checked against ID_PATTERN before it is joined to any path."""
-    if isinstance(model_id, str) and ID_PATTERN.fullmatch(model_id):
+    The id is checked (validate.is_model_id: length, then ID_PATTERN) before it is joined to
+    any path."""
+    if is_model_id(model_id):
         for root in model_roots():
             files = _hand_files(root, model_id) if kind == "hand" else _object_file(root, model_id)
             if files:
@@ -140,6 +149,42 @@ def hand_paths(hand_id: str) -> tuple[Path, Path]:
 def object_path(object_id: str) -> Path:
     """The YAML of the object `object_id`; GraspInputError for an unknown id."""
     return _find("object", object_id)
+
+
+def external_meshes_allowed() -> bool:
+    """True when GRASP_QUALITY_ALLOW_EXTERNAL_MESHES lifts the confinement of model files."""
+    return os.environ.get(EXTERNAL_MESHES_ENV, "").strip().lower() in ("1", "true", "yes", "on")
+
+
+def model_root_of(model_file: Path) -> Path:
+    """The model root holding `model_file` (resolved; the first in search order), or, for a
+    file outside every root, the file's own directory."""
+    f = Path(model_file).resolve()
+    for root in model_roots():
+        r = root.resolve()
+        if f.is_relative_to(r):
+            return r
+    return f.parent
+
+
+def confined(path, model_file, where: str) -> Path:
+    """`path` (a file a model file names, already resolved from its URI or relative form) if
+    it lies inside the model root of `model_file` (`model_root_of`), symlinks followed; else
+    GraspInputError naming `where`. GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 accepts any path."""
+    path = Path(path)
+    if external_meshes_allowed():
+        return path
+    root = model_root_of(model_file)
+    try:
+        real = path.resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop
+        raise GraspInputError(f"{where}: cannot resolve {excerpt(str(path))}: {exc}") from None
+    if not real.is_relative_to(root):
+        raise GraspInputError(
+            f"{where}: {excerpt(str(path))} is outside the model root {root} (model files may "
+            f"name only files inside their root; set {EXTERNAL_MESHES_ENV}=1 to allow others)"
+        )
+    return path
 
 
 def materials_path() -> Path:

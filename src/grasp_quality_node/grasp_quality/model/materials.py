@@ -24,6 +24,7 @@ import yaml
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.locations import materials_path
+from grasp_quality.model.yaml_files import load_yaml
 from grasp_quality.validate import coefficient as _coefficient
 
 #: tolerance when a pair is given in both orders
@@ -123,31 +124,11 @@ def load_friction_table(path=None) -> FrictionTable:
     return _load_cached(str(path.resolve()), st.st_mtime_ns, st.st_size)
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects a key repeated within one mapping (PyYAML keeps the last)."""
-
-
-def _mapping_unique(loader, node, deep=False):
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} repeated in one mapping", key_node.start_mark
-            )
-        seen.add(key)
-    return loader.construct_mapping(node, deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_unique)
-
-
 @lru_cache(maxsize=16)
 def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
     p = Path(path)
     try:
-        with open(p) as fh:
-            data = yaml.load(fh, Loader=_UniqueKeyLoader)  # noqa: S506 - safe loader
+        data = load_yaml(p, unique_keys=True)  # a key repeated in one mapping is an error
     except (OSError, yaml.YAMLError) as e:
         raise GraspInputError(f"friction table {p}: cannot read it: {e}") from e
     if not isinstance(data, dict) or "static_friction" not in data:

@@ -25,8 +25,10 @@ import trimesh
 import yaml
 
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model.locations import confined
 from grasp_quality.model.shapes import load_mesh
-from grasp_quality.validate import ID_PATTERN
+from grasp_quality.model.yaml_files import load_yaml
+from grasp_quality.validate import ID_PATTERN, excerpt
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -65,10 +67,12 @@ def _number(data: dict, key: str, where: str) -> float | None:
         return None
     v = data[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise GraspInputError(f"{where}: '{key}' must be a number, got {v!r}")
+        raise GraspInputError(f"{where}: '{key}' must be a number, got {excerpt(v)}")
     v = float(v)
     if not math.isfinite(v) or v <= 0:
-        raise GraspInputError(f"{where}: '{key}' must be a finite positive number, got {v!r}")
+        raise GraspInputError(
+            f"{where}: '{key}' must be a finite positive number, got {excerpt(v)}"
+        )
     return v
 
 
@@ -123,8 +127,7 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
     if not yaml_path.is_file():
         raise GraspInputError(f"object file {yaml_path} does not exist")
     try:
-        with open(yaml_path) as fh:
-            data = yaml.safe_load(fh)
+        data = load_yaml(yaml_path)
     except (OSError, yaml.YAMLError) as e:
         raise GraspInputError(f"{where}: cannot read object YAML: {e}") from e
     if not isinstance(data, dict):
@@ -132,19 +135,21 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
     unknown = sorted(str(k) for k in data if k not in _KEYS)
     if unknown:
         raise GraspInputError(
-            f"{where}: unknown key(s) {', '.join(unknown)}; known keys: {', '.join(sorted(_KEYS))}"
+            f"{where}: unknown key(s) {excerpt(', '.join(unknown))}; known keys: "
+            f"{', '.join(sorted(_KEYS))}"
         )
 
     oid = data.get("id", yaml_path.stem)
     if not isinstance(oid, str) or not ID_PATTERN.fullmatch(oid):
-        raise GraspInputError(f"{where}: 'id' must match {ID_PATTERN.pattern}, got {oid!r}")
+        raise GraspInputError(f"{where}: 'id' must match {ID_PATTERN.pattern}, got {excerpt(oid)}")
     for key in ("mesh", "material"):
         if not isinstance(data.get(key), str) or not data[key].strip():
             raise GraspInputError(f"{where}: missing or empty '{key}' (a string)")
     material = data["material"].strip()
     if friction_table is not None and material not in friction_table.materials:
         raise GraspInputError(
-            f"{where}: unknown material '{material}'; known: {', '.join(friction_table.materials)}"
+            f"{where}: unknown material {excerpt(material)}; known: "
+            f"{', '.join(friction_table.materials)}"
         )
     scale = _number(data, "scale", where) or 1.0
     mass = _number(data, "mass", where)
@@ -155,7 +160,7 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
     mesh_file = Path(data["mesh"])
     if not mesh_file.is_absolute():
         mesh_file = yaml_path.parent / mesh_file
-    mesh = _load_mesh(mesh_file, where, scale)
+    mesh = _load_mesh(confined(mesh_file, yaml_path, f"{where}: mesh"), where, scale)
 
     volume = float(mesh.volume)
     if mass is None:
