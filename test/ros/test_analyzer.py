@@ -185,11 +185,10 @@ def test_bad_topic_input_warns_once_publishes_nothing_and_the_next_is_evaluated(
     stream.ros.spin_for(0.25)
     assert (len(stream.quality), len(stream.closed)) == before[:2], case
     cleared = stream.markers[before[2] :]
-    if case == "pose in another frame":  # ignored: the evaluated pair still stands
-        assert cleared == []
-    else:  # its markers no longer apply: deleted, once
-        assert len(cleared) == 1 and _deletes_only(cleared[0]), case
-        assert {(m.ns, m.id) for m in cleared[0].markers} == live
+    # its markers no longer apply: deleted, once (a pose in another frame too: it is refused
+    # and the last pose dropped, so the next joint state does not re-evaluate a stale pose)
+    assert len(cleared) == 1 and _deletes_only(cleared[0]), case
+    assert {(m.ns, m.id) for m in cleared[0].markers} == live
     new_lines = analyzer.output().splitlines()[log_before:]
     warnings = [line for line in new_lines if "WARN" in line]
     assert len(warnings) == 1 and word in warnings[0], "\n".join(new_lines)
