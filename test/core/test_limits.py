@@ -67,7 +67,7 @@ def _refused(call, *words):
     "value",
     [
         "x" * 10**6,
-        ["j%d" % i for i in range(10**5)],
+        [f"j{i}" for i in range(10**5)],
         {str(i): i for i in range(10**5)},
         b"y" * 10**6,
     ],
@@ -88,7 +88,9 @@ def test_excerpt_of_a_short_value_is_its_repr():
 def test_an_id_too_long_for_a_file_name_is_refused_not_an_os_error(n):
     long_id = "a" * n
     for kind, find in (("hand", registry.hand_paths), ("object", registry.object_path)):
-        msg = _refused(lambda: find(long_id), f"{kind} id", f"{n} characters", str(MAX_ID_LENGTH))
+        msg = _refused(
+            lambda find=find: find(long_id), f"{kind} id", f"{n} characters", str(MAX_ID_LENGTH)
+        )
         assert "phone" in msg or "barrett" in msg  # the known ids are listed
 
 
@@ -103,12 +105,12 @@ def test_engine_refuses_a_huge_hand_id(engine):
 
 # ------------------------------------------------------------------------------ joints
 def test_a_million_joint_names_are_refused_on_their_count():
-    names = ["j%d" % i for i in range(10**6)]
+    names = [f"j{i}" for i in range(10**6)]
     _refused(lambda: joints_from_lists(names, []), "1000000", str(MAX_JOINTS))
 
 
 def test_joint_lists_at_the_limit_are_accepted():
-    names = ["j%d" % i for i in range(MAX_JOINTS)]
+    names = [f"j{i}" for i in range(MAX_JOINTS)]
     assert len(joints_from_lists(names, [0.0] * MAX_JOINTS)) == MAX_JOINTS
 
 
@@ -288,7 +290,7 @@ def test_object_mesh_escaping_its_root_is_refused(tmp_path, monkeypatch):
 def test_a_mesh_elsewhere_in_its_own_root_is_accepted(tmp_path, monkeypatch):
     root = tmp_path / "root"
     _box(root / "meshes" / "box.stl")
-    y = _object_in_root(root, "../../meshes/box.stl")
+    _object_in_root(root, "../../meshes/box.stl")
     monkeypatch.setenv(registry.MODEL_PATH_ENV, str(root))
     assert registry.load_object_by_id("thing", MATERIALS).volume == pytest.approx(0.05**3)
 

@@ -1,7 +1,6 @@
 """Every custom message round-trips through an MCAP bag: rclpy -> rosbags writer -> rosbags
 reader -> CDR -> rclpy deserialize, with the types registered from the package's .msg files."""
 
-
 import rclpy.serialization as rclpy_serialization  # noqa: E402
 from geometry_msgs.msg import Point, Vector3  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402

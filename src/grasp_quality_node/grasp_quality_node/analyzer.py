@@ -52,6 +52,8 @@ and publishes the conversions of its result.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import sys
 import traceback
 
@@ -130,6 +132,7 @@ class GraspAnalyzer(Node):
         self._joints = None  # latest JointState
         self._pose_key = self._joints_key = None  # what identifies each (see _mark_input)
         self._fresh = False  # the latest pair differs from the last evaluated one
+        self._release = False  # bad input was seen: release the memory it took (_on_timer)
         self._last_warning = None
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
@@ -254,6 +257,7 @@ class GraspAnalyzer(Node):
         else:
             self._joints, changed, self._joints_key = msg, key != self._joints_key, key
         self._fresh = self._fresh or changed
+        self._release = self._release or self._last_warning is not None  # bad input replaced
 
     def _refuse_input(self, kind, text):
         """A pose or joint state that cannot be used: warn (once), drop the last one of its
@@ -265,7 +269,16 @@ class GraspAnalyzer(Node):
             self._joints = self._joints_key = None
         self._not_evaluated(text, self.param("object_frame"), self.get_clock().now().to_msg())
 
+    def _release_freed_memory(self):
+        """After bad input (often large): give the memory its messages took back to the system,
+        at most once per timer tick. glibc keeps freed small blocks for reuse, so one refused
+        request of 1M joint names would otherwise leave the server 47 MB larger."""
+        if self._release:
+            self._release = False
+            release_freed_memory()
+
     def _on_timer(self):
+        self._release_freed_memory()
         if not self._fresh or self._pose is None or self._joints is None:
             return
         self._fresh = False
@@ -332,6 +345,7 @@ class GraspAnalyzer(Node):
     def _not_evaluated(self, text, frame, stamp):
         """The latest input is bad or in collision: warn (once) and delete the markers of the
         last good evaluation, which no longer apply; nothing else is published."""
+        self._release = True
         self._warn(text)
         self._clear_markers(frame, stamp)
 
@@ -375,6 +389,7 @@ class GraspAnalyzer(Node):
                 response, evaluation, self.param("object_frame"), self.get_clock().now().to_msg()
             )
         except GraspInputError as exc:
+            self._release = True
             self.get_logger().info(f"evaluate_grasp refused: {exc}")
             return convert.error_response(response, str(exc))
         except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
@@ -384,6 +399,22 @@ class GraspAnalyzer(Node):
             )
         self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
         return response
+
+
+@functools.cache
+def _malloc_trim():
+    """glibc's malloc_trim, or None (another C library)."""
+    try:
+        return ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+def release_freed_memory() -> None:
+    """Return the C heap's free memory to the system (glibc malloc_trim; a no-op elsewhere)."""
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)
 
 
 def main(args=None):
