@@ -19,7 +19,10 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/launch", glob("launch/*")),
-        ("share/" + PACKAGE + "/config", sorted(glob(os.path.join(CONFIG, "*.yaml")))),
+        (
+            "share/" + PACKAGE + "/config",
+            sorted(glob(os.path.join(CONFIG, "*.yaml")) + glob(os.path.join(CONFIG, "*.xml"))),
+        ),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -54,8 +54,10 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import os
 import sys
 import traceback
+from pathlib import Path
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
@@ -417,7 +419,33 @@ def release_freed_memory() -> None:
         trim(0)
 
 
+#: The Fast DDS profile of the node (config/fastdds.xml): received samples' memory is freed
+#: when they are released, instead of kept at the size of the largest sample ever received.
+DDS_PROFILE = "fastdds.xml"
+_DDS_ENV = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
+
+def use_bounded_dds_memory(environ=os.environ) -> Path | None:
+    """Before rclpy.init: with Fast DDS (the default RMW), use config/fastdds.xml (history
+    memory DYNAMIC), unless the user configured Fast DDS (a profiles file or
+    RMW_FASTRTPS_USE_QOS_FROM_XML set): theirs wins. Returns the profile used, or None."""
+    if not environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp").startswith("rmw_fastrtps"):
+        return None
+    if any(environ.get(k) for k in (*_DDS_ENV, "RMW_FASTRTPS_USE_QOS_FROM_XML")):
+        return None
+    prefixes = [p for p in environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    candidates = [Path(p, "share", "grasp_quality_node", "config", DDS_PROFILE) for p in prefixes]
+    candidates.append(Path(__file__).resolve().parents[3] / "config" / DDS_PROFILE)
+    for path in candidates:
+        if path.is_file():
+            environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
+            environ["RMW_FASTRTPS_USE_QOS_FROM_XML"] = "1"
+            return path
+    return None
+
+
 def main(args=None):
+    use_bounded_dds_memory()
     rclpy.init(args=args)
     node = None
     code = 0

@@ -1,0 +1,25 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Fast DDS profile the grasp_analyzer uses unless FASTRTPS_DEFAULT_PROFILES_FILE (or
+  RMW_FASTRTPS_USE_QOS_FROM_XML) is already set (grasp_quality_node/analyzer.py,
+  use_bounded_dds_memory; README "Bounded cost per message").
+
+  rmw_fastrtps's own default history memory policy, PREALLOCATED_WITH_REALLOC, grows a history
+  slot to the largest sample it ever held and keeps it: a single 10 MB request left the server
+  10 MB larger for good. DYNAMIC allocates each sample's payload and frees it when the sample is
+  released. The publication mode is the one rmw_fastrtps sets by default (ASYNCHRONOUS): with
+  RMW_FASTRTPS_USE_QOS_FROM_XML=1 both come from this file.
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="grasp_quality_writer" is_default_profile="true">
+    <qos>
+      <publishMode>
+        <kind>ASYNCHRONOUS</kind>
+      </publishMode>
+    </qos>
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_writer>
+  <data_reader profile_name="grasp_quality_reader" is_default_profile="true">
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_reader>
+</profiles>
