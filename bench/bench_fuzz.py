@@ -14,6 +14,11 @@ Each is shown as a multiple of a normal request's (the good Barrett grasp of the
 fingers closed, median of several). Also: the server's idle CPU for 2 s with a 1024-joint
 joint_states held (the topic timer must not look at an unchanged input).
 
+Then the Fast DDS profile the analyzer uses (config/fastdds.xml, history memory DYNAMIC) against
+rmw_fastrtps's default (PREALLOCATED_WITH_REALLOC, a second server started with
+RMW_FASTRTPS_USE_QOS_FROM_XML=0): round trips of a small refused request and of the normal
+request, interleaved, and the RSS each server keeps after the corpus's largest requests.
+
     bash tools/in_env.sh python bench/bench_fuzz.py [--repeats 3]
 
 Needs the built workspace (bash tools/setup.sh). Uses its own ROS domain, localhost only.
@@ -89,15 +94,16 @@ def settled_rss(pid, quiet=0.5, timeout=5.0):
 
 
 class Server:
-    def __init__(self, log_dir):
-        self.log_path = pathlib.Path(log_dir) / "analyzer.log"
+    def __init__(self, log_dir, namespace="/bench_fuzz", **env):
+        self.namespace = namespace
+        self.log_path = pathlib.Path(log_dir) / f"analyzer{namespace.replace('/', '_')}.log"
         self.log = open(self.log_path, "wb")
         self.proc = subprocess.Popen(
             [
                 executable("grasp_analyzer"),
                 "--ros-args",
                 "-r",
-                "__ns:=/bench_fuzz",
+                f"__ns:={namespace}",
                 "--params-file",
                 str(ANALYZER_YAML),
             ],
@@ -105,7 +111,7 @@ class Server:
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
             start_new_session=True,
-            env=dict(os.environ, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0"),
+            env=dict(os.environ, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0", **env),
         )
         self.pid = self.proc.pid
 
@@ -154,6 +160,9 @@ def spin_until(node, predicate, timeout):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=3, help="normal requests measured")
+    parser.add_argument(
+        "--rounds", type=int, default=20, help="round trips per request kind and profile"
+    )
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node("bench_fuzz")
@@ -163,15 +172,80 @@ def main():
             run(node, server, args.repeats)
         finally:
             server.stop()
+        servers = [
+            Server(tmp, "/bench_fuzz_dynamic"),
+            Server(tmp, "/bench_fuzz_realloc", RMW_FASTRTPS_USE_QOS_FROM_XML="0"),
+        ]
+        try:
+            compare_profiles(node, servers, args.rounds)
+        finally:
+            for s in servers:
+                s.stop()
     node.destroy_node()
     rclpy.try_shutdown()
 
 
-def run(node, server, repeats):
+def calling(node, server):
+    """call(request) -> response, for the evaluate_grasp of `server` (once it is up)."""
     client = node.create_client(
-        EvaluateGrasp, "/bench_fuzz/evaluate_grasp", qos_profile=service_qos()
+        EvaluateGrasp, f"{server.namespace}/evaluate_grasp", qos_profile=service_qos()
     )
-    spin_until(node, client.service_is_ready, 30)
+    spin_until(node, client.service_is_ready, 60)
+
+    def call(request):
+        future = client.call_async(request)
+        spin_until(node, future.done, 60)
+        return future.result()
+
+    return call
+
+
+def compare_profiles(node, servers, rounds):
+    calls = [calling(node, s) for s in servers]
+    small = next(c for c in corpus.service_cases() if c.name == "cone_edges 2").make()
+    valid = corpus.valid_request()
+    for call in calls:
+        for _ in range(3):
+            call(valid)
+    times = {(k, kind): [] for k in range(len(servers)) for kind in ("small", "valid")}
+    for _ in range(rounds):
+        for k, call in enumerate(calls):
+            for kind, request in (("small", small), ("valid", valid)):
+                t = time.perf_counter()
+                call(request)
+                times[k, kind].append(time.perf_counter() - t)
+    big = [
+        c
+        for c in corpus.service_cases()
+        if c.name in ("1M joint names, 0 positions", "joint name of 10 MB", "hand id of 1 MB")
+    ]
+    kept = []
+    for server, call in zip(servers, calls):
+        before = settled_rss(server.pid)
+        for case in big:
+            call(case.make())
+        kept.append((settled_rss(server.pid) - before) / 1024)
+    print(
+        f"\nFast DDS profile of the analyzer (config/fastdds.xml, DYNAMIC) vs rmw_fastrtps's "
+        f"default (PREALLOCATED_WITH_REALLOC): {rounds} round trips each, interleaved; RSS kept "
+        f"after {len(big)} large requests ({', '.join(c.name for c in big)})"
+    )
+    print(f"   {'profile':30s} {'refused ms':>10} {'normal ms':>10} {'kept MB':>8}")
+    labels = ("DYNAMIC (config/fastdds.xml)", "PREALLOCATED_WITH_REALLOC")
+    for k, label in enumerate(labels):
+        print(
+            f"   {label:30s} {statistics.median(times[k, 'small']) * 1e3:10.2f} "
+            f"{statistics.median(times[k, 'valid']) * 1e3:10.2f} {kept[k]:8.1f}"
+        )
+    print(
+        "   ratio DYNAMIC / default, medians: refused "
+        f"{statistics.median(times[0, 'small']) / statistics.median(times[1, 'small']):.3f}, "
+        f"normal {statistics.median(times[0, 'valid']) / statistics.median(times[1, 'valid']):.3f}"
+    )
+
+
+def run(node, server, repeats):
+    call = calling(node, server)
     pose_pub = node.create_publisher(corpus.PoseStamped, "/bench_fuzz/hand_pose", 1)
     joints_pub = node.create_publisher(corpus.JointState, "/bench_fuzz/joint_states", 1)
     spin_until(
@@ -179,11 +253,6 @@ def run(node, server, repeats):
         lambda: pose_pub.get_subscription_count() and joints_pub.get_subscription_count(),
         30,
     )
-
-    def call(request):
-        future = client.call_async(request)
-        spin_until(node, future.done, 60)
-        return future.result()
 
     for _ in range(3):  # warm-up
         call(corpus.valid_request())
