@@ -31,6 +31,7 @@ import numpy as np
 import yaml
 
 from grasp_quality.model.yaml_files import parse_yaml
+from grasp_quality.validate import excerpt
 
 SERVICE = "evaluate_grasp"
 TYPE = "grasp_quality_msgs/srv/EvaluateGrasp"
@@ -76,7 +77,7 @@ def set_fields(msg, data, path, errors):
     """Fill message `msg` from mapping `data`; problems are appended to `errors`, each naming
     its field by its dotted path (unknown fields, wrong types, values out of range)."""
     if not isinstance(data, dict):
-        errors.append(f"{path or 'request'}: expected a mapping of fields, got {data!r}")
+        errors.append(f"{path or 'request'}: expected a mapping of fields, got {excerpt(data)}")
         return
     fields = msg.get_fields_and_field_types()
     slots = dict(zip(fields, msg.SLOT_TYPES))
@@ -99,7 +100,7 @@ def set_fields(msg, data, path, errors):
         except _Skip:
             pass
         except (AssertionError, TypeError, ValueError, OverflowError) as exc:
-            errors.append(f"{where}: {value!r} does not fit {fields[name]} ({exc})")
+            errors.append(f"{where}: {excerpt(value)} does not fit {fields[name]} ({exc})")
 
 
 class _Skip(Exception):
@@ -118,7 +119,7 @@ def _value(current, type_text, slot, value, where, errors):
     element = getattr(slot, "value_type", None)
     if element is not None:  # sequence or array
         if not isinstance(value, (list, tuple)):
-            errors.append(f"{where}: expected a list ({type_text}), got {value!r}")
+            errors.append(f"{where}: expected a list ({type_text}), got {excerpt(value)}")
             raise _Skip
         cls = _message_class(element)
         out = []
@@ -140,7 +141,7 @@ def _primitive(kind, value, where, errors):
             lo, hi = _INTS[kind]
             if lo <= value <= hi:
                 return value
-            errors.append(f"{where}: {value} is out of the range of {kind} [{lo}, {hi}]")
+            errors.append(f"{where}: {excerpt(value)} is out of the range of {kind} [{lo}, {hi}]")
             raise _Skip
     elif kind in _FLOATS:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -150,7 +151,7 @@ def _primitive(kind, value, where, errors):
             return value
     else:
         return value
-    errors.append(f"{where}: expected a {kind}, got {value!r}")
+    errors.append(f"{where}: expected a {kind}, got {excerpt(value)}")
     raise _Skip
 
 

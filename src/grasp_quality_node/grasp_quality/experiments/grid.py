@@ -31,6 +31,7 @@ import numpy as np
 from grasp_quality.defaults import MAX_GRID_POINTS
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import normalize_quaternion, quaternion_to_matrix
+from grasp_quality.validate import excerpt
 
 #: names of the coordinates a grid can vary
 COORDINATES = ("x", "y", "z")
@@ -176,14 +177,16 @@ def make_grid(
     try:
         position = np.asarray(base_position, dtype=float).reshape(-1)
     except (TypeError, ValueError) as e:
-        raise GraspInputError(f"base position must be 3 numbers, got {base_position!r}") from e
+        raise GraspInputError(
+            f"base position must be 3 numbers, got {excerpt(base_position)}"
+        ) from e
     if position.shape != (3,) or not np.all(np.isfinite(position)):
         raise GraspInputError(
             f"base position must be 3 finite numbers (x, y, z), got {position.tolist()}"
         )
     quaternion = normalize_quaternion(base_quaternion, "base orientation")
     if frame not in FRAMES:
-        raise GraspInputError(f"grid frame {frame!r} must be one of {', '.join(FRAMES)}")
+        raise GraspInputError(f"grid frame {excerpt(frame)} must be one of {', '.join(FRAMES)}")
     names = [str(c) for c in coordinates]
     lengths = {"minimum": len(minimum), "maximum": len(maximum), "step": len(step)}
     for key, n in lengths.items():
@@ -196,7 +199,7 @@ def make_grid(
     for name, lo, hi, st in zip(names, minimum, maximum, step):
         if name not in COORDINATES:
             raise GraspInputError(
-                f"grid coordinate {name!r} must be one of {', '.join(COORDINATES)}"
+                f"grid coordinate {excerpt(name)} must be one of {', '.join(COORDINATES)}"
             )
         if name in (a.name for a in axes):
             raise GraspInputError(f"grid coordinate '{name}' given twice")

@@ -26,6 +26,7 @@ from grasp_quality.errors import GraspInputError
 from grasp_quality.model.locations import materials_path
 from grasp_quality.model.yaml_files import load_yaml
 from grasp_quality.validate import coefficient as _coefficient
+from grasp_quality.validate import excerpt
 
 #: tolerance when a pair is given in both orders
 _AGREE_TOL = 1e-12
@@ -58,7 +59,7 @@ class FrictionTable:
             else "no coefficient for this pair"
         )
         raise GraspInputError(
-            f"no friction coefficient for materials {a!r} and {b!r}{where}: {what}; "
+            f"no friction coefficient for materials {excerpt(a)} and {excerpt(b)}{where}: {what}; "
             f"known materials: {', '.join(self.materials)}"
         )
 
@@ -81,7 +82,7 @@ class FrictionTable:
             for m in (a, b):
                 if not isinstance(m, str) or not m:
                     raise GraspInputError(
-                        f"{where}: material names must be non-empty strings, got {m!r}"
+                        f"{where}: material names must be non-empty strings, got {excerpt(m)}"
                     )
             mu = _coefficient(value, f"{where}: static_friction {a} / {b}")
             for k in ((a, b), (b, a)):
@@ -144,7 +145,7 @@ def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
     for a, row in rows.items():
         if not isinstance(row, dict):
             raise GraspInputError(
-                f"{p}: static_friction: row {a!r} must be a mapping material -> mu"
+                f"{p}: static_friction: row {excerpt(a)} must be a mapping material -> mu"
             )
         for b, mu in row.items():
             a_s, b_s = str(a), str(b)
