@@ -16,6 +16,7 @@ bench: setup
 	@bash tools/in_env.sh python bench/bench_engine.py
 	@bash tools/in_env.sh python bench/bench_ros.py
 	@bash tools/in_env.sh python bench/bench_demo.py
+	@bash tools/in_env.sh python bench/bench_fuzz.py
 
 clean:
 	rm -rf build install log .venv
