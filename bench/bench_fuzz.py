@@ -39,15 +39,15 @@ os.environ["ROS_DOMAIN_ID"] = os.environ.get("BENCH_ROS_DOMAIN_ID", str(random.r
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
-import rclpy  # noqa: E402
+import rclpy
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test" / "ros"))
-import fuzz_corpus as corpus  # noqa: E402
+import fuzz_corpus as corpus
 
-from grasp_quality.defaults import MAX_JOINTS  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
-from grasp_quality_node.params import service_qos  # noqa: E402
+from grasp_quality.defaults import MAX_JOINTS
+from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_node.params import service_qos
 
 ANALYZER_YAML = ROOT / "config" / "analyzer.yaml"
 

@@ -33,14 +33,15 @@ os.environ["ROS_DOMAIN_ID"] = os.environ.get("BENCH_ROS_DOMAIN_ID", str(random.r
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
-import numpy as np  # noqa: E402
-import rclpy  # noqa: E402
-import yaml  # noqa: E402
+import numpy as np
+import rclpy
+import yaml
 
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.experiments.grid import make_grid  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
-from grasp_quality_node import convert  # noqa: E402
+from grasp_quality.engine import Engine
+from grasp_quality.experiments.grid import make_grid
+from grasp_quality.installed import executable
+from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_node import convert
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SEARCH_YAML = ROOT / "config" / "search.yaml"
@@ -52,14 +53,6 @@ GRID = {
     "grid.maximum": [0.105, 0.015],
     "grid.step": [0.0075, 0.0075],
 }
-
-
-def executable(name):
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = pathlib.Path(prefix, "lib", "grasp_quality_node", name)
-        if prefix and path.is_file():
-            return str(path)
-    raise SystemExit(f"{name} not installed: run bash tools/setup.sh")
 
 
 def start(argv, log):
@@ -208,7 +201,7 @@ def parallelism():
 def grid_search(names, in_flight, tmp, tag):
     bag = pathlib.Path(tmp) / f"bag_{tag}"
     argv = [
-        executable("grasp_search"),
+        str(executable("grasp_search")),
         "--ros-args",
         "--params-file",
         str(SEARCH_YAML),
@@ -266,7 +259,7 @@ def main(argv=None):
             servers.append(
                 start(
                     [
-                        executable("grasp_analyzer"),
+                        str(executable("grasp_analyzer")),
                         "--ros-args",
                         "-r",
                         f"__ns:={ns}",
@@ -301,7 +294,7 @@ def main(argv=None):
             f"{'answers/s':>9} {'speed-up':>8} {'wall s':>7}"
         )
         base = results[1][3]["rate"]
-        for label, n, in_flight, r in results:
+        for _label, n, in_flight, r in results:
             print(
                 f"   {n:7d} {in_flight:9d} {r['evaluated']:9d} {r['phase']:8.2f} "
                 f"{r['rate']:9.2f} {r['rate'] / base:8.2f} {r['wall']:7.1f}"

@@ -13,13 +13,13 @@ import time
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import fuzz_corpus as corpus  # noqa: E402 - a plain module beside this file
+import fuzz_corpus as corpus
 
-from grasp_quality.defaults import MAX_MESSAGE_LENGTH  # noqa: E402
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality_msgs.msg import GraspQuality  # noqa: E402
-from grasp_quality_msgs.srv import EvaluateGrasp  # noqa: E402
-from grasp_quality_node.params import service_qos  # noqa: E402
+from grasp_quality.defaults import MAX_MESSAGE_LENGTH
+from grasp_quality.engine import Engine
+from grasp_quality_msgs.msg import GraspQuality
+from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_node.params import service_qos
 
 pytestmark = pytest.mark.ros
 

@@ -63,3 +63,16 @@ MAX_YAML_DEPTH = 32
 #: Most values (scalars and collections) one YAML file may hold with its aliases expanded (the
 #: shipped files hold a few hundred; an 8-line alias bomb holds 43 million).
 MAX_YAML_NODES = 100_000
+
+#: Link colours (RGB in [0, 1]) when a grasp profile gives none (its `colors` and the fingers'
+#: `color`): the palm and base link, finger k from FINGER_PALETTE (cycled; links light, the tip
+#: link dark), any other link.
+PALM_COLOR = (0.95, 0.85, 0.25)
+FINGER_PALETTE = (
+    (0.85, 0.30, 0.30),
+    (0.25, 0.40, 0.85),
+    (0.20, 0.65, 0.25),
+    (0.70, 0.35, 0.80),
+    (0.90, 0.55, 0.15),
+)
+DEFAULT_LINK_COLOR = (0.6, 0.6, 0.6)

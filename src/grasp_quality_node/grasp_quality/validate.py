@@ -10,6 +10,7 @@ import numbers
 import re
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality.defaults import (
     EXCERPT_LENGTH,
@@ -27,7 +28,7 @@ from grasp_quality.errors import GraspInputError
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
 
 
-def excerpt(value, limit: int = EXCERPT_LENGTH) -> str:
+def excerpt(value: object, limit: int = EXCERPT_LENGTH) -> str:
     """`value` quoted for a message, at most about `limit` characters: the repr of a short
     value; of a long string its first `limit` characters and "... (N characters)"; of a long
     list, tuple or mapping its first items and "... (N items)". The cost is bounded by `limit`,
@@ -79,12 +80,12 @@ def clamp(text: str, limit: int) -> str:
     return f"{text[:limit]}... ({len(text)} characters)"
 
 
-def is_number(value) -> bool:
+def is_number(value: object) -> bool:
     """True for an int or float that is not a bool (numpy scalars included)."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
-def number(value, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+def number(value: object, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
     """`value` as a finite float (a real number, not a bool); with `positive` > 0, with
     `nonnegative` >= 0. GraspInputError naming `name` otherwise."""
     if isinstance(value, np.ndarray) and value.shape == ():
@@ -101,7 +102,7 @@ def number(value, name: str, *, positive: bool = False, nonnegative: bool = Fals
     return v
 
 
-def as_finite_array(name: str, value, shape) -> np.ndarray:
+def as_finite_array(name: str, value: ArrayLike, shape: tuple[int | None, ...]) -> np.ndarray:
     """``value`` as a float array of ``shape`` (None = any length; ``()`` also accepts 1-D).
 
     Empty input of any shape becomes the empty array of ``shape`` with length 0. Raises
@@ -129,7 +130,7 @@ def as_finite_array(name: str, value, shape) -> np.ndarray:
     return a
 
 
-def vector(value, n: int, name: str) -> np.ndarray:
+def vector(value: ArrayLike, n: int, name: str) -> np.ndarray:
     """`value` as an (n,) finite float array; GraspInputError naming `name` otherwise."""
     try:
         v = np.asarray(value, dtype=float)
@@ -142,7 +143,7 @@ def vector(value, n: int, name: str) -> np.ndarray:
     return v
 
 
-def cone_edges(edges, *, capped: bool = False) -> int:
+def cone_edges(edges: object, *, capped: bool = False) -> int:
     """Sides of a friction pyramid: an int >= MIN_CONE_EDGES (and <= MAX_CONE_EDGES when
     `capped`, as every engine request is)."""
     if (
@@ -161,14 +162,14 @@ def cone_edges(edges, *, capped: bool = False) -> int:
     return int(edges)
 
 
-def tolerance(value, name: str = "contact tolerance") -> float:
+def tolerance(value: object, name: str = "contact tolerance") -> float:
     """A contact tolerance: a positive finite number of metres."""
     if not (is_number(value) and math.isfinite(value) and value > 0):
         raise GraspInputError(f"{name}: {excerpt(value)} must be a positive number of metres")
     return float(value)
 
 
-def friction(mu, count: int, name: str = "mu") -> np.ndarray:
+def friction(mu: ArrayLike, count: int, name: str = "mu") -> np.ndarray:
     """``mu`` (scalar or (count,)) as a validated (count,) float array of coefficients >= 0."""
     mu = as_finite_array(name, mu, ())
     if mu.ndim == 0:
@@ -180,7 +181,7 @@ def friction(mu, count: int, name: str = "mu") -> np.ndarray:
     return mu
 
 
-def coefficient(value, where: str) -> float:
+def coefficient(value: object, where: str) -> float:
     """One friction coefficient: a finite number >= 0."""
     if not is_number(value):
         raise GraspInputError(f"{where}: mu must be a number, got {excerpt(value)}")
@@ -190,7 +191,7 @@ def coefficient(value, where: str) -> float:
     return mu
 
 
-def radius(max_radius) -> float:
+def radius(max_radius: object) -> float:
     """A torque scale r: a positive finite float."""
     r = as_finite_array("max_radius", max_radius, ())
     if r.ndim != 0 or not r > 0:
@@ -198,7 +199,7 @@ def radius(max_radius) -> float:
     return float(r)
 
 
-def is_model_id(value) -> bool:
+def is_model_id(value: object) -> bool:
     """True for a string of at most MAX_ID_LENGTH characters matching ID_PATTERN (checked in
     that order: a long string is never matched)."""
     return (
@@ -206,7 +207,7 @@ def is_model_id(value) -> bool:
     )
 
 
-def id_problem(kind: str, value) -> str:
+def id_problem(kind: str, value: object) -> str:
     """Why `value` is not an id (for a message naming `kind`), quoting at most an excerpt."""
     if isinstance(value, str) and len(value) > MAX_ID_LENGTH:
         return (
@@ -216,14 +217,14 @@ def id_problem(kind: str, value) -> str:
     return f"invalid {kind} id {excerpt(value)}: ids match {ID_PATTERN.pattern}"
 
 
-def model_id(kind: str, value) -> str:
+def model_id(kind: str, value: object) -> str:
     """`value` if it is an id (`is_model_id`); GraspInputError naming `kind` otherwise."""
     if not is_model_id(value):
         raise GraspInputError(id_problem(kind, value))
     return value
 
 
-def frame_id(value, name: str = "frame_id", *, allow_empty: bool = False) -> str:
+def frame_id(value: object, name: str = "frame_id", *, allow_empty: bool = False) -> str:
     """A ROS frame id: a string of 1 to MAX_FRAME_ID_LENGTH characters (0 with `allow_empty`);
     GraspInputError naming `name` otherwise."""
     if not isinstance(value, str):
@@ -253,7 +254,7 @@ def joint_counts(names_count: int, positions_count: int, name: str = "joints") -
         )
 
 
-def joint_name(value, name: str = "joint name") -> str:
+def joint_name(value: object, name: str = "joint name") -> str:
     """A joint name: a non-empty string of at most MAX_JOINT_NAME_LENGTH characters."""
     if not isinstance(value, str) or not value:
         raise GraspInputError(f"{name} {excerpt(value)} must be a non-empty string")
@@ -265,7 +266,7 @@ def joint_name(value, name: str = "joint name") -> str:
     return value
 
 
-def position(value, name: str = "position") -> np.ndarray:
+def position(value: ArrayLike, name: str = "position") -> np.ndarray:
     """A hand base position: (3,) finite metres, each |coordinate| <= MAX_POSITION."""
     v = vector(value, 3, name)
     far = float(np.max(np.abs(v)))
@@ -275,3 +276,12 @@ def position(value, name: str = "position") -> np.ndarray:
             f"{MAX_POSITION:g} m from the object frame's origin (positions are in metres)"
         )
     return v
+
+
+def rgb(value: object, where: str) -> tuple[float, float, float]:
+    """A colour: three numbers in [0, 1] (red, green, blue)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3 or not all(map(is_number, value)):
+        raise GraspInputError(f"{where}: a colour must be [r, g, b], got {excerpt(value)}")
+    if not all(0.0 <= float(c) <= 1.0 for c in value):
+        raise GraspInputError(f"{where}: colour components must be in [0, 1], got {excerpt(value)}")
+    return (float(value[0]), float(value[1]), float(value[2]))

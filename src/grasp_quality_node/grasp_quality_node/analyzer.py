@@ -57,6 +57,7 @@ import functools
 import os
 import sys
 import traceback
+from collections.abc import MutableMapping
 from pathlib import Path
 
 import rclpy
@@ -126,7 +127,7 @@ PARAMETERS = {
 
 
 class GraspAnalyzer(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         self.engine = self._make_engine()
@@ -168,14 +169,16 @@ class GraspAnalyzer(Node):
         )
 
     # ---- set-up ---------------------------------------------------------------------------
-    def param(self, name):
+    def param(self, name: str) -> object:
         """The current value of a declared parameter (an unset string array is [])."""
         return params.get(self, PARAMETERS, name)
 
     def _make_engine(self):
         rate = self.param("max_rate")
-        if not rate > 0:
-            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
+        try:
+            validate.number(rate, "max_rate", positive=True)
+        except GraspInputError:
+            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)") from None
         problem = self._object_frame_problem(self.param("object_frame"))
         if problem:
             raise ConfigError(problem)
@@ -425,7 +428,7 @@ DDS_PROFILE = "fastdds.xml"
 _DDS_ENV = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
 
-def use_bounded_dds_memory(environ=os.environ) -> Path | None:
+def use_bounded_dds_memory(environ: MutableMapping[str, str] = os.environ) -> Path | None:
     """Before rclpy.init: with Fast DDS (the default RMW), use config/fastdds.xml (history
     memory DYNAMIC), unless the user configured Fast DDS (a profiles file or
     RMW_FASTRTPS_USE_QOS_FROM_XML set): theirs wins. Returns the profile used, or None."""
@@ -444,7 +447,7 @@ def use_bounded_dds_memory(environ=os.environ) -> Path | None:
     return None
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     use_bounded_dds_memory()
     rclpy.init(args=args)
     node = None

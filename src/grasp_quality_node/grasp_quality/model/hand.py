@@ -15,7 +15,11 @@ offset). The grasp profile names what a URDF cannot:
                                      # or follow it as mimic joints)
         breakaway: true        # the joint after the closing joint that mimics it keeps
                                # closing alone when the links before it are stopped
+        color: [0.85, 0.3, 0.3]   # optional: the finger's colour in drawings (its links light,
+                                  # its tip link dark; default: a palette by finger)
     materials: {palm: rubber, f1_proximal: rubber}
+    colors: {palm: [0.95, 0.85, 0.25]}   # optional: link -> [r, g, b] in [0, 1], over the
+                                          # fingers' colours
 
 Forward kinematics (`link_poses`) is our own: a product of the joints' fixed origins and their
 motion (rotation about the axis for revolute/continuous, translation along it for prismatic), in
@@ -33,6 +37,8 @@ from types import MappingProxyType
 
 import numpy as np
 
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_LINK_COLOR
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.shapes import Shape
 
@@ -45,6 +51,7 @@ class Link:
     name: str
     shapes: tuple[Shape, ...]
     material: str
+    color: tuple[float, float, float] = DEFAULT_LINK_COLOR  # RGB in [0, 1], for drawings
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,17 +75,17 @@ class Joint:
         """(3, 16): origin @ motion(q) = [1, f(q), g(q)] @ terms (flattened 4x4), with
         Rodrigues for revolute joints (f = sin q, g = 1 - cos q) and f = q, g = 0 for prismatic
         ones; precomputed for fast kinematics."""
-        O = np.array(self.origin, dtype=float)
+        Q0 = np.array(self.origin, dtype=float)
         Q1 = np.zeros((4, 4))
         Q2 = np.zeros((4, 4))
         if self.type in ("revolute", "continuous"):
             x, y, z = self.axis
             K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-            Q1[:3, :3] = O[:3, :3] @ K
-            Q2[:3, :3] = O[:3, :3] @ (K @ K)
+            Q1[:3, :3] = Q0[:3, :3] @ K
+            Q2[:3, :3] = Q0[:3, :3] @ (K @ K)
         elif self.type == "prismatic":
-            Q1[:3, 3] = O[:3, :3] @ self.axis
-        return np.stack([O.ravel(), Q1.ravel(), Q2.ravel()])
+            Q1[:3, 3] = Q0[:3, :3] @ self.axis
+        return np.stack([Q0.ravel(), Q1.ravel(), Q2.ravel()])
 
     def transform(self, q: float) -> np.ndarray:
         """origin @ motion(q): the child frame in the parent frame."""
@@ -209,8 +216,7 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
                 f"joint '{name}' is not a movable joint of hand '{hand.id}' ({hand.urdf}); "
                 f"movable joints: {', '.join(hand.movable_joints)}"
             )
-        if not math.isfinite(float(v)):
-            raise GraspInputError(f"joint '{name}' of hand '{hand.id}': value {v} is not finite")
+        validate.number(v, f"joint '{name}' of hand '{hand.id}': value")
     out: dict[str, float] = {}
     closing = set(hand.closing_joints)
 

@@ -167,7 +167,7 @@ def model_root_of(model_file: Path) -> Path:
     return f.parent
 
 
-def confined(path, model_file, where: str) -> Path:
+def confined(path: str | os.PathLike, model_file: str | os.PathLike, where: str) -> Path:
     """`path` (a file a model file names, already resolved from its URI or relative form) if
     it lies inside the model root of `model_file` (`model_root_of`), symlinks followed; else
     GraspInputError naming `where`. GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 accepts any path."""

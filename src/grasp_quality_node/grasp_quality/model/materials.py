@@ -109,7 +109,7 @@ class FrictionTable:
         return cls(materials, MappingProxyType(coef), source)
 
 
-def load_friction_table(path=None) -> FrictionTable:
+def load_friction_table(path: str | Path | None = None) -> FrictionTable:
     """Load (once: cached per file and modification time) the friction table at `path`.
 
     path None: the installed table (`grasp_quality.model.registry.materials_path()`).

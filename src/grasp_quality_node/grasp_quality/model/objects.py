@@ -16,19 +16,24 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 
 from __future__ import annotations
 
-import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
 import yaml
 
+from grasp_quality import validate
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.locations import confined
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.model.yaml_files import load_yaml
 from grasp_quality.validate import ID_PATTERN, excerpt
+
+if TYPE_CHECKING:
+    from grasp_quality.model.materials import FrictionTable
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -65,15 +70,7 @@ class GraspObject:
 def _number(data: dict, key: str, where: str) -> float | None:
     if key not in data or data[key] is None:
         return None
-    v = data[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise GraspInputError(f"{where}: '{key}' must be a number, got {excerpt(v)}")
-    v = float(v)
-    if not math.isfinite(v) or v <= 0:
-        raise GraspInputError(
-            f"{where}: '{key}' must be a finite positive number, got {excerpt(v)}"
-        )
-    return v
+    return validate.number(data[key], f"{where}: '{key}'", positive=True)
 
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
@@ -116,7 +113,9 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     return mesh
 
 
-def load_object(yaml_path, friction_table=None) -> GraspObject:
+def load_object(
+    yaml_path: str | Path, friction_table: FrictionTable | Iterable[str] | None = None
+) -> GraspObject:
     """Load an object from its YAML (see the module docstring).
 
     friction_table: a `FrictionTable`; when given, the material must be one of its materials.

@@ -110,7 +110,7 @@ def _where(mark) -> str:
     return f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
 
 
-def read_limited(path, max_bytes: int = MAX_MODEL_FILE_BYTES) -> bytes:
+def read_limited(path: str | os.PathLike, max_bytes: int = MAX_MODEL_FILE_BYTES) -> bytes:
     """The bytes of the file `path`, at most `max_bytes` (YamlLimitError beyond: only
     `max_bytes` + 1 bytes are ever read, so a huge file or a device costs nothing)."""
     with open(path, "rb") as fh:
@@ -126,7 +126,7 @@ def read_limited(path, max_bytes: int = MAX_MODEL_FILE_BYTES) -> bytes:
     return data
 
 
-def check_size(path, max_bytes: int = MAX_MODEL_FILE_BYTES) -> None:
+def check_size(path: str | os.PathLike, max_bytes: int = MAX_MODEL_FILE_BYTES) -> None:
     """YamlLimitError when the file `path` is larger than `max_bytes` (OSError if unreadable);
     for files parsed elsewhere (a URDF)."""
     size = os.stat(path).st_size
@@ -134,7 +134,9 @@ def check_size(path, max_bytes: int = MAX_MODEL_FILE_BYTES) -> None:
         raise YamlLimitError(f"{size} bytes, more than the {max_bytes} a model file may have")
 
 
-def parse_yaml(text, *, unique_keys: bool = False, max_bytes: int = MAX_MODEL_FILE_BYTES):
+def parse_yaml(
+    text: str | bytes, *, unique_keys: bool = False, max_bytes: int = MAX_MODEL_FILE_BYTES
+) -> object:
     """The value of one YAML document (str or bytes), parsed within the limits."""
     if len(text) > max_bytes:
         raise YamlLimitError(f"{len(text)} characters, more than the {max_bytes} allowed")
@@ -145,7 +147,9 @@ def parse_yaml(text, *, unique_keys: bool = False, max_bytes: int = MAX_MODEL_FI
         loader.dispose()
 
 
-def load_yaml(path, *, unique_keys: bool = False, max_bytes: int = MAX_MODEL_FILE_BYTES):
+def load_yaml(
+    path: str | os.PathLike, *, unique_keys: bool = False, max_bytes: int = MAX_MODEL_FILE_BYTES
+) -> object:
     """The value of the YAML file `path` (see the module docstring for the limits)."""
     return parse_yaml(
         read_limited(Path(path), max_bytes), unique_keys=unique_keys, max_bytes=max_bytes
