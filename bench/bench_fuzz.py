@@ -17,7 +17,8 @@ joint_states held (the topic timer must not look at an unchanged input).
 Then the Fast DDS profile the analyzer uses (config/fastdds.xml, history memory DYNAMIC) against
 rmw_fastrtps's default (PREALLOCATED_WITH_REALLOC, a second server started with
 RMW_FASTRTPS_USE_QOS_FROM_XML=0): round trips of a small refused request and of the normal
-request, interleaved, and the RSS each server keeps after the corpus's largest requests.
+request, interleaved, and the RSS each server keeps after two bursts of the corpus's largest
+requests, all in flight at once.
 
     bash tools/in_env.sh python bench/bench_fuzz.py [--repeats 3]
 
@@ -197,6 +198,13 @@ def calling(node, server):
         spin_until(node, future.done, 60)
         return future.result()
 
+    def burst(requests):
+        """All `requests` in flight at once; their answers."""
+        futures = [client.call_async(r) for r in requests]
+        spin_until(node, lambda: all(f.done() for f in futures), 120)
+        return [f.result() for f in futures]
+
+    call.burst = burst
     return call
 
 
@@ -222,13 +230,14 @@ def compare_profiles(node, servers, rounds):
     kept = []
     for server, call in zip(servers, calls):
         before = settled_rss(server.pid)
-        for case in big:
-            call(case.make())
+        for _ in range(2):  # the large requests 3 times over, all in flight at once; twice
+            call.burst([case.make() for case in big for _ in range(3)])
         kept.append((settled_rss(server.pid) - before) / 1024)
     print(
         f"\nFast DDS profile of the analyzer (config/fastdds.xml, DYNAMIC) vs rmw_fastrtps's "
         f"default (PREALLOCATED_WITH_REALLOC): {rounds} round trips each, interleaved; RSS kept "
-        f"after {len(big)} large requests ({', '.join(c.name for c in big)})"
+        f"after 2 bursts of {3 * len(big)} large requests in flight at once "
+        f"({', '.join(c.name for c in big)}, 3 of each)"
     )
     print(f"   {'profile':30s} {'refused ms':>10} {'normal ms':>10} {'kept MB':>8}")
     labels = ("DYNAMIC (config/fastdds.xml)", "PREALLOCATED_WITH_REALLOC")
