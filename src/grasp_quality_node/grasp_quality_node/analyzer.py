@@ -448,12 +448,14 @@ def use_bounded_dds_memory(environ: MutableMapping[str, str] = os.environ) -> Pa
 
 
 def main(args: list[str] | None = None) -> int:
-    use_bounded_dds_memory()
+    profile = use_bounded_dds_memory()
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = GraspAnalyzer()
+        if profile is not None:
+            node.get_logger().info(f"Fast DDS profile {profile} (history memory DYNAMIC)")
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
