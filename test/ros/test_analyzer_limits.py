@@ -3,6 +3,7 @@ joint_states refused with one bounded warning; a pose in another frame drops the
 rate limiting on the steady clock under use_sim_time; object_frame empty or oversized refused."""
 
 import itertools
+import os
 import pathlib
 import time
 
@@ -184,3 +185,29 @@ def test_object_frame_empty_or_oversized_is_refused_at_start(launch_node, value)
     assert proc.wait(30) == 1
     out = proc.output()
     assert "cannot start" in out and "object_frame" in out, out[-2000:]
+
+
+def test_the_analyzer_uses_its_fast_dds_profile_unless_one_is_configured():
+    from xml.etree import ElementTree
+
+    from grasp_quality_node.analyzer import use_bounded_dds_memory
+
+    env = {"AMENT_PREFIX_PATH": os.environ.get("AMENT_PREFIX_PATH", "")}
+    profile = use_bounded_dds_memory(env)
+    assert profile is not None and profile.is_file()
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile)
+    assert env["RMW_FASTRTPS_USE_QOS_FROM_XML"] == "1"
+    text = ElementTree.tostring(ElementTree.parse(profile).getroot(), encoding="unicode")
+    assert text.count("DYNAMIC<") == 2 and "SYNCHRONOUS<" in text and "ASYNCHRONOUS" not in text
+    for theirs in (
+        {"FASTRTPS_DEFAULT_PROFILES_FILE": "/mine.xml"},
+        {"RMW_FASTRTPS_USE_QOS_FROM_XML": "0"},
+        {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
+    ):
+        env = dict(theirs)
+        assert use_bounded_dds_memory(env) is None and env == theirs  # left as configured
+
+
+def test_the_analyzer_logs_its_fast_dds_profile(limited):
+    proc, _ = limited
+    assert "Fast DDS profile" in proc.output() and "fastdds.xml" in proc.output()
