@@ -14,7 +14,12 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
-from grasp_quality.defaults import MAX_FRAME_ID_LENGTH, MAX_JOINTS, MAX_MESSAGE_LENGTH
+from grasp_quality.defaults import (
+    MAX_FRAME_ID_LENGTH,
+    MAX_JOINTS,
+    MAX_MESSAGE_LENGTH,
+    MAX_TOPIC_MESSAGE_BYTES,
+)
 from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
 
@@ -131,14 +136,14 @@ def test_pose_in_another_frame_drops_the_stale_pose(limited, barrett_grasp):
     topics.good(barrett_grasp)
     start = len(proc.output().splitlines())
     outputs, markers = topics.quiet(0.2)
-    topics.pose(barrett_grasp, frame="world" + "d" * 10**6)  # another frame, and a huge id
+    topics.pose(barrett_grasp, frame="world" + "d" * 10**5)  # another frame, and a long id
     topics.ros.spin_for(0.2)
     topics.joints(["spread"], [0.0])  # a new joint state must not re-evaluate the last pose
     assert topics.quiet() == (outputs, markers + 1)
     assert _deleted(topics.markers[-1])
     warnings = _warnings(proc, start)
     assert len(warnings) == 1 and "hand_pose in frame 'worldd" in warnings[0], warnings
-    assert len(warnings[0]) <= LOG_LINE_BOUND and "1000005 characters" in warnings[0]
+    assert len(warnings[0]) <= LOG_LINE_BOUND and "100005 characters" in warnings[0]
     topics.good(barrett_grasp)
 
 
@@ -211,3 +216,19 @@ def test_the_analyzer_uses_its_fast_dds_profile_unless_one_is_configured():
 def test_the_analyzer_logs_its_fast_dds_profile(limited):
     proc, _ = limited
     assert "Fast DDS profile" in proc.output() and "fastdds.xml" in proc.output()
+
+
+def test_a_topic_message_over_the_byte_cap_is_refused_unread(limited, barrett_grasp):
+    proc, topics = limited
+    topics.good(barrett_grasp)
+    start = len(proc.output().splitlines())
+    outputs, markers = topics.quiet(0.2)
+    names = ["n" * 200] * 3000  # few enough bytes per name, too many bytes in all
+    topics.joints(names, [0.0] * 3000)
+    topics.ros.spin_for(0.2)
+    topics.pose(barrett_grasp)  # the refused joint state dropped the last one
+    assert topics.quiet() == (outputs, markers + 1)
+    warnings = _warnings(proc, start)
+    assert len(warnings) == 1 and "refused unread" in warnings[0], warnings
+    assert str(MAX_TOPIC_MESSAGE_BYTES) in warnings[0] and len(warnings[0]) <= LOG_LINE_BOUND
+    topics.good(barrett_grasp)

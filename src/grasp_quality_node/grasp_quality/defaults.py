@@ -43,6 +43,10 @@ MAX_JOINTS = 1024
 MAX_JOINT_NAME_LENGTH = 256
 #: Longest frame id accepted (hand_pose's header.frame_id, the object_frame parameter).
 MAX_FRAME_ID_LENGTH = 256
+#: Largest serialized hand_pose or joint_states message the analyzer reads, bytes: a joint state
+#: of MAX_JOINTS joints with names of MAX_JOINT_NAME_LENGTH, positions, velocities and efforts
+#: takes about 300 kB. A larger one is refused before it is deserialized.
+MAX_TOPIC_MESSAGE_BYTES = 512 * 1024
 #: Largest |coordinate| of a hand base position, metres: objects are at most 10 m across
 #: (model.objects.MAX_EXTENT_M), so a hand farther than this from the object frame's origin is
 #: a unit or sign error (1e308 was accepted and answered "no contacts").

@@ -14,7 +14,8 @@ Topics and services (relative names: push the node into a namespace to run sever
   ``ignore_unknown_joints`` true, left out with one warning naming them, as a robot's
   /joint_states also carries its arm's joints; a joint state of more than MAX_JOINTS names or
   positions is refused with one warning before anything is built from it, and drops the last
-  joint state);
+  joint state; a message on either topic of more than MAX_TOPIC_MESSAGE_BYTES is refused the
+  same way before it is deserialized);
 * evaluates the latest (pose, joint state) pair at most ``max_rate`` times a second, and only when
   it differs from the last evaluated pair (a new stamp, pose or joint values) or a parameter
   changed; the callbacks mark new input, so an unchanged pair costs the timer nothing. The timer
@@ -66,6 +67,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
@@ -77,6 +79,7 @@ from grasp_quality.defaults import (
     MAX_CONE_EDGES,
     MAX_JOINTS,
     MAX_MESSAGE_LENGTH,
+    MAX_TOPIC_MESSAGE_BYTES,
     MIN_CONE_EDGES,
 )
 from grasp_quality.errors import GraspInputError
@@ -145,8 +148,9 @@ class GraspAnalyzer(Node):
         self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", 10)
         # depth 1: only the latest input matters; a deeper queue would make the outputs lag
         # behind a stream faster than max_rate
-        self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
-        self.create_subscription(JointState, "joint_states", self._on_joints, 1)
+        # raw: a message's size is checked before it is turned into Python (_on_raw)
+        self.create_subscription(PoseStamped, "hand_pose", self._on_pose_raw, 1, raw=True)
+        self.create_subscription(JointState, "joint_states", self._on_joints_raw, 1, raw=True)
         self.create_service(
             EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
         )
@@ -227,6 +231,24 @@ class GraspAnalyzer(Node):
         self._ignored_joints = ()  # and warn again about joints it leaves out
 
     # ---- topic path -----------------------------------------------------------------------
+    def _on_pose_raw(self, data):
+        self._on_raw("pose", "hand_pose", PoseStamped, data, self._on_pose)
+
+    def _on_joints_raw(self, data):
+        self._on_raw("joints", "joint_states", JointState, data, self._on_joints)
+
+    def _on_raw(self, kind, topic, msg_type, data, handle):
+        """A serialized topic message: refused unread above MAX_TOPIC_MESSAGE_BYTES (turning a
+        1M-name joint state into Python costs 0.2 s and 120 MB), else deserialized and handled."""
+        if len(data) > MAX_TOPIC_MESSAGE_BYTES:
+            self._refuse_input(
+                kind,
+                f"{topic}: a message of {len(data)} bytes, more than the {MAX_TOPIC_MESSAGE_BYTES} "
+                f"one may have: refused unread, the last {topic} dropped",
+            )
+            return
+        handle(deserialize_message(data, msg_type))
+
     def _on_pose(self, msg):
         frame = self.param("object_frame")
         if msg.header.frame_id and msg.header.frame_id != frame:
