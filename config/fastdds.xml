@@ -7,14 +7,24 @@
   rmw_fastrtps's own default history memory policy, PREALLOCATED_WITH_REALLOC, grows a history
   slot to the largest sample it ever held and keeps it: a single 10 MB request left the server
   10 MB larger for good. DYNAMIC allocates each sample's payload and frees it when the sample is
-  released. The publication mode is the one rmw_fastrtps uses by default (SYNCHRONOUS since
-  ros2/rmw_fastrtps#571): with RMW_FASTRTPS_USE_QOS_FROM_XML=1 both come from this file.
+  released. The publication modes are the ones rmw_fastrtps uses by default: SYNCHRONOUS for
+  topics (since ros2/rmw_fastrtps#571) and ASYNCHRONOUS for the replies of services (profile
+  "service"; synchronous replies lost answers of a burst of requests). With
+  RMW_FASTRTPS_USE_QOS_FROM_XML=1 both policies come from this file.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <data_writer profile_name="grasp_quality_writer" is_default_profile="true">
     <qos>
       <publishMode>
         <kind>SYNCHRONOUS</kind>
+      </publishMode>
+    </qos>
+    <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>
+  </data_writer>
+  <data_writer profile_name="service">
+    <qos>
+      <publishMode>
+        <kind>ASYNCHRONOUS</kind>
       </publishMode>
     </qos>
     <historyMemoryPolicy>DYNAMIC</historyMemoryPolicy>

@@ -76,6 +76,16 @@ class Topics:
         ), self.proc.output()[-2000:]
         assert self.quality[-1].force_closure
 
+    def settle(self, quiet=0.3, timeout=10.0):
+        """(outputs, markers) once none has arrived for `quiet` seconds."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            counts = len(self.quality), len(self.markers)
+            self.ros.spin_for(quiet)
+            if counts == (len(self.quality), len(self.markers)):
+                return counts
+        raise AssertionError(f"outputs still arriving after {timeout} s")
+
     def quiet(self, seconds=0.4):
         """(outputs, markers) after `seconds` of spinning."""
         self.ros.spin_for(seconds)
@@ -115,7 +125,7 @@ def test_oversized_joint_states_are_refused_with_one_bounded_warning(limited, ba
     proc, topics = limited
     topics.good(barrett_grasp)
     start = len(proc.output().splitlines())
-    outputs, markers = topics.quiet(0.2)
+    outputs, markers = topics.settle()
     n = MAX_JOINTS + 1
     names = [f"arm_joint_{k}" for k in range(n - 1)] + ["spread"]
     for _ in range(3):
@@ -135,7 +145,7 @@ def test_pose_in_another_frame_drops_the_stale_pose(limited, barrett_grasp):
     proc, topics = limited
     topics.good(barrett_grasp)
     start = len(proc.output().splitlines())
-    outputs, markers = topics.quiet(0.2)
+    outputs, markers = topics.settle()
     topics.pose(barrett_grasp, frame="world" + "d" * 10**5)  # another frame, and a long id
     topics.ros.spin_for(0.2)
     topics.joints(["spread"], [0.0])  # a new joint state must not re-evaluate the last pose
@@ -202,8 +212,17 @@ def test_the_analyzer_uses_its_fast_dds_profile_unless_one_is_configured():
     assert profile is not None and profile.is_file()
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile)
     assert env["RMW_FASTRTPS_USE_QOS_FROM_XML"] == "1"
-    text = ElementTree.tostring(ElementTree.parse(profile).getroot(), encoding="unicode")
-    assert text.count("DYNAMIC<") == 2 and "SYNCHRONOUS<" in text and "ASYNCHRONOUS" not in text
+    ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    root = ElementTree.parse(profile).getroot()
+    policies = [e.text for e in root.iterfind(".//f:historyMemoryPolicy", ns)]
+    assert policies == ["DYNAMIC"] * 3  # default writer, service replies, default reader
+    modes = {
+        w.get("profile_name"): w.find(".//f:publishMode/f:kind", ns).text
+        for w in root.iterfind("f:data_writer", ns)
+    }
+    # rmw_fastrtps's own defaults: synchronous topics, asynchronous service replies
+    assert sorted(modes.values()) == ["ASYNCHRONOUS", "SYNCHRONOUS"]
+    assert modes["service"] == "ASYNCHRONOUS"
     for theirs in (
         {"FASTRTPS_DEFAULT_PROFILES_FILE": "/mine.xml"},
         {"RMW_FASTRTPS_USE_QOS_FROM_XML": "0"},
@@ -222,7 +241,7 @@ def test_a_topic_message_over_the_byte_cap_is_refused_unread(limited, barrett_gr
     proc, topics = limited
     topics.good(barrett_grasp)
     start = len(proc.output().splitlines())
-    outputs, markers = topics.quiet(0.2)
+    outputs, markers = topics.settle()
     names = ["n" * 200] * 3000  # few enough bytes per name, too many bytes in all
     topics.joints(names, [0.0] * 3000)
     topics.ros.spin_for(0.2)
