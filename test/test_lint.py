@@ -17,13 +17,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "src" / "grasp_quality_node"
 BIN = pathlib.Path(sys.executable).parent
 
-#: Modules another change is rewriting (issue 12: the search node's config, the grid from the
-#: parameters, the dispatcher); their hints come with it.
-HINTS_PENDING = {
-    "grasp_quality_node/search_node.py",
-    "grasp_quality/experiments/grid.py",
-    "grasp_quality/experiments/dispatch.py",
-}
+#: Modules whose hints are still to come (none: the search's rewrite, issue 12, has them).
+HINTS_PENDING: set[str] = set()
 
 
 def _run(*argv: str, env: dict | None = None) -> subprocess.CompletedProcess:

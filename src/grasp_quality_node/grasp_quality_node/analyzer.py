@@ -27,7 +27,13 @@ Topics and services (relative names: push the node into a namespace to run sever
   and ``grasp_markers`` (visualization_msgs/MarkerArray, see markers.py; computed only while
   someone subscribes, since the four hull slices cost more than the evaluation);
 * serves ``evaluate_grasp`` (grasp_quality_msgs/srv/EvaluateGrasp) for any installed hand and
-  object named in the request.
+  object named in the request;
+* serves ``register_object`` (grasp_quality_msgs/srv/RegisterObject): an object sent at runtime
+  (a mesh, or a box / sphere / cylinder), checked as an object file is, held in this process's
+  model registry (grasp_quality.model.registry.register_object) and from then on usable by
+  evaluate_grasp, the topic path (parameter ``object``) and searches served by this analyzer
+  like an installed object. An installed id is refused; at most MAX_REGISTERED_OBJECTS are
+  held, the oldest registration dropped when one more comes.
 
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
@@ -79,6 +85,7 @@ from grasp_quality.defaults import (
     MAX_CONE_EDGES,
     MAX_JOINTS,
     MAX_MESSAGE_LENGTH,
+    MAX_RATE_RANGE,
     MAX_TOPIC_MESSAGE_BYTES,
     MIN_CONE_EDGES,
 )
@@ -87,7 +94,7 @@ from grasp_quality.model import registry
 from grasp_quality.status import Status
 from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
-from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_msgs.srv import EvaluateGrasp, RegisterObject
 
 from . import convert, markers, params
 from .params import ConfigError
@@ -110,6 +117,7 @@ PARAMETERS = {
         f"default sides of the friction pyramids "
         f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
         "cone_edges 0 means this",
+        (MIN_CONE_EDGES, MAX_CONE_EDGES),
     ),
     "close_fingers": (
         True,
@@ -124,7 +132,12 @@ PARAMETERS = {
         "lacks; true leaves them out (one warning naming them), e.g. a "
         "robot's /joint_states with its arm joints",
     ),
-    "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
+    "max_rate": (
+        10.0,
+        True,
+        "topic path: at most this many evaluations per second (Hz)",
+        MAX_RATE_RANGE,
+    ),
     "measures": (
         None,
         False,
@@ -155,9 +168,13 @@ class GraspAnalyzer(Node):
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
 
-        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
-        self.joints_pub = self.create_publisher(JointState, "closed_joint_states", 10)
-        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", 10)
+        self._pending_markers = None  # (evaluation, frame, stamp) whose markers nobody asked for
+        # latched (transient local, depth 1): a late subscriber (RViz, Foxglove) gets the last
+        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", params.LATCHED_QOS)
+        self.joints_pub = self.create_publisher(
+            JointState, "closed_joint_states", params.LATCHED_QOS
+        )
+        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", params.LATCHED_QOS)
         # depth 1: only the latest input matters; a deeper queue would make the outputs lag
         # behind a stream faster than max_rate
         # raw: a message's size is checked before it is turned into Python (_on_raw)
@@ -166,6 +183,7 @@ class GraspAnalyzer(Node):
         self.create_service(
             EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
         )
+        self.create_service(RegisterObject, "register_object", self._on_register)
         # the steady clock: ROS time stands still under use_sim_time without /clock, and a
         # simulated clock must not change how often the node may evaluate
         self.create_timer(
@@ -224,7 +242,10 @@ class GraspAnalyzer(Node):
         try:
             self.engine.load(hand, obj)
         except Exception as exc:  # noqa: BLE001 - bad ids, and broken model files alike
-            reason = f"hand '{hand}' / object '{obj}' not loaded: {exc}"
+            reason = validate.clamp(
+                f"hand {validate.excerpt(hand)} / object {validate.excerpt(obj)} not loaded: {exc}",
+                MAX_MESSAGE_LENGTH,
+            )
             self.get_logger().warning(f"parameter change rejected: {reason}")
             return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -318,6 +339,8 @@ class GraspAnalyzer(Node):
 
     def _on_timer(self):
         self._release_freed_memory()
+        if self._pending_markers is not None and self.markers_pub.get_subscription_count():
+            self._publish_markers(*self._pending_markers)  # a subscriber came: draw the last
         if not self._fresh or self._pose is None or self._joints is None:
             return
         self._fresh = False
@@ -369,14 +392,24 @@ class GraspAnalyzer(Node):
         self.quality_pub.publish(quality)
         self.joints_pub.publish(joints)
         if self.markers_pub.get_subscription_count() == 0:
-            return  # the slices cost more than the evaluation: only on demand
+            # the slices cost more than the evaluation: only on demand (the timer draws them
+            # when a subscriber comes)
+            self._pending_markers = (evaluation, frame, stamp, measures)
+            return
+        self._publish_markers(evaluation, frame, stamp, measures)
+
+    def _publish_markers(self, evaluation, frame, stamp, measures=()):
+        self._pending_markers = None
         try:
             slices = (
                 standard_slices(evaluation.quality)
                 if evaluation.quality.equations is not None
                 else None
             )
-            found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
+            hand_model, object_model = self.engine.load(evaluation.hand, evaluation.object)
+            found = markers.evaluation_markers(
+                evaluation, frame, stamp, slices=slices, hand=hand_model, obj=object_model
+            )
             found += markers.measure_markers(evaluation, measures, frame, stamp)
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
@@ -412,6 +445,7 @@ class GraspAnalyzer(Node):
     def _clear_markers(self, frame, stamp):
         """Delete every marker published so far (once: nothing is published when none is
         live)."""
+        self._pending_markers = None
         if self._tracker.live:
             self.markers_pub.publish(self._tracker.clear(frame, stamp))
 
@@ -474,6 +508,31 @@ class GraspAnalyzer(Node):
         convert.add_measures(response.quality, measured.evaluation, measured.measures)
         response.measures = list(response.quality.measures)
         return measured.evaluation
+
+    def _on_register(self, request, response):
+        try:
+            obj = convert.registered_object(request, self.engine.friction)
+            dropped = registry.register_object(obj)
+        except GraspInputError as exc:
+            self._release = True
+            self.get_logger().info(f"register_object refused: {exc}")
+            response.success = False
+            response.message = validate.clamp(str(exc), MAX_MESSAGE_LENGTH)
+            return response
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self.get_logger().error("register_object failed:\n" + traceback.format_exc())
+            response.success = False
+            response.message = f"internal error: {type(exc).__name__}: {exc}"
+            return response
+        self._fresh = True  # the topic path may be evaluating this id: evaluate again
+        response.success = True
+        response.message = (
+            f"registered object '{obj.id}': {len(obj.mesh.faces)} triangles, "
+            f"{obj.volume * 1e6:.1f} cm^3, {obj.mass:g} kg, material {obj.material}"
+            + (f"; dropped the oldest: {', '.join(dropped)}" if dropped else "")
+        )
+        self.get_logger().info(response.message)
+        return response
 
 
 @functools.cache

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from geometry_msgs.msg import Point, Pose, Vector3
+from geometry_msgs.msg import Point, Pose, Vector3, Wrench
 from sensor_msgs.msg import JointState
 
 from grasp_quality import validate
@@ -48,13 +48,15 @@ from grasp_quality.defaults import (
     DEFAULT_OBJECT,
     MAX_JOINTS,
     MAX_MESSAGE_LENGTH,
+    MAX_OBJECT_TRIANGLES,
 )
 from grasp_quality.engine import Status
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion
 from grasp_quality.model.configuration import joints_from_lists
-from grasp_quality.status import PatchType
-from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
+from grasp_quality.model.objects import GraspObject, object_from_mesh, primitive_mesh
+from grasp_quality.status import PatchType, RecordStatus
+from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest, SearchRecord
 
 if TYPE_CHECKING:
     from builtin_interfaces.msg import Time
@@ -74,6 +76,23 @@ CONTACT_TYPES = {
     PatchType.LINE: Contact.LINE,
     PatchType.PLANE: Contact.PLANE,
 }
+
+#: Engine status (grasp_quality.status.Status) -> GraspQuality.msg status_code constant.
+STATUS_CODES = {Status.OK: GraspQuality.OK, Status.COLLISION: GraspQuality.COLLISION}
+#: Search record status (grasp_quality.status.RecordStatus) -> SearchRecord.msg constant.
+RECORD_STATUS_CODES = {
+    RecordStatus.EVALUATED: SearchRecord.EVALUATED,
+    RecordStatus.COLLISION: SearchRecord.COLLISION,
+    RecordStatus.ERROR: SearchRecord.ERROR,
+}
+
+
+def set_record_status(record: SearchRecord, status: str) -> SearchRecord:
+    """Set a SearchRecord's status word and its status_code constant from a RecordStatus."""
+    status = RecordStatus(status)
+    record.status = str(status)
+    record.status_code = RECORD_STATUS_CODES[status]
+    return record
 
 
 @dataclass(frozen=True)
@@ -301,6 +320,7 @@ def quality_msg(
     """
     ev = evaluation
     msg = GraspQuality(hand=str(ev.hand), object=str(ev.object), status=str(ev.status))
+    msg.status_code = STATUS_CODES[Status(ev.status)]
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
@@ -324,9 +344,12 @@ def quality_msg(
     msg.volume = float(q.volume)
     msg.reason = str(q.reason)
     if q.worst_wrench is not None:
+        # the hull's wrench is (force, torque / r); worst_wrench in N and N m: torque times r
         w = np.asarray(q.worst_wrench, dtype=float)
         msg.worst_wrench.force = vector_msg(w[:3])
-        msg.worst_wrench.torque = vector_msg(w[3:])
+        msg.worst_wrench.torque = vector_msg(w[3:] * msg.max_radius)
+        msg.worst_wrench_torque_over_r.force = vector_msg(w[:3])
+        msg.worst_wrench_torque_over_r.torque = vector_msg(w[3:])
     return msg
 
 
@@ -359,6 +382,46 @@ def error_response(response: EvaluateGrasp.Response, message: str) -> EvaluateGr
     response.volume = 0.0
     response.force_closure = False
     return response
+
+
+#: shape_msgs/SolidPrimitive type -> grasp_quality.model.objects.primitive_mesh kind
+PRIMITIVE_KINDS = {1: "box", 2: "sphere", 3: "cylinder"}
+
+
+def registered_object(request: object, friction_table: object = None) -> GraspObject:
+    """RegisterObject.Request -> a checked GraspObject (grasp_quality.model.objects): the mesh
+    when it has triangles, else the primitive (BOX, SPHERE, CYLINDER). GraspInputError naming
+    the field."""
+    mesh = request.mesh
+    if len(mesh.triangles):
+        if len(mesh.triangles) > MAX_OBJECT_TRIANGLES:
+            raise GraspInputError(
+                f"mesh: {len(mesh.triangles)} triangles is more than {MAX_OBJECT_TRIANGLES} "
+                f"(decimate it)"
+            )
+        vertices = np.array([(v.x, v.y, v.z) for v in mesh.vertices], dtype=float).reshape(-1, 3)
+        faces = np.array([tuple(t.vertex_indices) for t in mesh.triangles], dtype=np.int64).reshape(
+            -1, 3
+        )
+        where = "mesh"
+    else:
+        kind = PRIMITIVE_KINDS.get(int(request.primitive.type))
+        if kind is None:
+            raise GraspInputError(
+                f"mesh has no triangles and primitive.type {request.primitive.type} is not "
+                f"BOX (1), SPHERE (2) or CYLINDER (3)"
+            )
+        vertices, faces = primitive_mesh(kind, list(request.primitive.dimensions))
+        where = f"primitive ({kind})"
+    return object_from_mesh(
+        request.id,
+        vertices,
+        faces,
+        request.material,
+        request.mass,
+        friction_table=friction_table,
+        where=f"register_object {where}",
+    )
 
 
 def point_msg(v: ArrayLike) -> Point:
@@ -394,6 +457,31 @@ def measure_request_of(request: EvaluateGrasp.Request | GraspRequest) -> Measure
         friction_sigma=float(request.friction_sigma),
         seed=int(request.seed),
     )
+
+
+def set_measure_fields(
+    request: EvaluateGrasp.Request, measures: MeasureRequest, contact_model: str
+) -> EvaluateGrasp.Request:
+    """Set the measure fields of `request` from a validated MeasureRequest (the inverse of
+    `measure_request_of`; a search sends its configured measures with every point)."""
+    request.measures = [str(n) for n in measures.names]
+    request.contact_model = str(contact_model)
+    g = measures.gravity_direction
+    g = (0.0, 0.0, 0.0) if g is None else g
+    request.gravity_direction.x, request.gravity_direction.y, request.gravity_direction.z = (
+        float(v) for v in g
+    )
+    if measures.task_wrenches is not None:
+        request.task_wrenches = [
+            Wrench(force=vector_msg(w[:3]), torque=vector_msg(w[3:]))
+            for w in measures.task_wrenches
+        ]
+    request.samples = int(measures.samples)
+    request.translation_sigma = float(measures.translation_sigma)
+    request.rotation_sigma = float(measures.rotation_sigma)
+    request.friction_sigma = float(measures.friction_sigma)
+    request.seed = int(measures.seed)
+    return request
 
 
 def measured_call(
