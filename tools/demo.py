@@ -6,14 +6,21 @@ Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
 1. starts the grasp_analyzer node (config/analyzer.yaml) as a subprocess, with its
    evaluate_grasp service (set-up ends when the service answers);
 2. runs the grasp_search node over the paper's grid (config/search.yaml), its bag to
-   bags/paper_grid (replaced on every run);
+   bags/paper_grid (replaced on every run), and over the larger grid the paper's 82 valid
+   positions call for (config/search_large.yaml, bag bags/paper_grid_large);
 3. evaluates the paper's example grasps (config/examples.yaml) through the evaluate_grasp
    service (an rclpy client in this process);
 4. reads the search records back from the bag (rosbags), draws the paper's figures 2 to 8 into
    out/figures/ and prints the table beside the paper's Table 1, with the comparisons that must
    hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also
    goes to out/demo_table.txt;
-5. stops the node (SIGINT) and checks that it exited cleanly.
+5. stops the node (SIGINT) and checks that it exited cleanly;
+6. runs the grasp planner (grasp_search with strategy optimize: differential evolution, seed
+   0, grasp_quality.experiments.planner) on the paper's set-up with the grid's budget of 105
+   evaluations, through the same evaluate_grasp server (bags bags/paper_planner_<k>): y and z
+   within the grid's bounds (spread 0), then with the spread and with the hand's rotation
+   about its approach axis (yaw) freed; compares the best epsilon with the grid's and draws
+   the convergence figure (best epsilon against evaluations, grid and planner on one plot).
 
 Isolation: a ROS_DOMAIN_ID of its own and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the
 environment sets them. Exit status 0 when every comparison passes, 1 when one fails, 2 when the
@@ -147,8 +154,98 @@ def contact_counts(patches):
     return counts[PatchType.POINT], counts[PatchType.LINE], counts[PatchType.PLANE]
 
 
+# ------------------------------------------------------------------------------------ planner
+#: the planner's set-ups on the paper's search (config/search.yaml): label -> extra coordinates
+#: (name, minimum, maximum) freed besides the grid's y and z within the grid's bounds
+PLANNER_SETUPS = {
+    "y, z (spread 0)": (),
+    "y, z, spread": (("spread", 0.0, float(np.pi)),),
+    "y, z, yaw (spread 0)": (("yaw", -float(np.pi) / 2, float(np.pi) / 2),),
+}
+PLANNER_SEED = 0
+
+
+def planner_params_file(path, extra, evaluations, seed=PLANNER_SEED):
+    """Write a grasp_search params file: config/search.yaml with strategy optimize, the grid's
+    coordinates and bounds plus `extra` [(name, lo, hi)], `evaluations` and `seed`."""
+    import yaml
+
+    data = yaml.safe_load((CONFIG / "search.yaml").read_text())
+    (node,) = data.values()
+    p = node["ros__parameters"]
+    p["strategy"], p["evaluations"], p["seed"] = "optimize", int(evaluations), int(seed)
+    p["optimize.coordinates"] = list(p["grid.coordinates"]) + [e[0] for e in extra]
+    p["optimize.minimum"] = [float(v) for v in p["grid.minimum"]] + [float(e[1]) for e in extra]
+    p["optimize.maximum"] = [float(v) for v in p["grid.maximum"]] + [float(e[2]) for e in extra]
+
+    class Quoted(yaml.SafeDumper):  # every string quoted: rcl reads a bare y as a bool
+        pass
+
+    Quoted.add_representer(
+        str, lambda d, v: d.represent_scalar("tag:yaml.org,2002:str", v, style='"')
+    )
+    pathlib.Path(path).write_text(yaml.dump(data, Dumper=Quoted, sort_keys=False))
+    return path
+
+
+def planner_lines(runs, grid_best, evaluations):
+    """The report's lines on the planner runs [(label, records from its bag, seconds)] and the
+    verdicts: (lines, the y-z run matches the grid, a run with orientation freed beats it)."""
+    lines = [
+        f"Grasp planner (grasp_search, strategy optimize: differential evolution, seed "
+        f"{PLANNER_SEED}, {evaluations} evaluations = the grid's points, bounds = the grid's; "
+        "through the evaluate_grasp server):"
+    ]
+    matched = freed_higher = False
+    for label, records, seconds in runs:
+        fc = [r for r in records if r["force_closure"]]
+        evaluated = sum(r["status"] == RecordStatus.EVALUATED for r in records)
+        collisions = sum(r["status"] == RecordStatus.COLLISION for r in records)
+        if not fc:
+            lines.append(f"  {label}: no force-closure grasp in {len(records)} evaluations")
+            continue
+        best = max(fc, key=lambda r: (r["epsilon"], r["volume"]))
+        values = ", ".join(
+            f"{n} {v * 1000:+.1f} mm" if n in ("x", "y", "z") else f"{n} {np.degrees(v):+.1f} deg"
+            for n, v in zip(best["coordinates"], best["values"])
+        )
+        verdict = ">=" if best["epsilon"] >= grid_best else "<"
+        lines.append(
+            f"  {label}: best epsilon {best['epsilon']:.4f} {verdict} grid best {grid_best:.4f}, "
+            f"at evaluation {best['index'] + 1} (generation {best['iteration']}; {values}); "
+            f"{len(records)} evaluations, {evaluated} evaluated by the server, {collisions} "
+            f"in collision (pre-check); {seconds:.1f} s"
+        )
+        if label.startswith("y, z (") and best["epsilon"] >= grid_best:
+            matched = True
+        if "yaw" in label and best["epsilon"] > grid_best:
+            freed_higher = True
+    return lines, matched, freed_higher
+
+
+def best_curve(records):
+    """(n,) the best epsilon after each of the records in index order (0 before any force
+    closure): a convergence curve."""
+    eps = [
+        r["epsilon"] if r["force_closure"] else 0.0
+        for r in sorted(records, key=lambda r: r["index"])
+    ]
+    return np.maximum.accumulate(np.array(eps)) if eps else np.zeros(0)
+
+
 def format_table(
-    examples, evaluations, checks, ranking, grid, grid_ok, times, figures, bag, search_line=""
+    examples,
+    evaluations,
+    checks,
+    ranking,
+    grid,
+    grid_ok,
+    times,
+    figures,
+    bag,
+    search_line="",
+    large=None,
+    planner=None,
 ):
     """The demo's report as text."""
     lines = []
@@ -233,12 +330,45 @@ def format_table(
     if search_line:
         add(f"  {search_line}")
     add(f"  bag: {bag} (rosbags / any MCAP reader)")
+    if large is not None:
+        lg, lbag = large
+        add(
+            f"Larger grid (config/search_large.yaml, y -150..150 mm, z -90..90 mm): "
+            f"{lg['points']} grid points, {lg['valid']} valid (the paper had "
+            f"{paper.PAPER_GRID_VALID}), {lg['collision']} in collision, {lg['errors']} errors; "
+            f"{lg['evaluated']} evaluated, {lg['force_closure']} force closure"
+        )
+        if lg["best"]:
+            add(
+                f"  best: epsilon {lg['best']['epsilon']:.4f} at palm centre "
+                f"{_pos(lg['best']['position'])}; {lg['past_ends']} of the valid points have "
+                "the palm centre past the handset's ends"
+            )
+        add(f"  bag: {lbag}")
+    if planner is not None:
+        lines_, matched, freed = planner
+        add("")
+        for line in lines_:
+            add(line)
+        add(
+            f"  {'PASS' if matched else 'FAIL'}  the planner on y, z reaches the grid's best "
+            "epsilon within the grid's number of points"
+        )
+        add(
+            f"  {'PASS' if freed else 'FAIL'}  with the orientation freed (yaw) it finds a "
+            "higher epsilon than the grid's best"
+        )
     add("")
     add(
         f"Wall time: set-up {times['setup']:.1f} s (analyzer node start until its service "
         f"is up), work {times['work']:.1f} s = grid search {times['search']:.1f} s + "
         f"{len(examples)} example grasps through the service {times['examples']:.2f} s + "
-        f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
+        + (
+            f"larger grid {times['large']:.1f} s + planner {times['planner']:.1f} s + "
+            if "large" in times
+            else ""
+        )
+        + f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
     )
     add(
         f"  (the paper's grid search: {paper.PAPER_SEARCH_SECONDS / 60:.0f} min for "
@@ -325,15 +455,18 @@ def _rel(path):
 
 # ------------------------------------------------------------------------------------ main
 def main():
+    from grasp_quality.experiments.drawing import convergence_figure
     from grasp_quality.experiments.paper_figures import paper_figures
 
     t0 = time.perf_counter()
     OUT.mkdir(parents=True, exist_ok=True)
     FIGURES.mkdir(parents=True, exist_ok=True)
     examples = paper.load_examples(CONFIG / "examples.yaml")
-    bag = BAGS / "paper_grid"  # the demo's own bag, replaced on every run
-    if bag.exists():
-        shutil.rmtree(bag)
+    bag = BAGS / "paper_grid"  # the demo's own bags, replaced on every run
+    bag_large = BAGS / "paper_grid_large"
+    for b in (bag, bag_large):
+        if b.exists():
+            shutil.rmtree(b)
     print(
         f"demo: ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery "
         f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; starting grasp_analyzer ...",
@@ -384,6 +517,40 @@ def main():
             for name, ex in examples.items()
         }
         measures_seconds = time.perf_counter() - t_examples
+
+        print(
+            f"demo: grid search on the larger grid (config/search_large.yaml), bag "
+            f"{_rel(bag_large)} ...",
+            flush=True,
+        )
+        code, _, large_out, _ = run_search(
+            bag_large, OUT / "demo_search_large.log", params_file=CONFIG / "search_large.yaml"
+        )
+        if code != 0:
+            raise RunError(
+                f"grasp_search (search_large.yaml) exited with {code}:\n{large_out[-3000:]}"
+            )
+        t_large = time.perf_counter()
+
+        planner_runs = []
+        for k, (label, extra) in enumerate(PLANNER_SETUPS.items()):
+            n = len(read_search_bag(bag))
+            pbag = BAGS / f"paper_planner_{k}"
+            if pbag.exists():
+                shutil.rmtree(pbag)
+            params_file = planner_params_file(OUT / f"demo_planner_{k}.yaml", extra, n)
+            print(
+                f"demo: grasp planner, {label}, {n} evaluations, bag {_rel(pbag)} ...", flush=True
+            )
+            code, seconds, p_out, _ = run_search(
+                pbag, OUT / f"demo_planner_{k}.log", params_file=params_file
+            )
+            if code != 0:
+                raise RunError(
+                    f"grasp_search (planner, {label}) exited with {code}:\n{p_out[-3000:]}"
+                )
+            planner_runs.append((label, pbag, seconds))
+        t_planner = time.perf_counter()
     finally:
         if client is not None:
             client.close()
@@ -408,8 +575,47 @@ def main():
         if grid["best"] is None
         else [r["index"] for r in records].index(grid["best"]["index"]),
     }
+    large_records = read_search_bag(bag_large)
+    large = grid_summary(large_records)
+    ends = registry.load_object_by_id("phone").mesh.bounds[:, 1]
+    large["past_ends"] = sum(
+        r["status"] != RecordStatus.COLLISION and not ends[0] <= r["position"][1] <= ends[1]
+        for r in large_records
+    )
+    large_data = {
+        "positions": np.array([r["position"] for r in large_records]),
+        "epsilon": np.array([r["epsilon"] for r in large_records]),
+        "status": np.array([r["status"] for r in large_records]),
+        "best": None
+        if large["best"] is None
+        else [r["index"] for r in large_records].index(large["best"]["index"]),
+    }
+
+    budget = grid["points"]
+    runs = [(label, read_search_bag(pbag), seconds) for label, pbag, seconds in planner_runs]
+    grid_best = grid["best"]["epsilon"] if grid["best"] else 0.0
+    planner = planner_lines(runs, grid_best, budget)
+
     print("demo: figures ...", flush=True)
-    written = paper_figures(FIGURES, evaluations, examples, grid=grid_data)
+    written = paper_figures(FIGURES, evaluations, examples, grid=grid_data, large_grid=large_data)
+    written.append(
+        (
+            convergence_figure(
+                FIGURES / "convergence.png",
+                [("grid search (config/search.yaml), index order", best_curve(records))]
+                + [
+                    (f"planner, {label}, seed {PLANNER_SEED}", best_curve(recs))
+                    for label, recs, _ in runs
+                ],
+                title="Best epsilon against evaluations: the paper's grid and the grasp planner",
+                caption=f"Palm against the handset's +x side face; the planner (differential "
+                "evolution, through grasp_search and the evaluate_grasp server) within the grid's "
+                f"bounds and its {budget} points. Collisions count as evaluations (the pre-check "
+                "rejects them before any server).",
+            ),
+            "convergence: best epsilon against evaluations, grid search and planner",
+        )
+    )
     t_end = time.perf_counter()
     own = search_wall_time(search_out)
     search_line = (
@@ -427,7 +633,9 @@ def main():
         "search": t_search - t_setup,
         "examples": t_examples - t_search,
         # the measures beyond the paper are timed apart (printed with their own table)
-        "report": t_end - t_examples - measures_seconds,
+        "large": t_large - t_examples - measures_seconds,
+        "planner": t_planner - t_large,
+        "report": t_end - t_planner,
         "work": t_end - t_setup - measures_seconds,
         "total": t_end - t0 - measures_seconds,
     }
@@ -442,6 +650,8 @@ def main():
         written,
         _rel(bag),
         search_line,
+        large=(large, _rel(bag_large)),
+        planner=planner,
     )
     print()
     print(table)
@@ -451,7 +661,7 @@ def main():
     print(extra)
     (OUT / "demo_measures.txt").write_text(extra + "\n")
     print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
-    return 0 if all(c.passed for c in checks) and grid_ok else 1
+    return 0 if all(c.passed for c in checks) and grid_ok and all(planner[1:]) else 1
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """The status words of the suite, as string enums (each compares equal to its word).
 
 `Status` is an engine evaluation's, `PatchType` a contact patch's, `FingerStatus` how a finger's
-closing ended and `RecordStatus` a search record's. Messages carry the words (`str(member)`).
+closing ended, `RecordStatus` a search record's and `SearchStrategy` how a search chooses its
+points. Messages carry the words (`str(member)`).
 """
 
 from __future__ import annotations
@@ -41,9 +42,6 @@ class RecordStatus(StrEnum):
     ERROR = "error"  # refused, or no server answered
 
 
-__all__ = ["Status", "PatchType", "FingerStatus", "RecordStatus"]
-
-
 class ContactModel(StrEnum):
     """How a point contact transmits wrenches (EvaluateGrasp.contact_model)."""
 
@@ -51,4 +49,11 @@ class ContactModel(StrEnum):
     SOFT = "soft"  # plus torsion about the normal (linearised soft finger)
 
 
-__all__ += ["ContactModel"]
+class SearchStrategy(StrEnum):
+    """How a grasp search chooses the configurations it evaluates."""
+
+    GRID = "grid"  # every point of a pose grid (the paper's search)
+    OPTIMIZE = "optimize"  # an optimiser's proposals within bounds, up to a budget
+
+
+__all__ = ["Status", "PatchType", "FingerStatus", "RecordStatus", "ContactModel", "SearchStrategy"]

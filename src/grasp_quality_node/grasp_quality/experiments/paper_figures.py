@@ -45,6 +45,7 @@ def paper_figures(
     examples: Mapping[str, Example],
     *,
     grid: Mapping | None = None,
+    large_grid: Mapping | None = None,
 ) -> list[tuple[Path, str]]:
     """Write the paper's figures 2 to 8 (and the four slices of each force-closure example) to
     `out_dir`; returns [(path, one line on what it shows)].
@@ -53,7 +54,8 @@ def paper_figures(
     'figure3', 'grasp2', 'grasp3', 'grasp4'; missing ones skip their figures); examples :
     name -> paper.Example (labels, and the joints set before closing); grid : None, or a
     mapping with 'positions' (n, 3), 'epsilon' (n,), 'status' (n,) and optionally 'best'
-    (index) of the grid search's records.
+    (index) of the grid search's records; large_grid : None, or the same for the larger grid
+    (config/search_large.yaml), drawn below it in figure 5.
     """
     out_dir = Path(out_dir)
     written = []
@@ -155,6 +157,22 @@ def paper_figures(
             else None
         )
         n_valid = int(np.sum(np.asarray(grid["status"]) == RecordStatus.EVALUATED))
+        caption = (
+            f"{n_valid} valid positions of {len(grid['status'])} on the side-face grid "
+            "(config/search.yaml)"
+        )
+        more = []
+        if large_grid is not None:
+            n_large = int(np.sum(np.asarray(large_grid["status"]) == RecordStatus.EVALUATED))
+            caption += (
+                f"; {n_large} of {len(large_grid['status'])} on the larger grid "
+                "(config/search_large.yaml, below), most past the handset's ends"
+            )
+            more = [{**large_grid, "label": "larger grid"}]
+        caption += (
+            f". The paper: {PAPER_GRID_VALID} valid positions. The highest quality position is "
+            "marked with the larger ball."
+        )
         written.append(
             (
                 quality_surface_figure(
@@ -166,11 +184,11 @@ def paper_figures(
                     best=grid.get("best"),
                     title="Figure 5: quality surface of the grid search (palm flat against the "
                     "+x side face, spread 0, 15 mm steps in y and z)",
-                    caption=f"{n_valid} valid positions of {len(grid['status'])} (the paper: "
-                    f"{PAPER_GRID_VALID}). The highest quality position is marked with the larger "
-                    "ball.",
+                    caption=caption,
+                    more=more,
                 ),
-                "figure 5: epsilon over the grid search's positions, the best one marked",
+                "figure 5: epsilon over the grid search's positions, the best one marked"
+                + ("; the larger grid below" if more else ""),
             )
         )
     if have("grasp3"):
