@@ -135,3 +135,9 @@ CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)
 MAX_OBJECT_TRIANGLES = 100_000
 #: ... and at most this many held at once: registering one more drops the oldest.
 MAX_REGISTERED_OBJECTS = 16
+
+#: How evaluate_wrenches builds the hull: "fast" (a perturbed hull whose nearest facet is made
+#: exact from the original wrenches; falls back to "exact" when it cannot certify) or "exact"
+#: (Qhull on the wrenches themselves, the reference).
+QUALITY_METHODS = ("fast", "exact")
+DEFAULT_QUALITY_METHOD = "fast"

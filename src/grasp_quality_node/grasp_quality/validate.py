@@ -24,6 +24,7 @@ from grasp_quality.defaults import (
     MAX_POSITION,
     MIN_CONE_EDGES,
     OBJECTIVES,
+    QUALITY_METHODS,
 )
 from grasp_quality.errors import GraspInputError
 from grasp_quality.status import ContactModel, SearchStrategy
@@ -164,6 +165,13 @@ def cone_edges(edges: object, *, capped: bool = False) -> int:
             f"cost grows steeply with the sides; 0 means the default)"
         )
     return int(edges)
+
+
+def quality_method(method: object, name: str = "method") -> str:
+    """One of QUALITY_METHODS ("fast" or "exact")."""
+    if not isinstance(method, str) or method not in QUALITY_METHODS:
+        raise GraspInputError(f"{name}: expected one of {QUALITY_METHODS}, got {method!r}")
+    return method
 
 
 def tolerance(value: object, name: str = "contact tolerance") -> float:
