@@ -30,6 +30,7 @@ from scipy.optimize import linprog
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.installed import NODE_PACKAGE, installed
+from grasp_quality.model.yaml_files import load_yaml
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -101,7 +102,7 @@ def load_examples(path: str | Path | None = None) -> dict[str, Example]:
     """name -> Example, in file order. GraspInputError naming the file and field when bad."""
     path = Path(path) if path else examples_path()
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path)
     except (OSError, yaml.YAMLError) as exc:
         raise GraspInputError(f"{path}: {exc}") from None
     if not isinstance(data, dict) or not isinstance(data.get("examples"), dict):
@@ -147,7 +148,7 @@ class Check:
 def search_params(path: str | Path) -> dict:
     """The ros__parameters of a node's params file (e.g. config/search.yaml), nested keys
     flattened to ROS's dotted names ({'grid.step': [...], ...})."""
-    data = yaml.safe_load(Path(path).read_text())
+    data = load_yaml(path)
     flat = {}
 
     def walk(prefix, value):

@@ -24,7 +24,9 @@ import yaml
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.locations import materials_path
+from grasp_quality.model.yaml_files import load_yaml
 from grasp_quality.validate import coefficient as _coefficient
+from grasp_quality.validate import excerpt
 
 #: tolerance when a pair is given in both orders
 _AGREE_TOL = 1e-12
@@ -57,7 +59,7 @@ class FrictionTable:
             else "no coefficient for this pair"
         )
         raise GraspInputError(
-            f"no friction coefficient for materials {a!r} and {b!r}{where}: {what}; "
+            f"no friction coefficient for materials {excerpt(a)} and {excerpt(b)}{where}: {what}; "
             f"known materials: {', '.join(self.materials)}"
         )
 
@@ -80,7 +82,7 @@ class FrictionTable:
             for m in (a, b):
                 if not isinstance(m, str) or not m:
                     raise GraspInputError(
-                        f"{where}: material names must be non-empty strings, got {m!r}"
+                        f"{where}: material names must be non-empty strings, got {excerpt(m)}"
                     )
             mu = _coefficient(value, f"{where}: static_friction {a} / {b}")
             for k in ((a, b), (b, a)):
@@ -123,31 +125,11 @@ def load_friction_table(path: str | Path | None = None) -> FrictionTable:
     return _load_cached(str(path.resolve()), st.st_mtime_ns, st.st_size)
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects a key repeated within one mapping (PyYAML keeps the last)."""
-
-
-def _mapping_unique(loader, node, deep=False):
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} repeated in one mapping", key_node.start_mark
-            )
-        seen.add(key)
-    return loader.construct_mapping(node, deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_unique)
-
-
 @lru_cache(maxsize=16)
 def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
     p = Path(path)
     try:
-        with open(p) as fh:
-            data = yaml.load(fh, Loader=_UniqueKeyLoader)  # safe loader
+        data = load_yaml(p, unique_keys=True)  # a key repeated in one mapping is an error
     except (OSError, yaml.YAMLError) as e:
         raise GraspInputError(f"friction table {p}: cannot read it: {e}") from e
     if not isinstance(data, dict) or "static_friction" not in data:
@@ -163,7 +145,7 @@ def _load_cached(path: str, _mtime_ns: int, _size: int) -> FrictionTable:
     for a, row in rows.items():
         if not isinstance(row, dict):
             raise GraspInputError(
-                f"{p}: static_friction: row {a!r} must be a mapping material -> mu"
+                f"{p}: static_friction: row {excerpt(a)} must be a mapping material -> mu"
             )
         for b, mu in row.items():
             a_s, b_s = str(a), str(b)

@@ -94,7 +94,7 @@ def measure_request(
         )
     }
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise GraspInputError(f"seed: expected an integer >= 0, got {seed!r}")
+        raise GraspInputError(f"seed: expected an integer >= 0, got {validate.excerpt(seed)}")
     for name in names:
         needs = MEASURES[name].needs
         if "gravity_direction" in needs and g is None:
