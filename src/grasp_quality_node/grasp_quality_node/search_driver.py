@@ -7,7 +7,8 @@ point to an MCAP bag and publishes it.
     clients = make_clients(node, config.services)  # resolved name -> client (ConfigError: twice)
     driver = SearchDriver(node, config, clients, topics, engine, bag_path=path,
                           on_progress=..., on_done=..., should_cancel=...)
-    driver.start()                                 # a 20 ms timer does the rest
+    driver.start()                                 # a timer does the rest (1 ms ticks while
+                                                   # points wait for the pre-check, then 20 ms)
     ...
     driver.close(); print(driver.summary())
 
