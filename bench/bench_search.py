@@ -289,8 +289,8 @@ def main(argv=None):
                     eng = statistics.median(r[1] for r in rs)
                     print(
                         f"  {'':32s} {n:7d} CPU: search node {node_cpu:.2f} s, servers "
-                        f"{servers_cpu:.2f} s (their engine time {eng:.2f} s, the rest "
-                        f"{servers_cpu - eng:.2f} s: messages, DDS)"
+                        f"{servers_cpu:.2f} s (engine time, a wall time in the servers, "
+                        f"{eng:.2f} s: above their CPU when they wait for a core)"
                     )
             speedup = walls[mode, 1] / walls[mode, 2]
             print(
