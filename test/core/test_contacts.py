@@ -495,7 +495,7 @@ def test_palm_flat_on_the_handset_side():
 
 
 def test_features_are_the_real_ones():
-    from grasp_quality.contact.features import mesh_features
+    from grasp_quality.geometry.features import mesh_features
 
     box = mesh_features(trimesh.creation.box(extents=(1, 2, 3)), convex=True)
     assert len(box.facet_normal) == 6 and len(box.edges) == 12 and len(box.corners) == 8

@@ -20,6 +20,17 @@ MAX_CONE_EDGES = 16
 #: penetrating it deeper is in collision (the pre-check).
 DEFAULT_CONTACT_TOLERANCE = 1e-4
 
+#: Contact regions (contact/regions.py): object edges whose dihedral angle is at most this (rad,
+#: 20 deg) are smooth, and one link's contacts on one smooth part of the object form one region
+#: (a 32-sided cylinder has 11.25 deg edges, a 320-triangle icosphere about 14 deg; the paper's
+#: handset has none below 72 deg). 0 turns regions off (every facet its own patch).
+DEFAULT_SMOOTH_ANGLE = 0.3490658503988659
+#: Most vertices of a curved region's outline (each is one point contact of Nguyen's
+#: decomposition); largest smooth angle accepted (rad, 60 deg).
+MAX_REGION_VERTICES = 8
+MIN_REGION_VERTICES = 3
+MAX_SMOOTH_ANGLE = 1.0471975511965976
+
 #: |norm - 1| above this rejects a quaternion.
 QUATERNION_NORM_TOL = 1e-6
 #: Slack on joint limits (radians or metres); values within it are clipped to the limit.

@@ -15,7 +15,12 @@ from grasp_quality import validate
 from grasp_quality.contact.closing import close_fingers
 from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
 from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_patches
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.defaults import (
+    DEFAULT_CONE_EDGES,
+    DEFAULT_CONTACT_TOLERANCE,
+    DEFAULT_SMOOTH_ANGLE,
+    MAX_REGION_VERTICES,
+)
 from grasp_quality.model import registry
 from grasp_quality.model.configuration import make_configuration
 from grasp_quality.model.hand import full_joint_values, link_poses
@@ -66,6 +71,9 @@ class Engine:
 
     materials_path : friction table YAML (None: the installed config/materials.yaml).
     cone_edges : default sides of the friction pyramids; tolerance : contact tolerance, metres.
+    smooth_angle : object edges with a dihedral angle at most this (rad) are smooth, and one
+    link's contacts on a smooth part of the object form one region (0: off; `contact.regions`);
+    max_region_vertices : most vertices of a curved region.
     Thread-safe: one evaluation at a time (the collision scenes hold mutable transforms).
     """
 
@@ -75,11 +83,15 @@ class Engine:
         *,
         cone_edges=DEFAULT_CONE_EDGES,
         tolerance=DEFAULT_CONTACT_TOLERANCE,
+        smooth_angle=DEFAULT_SMOOTH_ANGLE,
+        max_region_vertices=MAX_REGION_VERTICES,
     ):
         self.materials_path = materials_path or registry.materials_path()
         self.friction = load_friction_table(self.materials_path)
         self.cone_edges = validate.cone_edges(cone_edges, capped=True)
         self.tolerance = validate.tolerance(tolerance)
+        self.smooth_angle = validate.smooth_angle(smooth_angle)
+        self.max_region_vertices = validate.region_vertices(max_region_vertices)
         self._scenes = {}
         self._lock = threading.Lock()
 
@@ -187,6 +199,8 @@ class Engine:
                 obj.mesh,
                 mu=self.friction.mu(link.material, obj.material),
                 tolerance=self.tolerance,
+                smooth_angle=self.smooth_angle,
+                max_region_vertices=self.max_region_vertices,
             )
             patches += found
             dropped += lost
@@ -232,14 +246,15 @@ def summary_line(quality: QualityResult, patches) -> str:
 
 
 def patch_point_contacts(patches):
-    """Nguyen's decomposition: one point contact per patch vertex.
+    """Nguyen's decomposition: one point contact per patch vertex, with the vertex's own
+    normal (a curved region's vertices each have theirs: `ContactPatch.vertex_normals`).
 
     Returns points (n, 3), normals (n, 3) and mu (n,), grouped by patch in order.
     """
     if not patches:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
     points = np.concatenate([p.vertices for p in patches])
-    normals = np.concatenate([np.repeat(p.normal[None], len(p.vertices), 0) for p in patches])
+    normals = np.concatenate([p.vertex_normals for p in patches])
     mu = np.concatenate([np.full(len(p.vertices), p.mu) for p in patches])
     return points, normals, mu
 

@@ -11,7 +11,13 @@ import re
 
 import numpy as np
 
-from grasp_quality.defaults import MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import (
+    MAX_CONE_EDGES,
+    MAX_REGION_VERTICES,
+    MAX_SMOOTH_ANGLE,
+    MIN_CONE_EDGES,
+    MIN_REGION_VERTICES,
+)
 from grasp_quality.errors import GraspInputError
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
@@ -103,6 +109,26 @@ def tolerance(value, name: str = "contact tolerance") -> float:
     if not (is_number(value) and math.isfinite(value) and value > 0):
         raise GraspInputError(f"{name}: {value!r} must be a positive number of metres")
     return float(value)
+
+
+def smooth_angle(value, name: str = "smooth_angle") -> float:
+    """A contact-region smooth angle: radians in [0, MAX_SMOOTH_ANGLE] (0: regions off)."""
+    if not (is_number(value) and math.isfinite(value) and 0 <= value <= MAX_SMOOTH_ANGLE):
+        raise GraspInputError(
+            f"{name}: {value!r} must be a number of radians in [0, {MAX_SMOOTH_ANGLE:.4g}]"
+        )
+    return float(value)
+
+
+def region_vertices(value, name: str = "max_region_vertices") -> int:
+    """Most vertices of a curved contact region: an int in [MIN_REGION_VERTICES, 64]."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise GraspInputError(f"{name}: {value!r} must be an integer")
+    if not MIN_REGION_VERTICES <= int(value) <= 8 * MAX_REGION_VERTICES:
+        raise GraspInputError(
+            f"{name}: {value} must be in [{MIN_REGION_VERTICES}, {8 * MAX_REGION_VERTICES}]"
+        )
+    return int(value)
 
 
 def friction(mu, count: int, name: str = "mu") -> np.ndarray:

@@ -1,9 +1,12 @@
 """Closing the fingers onto the object (Miller & Allen 1999, section 3.2).
 
 For each finger the caller's configuration fixes every joint up to the finger's closing joint;
-closing moves the closing joint from its open value (its lower limit unless the caller gives one)
-toward its upper limit, mimic (coupled) joints following, and stops at the first value at which
-one of the links it moves comes within `tolerance` of the object. The search is bracketed:
+closing moves the closing joint from its open value (its lower limit unless the caller gives one;
+its upper limit for a finger whose profile says `closes_toward: lower`) toward the other limit,
+mimic (coupled) joints following, and stops at the first value at which one of the links it
+moves comes within `tolerance` of the object. The links it moves are `Finger.links`: the subtrees
+of the closing joint and of every joint that mimics it, in this finger or in another one (a
+mimic-coupled jaw stops the closing as soon as it touches, so no link ends inside the object). The search is bracketed:
 
 1. advancement: from a sample at distance d (per moving link L: d_L, and V_L a bound on the speed
    of any point of L per unit of the closing parameter), step by min_L (0.9 d_L + overshoot)/V_L.
@@ -258,44 +261,44 @@ class _Sweep:
         return out
 
 
-def _search(sw: _Sweep, t_end: float, tolerance: float, overshoot: float):
-    """First driver value in [t0, t_end] with a moving link within tolerance (see module doc).
-    Returns (t, exact distances at t, status)."""
+def _search(sw: _Sweep, t_end: float, tolerance: float, overshoot: float, sign: float = 1.0):
+    """First driver value from t0 toward t_end (sign +1: increasing, -1: decreasing) with a
+    moving link within tolerance (see module doc). Returns (t, exact distances at t, status)."""
     t = sw.t0
     if not sw.links:  # nothing to touch with: straight to the limit
-        return max(t, t_end), {}, LIMIT
+        return (max(t, t_end) if sign > 0 else min(t, t_end)), {}, LIMIT
     D, step = sw.sample(t, tolerance, overshoot)
-    t, status = _advance(sw, t, D, step, t_end, tolerance, overshoot)
+    t, status = _advance(sw, t, D, step, t_end, tolerance, overshoot, sign)
     return t, sw.exact(t), status
 
 
-def _advance(sw, t, D, step, t_end, tolerance, overshoot):
+def _advance(sw, t, D, step, t_end, tolerance, overshoot, sign=1.0):
     dmin = min(D.values(), default=math.inf)
     if dmin <= tolerance:
         return t, BLOCKED
-    if t_end <= t:
+    if sign * (t_end - t) <= 0:
         return t, LIMIT
     steps = 0
     while True:
         steps += 1
         if steps > MAX_STEPS:
             return t, STALLED
-        p = min(t_end, t + step)
+        p = min(t_end, t + step) if sign > 0 else max(t_end, t - step)
         Dp, step_p = sw.sample(p, tolerance, overshoot)
         m = min(Dp.values())
         if ZERO_DISTANCE < m <= tolerance:
             return p, CONTACT
         if m > tolerance:
-            if p >= t_end:
+            if p == t_end:
                 return p, LIMIT
             t, step = p, step_p
             continue
-        # p intersects: bisection on [t, p]
+        # p intersects: bisection between t (free) and p
         lo, hi = t, p
         while True:
             steps += 1
             mid = 0.5 * (lo + hi)
-            if steps > MAX_STEPS or not (lo < mid < hi):
+            if steps > MAX_STEPS or not (min(lo, hi) < mid < max(lo, hi)):
                 return lo, STALLED
             Dm, _ = sw.sample(mid, tolerance, None)
             mm = min(Dm.values())
@@ -320,7 +323,7 @@ def close_fingers(
     """Close every finger of `hand` (base at `pose`, 4x4 in the object frame) onto the object.
 
     `joint_values`: the caller's (validated) settable joints; a closing joint named there starts
-    from that value instead of its lower limit. `scene`: a `CollisionScene` of (hand, object),
+    from that value instead of its open value. `scene`: a `CollisionScene` of (hand, object),
     built from `object_mesh` when None. Returns (every movable joint's final value,
     {finger name: FingerClosing}).
     """
@@ -339,7 +342,7 @@ def close_fingers(
         if n not in moved and (n in joint_values or hand.joints[n].mimic is None)
     }
     for f in hand.fingers:
-        start.setdefault(f.closing_joint, hand.joints[f.closing_joint].lower)
+        start.setdefault(f.closing_joint, hand.open_value(f.closing_joint))
     values = full_joint_values(hand, start)
     info: dict[str, FingerClosing] = {}
 
@@ -352,7 +355,7 @@ def close_fingers(
             else min(10 * tolerance, 0.5 * _thinnest(hand, moving))
         )
         sw = _Sweep(hand, scene, pose, values, f.closing_joint, moving)
-        t, D, status = _search(sw, cj.upper, tolerance, ov)
+        t, D, status = _search(sw, hand.closed_limit(cj.name), tolerance, ov, f.direction)
         samples = sw.samples
         values = full_joint_values(hand, {**_explicit(hand, values), f.closing_joint: t})
         final_d = dict(D)
@@ -362,14 +365,17 @@ def close_fingers(
             sub = set(hand.moved_links(coupled))
             touching = [ln for ln, d in D.items() if d <= tolerance]
             if touching and not any(ln in sub for ln in touching):
-                # breakaway: the coupled joint closes alone from its coupled value
+                # breakaway: the coupled joint closes alone from its coupled value, on in
+                # the direction it moved with the closing joint
                 cjc = hand.joints[coupled]
+                sign2 = math.copysign(1.0, f.direction * _rates(hand, cj.name)[coupled])
                 frozen = {**_explicit(hand, values), coupled: values[coupled]}
                 values = full_joint_values(hand, frozen)
                 sw2 = _Sweep(
                     hand, scene, pose, values, coupled, tuple(ln for ln in moving if ln in sub)
                 )
-                t2, D2, status2 = _search(sw2, cjc.upper, tolerance, ov)
+                end2 = cjc.upper if sign2 > 0 else cjc.lower
+                t2, D2, status2 = _search(sw2, end2, tolerance, ov, sign2)
                 samples += sw2.samples
                 values = full_joint_values(hand, {**frozen, coupled: t2})
                 final_d.update(D2)

@@ -47,10 +47,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from grasp_quality import validate
-from grasp_quality.contact.features import MeshFeatures, mesh_features
 from grasp_quality.contact.friction import friction_cone_edges
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.contact.regions import CONFORM_ANGLE, SurfaceQuery, region_of
+from grasp_quality.defaults import (
+    DEFAULT_CONE_EDGES,
+    DEFAULT_CONTACT_TOLERANCE,
+    DEFAULT_SMOOTH_ANGLE,
+    MAX_REGION_VERTICES,
+)
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.features import (
+    MeshFeatures,
+    SmoothSurface,
+    mesh_features,
+    smooth_surface,
+)
 from grasp_quality.geometry.polygons import (
     clip_polygon,
     clip_segment,
@@ -91,7 +102,9 @@ class ContactPatch:
 
     link: link name; type: POINT | LINE | PLANE; vertices (k, 3) the patch corners (k = 1, 2,
     >= 3), a PLANE counter-clockwise about the normal; position (3,) centroid of the vertices;
-    normal (3,) unit, into the object; mu: static friction coefficient.
+    normal (3,) unit, into the object (a curved region's mean normal); mu: static friction
+    coefficient; normals (k, 3) unit inward normal at each vertex on a curved region (None: all
+    equal to `normal`; see `vertex_normals`).
     """
 
     link: str
@@ -100,12 +113,21 @@ class ContactPatch:
     position: np.ndarray
     normal: np.ndarray
     mu: float
+    normals: np.ndarray | None = None
+
+    @property
+    def vertex_normals(self) -> np.ndarray:
+        """(k, 3) unit inward normal at each vertex: its own on a curved region (`regions.py`),
+        else the patch's `normal` repeated."""
+        if self.normals is not None:
+            return self.normals
+        return np.repeat(self.normal[None], len(self.vertices), axis=0)
 
     def cone_edges(self, edges: int = DEFAULT_CONE_EDGES) -> np.ndarray:
-        """(k, m, 3) the friction pyramid's edge forces at each of the k vertices (unit normal
-        component; a frictionless patch repeats its normal m times). See `contact.friction`."""
-        normals = np.repeat(self.normal[None], len(self.vertices), axis=0)
-        return friction_cone_edges(normals, self.mu, edges)
+        """(k, m, 3) the friction pyramid's edge forces at each of the k vertices, about each
+        vertex's own normal (unit normal component; a frictionless patch repeats its normal m
+        times). See `contact.friction`."""
+        return friction_cone_edges(self.vertex_normals, self.mu, edges)
 
     @property
     def transmits_friction(self) -> bool:
@@ -132,6 +154,8 @@ def find_patches(
     mu,
     tolerance=DEFAULT_CONTACT_TOLERANCE,
     narrow_width=NARROW_PLANE_WIDTH,
+    smooth_angle=DEFAULT_SMOOTH_ANGLE,
+    max_region_vertices=MAX_REGION_VERTICES,
 ):
     """Contact patches of one link on the object (see the module docstring).
 
@@ -139,8 +163,11 @@ def find_patches(
     frame; link_pose_in_object: (4, 4) link frame in the object frame; object_mesh:
     trimesh.Trimesh in the object frame (closed); mu: friction coefficient of the pair;
     tolerance: contact distance (m); narrow_width: planar regions narrower than this (m), and
-    NARROW_ASPECT times as long, are LINE contacts (0: never). Mesh features are cached on the
-    meshes (trimesh's cache), so the first call for a mesh costs more.
+    NARROW_ASPECT times as long, are LINE contacts (0: never); smooth_angle: object edges with
+    a dihedral angle at most this (rad) are smooth, and the findings on one smooth part of the
+    object form one region (0: never; `regions.py`); max_region_vertices: most vertices of a
+    curved region's outline (>= 3). Mesh features are cached on the meshes (trimesh's cache;
+    an object's are built at load).
     Returns (patches, dropped): lists of ContactPatch and DroppedContact, sorted by type
     (point, line, plane) and position.
     """
@@ -152,6 +179,8 @@ def find_patches(
         raise GraspInputError(f"link {link_name!r}: mu must be finite and >= 0, got {mu!r}")
     if not (math.isfinite(narrow_width) and narrow_width >= 0):
         raise GraspInputError(f"narrow_width must be finite and >= 0, got {narrow_width!r}")
+    smooth_angle = validate.smooth_angle(smooth_angle)
+    max_region_vertices = validate.region_vertices(max_region_vertices)
     obj = mesh_features(object_mesh)
     ctx = _Context(
         link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance), float(narrow_width)
@@ -167,6 +196,8 @@ def find_patches(
                 f"link {link_name!r}: shape {i} has kind {shape.kind!r} "
                 "(expected 'mesh' with a mesh, or 'sphere')"
             )
+    if smooth_angle > 0:
+        ctx.smooth(obj, smooth_surface(object_mesh, smooth_angle), max_region_vertices)
     return ctx.results()
 
 
@@ -177,19 +208,26 @@ class _Context:
         self.link, self.mu, self.tol, self.eps, self.narrow = link, mu, tol, eps, narrow
         self.patches, self.drops, self.support = [], [], {}
 
-    def add(self, kind, vertices, normal, support=None):
-        """A patch; `support` (k, 3): the region it stands for, if not its vertices.
+    def add(self, kind, vertices, normal, support=None, normals=None):
+        """A patch; `support` (k, 3): the region it stands for, if not its vertices; `normals`
+        (k, 3): per-vertex inward normals of a curved region (`normal` is then their mean).
 
         A LINE no longer than MIN_LINE_TOLERANCES tolerances is a POINT at its middle: its two
         cones would be near-duplicate wrenches (a Qhull "dupridge") for no information."""
         v = np.array(vertices, dtype=float).reshape(-1, 3)
+        nv = None if normals is None else unit(np.array(normals, dtype=float).reshape(-1, 3))
         if kind == LINE and np.linalg.norm(v[-1] - v[0]) <= MIN_LINE_TOLERANCES * self.tol:
             kind, v = POINT, v.mean(0, keepdims=True)
+            nv = None if nv is None else unit(nv.mean(0, keepdims=True))
+        if nv is not None:
+            normal = nv.mean(0)
+            if np.allclose(nv, nv[0], rtol=0.0, atol=1e-12):
+                nv = None
         n = np.array(normal, dtype=float) / np.linalg.norm(normal)
         c = v.mean(0)
-        for a in (v, n, c):
+        for a in (v, n, c) + (() if nv is None else (nv,)):
             a.setflags(write=False)
-        self.patches.append(ContactPatch(self.link, kind, v, c, n, self.mu))
+        self.patches.append(ContactPatch(self.link, kind, v, c, n, self.mu, nv))
         self.support[id(self.patches[-1])] = v if support is None else support
 
     def add_region(self, points, normal):
@@ -229,6 +267,61 @@ class _Context:
                 d = distance_to_patch(points[ok], self.support[id(q)], q.normal)
                 near[np.flatnonzero(ok)[d <= reach]] = True
         return near
+
+    def smooth(self, obj: MeshFeatures, surf: SmoothSurface, max_vertices: int):
+        """Findings on one smooth part of the object become one region (see `regions.py`)."""
+        items = list(self.patches) + list(self.drops)
+        if not items or surf.angle <= 0:
+            return
+        pts = [np.vstack([np.reshape(getattr(it, "vertices", it.position), (-1, 3)),
+                          self.support[id(it)]]) for it in items]
+        query = SurfaceQuery(obj, surf, np.vstack(pts), self.tol)
+        if len(query.cand) == 0:
+            return
+        facets, region = [], []
+        for p in pts:
+            tris = np.unique(np.concatenate([query.touched(x, self.eps) for x in p]))
+            f = np.unique(obj.tri_facet[tris])
+            r = np.unique(surf.facet_region[f])
+            facets.append(f)
+            region.append(int(r[0]) if len(r) == 1 else -1)
+        # a drop is eligible only on a smooth edge or corner (two facets or more of one region)
+        eligible = [
+            region[i] >= 0 and (isinstance(it, ContactPatch) or len(facets[i]) > 1)
+            for i, it in enumerate(items)
+        ]
+        idx = [i for i in range(len(items)) if eligible[i]]
+        parent = {i: i for i in idx}
+
+        def find(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        adj = surf.facet_adjacency
+        for a, i in enumerate(idx):
+            for j in idx[a + 1 :]:
+                if region[i] == region[j] and adj[facets[i]][:, facets[j]].nnz:
+                    parent[find(i)] = find(j)
+        groups = defaultdict(list)
+        for i in idx:
+            groups[find(i)].append(i)
+        remove = set()
+        for members in groups.values():
+            P = np.vstack([pts[i] for i in members])
+            N = np.array([query.inward_normal(x) for x in P])
+            has_drop = any(not isinstance(items[i], ContactPatch) for i in members)
+            if not has_drop and np.min(N @ unit(N.mean(0))) >= math.cos(0.5 * CONFORM_ANGLE):
+                continue  # flat: the patches as found
+            kind, verts, normals = region_of(
+                P, query, self.eps, self.narrow, NARROW_ASPECT, max_vertices
+            )
+            remove.update(id(items[i]) for i in members)
+            self.add(PatchType(kind), verts, normals.mean(0), P, normals)
+        if remove:
+            self.patches = [p for p in self.patches if id(p) not in remove]
+            self.drops = [d for d in self.drops if id(d) not in remove]
 
     def results(self):
         """Sorted patches and drops. A POINT that a higher-dimensional patch (or another POINT)

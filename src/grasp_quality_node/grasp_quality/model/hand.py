@@ -15,6 +15,9 @@ offset). The grasp profile names what a URDF cannot:
                                      # or follow it as mimic joints)
         breakaway: true        # the joint after the closing joint that mimics it keeps
                                # closing alone when the links before it are stopped
+        closes_toward: upper   # optional: the limit the closing joint moves toward (upper,
+                               # the default, or lower: a vendor gripper closed at q = lower);
+                               # the hand is open at the other limit
     materials: {palm: rubber, f1_proximal: rubber}
 
 Forward kinematics (`link_poses`) is our own: a product of the joints' fixed origins and their
@@ -38,6 +41,8 @@ from grasp_quality.model.shapes import Shape
 
 MOVABLE_TYPES = ("revolute", "continuous", "prismatic")
 SUPPORTED_TYPES = MOVABLE_TYPES + ("fixed",)
+#: values of a finger's `closes_toward` (the limit its closing joint moves toward)
+CLOSES_TOWARD = ("upper", "lower")
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +102,14 @@ class Finger:
     joints: tuple[str, ...]  # base to tip, as in the profile
     closing_joint: str
     breakaway: bool
-    links: tuple[str, ...]  # links moved by the closing joint, base to tip
+    links: tuple[str, ...]  # links moved by the closing joint (mimic followers included, in any
+    # finger), base to tip
+    closes_toward: str = "upper"  # 'upper' | 'lower': the limit closing moves the joint toward
+
+    @property
+    def direction(self) -> float:
+        """+1.0 when closing increases the closing joint, -1.0 when it decreases it."""
+        return 1.0 if self.closes_toward == "upper" else -1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,9 +196,25 @@ class Hand:
         follow = _followers(self.joints, joint_name)
         return tuple(n for n in self.movable_joints if n in follow)
 
+    @cached_property
+    def finger_of_joint(self) -> Mapping[str, Finger]:
+        """closing joint -> its finger."""
+        return MappingProxyType({f.closing_joint: f for f in self.fingers})
+
+    def open_value(self, closing_joint: str) -> float:
+        """The open value of a closing joint: the limit away from its finger's closing
+        direction (the lower limit unless the profile says `closes_toward: lower`)."""
+        j = self.joints[closing_joint]
+        return j.lower if self.finger_of_joint[closing_joint].direction > 0 else j.upper
+
+    def closed_limit(self, closing_joint: str) -> float:
+        """The limit a closing joint moves toward."""
+        j = self.joints[closing_joint]
+        return j.upper if self.finger_of_joint[closing_joint].direction > 0 else j.lower
+
     def open_values(self) -> dict[str, float]:
-        """Each closing joint at its lower limit (the open hand)."""
-        return {n: self.joints[n].lower for n in self.closing_joints}
+        """Each closing joint at its open value (the open hand)."""
+        return {n: self.open_value(n) for n in self.closing_joints}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -197,8 +225,8 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
     """A value for every movable joint, in `hand.movable_joints` order.
 
     Joints named in `values` take that value (a mimic joint named there overrides its
-    coupling: breakaway sets distal joints this way). Closing joints not named take their lower
-    limit (the open hand), other active joints 0 clipped to their limits; mimic joints not named
+    coupling: breakaway sets distal joints this way). Closing joints not named take their open
+    value (`Hand.open_value`: the open hand), other active joints 0 clipped to their limits; mimic joints not named
     follow their leader: multiplier * leader + offset.
     """
     values = {} if values is None else values
@@ -224,7 +252,7 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
             lead, mult, off = j.mimic
             v = mult * value(lead, depth + 1) + off
         elif name in closing:
-            v = j.lower
+            v = hand.open_value(name)
         else:
             v = min(max(0.0, j.lower), j.upper)
         out[name] = v

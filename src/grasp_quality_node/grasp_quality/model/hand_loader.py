@@ -18,6 +18,7 @@ import yaml
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.hand import (
+    CLOSES_TOWARD,
     MOVABLE_TYPES,
     SUPPORTED_TYPES,
     Finger,
@@ -355,22 +356,28 @@ def _read_fingers(
         breakaway = fd.get("breakaway", False)
         if not isinstance(breakaway, bool):
             raise GraspInputError(f"{where}: 'breakaway' must be true or false")
-        # links moved by the closing joint: its subtree plus subtrees of its mimic followers
-        # within the finger's chain
+        # links moved by the closing joint: its subtree plus the subtrees of all its mimic
+        # followers, in this finger or another one (a mimic-coupled jaw moves with it)
         moved = list(_subtree(joints, cjoint.child))
         follow = _followers(joints, cj)
-        for jn in fj:
-            if jn in follow:
-                for ln in _subtree(joints, joints[jn].child):
-                    if ln not in moved:
-                        moved.append(ln)
+        in_chain = [jn for jn in fj if jn in follow]
+        for jn in in_chain + [jn for jn in joints if jn in follow and jn not in in_chain]:
+            for ln in _subtree(joints, joints[jn].child):
+                if ln not in moved:
+                    moved.append(ln)
+        toward = fd.get("closes_toward", "upper")
+        if toward not in CLOSES_TOWARD:
+            raise GraspInputError(
+                f"{where}: 'closes_toward' must be one of {', '.join(CLOSES_TOWARD)}, "
+                f"got {toward!r}"
+            )
         if breakaway:
             after = fj[fj.index(cj) + 1 :]
             if not any(jn in follow for jn in after):
                 raise GraspInputError(
                     f"{where}: breakaway needs a joint after closing_joint '{cj}' that mimics it"
                 )
-        fingers.append(Finger(fname, tuple(fj), cj, breakaway, tuple(moved)))
+        fingers.append(Finger(fname, tuple(fj), cj, breakaway, tuple(moved), toward))
     closing = [f.closing_joint for f in fingers]
     dup = {c for c in closing if closing.count(c) > 1}
     if dup:

@@ -1,0 +1,354 @@
+"""The real (sharp) features of a triangle mesh, for contact location (`contacts.py`).
+
+Adjacent triangles within `COPLANAR_ANGLE` of each other merge into one facet, so the diagonal of a
+box face is not an edge. Sharp edges are the edges between two facets, chained across vertices
+where they continue straight on (a vertex in the middle of a straight edge is not a corner).
+Corners are the ends of sharp edges. A facet of a convex mesh also gets its boundary polygon.
+
+Features are computed once per mesh and kept in the mesh's own trimesh cache, which trimesh
+clears when the mesh's vertices or faces change (an object's are built at load, see
+`model.objects`).
+
+`smooth_surface` groups the facets into smooth regions: facets joined across edges whose
+dihedral angle is at most `smooth_angle` (a tessellated sphere, cylinder or scanned surface is
+one region; a box face is one region of its own, its 90 degree edges are sharp), with a
+crease-aware normal at each triangle corner (the angle-weighted mean of the normals of the
+region's triangles around the vertex), for the contact regions of `contact.regions`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from grasp_quality.geometry.polygons import convex_hull_2d, plane_basis, unit
+
+#: adjacent triangles closer than this (rad) to coplanar are one facet
+COPLANAR_ANGLE = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class MeshFeatures:
+    """Features of a closed, outward-wound triangle mesh, in the mesh frame (m).
+
+    tri (T, 3, 3) triangle corners; tri_source (T,) index of each triangle in the mesh's faces
+    (zero-area faces are left out); tri_normal (T, 3) outward unit; tri_facet (T,) facet index;
+    tri_side_normal (T, 3, 3) outward unit in-plane normals of the sides a-b, b-c, c-a with
+    tri_side_offset (T, 3) (``p . n <= offset`` inside); tri_lo, tri_hi (T, 3) bounding boxes.
+    facet_normal (F, 3) outward unit; facet_offset (F,) (``p . n = offset`` on the facet);
+    facet_convex (F,) bool, whether the facet is a convex polygon.
+    edges (E, 2) vertex indices of the sharp edges; edge_facets (E, 2); edge_convex (E,) bool.
+    corners (C,) vertex indices; corner_facets (C, K) and corner_edges (C, K) the incident
+    facets and sharp edges, padded with -1; corner_far (C, K) the far vertex of each incident
+    sharp edge (-1 pad).
+    Convex meshes only (else empty): facet_loop (F, K) boundary vertex indices counter-clockwise
+    about the normal, padded by repeating the first; facet_loop_len (F,); facet_side_normal
+    (F, K, 3) outward in-plane unit normals of the boundary sides, facet_side_offset (F, K),
+    padded with zero normals and offsets.
+    """
+
+    vertices: np.ndarray
+    tri: np.ndarray
+    tri_source: np.ndarray
+    tri_normal: np.ndarray
+    tri_facet: np.ndarray
+    tri_side_normal: np.ndarray
+    tri_side_offset: np.ndarray
+    tri_lo: np.ndarray
+    tri_hi: np.ndarray
+    facet_normal: np.ndarray
+    facet_offset: np.ndarray
+    facet_convex: np.ndarray
+    edges: np.ndarray
+    edge_facets: np.ndarray
+    edge_convex: np.ndarray
+    corners: np.ndarray
+    corner_facets: np.ndarray
+    corner_edges: np.ndarray
+    corner_far: np.ndarray
+    facet_loop: np.ndarray
+    facet_loop_len: np.ndarray
+    facet_side_normal: np.ndarray
+    facet_side_offset: np.ndarray
+
+
+def mesh_features(mesh: trimesh.Trimesh, convex: bool = False) -> MeshFeatures:
+    """The (cached) features of `mesh`; with `convex`, of its convex hull unless it is convex
+    already, with the facet polygons."""
+    key = ("grasp_quality.geometry.features", bool(convex))
+    cached = mesh._cache[key]
+    if cached is None:
+        source = mesh if not convex or mesh.is_convex else mesh.convex_hull
+        cached = _compute(source, convex)
+        mesh._cache[key] = cached
+    return cached
+
+
+def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
+    v = np.asarray(mesh.vertices, dtype=float)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    area = np.asarray(mesh.area_faces, dtype=float)
+    good = area > 1e-16
+    normal = np.asarray(mesh.face_normals, dtype=float)
+    adj = np.asarray(mesh.face_adjacency, dtype=np.int64).reshape(-1, 2)
+    flat = np.asarray(mesh.face_adjacency_angles, dtype=float) < COPLANAR_ANGLE
+    n_faces = len(faces)
+    graph = coo_matrix(
+        (np.ones(int(flat.sum())), (adj[flat, 0], adj[flat, 1])), shape=(n_faces, n_faces)
+    )
+    _, facet = connected_components(graph, directed=False)
+    # renumber facets over the non-degenerate triangles only
+    used, facet = np.unique(facet[good], return_inverse=True)
+    remap = -np.ones(n_faces, dtype=np.int64)
+    remap[np.flatnonzero(good)] = facet
+    n_facets = len(used)
+    fn = np.zeros((n_facets, 3))
+    np.add.at(fn, facet, normal[good] * area[good, None])
+    fn = unit(fn)
+    tri = v[faces[good]]
+    f_off = np.zeros(n_facets)
+    f_off[facet] = np.einsum("ij,ij->i", fn[facet], tri[:, 0])
+
+    fa, fb = remap[adj[:, 0]], remap[adj[:, 1]]
+    sharp = (~flat) & (fa >= 0) & (fb >= 0) & (fa != fb)
+    edges, e_fac, e_cvx = _chain(
+        v,
+        np.asarray(mesh.face_adjacency_edges)[sharp],
+        np.stack([fa[sharp], fb[sharp]], 1),
+        np.asarray(mesh.face_adjacency_convex)[sharp],
+    )
+    corners = np.unique(edges)
+    c_edges = _incidence(corners, [(int(a), i) for i, e in enumerate(edges) for a in e])
+    ends = edges[np.maximum(c_edges, 0)]  # (C, K, 2)
+    c_far = np.where(ends[..., 0] == corners[:, None], ends[..., 1], ends[..., 0])
+    c_far[c_edges < 0] = -1
+    c_facets = _incidence(
+        corners, {(int(a), int(f)) for t, f in zip(faces[good], facet) for a in t}
+    )
+
+    tn = normal[good]
+    side_n = unit(np.cross(np.roll(tri, -1, axis=1) - tri, tn[:, None, :]))
+    loops = _facet_loops(v, faces[good], facet, fn) if convex else None
+    return MeshFeatures(
+        vertices=v,
+        tri=tri,
+        tri_source=np.flatnonzero(good),
+        tri_normal=tn,
+        tri_facet=facet,
+        tri_side_normal=side_n,
+        tri_side_offset=np.einsum("tsk,tsk->ts", side_n, tri),
+        tri_lo=tri.min(1),
+        tri_hi=tri.max(1),
+        facet_normal=fn,
+        facet_offset=f_off,
+        facet_convex=_facets_convex(tri, facet, fn, area[good]),
+        edges=edges,
+        edge_facets=e_fac,
+        edge_convex=e_cvx,
+        corners=corners,
+        corner_facets=c_facets,
+        corner_edges=c_edges,
+        corner_far=c_far,
+        **(
+            loops
+            or dict(
+                facet_loop=np.zeros((0, 1), int),
+                facet_loop_len=np.zeros(0, int),
+                facet_side_normal=np.zeros((0, 1, 3)),
+                facet_side_offset=np.zeros((0, 1)),
+            )
+        ),
+    )
+
+
+def _facets_convex(tri, facet, fn, area):
+    """(F,) whether each facet (its triangles' union) fills its convex hull."""
+    out = np.zeros(len(fn), bool)
+    members = _members(facet, len(fn))
+    for f in range(len(fn)):
+        pts = tri[members[f]].reshape(-1, 3)
+        xy = (pts - pts[0]) @ plane_basis(fn[f]).T
+        scale = max(float(np.ptp(xy, axis=0).max()), 1e-12)
+        hull = xy[convex_hull_2d(xy, 1e-9 * scale)]
+        if len(hull) < 3:
+            continue
+        x, y = hull[:, 0], hull[:, 1]
+        hull_area = 0.5 * abs(np.sum(x * np.roll(y, -1) - y * np.roll(x, -1)))
+        out[f] = area[members[f]].sum() >= hull_area * (1 - 1e-6)
+    return out
+
+
+def _members(facet, n_facets):
+    """[indices of the triangles of each facet] (one sort, not one scan per facet)."""
+    order = np.argsort(facet, kind="stable")
+    return np.split(order, np.searchsorted(facet[order], np.arange(1, n_facets)))
+
+
+def _chain(v, edges, e_fac, e_cvx):
+    """Merge sharp edges that continue straight on through a vertex between the same facets."""
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    if len(edges) == 0:
+        return edges, np.zeros((0, 2), np.int64), np.zeros(0, bool)
+    parent = list(range(len(edges)))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    at = {}
+    for i, (a, b) in enumerate(edges):
+        at.setdefault(int(a), []).append(i)
+        at.setdefault(int(b), []).append(i)
+    cos_straight = -np.cos(COPLANAR_ANGLE)
+    for x, (i, *rest) in at.items():
+        if len(rest) != 1:
+            continue
+        j = rest[0]
+        if set(e_fac[i]) != set(e_fac[j]):
+            continue
+        di = unit(v[edges[i][edges[i] != x][0]] - v[x])
+        dj = unit(v[edges[j][edges[j] != x][0]] - v[x])
+        if di @ dj <= cos_straight:
+            parent[find(i)] = find(j)
+    groups = {}
+    for i in range(len(edges)):
+        groups.setdefault(find(i), []).append(i)
+    out, fac, cvx = [], [], []
+    for members in groups.values():
+        ends, count = np.unique(edges[members].ravel(), return_counts=True)
+        ends = ends[count == 1]
+        if len(ends) != 2:  # a closed straight loop cannot happen; keep the parts
+            out += [edges[i] for i in members]
+            fac += [e_fac[i] for i in members]
+            cvx += [e_cvx[i] for i in members]
+            continue
+        out.append(ends)
+        fac.append(e_fac[members[0]])
+        cvx.append(bool(np.all(e_cvx[members])))
+    order = np.lexsort(np.array(out).T[::-1])
+    return (
+        np.array(out, dtype=np.int64)[order],
+        np.array(fac, dtype=np.int64)[order],
+        np.array(cvx, dtype=bool)[order],
+    )
+
+
+def _incidence(corners, pairs):
+    """(C, K) indices incident to each corner (vertex index) from (vertex, index) pairs, -1 pad."""
+    row = {int(c): i for i, c in enumerate(corners)}
+    lists = [[] for _ in corners]
+    for a, k in sorted(pairs):
+        if a in row:
+            lists[row[a]].append(k)
+    width = max([len(x) for x in lists] + [1])
+    out = -np.ones((len(corners), width), dtype=np.int64)
+    for i, x in enumerate(lists):
+        out[i, : len(x)] = x
+    return out
+
+
+def _facet_loops(v, faces, facet, fn):
+    """Boundary polygons of the facets of a convex mesh (see MeshFeatures)."""
+    loops = []
+    members = _members(facet, len(fn))
+    for f in range(len(fn)):
+        idx = np.unique(faces[members[f]])
+        xy = (v[idx] - v[idx[0]]) @ plane_basis(fn[f]).T
+        scale = max(float(np.ptp(xy, axis=0).max()), 1e-12)
+        loops.append(idx[convex_hull_2d(xy, 1e-9 * scale)])
+    k = max(len(x) for x in loops)
+    loop = np.array([np.r_[x, np.full(k - len(x), x[0])] for x in loops], dtype=np.int64)
+    length = np.array([len(x) for x in loops])
+    p, q = v[loop], v[np.roll(loop, -1, axis=1)]  # a loop of length K closes by the roll,
+    side = unit(np.cross(q - p, fn[:, None, :]))  # a shorter one by the padding (= first)
+    pad = np.arange(k)[None, :] >= length[:, None]
+    side[pad] = 0.0
+    off = np.einsum("fks,fks->fk", side, p)
+    return dict(
+        facet_loop=loop, facet_loop_len=length, facet_side_normal=side, facet_side_offset=off
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SmoothSurface:
+    """Smooth regions of a mesh at one `angle` (rad), over the triangles of its `MeshFeatures`.
+
+    tri_region (T,) region index of each triangle; facet_region (F,) of each facet;
+    corner_normal (T, 3, 3) outward unit normal at each triangle corner (crease-aware: the
+    angle-weighted mean over the region's triangles at that vertex); facet_adjacency (F, F)
+    sparse bool, facets sharing an edge (the diagonal set).
+    """
+
+    angle: float
+    tri_region: np.ndarray
+    facet_region: np.ndarray
+    corner_normal: np.ndarray
+    facet_adjacency: object
+
+    def normal_at(self, tri: int, point: np.ndarray, corners: np.ndarray) -> np.ndarray:
+        """(3,) outward unit normal at `point` (3,) on triangle `tri` (corners (3, 3)),
+        interpolated from its corner normals (barycentric)."""
+        a, b, c = corners
+        n = np.cross(b - a, c - a)
+        nn = n @ n
+        if nn <= 0:
+            return unit(self.corner_normal[tri].mean(0))
+        w1 = np.cross(c - b, point - b) @ n / nn
+        w2 = np.cross(a - c, point - c) @ n / nn
+        w = np.clip([w1, w2, 1.0 - w1 - w2], 0.0, None)
+        w = w / max(w.sum(), 1e-12)
+        return unit(w @ self.corner_normal[tri])
+
+
+def smooth_surface(mesh: trimesh.Trimesh, angle: float) -> SmoothSurface:
+    """The (cached) smooth regions of `mesh` at dihedral angle `angle` (rad); see the module
+    docstring."""
+    key = ("grasp_quality.geometry.smooth_surface", float(angle))
+    cached = mesh._cache[key]
+    if cached is None:
+        cached = _smooth(mesh, mesh_features(mesh), float(angle))
+        mesh._cache[key] = cached
+    return cached
+
+
+def _smooth(mesh: trimesh.Trimesh, f: MeshFeatures, angle: float) -> SmoothSurface:
+    n_tri = len(f.tri)
+    remap = -np.ones(len(mesh.faces), dtype=np.int64)
+    remap[f.tri_source] = np.arange(n_tri)
+    adj = remap[np.asarray(mesh.face_adjacency, dtype=np.int64).reshape(-1, 2)]
+    ok = np.all(adj >= 0, axis=1)
+    adj = adj[ok]
+    smooth = np.asarray(mesh.face_adjacency_angles, dtype=float)[ok] <= angle
+    graph = coo_matrix(
+        (np.ones(int(smooth.sum())), (adj[smooth, 0], adj[smooth, 1])), shape=(n_tri, n_tri)
+    )
+    _, region = connected_components(graph, directed=False)
+    n_facets = len(f.facet_normal)
+    facet_region = np.zeros(n_facets, dtype=np.int64)
+    facet_region[f.tri_facet] = region
+    # angle-weighted corner normals per (vertex, region)
+    faces = np.asarray(mesh.faces, dtype=np.int64)[f.tri_source]
+    t = f.tri
+    e1, e2 = np.roll(t, -1, axis=1) - t, np.roll(t, 1, axis=1) - t
+    cosang = np.einsum("tck,tck->tc", unit(e1), unit(e2))
+    weight = np.arccos(np.clip(cosang, -1.0, 1.0))
+    key = faces * (int(region.max()) + 1 if n_tri else 1) + region[:, None]
+    uniq, inv = np.unique(key.ravel(), return_inverse=True)
+    acc = np.zeros((len(uniq), 3))
+    np.add.at(acc, inv, (weight[:, :, None] * f.tri_normal[:, None, :]).reshape(-1, 3))
+    corner = unit(acc)[inv].reshape(n_tri, 3, 3)
+    fa, fb = f.tri_facet[adj[:, 0]], f.tri_facet[adj[:, 1]]
+    diag = np.arange(n_facets)
+    facet_adj = coo_matrix(
+        (np.ones(2 * len(fa) + n_facets, bool), (np.r_[fa, fb, diag], np.r_[fb, fa, diag])),
+        shape=(n_facets, n_facets),
+    ).tocsr()
+    for a in (region, facet_region, corner):
+        a.setflags(write=False)
+    return SmoothSurface(angle, region, facet_region, corner, facet_adj)
