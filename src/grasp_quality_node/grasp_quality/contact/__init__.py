@@ -1,1 +1,2 @@
-"""Contact: collision queries, closing the fingers, mesh features, contact patches and their friction cones."""
+"""Contact: collision queries, closing the fingers, contact patches and regions, friction
+cones."""

@@ -6,7 +6,8 @@ its upper limit for a finger whose profile says `closes_toward: lower`) toward t
 mimic (coupled) joints following, and stops at the first value at which one of the links it
 moves comes within `tolerance` of the object. The links it moves are `Finger.links`: the subtrees
 of the closing joint and of every joint that mimics it, in this finger or in another one (a
-mimic-coupled jaw stops the closing as soon as it touches, so no link ends inside the object). The search is bracketed:
+mimic-coupled jaw stops the closing as soon as it touches, so no link ends inside the object).
+The search is bracketed:
 
 1. advancement: from a sample at distance d (per moving link L: d_L, and V_L a bound on the speed
    of any point of L per unit of the closing parameter), step by min_L (0.9 d_L + overshoot)/V_L.

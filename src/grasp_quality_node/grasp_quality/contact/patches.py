@@ -273,8 +273,12 @@ class _Context:
         items = list(self.patches) + list(self.drops)
         if not items or surf.angle <= 0:
             return
-        pts = [np.vstack([np.reshape(getattr(it, "vertices", it.position), (-1, 3)),
-                          self.support[id(it)]]) for it in items]
+        pts = [
+            np.vstack(
+                [np.reshape(getattr(it, "vertices", it.position), (-1, 3)), self.support[id(it)]]
+            )
+            for it in items
+        ]
         query = SurfaceQuery(obj, surf, np.vstack(pts), self.tol)
         if len(query.cand) == 0:
             return
@@ -694,7 +698,7 @@ def _corner_drops(ctx, L, obj, o_edges, o_corners, v_touch, w_touch):
     if len(o_corners):  # corner on corner
         dist = np.linalg.norm(L.C[:, None, :] - W[None, :, :], axis=2)
         free = ~(v_touch | v_edge)[:, None] & ~(w_touch | w_edge)[None, :]
-        for c, k in zip(*np.nonzero((dist <= tol) & free)):
+        for _c, k in zip(*np.nonzero((dist <= tol) & free)):
             ctx.drop(W[k], "link corner on an object corner: no tangent plane")
 
 

@@ -103,8 +103,14 @@ def _turning(x: np.ndarray, y: np.ndarray, extent: float) -> float:
     return abs(dx @ (y - y.mean()) / var) * extent
 
 
-def region_of(points: np.ndarray, query: SurfaceQuery, eps: float, narrow: float,
-              narrow_aspect: float, max_vertices: int):
+def region_of(
+    points: np.ndarray,
+    query: SurfaceQuery,
+    eps: float,
+    narrow: float,
+    narrow_aspect: float,
+    max_vertices: int,
+):
     """The region (kind, vertices (k, 3), inward normals (k, 3)) of a curved group's points
     (n, 3) on the object surface; kind is 'point', 'line' or 'plane' (see the module doc)."""
     normals = np.array([query.inward_normal(p) for p in points])
@@ -124,8 +130,10 @@ def region_of(points: np.ndarray, query: SurfaceQuery, eps: float, narrow: float
     conform_a = _turning(xy @ axis, normals @ a3, len_a) <= CONFORM_ANGLE
     conform_b = len_b <= eps or _turning(xy @ perp, normals @ b3, len_b) <= CONFORM_ANGLE
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
-    if conform_a and conform_b and not (
-        width <= eps or (width <= narrow and len_a >= narrow_aspect * width)
+    if (
+        conform_a
+        and conform_b
+        and not (width <= eps or (width <= narrow and len_a >= narrow_aspect * width))
     ):
         poly = xy[hull][simplify_polygon(xy[hull], max_vertices)]
         return "plane", *_on_surface(query, c + poly @ basis)

@@ -73,17 +73,17 @@ class Joint:
         """(3, 16): origin @ motion(q) = [1, f(q), g(q)] @ terms (flattened 4x4), with
         Rodrigues for revolute joints (f = sin q, g = 1 - cos q) and f = q, g = 0 for prismatic
         ones; precomputed for fast kinematics."""
-        O = np.array(self.origin, dtype=float)
+        org = np.array(self.origin, dtype=float)
         Q1 = np.zeros((4, 4))
         Q2 = np.zeros((4, 4))
         if self.type in ("revolute", "continuous"):
             x, y, z = self.axis
             K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-            Q1[:3, :3] = O[:3, :3] @ K
-            Q2[:3, :3] = O[:3, :3] @ (K @ K)
+            Q1[:3, :3] = org[:3, :3] @ K
+            Q2[:3, :3] = org[:3, :3] @ (K @ K)
         elif self.type == "prismatic":
-            Q1[:3, 3] = O[:3, :3] @ self.axis
-        return np.stack([O.ravel(), Q1.ravel(), Q2.ravel()])
+            Q1[:3, 3] = org[:3, :3] @ self.axis
+        return np.stack([org.ravel(), Q1.ravel(), Q2.ravel()])
 
     def transform(self, q: float) -> np.ndarray:
         """origin @ motion(q): the child frame in the parent frame."""
@@ -226,8 +226,8 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
 
     Joints named in `values` take that value (a mimic joint named there overrides its
     coupling: breakaway sets distal joints this way). Closing joints not named take their open
-    value (`Hand.open_value`: the open hand), other active joints 0 clipped to their limits; mimic joints not named
-    follow their leader: multiplier * leader + offset.
+    value (`Hand.open_value`: the open hand), other active joints 0 clipped to their limits;
+    mimic joints not named follow their leader: multiplier * leader + offset.
     """
     values = {} if values is None else values
     for name, v in values.items():

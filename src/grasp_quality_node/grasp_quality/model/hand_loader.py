@@ -10,6 +10,7 @@ Every error names the file and the element at fault.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from types import MappingProxyType
 
@@ -37,24 +38,73 @@ from grasp_quality.model.shapes import (
     sphere_shape,
 )
 
+#: environment variables searched for `package://` URIs (see `package_dirs`)
+ROS_PACKAGE_PATH_ENV = "ROS_PACKAGE_PATH"
 
-def _resolve_mesh_path(filename: str, urdf_path: Path) -> Path:
-    """package://pkg/rel, file://abs, absolute or relative to the URDF's directory."""
+
+def package_dirs(pkg: str, urdf_path: Path) -> tuple[list[Path], list[str]]:
+    """Candidate directories of ROS package `pkg` for a URDF, in search order, and a description
+    of every place searched (for the error when none exists):
+
+    1. an ancestor directory of the URDF named `pkg` (a source or share layout);
+    2. the model roots (`locations.model_roots`): a root named `pkg`, or `<root>/<pkg>`;
+    3. the ament index of the running install: `<prefix>/share/<pkg>` for each prefix of
+       AMENT_PREFIX_PATH;
+    4. ROS_PACKAGE_PATH: each entry named `pkg`, or `<entry>/<pkg>`.
+    """
+    from grasp_quality.model.locations import model_roots  # local: no import cycle
+
+    found, looked = [], []
+    ancestors = [p for p in urdf_path.resolve().parents if p.name == pkg]
+    found += ancestors
+    looked += [str(a) for a in ancestors] or [f"the URDF's parent directories (none named '{pkg}')"]
+    for root in model_roots():
+        for c in ([root] if root.name == pkg else []) + [root / pkg]:
+            found.append(c)
+            looked.append(str(c))
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix.strip():
+            c = Path(prefix) / "share" / pkg
+            found.append(c)
+            looked.append(str(c))
+    for entry in os.environ.get(ROS_PACKAGE_PATH_ENV, "").split(os.pathsep):
+        if entry.strip():
+            e = Path(entry)
+            for c in ([e] if e.name == pkg else []) + [e / pkg]:
+                found.append(c)
+                looked.append(str(c))
+    if not os.environ.get("AMENT_PREFIX_PATH", "").strip():
+        looked.append("AMENT_PREFIX_PATH (not set)")
+    if not os.environ.get(ROS_PACKAGE_PATH_ENV, "").strip():
+        looked.append(f"{ROS_PACKAGE_PATH_ENV} (not set)")
+    return [c for c in found if c.is_dir()], [x for x in looked if x]
+
+
+def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> Path:
+    """package://pkg/rel (see `package_dirs`; the first package directory holding `rel` wins,
+    else the first one found), file://abs, absolute or relative to the URDF's directory. An
+    unknown package is a GraspInputError naming it and every place searched."""
     if filename.startswith("file://"):
         return Path(filename[len("file://") :])
     if filename.startswith("package://"):
         rest = filename[len("package://") :]
         pkg, _, rel = rest.partition("/")
-        # the package directory: an ancestor of the URDF named `pkg` (source or share layout)
-        for parent in urdf_path.resolve().parents:
-            if parent.name == pkg:
-                return parent / rel
-        try:  # an installed ROS package, when ament_index is around
-            from ament_index_python.packages import get_package_share_directory
-
-            return Path(get_package_share_directory(pkg)) / rel
-        except Exception:
-            return Path(rel)
+        if not pkg or not rel:
+            raise GraspInputError(
+                f"{where or urdf_path}: mesh URI {filename!r} has no package/path"
+            )
+        dirs, looked = package_dirs(pkg, urdf_path)
+        for d in dirs:
+            if (d / rel).is_file():
+                return d / rel
+        if dirs:
+            return dirs[0] / rel  # the package exists, the file does not: load_mesh says so
+        raise GraspInputError(
+            f"{where or urdf_path}: package '{pkg}' of mesh URI {filename!r} not found; "
+            f"searched: {'; '.join(looked)}. Put the package's directory on "
+            f"{ROS_PACKAGE_PATH_ENV} or in a model root (GRASP_QUALITY_MODEL_PATH), or source "
+            f"the ROS install that has it"
+        )
     p = Path(filename)
     return p if p.is_absolute() else urdf_path.parent / p
 
@@ -77,10 +127,9 @@ def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
             elif g.mesh is not None:
                 if not g.mesh.filename:
                     raise GraspInputError(f"{where}: <mesh> without filename")
+                what = f"{urdf_path}: link '{ylink.name}': collision mesh '{g.mesh.filename}'"
                 m = load_mesh(
-                    _resolve_mesh_path(g.mesh.filename, urdf_path),
-                    f"{urdf_path}: link '{ylink.name}': collision mesh '{g.mesh.filename}'",
-                    process=True,
+                    _resolve_mesh_path(g.mesh.filename, urdf_path, what), what, process=True
                 )
                 shapes.append(mesh_shape(m, origin, g.mesh.scale))
             else:

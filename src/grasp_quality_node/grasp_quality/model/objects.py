@@ -17,14 +17,16 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import trimesh
 import yaml
 
+from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.features import MeshFeatures, mesh_features, smooth_surface
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.validate import ID_PATTERN
 
@@ -42,7 +44,9 @@ class GraspObject:
     id: the object's id; mesh: closed, outward-wound trimesh in the object frame (m);
     material: friction table material; mass (kg); density (kg/m^3, uniform);
     center_of_mass: (3,) m, object frame; max_radius: m, from the centre of mass to the
-    farthest vertex; source: the YAML file.
+    farthest vertex; source: the YAML file; features: the mesh's contact features
+    (`geometry.features`), built once at load (with the default smooth regions), so that no
+    evaluation pays for them.
     """
 
     id: str
@@ -53,6 +57,7 @@ class GraspObject:
     center_of_mass: np.ndarray
     max_radius: float
     source: Path
+    features: MeshFeatures | None = field(default=None, repr=False)
 
     @property
     def volume(self) -> float:
@@ -86,16 +91,20 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
         process=True,
         metadata={"file_path": str(path)},
     )
-    # zero-area triangles carry no surface; drop them (and any vertex left unused)
-    keep = mesh.nondegenerate_faces()
-    if not np.all(keep):
-        mesh.update_faces(keep)
-        mesh.remove_unreferenced_vertices()
+    # the file's own mesh (duplicate vertices merged) decides whether it is closed
     if not mesh.is_watertight:
         raise GraspInputError(
-            f"{where}: mesh file {path} is not watertight (a closed surface "
-            f"is needed for the volume, centre of mass and contacts)"
+            f"{where}: mesh file {path} is not watertight (not closed): {open_mesh_report(mesh)}"
         )
+    # zero-area triangles carry no surface: drop them (and any vertex left unused) only when the
+    # mesh stays closed; else keep them (contact location skips zero-area triangles anyway)
+    keep = mesh.nondegenerate_faces()
+    if not np.all(keep):
+        trial = mesh.copy()
+        trial.update_faces(keep)
+        trial.remove_unreferenced_vertices()
+        if trial.is_watertight:
+            mesh = trial
     if not mesh.is_winding_consistent:
         raise GraspInputError(f"{where}: mesh file {path}: triangle winding is not consistent")
     if not mesh.volume > 0:
@@ -110,6 +119,31 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
             f"in metres (set 'scale: 0.001' for millimetres)"
         )
     return mesh
+
+
+def open_mesh_report(mesh: trimesh.Trimesh) -> str:
+    """What is open in a mesh and how to repair it, for error messages: boundary edges (used by
+    one triangle), non-manifold edges (by three or more), the number of bodies."""
+    edges = np.asarray(mesh.edges_sorted, dtype=np.int64).reshape(-1, 2)
+    _, count = np.unique(edges, axis=0, return_counts=True)
+    boundary, nonmanifold = int(np.sum(count == 1)), int(np.sum(count > 2))
+    try:
+        bodies = int(mesh.body_count)
+    except Exception:  # noqa: BLE001 - informative only
+        bodies = -1
+    parts = [f"{boundary} boundary edge(s) (holes: edges of one triangle only)"]
+    if nonmanifold:
+        parts.append(f"{nonmanifold} edge(s) shared by three or more triangles")
+    if bodies >= 0:
+        parts.append(f"{bodies} connected bod{'y' if bodies == 1 else 'ies'}")
+    return (
+        ", ".join(parts)
+        + "; a closed (watertight) surface is needed for the volume, centre of mass and "
+        "contacts. Repair it, e.g. with trimesh (trimesh.repair.fill_holes(mesh), "
+        "trimesh.repair.fix_winding(mesh), then mesh.export(...)) or MeshLab (Filters > "
+        "Cleaning and Repairing > Remove Duplicate Vertices, Close Holes), or export a closed "
+        "mesh from the CAD or scanning tool"
+    )
 
 
 def load_object(yaml_path, friction_table=None) -> GraspObject:
@@ -173,4 +207,8 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
     com = np.array(mesh.center_mass, dtype=float)
     com.setflags(write=False)
     max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius, yaml_path)
+    features = mesh_features(mesh)
+    smooth_surface(mesh, DEFAULT_SMOOTH_ANGLE)
+    return GraspObject(
+        oid, mesh, material, float(mass), float(density), com, max_radius, yaml_path, features
+    )

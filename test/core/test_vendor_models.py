@@ -1,0 +1,135 @@
+"""Vendor URDFs as shipped, and coupled fingers: package:// meshes (STL, DAE, OBJ) resolved
+through the model roots, the ament index and ROS_PACKAGE_PATH; a gripper closed at q = 0
+(`closes_toward: lower`); a mimic finger that touches first stops the closing (no link ends
+inside the object, checked with the engine's own collision check)."""
+
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasp_quality.engine import OK, Engine
+from grasp_quality.errors import GraspInputError
+from grasp_quality.model import registry
+from grasp_quality.model.hand_loader import load_hand
+
+MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
+HAND_DIR = MODELS / "hands" / "vendor_gripper"
+PKG = MODELS / "vendor_gripper_description"
+TOL = 1e-4
+HALF = 0.015  # half width (y) of the test block
+
+
+@pytest.fixture
+def models(tmp_path, monkeypatch):
+    """The test model root plus a 30 x 30 x 30 mm block (wood) in tmp_path."""
+    d = tmp_path / "objects" / "block30"
+    d.mkdir(parents=True)
+    trimesh.creation.box((0.03, 2 * HALF, 0.03)).export(d / "block30.stl")
+    (d / "block30.yaml").write_text("mesh: block30.stl\nmaterial: wood\nmass: 0.02\n")
+    monkeypatch.setenv("GRASP_QUALITY_MODEL_PATH", os.pathsep.join([str(MODELS), str(tmp_path)]))
+    registry.clear_caches()
+    yield tmp_path
+    registry.clear_caches()
+
+
+def test_vendor_gripper_loads_unedited(models):
+    hand = registry.load_hand_by_id("vendor_gripper")
+    # three mesh formats, all through package:// URIs
+    assert all(len(hand.links[n].shapes) == 1 for n in ("hand", "left_finger", "right_finger"))
+    (finger,) = hand.fingers
+    assert finger.closes_toward == "lower" and finger.direction == -1.0
+    # the mimic finger is moved by the closing joint although it is in no finger's chain
+    assert set(finger.links) == {"left_finger", "right_finger"}
+    assert hand.open_value("finger_joint1") == pytest.approx(0.04)  # open at the upper limit
+    assert hand.closed_limit("finger_joint1") == 0.0
+
+
+@pytest.mark.parametrize("offset", [-0.012, -0.005, 0.005, 0.012])
+def test_off_centre_object_no_finger_ends_inside(models, offset):
+    """Fingers' inner faces are at y = +q (left) and y = -q (right, mimic). The block centred at
+    y = offset: the nearer face is at |offset| + HALF, so closing must stop there with the nearer
+    finger touching and nothing inside the block."""
+    engine = Engine(tolerance=TOL)
+    # hand 5 mm below the block's bottom face (block from z = -15 mm; fingers from z = 2 mm)
+    ev = engine.evaluate("vendor_gripper", "block30", (0.0, -offset, -0.02), (0, 0, 0, 1))
+    assert ev.status == OK, ev.message
+    q = ev.joints["finger_joint1"]
+    assert abs(offset) + HALF <= q <= abs(offset) + HALF + TOL
+    near = "left_finger" if offset > 0 else "right_finger"
+    assert {p.link for p in ev.patches} == {near}
+    # the engine's own collision check on the returned joints: nothing penetrates
+    again = engine.evaluate(
+        "vendor_gripper", "block30", (0.0, -offset, -0.02), (0, 0, 0, 1), ev.joints, close=False
+    )
+    assert again.status == OK and again.colliding_links == ()
+
+
+def test_centred_object_both_fingers_touch(models):
+    ev = Engine(tolerance=TOL).evaluate("vendor_gripper", "block30", (0, 0, -0.02), (0, 0, 0, 1))
+    assert ev.status == OK
+    assert {p.link for p in ev.patches} == {"left_finger", "right_finger"}
+    assert ev.quality.force_closure  # two rubber pads squeezing a wooden block
+
+
+def _copy_hand(dst: Path, urdf_text: str | None = None) -> tuple[Path, Path]:
+    dst.mkdir(parents=True)
+    urdf = dst / "vendor_gripper.urdf"
+    urdf.write_text(urdf_text or (HAND_DIR / "vendor_gripper.urdf").read_text())
+    shutil.copy(HAND_DIR / "grasp_profile.yaml", dst / "grasp_profile.yaml")
+    return urdf, dst / "grasp_profile.yaml"
+
+
+def test_package_resolved_through_ros_package_path(tmp_path, monkeypatch):
+    monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
+    shutil.copytree(PKG, tmp_path / "ws" / "src" / "vendor_gripper_description")
+    urdf, prof = _copy_hand(tmp_path / "elsewhere")
+    with pytest.raises(GraspInputError, match="vendor_gripper_description.*not found"):
+        load_hand(urdf, prof)
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "ws" / "src"))
+    hand = load_hand(urdf, prof)
+    assert hand.links["left_finger"].shapes[0].mesh is not None
+
+
+def test_package_resolved_through_the_ament_index(tmp_path, monkeypatch):
+    monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    prefix = tmp_path / "install"
+    shutil.copytree(PKG, prefix / "share" / "vendor_gripper_description")
+    urdf, prof = _copy_hand(tmp_path / "elsewhere")
+    monkeypatch.setenv(
+        "AMENT_PREFIX_PATH", os.pathsep.join([str(prefix), os.environ.get("AMENT_PREFIX_PATH", "")])
+    )
+    hand = load_hand(urdf, prof)
+    assert len(hand.links["right_finger"].shapes) == 1
+
+
+def test_unknown_package_names_it_and_where_it_looked(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "rpp"))
+    text = (HAND_DIR / "vendor_gripper.urdf").read_text()
+    urdf, prof = _copy_hand(
+        tmp_path / "h", text.replace("vendor_gripper_description/meshes/hand", "no_such_pkg/hand")
+    )
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    msg = str(e.value)
+    assert "no_such_pkg" in msg and "searched" in msg and str(tmp_path / "rpp") in msg
+    assert "link 'hand'" in msg
+
+
+def test_closes_toward_is_checked(tmp_path):
+    urdf, prof = _copy_hand(tmp_path / "h")
+    prof.write_text(prof.read_text().replace("closes_toward: lower", "closes_toward: inward"))
+    with pytest.raises(GraspInputError, match="closes_toward"):
+        load_hand(urdf, prof)
+
+
+def test_default_closing_direction_unchanged(models):
+    """A profile without closes_toward closes from the lower limit (the shipped hands)."""
+    hand = registry.load_hand_by_id("jaw")
+    assert all(f.closes_toward == "upper" for f in hand.fingers)
+    assert hand.open_values() == {"left_joint": 0.0, "right_joint": 0.0}
+    assert np.isclose(hand.closed_limit("left_joint"), 0.06)
