@@ -48,7 +48,7 @@ import numpy as np
 
 from grasp_quality import validate
 from grasp_quality.contact.friction import friction_cone_edges
-from grasp_quality.contact.regions import CONFORM_ANGLE, SurfaceQuery, region_of
+from grasp_quality.contact.regions import FLAT_TURNING, SurfaceQuery, region_of
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_CONTACT_TOLERANCE,
@@ -282,13 +282,19 @@ class _Context:
         query = SurfaceQuery(obj, surf, np.vstack(pts), self.tol)
         if len(query.cand) == 0:
             return
-        facets, region = [], []
-        for p in pts:
+        query.batch(np.vstack(pts + [np.reshape(it.position, (1, 3)) for it in items]))
+        # a finding's smooth region is the one at its middle (a line across a cylinder's side
+        # may end on the sharp rim); its facets are the ones its points touch in that region
+        facets, region, touched = [], [], []
+        for it, p in zip(items, pts):
+            core = np.reshape(it.position, (1, 3))
+            r = np.unique(surf.tri_region[query.touched(core[0], self.eps)])
             tris = np.unique(np.concatenate([query.touched(x, self.eps) for x in p]))
-            f = np.unique(obj.tri_facet[tris])
-            r = np.unique(surf.facet_region[f])
-            facets.append(f)
-            region.append(int(r[0]) if len(r) == 1 else -1)
+            if len(r) == 1:
+                tris = tris[surf.tri_region[tris] == r[0]]
+            touched.append(tris)
+            facets.append(np.unique(obj.tri_facet[tris]))
+            region.append(int(r[0]) if len(r) == 1 and len(tris) else -1)
         # a drop is eligible only on a smooth edge or corner (two facets or more of one region)
         eligible = [
             region[i] >= 0 and (isinstance(it, ContactPatch) or len(facets[i]) > 1)
@@ -304,9 +310,10 @@ class _Context:
             return i
 
         adj = surf.facet_adjacency
+        reach = {i: set(adj[facets[i]].indices.tolist()) for i in idx}  # facets and neighbours
         for a, i in enumerate(idx):
             for j in idx[a + 1 :]:
-                if region[i] == region[j] and adj[facets[i]][:, facets[j]].nnz:
+                if region[i] == region[j] and not reach[i].isdisjoint(facets[j].tolist()):
                     parent[find(i)] = find(j)
         groups = defaultdict(list)
         for i in idx:
@@ -314,12 +321,22 @@ class _Context:
         remove = set()
         for members in groups.values():
             P = np.vstack([pts[i] for i in members])
-            N = np.array([query.inward_normal(x) for x in P])
+            tris = np.unique(np.concatenate([touched[i] for i in members]))
             has_drop = any(not isinstance(items[i], ContactPatch) for i in members)
-            if not has_drop and np.min(N @ unit(N.mean(0))) >= math.cos(0.5 * CONFORM_ANGLE):
+            # flat where the smooth surface is one plane: every corner normal of the touched
+            # triangles is within FLAT_TURNING of their mean (a box face at any tessellation)
+            cn = surf.corner_normal[tris].reshape(-1, 3)
+            if not has_drop and np.min(cn @ unit(cn.sum(0))) >= math.cos(FLAT_TURNING):
                 continue  # flat: the patches as found
             kind, verts, normals = region_of(
-                P, query, self.eps, self.narrow, NARROW_ASPECT, max_vertices
+                P,
+                query,
+                self.tol,
+                self.eps,
+                self.narrow,
+                NARROW_ASPECT,
+                max_vertices,
+                region[members[0]],
             )
             remove.update(id(items[i]) for i in members)
             self.add(PatchType(kind), verts, normals.mean(0), P, normals)
@@ -401,10 +418,16 @@ def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
     tris, m, dm, D = tris[near], m[near], dm[near], D[:, near]
     ow = obj.vertices
     oe = obj.edges
-    s0, s1 = ow[oe[:, 0]] @ L.nF.T - L.dF, ow[oe[:, 1]] @ L.nF.T - L.dF
-    o_sharp = np.flatnonzero(~np.any((s0 > tol) & (s1 > tol), axis=1))
+    # object edges and corners within the link's box first (a fine mesh has many), then the
+    # ones not more than tol outside one link face
+    e0, e1 = ow[oe[:, 0]], ow[oe[:, 1]]
+    box = np.flatnonzero(np.all(np.minimum(e0, e1) <= hi, 1) & np.all(np.maximum(e0, e1) >= lo, 1))
+    s0, s1 = e0[box] @ L.nF.T - L.dF, e1[box] @ L.nF.T - L.dF
+    o_sharp = box[~np.any((s0 > tol) & (s1 > tol), axis=1)]
     o_edges = o_sharp[obj.edge_convex[o_sharp]]
-    o_corners = np.flatnonzero(~np.any(ow[obj.corners] @ L.nF.T - L.dF > tol, axis=1))
+    wc = ow[obj.corners]
+    cbox = np.flatnonzero(np.all(wc <= hi, 1) & np.all(wc >= lo, 1))
+    o_corners = cbox[~np.any(wc[cbox] @ L.nF.T - L.dF > tol, axis=1)]
     flat = _face_face(ctx, L, obj, tris, m, dm, D)
     _link_edge_on_face(ctx, L, obj, tris, m, dm, D)
     _object_edge_on_face(ctx, L, obj, o_edges)

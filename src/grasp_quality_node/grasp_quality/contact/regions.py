@@ -13,18 +13,22 @@ module turns the findings of one link that lie on one smooth part of the object 
    tangent plane exists) of the same smooth region whose facets are the same or adjacent are one
    group (connectivity through the object surface).
 3. Each point of a group gets the surface normal of the smooth surface there (barycentric
-   interpolation of crease-aware corner normals). A group of patches whose normals all agree
-   within `CONFORM_ANGLE` is flat: its patches are kept exactly as found (so a flat face, at any
-   tessellation, gives today's polygon, and the polyhedral handset is unchanged).
+   interpolation of crease-aware corner normals). A group of patches on triangles whose corner
+   normals all lie within `FLAT_TURNING` of their mean (the smooth surface is one plane there)
+   is flat: its patches are kept exactly as found (so a flat face, at any
+   tessellation, gives the polygon of the feature pairs, and the polyhedral handset is
+   unchanged).
 4. A curved group is one region. Its points are projected on the tangent plane of its mean
    normal; their convex hull gives the outline, with a long axis and a width. Along each of the
    two axes the surfaces conform when the normal turns by at most `CONFORM_ANGLE` over the
-   region's extent (the turning is the least-squares slope of the normal's component along the
-   axis, times the extent: a scanned surface's noise averages out). Where they do not conform
-   (a sphere, across a cylinder) the extent is an artefact of the contact tolerance (the band of
-   width 2 sqrt(2 R tol) on a radius R) and the region collapses to its middle along that axis:
-   a sphere gives a POINT, a cylinder a LINE along its axis, a gently curved large surface a
-   PLANE. A PLANE outline is simplified to at most `max_vertices` vertices (dropping the vertex
+   region's extent by at most `FLAT_TURNING` (the turning is the least-squares slope of the
+   normal's component along the axis, times the extent: a scanned surface's noise averages
+   out), or when the object surface's sagitta over the extent exceeds `CONFORM_SAGITTA`
+   tolerances (the link follows the curvature, as a finger inside a mug may). Otherwise the
+   extent is an artefact of the contact tolerance (a flat pad on a radius R touches a band of
+   width 2 sqrt(2 R tol), sagitta tol; a convex link on a convex object less) and the region
+   collapses to its middle along that axis: a sphere gives a POINT, a cylinder a LINE along
+   its axis. A PLANE outline is simplified to at most `max_vertices` vertices (dropping the vertex
    whose removal loses least area: the polygon stays inside the hull, so the wrenches are a
    subset and epsilon a lower bound).
 5. Every vertex of a region lies on the object surface and carries its own surface normal
@@ -36,49 +40,102 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from grasp_quality.geometry.features import MeshFeatures, SmoothSurface
 from grasp_quality.geometry.polygons import (
-    closest_on_triangles,
-    convex_hull_2d,
+    closest_on_triangles_many,
     plane_basis,
     unit,
     width_and_axis,
 )
 
-#: the surfaces conform along an axis when the normal turns by at most this (rad) over the region
-CONFORM_ANGLE = math.radians(1.0)
+#: along an axis over which the normal turns by at most this (rad), the surface is flat (and a
+#: group on triangles whose corner normals are all within it of their mean is flat)
+FLAT_TURNING = math.radians(0.1)
+#: along an axis where the object surface's sagitta over the region exceeds this many contact
+#: tolerances, the link follows the curvature (the region is not the tolerance band alone)
+CONFORM_SAGITTA = 2.0
 
 
 class SurfaceQuery:
-    """Closest points and smooth normals on the object triangles near a set of points."""
+    """Closest points and smooth normals on the object triangles near a set of points (the
+    candidates: triangles whose bounding boxes come within `reach` of the points' box). Queries
+    are memoised; `batch` answers many points in one vectorised pass."""
+
+    #: points per vectorised pass (bounds the (points, triangles, 3) temporaries)
+    CHUNK = 64
 
     def __init__(self, obj: MeshFeatures, surf: SmoothSurface, points: np.ndarray, reach: float):
         lo, hi = points.min(0) - reach, points.max(0) + reach
-        self.obj, self.surf = obj, surf
+        self.obj, self.surf, self.reach = obj, surf, reach
         self.cand = np.flatnonzero(np.all(obj.tri_lo <= hi, 1) & np.all(obj.tri_hi >= lo, 1))
+        self._memo: dict[tuple, tuple] = {}
 
-    def closest(self, p: np.ndarray):
-        """(closest point (3,), its triangle, distances (c,) to the candidate triangles)."""
-        t = self.obj.tri[self.cand]
-        q = closest_on_triangles(p, t[:, 0], t[:, 1], t[:, 2])
-        d = np.linalg.norm(q - p, axis=1)
-        k = int(np.argmin(d))
-        return q[k], int(self.cand[k]), d
+    def _pool(self, region: int) -> np.ndarray:
+        if region >= 0:
+            own = self.cand[self.surf.tri_region[self.cand] == region]
+            if len(own):
+                return own
+        return self.cand
+
+    def batch(self, points: np.ndarray, region: int = -1) -> None:
+        """Answer `closest` for every point of (n, 3) at once."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        todo = [p for p in pts if (p.tobytes(), region) not in self._memo]
+        if not todo:
+            return
+        pool = self._pool(region)
+        lo, hi = self.obj.tri_lo[pool], self.obj.tri_hi[pool]
+        P = np.unique(np.array(todo), axis=0)  # sorted: chunks are compact in space
+        for s in range(0, len(P), self.CHUNK):
+            chunk = P[s : s + self.CHUNK]
+            a, b = chunk.min(0) - self.reach, chunk.max(0) + self.reach
+            local = pool[np.all(lo <= b, 1) & np.all(hi >= a, 1)]
+            q, k, d = self._nearest(chunk, local if len(local) else pool)
+            far = d[np.arange(len(chunk)), k] > self.reach
+            for i, p in enumerate(chunk):
+                if far[i]:  # the box was not enough: every candidate
+                    q1, k1, d1 = self._nearest(p[None], pool)
+                    self._memo[(p.tobytes(), region)] = (
+                        q1[0, k1[0]],
+                        int(pool[k1[0]]),
+                        pool,
+                        d1[0],
+                    )
+                else:
+                    tris = local if len(local) else pool
+                    self._memo[(p.tobytes(), region)] = (q[i, k[i]], int(tris[k[i]]), tris, d[i])
+
+    def _nearest(self, points: np.ndarray, tris: np.ndarray):
+        t = self.obj.tri[tris]
+        q = closest_on_triangles_many(points, t[:, 0], t[:, 1], t[:, 2])
+        d = np.linalg.norm(q - points[:, None, :], axis=2)
+        return q, np.argmin(d, axis=1), d
+
+    def closest(self, p: np.ndarray, region: int = -1):
+        """(closest point (3,), its triangle, the triangles looked at (c,), their distances
+        (c,)), on the triangles of smooth region `region` only when it is >= 0."""
+        p = np.asarray(p, dtype=float).reshape(3)
+        key = (p.tobytes(), region)
+        if key not in self._memo:
+            self.batch(p[None], region)
+        return self._memo[key]
 
     def touched(self, p: np.ndarray, eps: float) -> np.ndarray:
         """Object triangles within eps of p (at least the closest one)."""
-        _, k, d = self.closest(p)
-        near = self.cand[d <= max(eps, d.min() + 1e-12)]
+        _, k, tris, d = self.closest(p)
+        near = tris[d <= max(eps, d.min() + 1e-12)]
         return near if len(near) else np.array([k])
 
-    def project(self, p: np.ndarray):
-        """(point on the surface (3,), inward unit normal (3,)) nearest to p."""
-        q, k, _ = self.closest(p)
+    def project(self, p: np.ndarray, region: int = -1):
+        """(point on the surface (3,), inward unit normal (3,)) nearest to p (on smooth region
+        `region` when >= 0: a region's normals never come from across a sharp edge)."""
+        q, k, _, _ = self.closest(p, region)
         return q, -self.surf.normal_at(k, q, self.obj.tri[k])
 
-    def inward_normal(self, p: np.ndarray) -> np.ndarray:
-        return self.project(p)[1]
+    def inward_normal(self, p: np.ndarray, region: int = -1) -> np.ndarray:
+        return self.project(p, region)[1]
 
 
 def simplify_polygon(xy: np.ndarray, max_vertices: int) -> np.ndarray:
@@ -106,29 +163,32 @@ def _turning(x: np.ndarray, y: np.ndarray, extent: float) -> float:
 def region_of(
     points: np.ndarray,
     query: SurfaceQuery,
+    tol: float,
     eps: float,
     narrow: float,
     narrow_aspect: float,
     max_vertices: int,
+    region: int = -1,
 ):
     """The region (kind, vertices (k, 3), inward normals (k, 3)) of a curved group's points
     (n, 3) on the object surface; kind is 'point', 'line' or 'plane' (see the module doc)."""
-    normals = np.array([query.inward_normal(p) for p in points])
+    query.batch(points, region)
+    normals = np.array([query.inward_normal(p, region) for p in points])
     nbar = unit(normals.mean(0))
     if not nbar.any():
         nbar = normals[0]
     basis = plane_basis(nbar)
     c = points.mean(0)
     xy = (points - c) @ basis.T
-    hull = convex_hull_2d(xy, eps)
+    hull = _hull(xy, eps)
     if len(hull) == 1:
-        return "point", *_on_surface(query, c + xy[hull] @ basis)
+        return "point", *_on_surface(query, c + xy[hull] @ basis, region)
     width, axis, along, across = width_and_axis(xy[hull])
     perp = np.array([-axis[1], axis[0]])
     a3, b3 = axis @ basis, perp @ basis
     len_a, len_b = along[1] - along[0], across[1] - across[0]
-    conform_a = _turning(xy @ axis, normals @ a3, len_a) <= CONFORM_ANGLE
-    conform_b = len_b <= eps or _turning(xy @ perp, normals @ b3, len_b) <= CONFORM_ANGLE
+    conform_a = _conforms(_turning(xy @ axis, normals @ a3, len_a), len_a, tol)
+    conform_b = len_b <= eps or _conforms(_turning(xy @ perp, normals @ b3, len_b), len_b, tol)
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
     if (
         conform_a
@@ -136,20 +196,65 @@ def region_of(
         and not (width <= eps or (width <= narrow and len_a >= narrow_aspect * width))
     ):
         poly = xy[hull][simplify_polygon(xy[hull], max_vertices)]
-        return "plane", *_on_surface(query, c + poly @ basis)
+        return "plane", *_on_surface(query, c + poly @ basis, region)
     if conform_a:
         ends = np.array([t * axis + mid_b * perp for t in along])
-        return "line", *_on_surface(query, c + ends @ basis)
+        return "line", *_on_surface(query, c + ends @ basis, region)
     if conform_b and len_b > eps:
         ends = np.array([mid_a * axis + t * perp for t in across])
-        return "line", *_on_surface(query, c + ends @ basis)
+        return "line", *_on_surface(query, c + ends @ basis, region)
     centre = (mid_a * axis + mid_b * perp)[None]
-    return "point", *_on_surface(query, c + centre @ basis)
+    return "point", *_on_surface(query, c + centre @ basis, region)
 
 
-def _on_surface(query: SurfaceQuery, points: np.ndarray):
-    out = [query.project(p) for p in points]
+def _hull(xy: np.ndarray, eps: float) -> np.ndarray:
+    """Indices of the convex hull of points (k, 2), counter-clockwise, vertices closer than eps
+    to a neighbour or to the line through their neighbours left out; one or two indices for a
+    point or a segment. Qhull (a fine mesh gives hundreds of points, with coordinates that tie
+    up to rounding, which a sort-based hull mis-orders)."""
+    xy = np.asarray(xy, dtype=float)
+    span = np.ptp(xy, axis=0) if len(xy) else np.zeros(2)
+    if len(xy) >= 3 and min(span) > eps:
+        try:
+            hull = list(ConvexHull(xy).vertices)
+        except QhullError:
+            hull = None
+        if hull is not None:
+            changed = True
+            while changed and len(hull) > 2:
+                changed = False
+                for k in range(len(hull)):
+                    a, b, c = xy[hull[k - 1]], xy[hull[k]], xy[hull[(k + 1) % len(hull)]]
+                    ac = c - a
+                    n = float(np.hypot(*ac))
+                    off = abs(ac[0] * (b - a)[1] - ac[1] * (b - a)[0]) / n if n > 0 else 0.0
+                    if float(np.hypot(*(b - a))) <= eps or off <= eps:
+                        hull.pop(k)
+                        changed = True
+                        break
+            if len(hull) >= 3:
+                return np.array(hull)
+    if len(xy) == 0:
+        return np.zeros(0, int)
+    # a point or a segment: the extremes along the spread
+    centred = xy - xy.mean(0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][0] if len(xy) > 1 else np.zeros(2)
+    t = centred @ axis
+    lo, hi = int(np.argmin(t)), int(np.argmax(t))
+    return np.array([lo]) if t[hi] - t[lo] <= eps else np.array([lo, hi])
+
+
+def _conforms(turning: float, extent: float, tol: float) -> bool:
+    """Whether link and object touch along the whole extent (m) of an axis over which the
+    object's normal turns by `turning` (rad): the surface is flat there, or its sagitta over the
+    extent (turning * extent / 8, a circular arc) is more than the tolerance band explains."""
+    return turning <= FLAT_TURNING or turning * extent / 8.0 > CONFORM_SAGITTA * tol
+
+
+def _on_surface(query: SurfaceQuery, points: np.ndarray, region: int):
+    query.batch(points, region)
+    out = [query.project(p, region) for p in points]
     return np.array([q for q, _ in out]), np.array([n for _, n in out])
 
 
-__all__ = ["CONFORM_ANGLE", "SurfaceQuery", "simplify_polygon", "region_of"]
+__all__ = ["FLAT_TURNING", "CONFORM_SAGITTA", "SurfaceQuery", "simplify_polygon", "region_of"]

@@ -295,15 +295,21 @@ class SmoothSurface:
         """(3,) outward unit normal at `point` (3,) on triangle `tri` (corners (3, 3)),
         interpolated from its corner normals (barycentric)."""
         a, b, c = corners
-        n = np.cross(b - a, c - a)
+        n = _cross3(b - a, c - a)
         nn = n @ n
         if nn <= 0:
             return unit(self.corner_normal[tri].mean(0))
-        w1 = np.cross(c - b, point - b) @ n / nn
-        w2 = np.cross(a - c, point - c) @ n / nn
+        w1 = _cross3(c - b, point - b) @ n / nn
+        w2 = _cross3(a - c, point - c) @ n / nn
         w = np.clip([w1, w2, 1.0 - w1 - w2], 0.0, None)
         w = w / max(w.sum(), 1e-12)
         return unit(w @ self.corner_normal[tri])
+
+
+def _cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.array(
+        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    )
 
 
 def smooth_surface(mesh: trimesh.Trimesh, angle: float) -> SmoothSurface:

@@ -157,6 +157,49 @@ def closest_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndar
     return np.where(inside[:, None], q, edges[np.arange(len(a)), k])
 
 
+def closest_on_triangles_many(
+    p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
+) -> np.ndarray:
+    """Closest points to each of the points p (n, 3) on each triangle (a, b, c) (m, 3) each:
+    (n, m, 3) (Ericson, Real-Time Collision Detection 5.1.5; triangles of non-zero area)."""
+    ab, ac, bc = b - a, c - a, c - b
+    ap = p[:, None, :] - a[None]
+    bp = p[:, None, :] - b[None]
+    cp = p[:, None, :] - c[None]
+
+    def dot(x, y):
+        return np.einsum("nmk,mk->nm", x, y)
+
+    d1, d2, d3, d4, d5, d6 = (
+        dot(ap, ab),
+        dot(ap, ac),
+        dot(bp, ab),
+        dot(bp, ac),
+        dot(cp, ab),
+        dot(cp, ac),
+    )
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        den = va + vb + vc
+        v, w = vb / den, vc / den
+        out = a[None] + v[..., None] * ab[None] + w[..., None] * ac[None]
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        t_ac = d2 / (d2 - d6)
+        t_ab = d1 / (d1 - d3)
+    # regions, lowest priority first (each later one overrides): edges, then vertices
+    cases = [
+        ((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0), b[None] + t_bc[..., None] * bc[None]),
+        ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a[None] + t_ac[..., None] * ac[None]),
+        ((d6 >= 0) & (d5 <= d6), np.broadcast_to(c[None], out.shape)),
+        ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a[None] + t_ab[..., None] * ab[None]),
+        ((d3 >= 0) & (d4 <= d3), np.broadcast_to(b[None], out.shape)),
+        ((d1 <= 0) & (d2 <= 0), np.broadcast_to(a[None], out.shape)),
+    ]
+    for cond, q in cases:
+        out = np.where(cond[..., None], q, out)
+    return out
+
+
 def distance_to_patch(p: np.ndarray, vertices: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """Distances from points p (n, 3) to a patch: a point, a segment or a convex polygon (k, 3)
     in order in the plane with `normal` (3,): (n,)."""
