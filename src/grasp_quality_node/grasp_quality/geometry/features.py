@@ -170,6 +170,9 @@ def _facets_convex(tri, facet, fn, area):
     out = np.zeros(len(fn), bool)
     members = _members(facet, len(fn))
     for f in range(len(fn)):
+        if len(members[f]) == 1:  # one triangle: convex (a fine curved mesh is all of these)
+            out[f] = True
+            continue
         pts = tri[members[f]].reshape(-1, 3)
         xy = (pts - pts[0]) @ plane_basis(fn[f]).T
         scale = max(float(np.ptp(xy, axis=0).max()), 1e-12)

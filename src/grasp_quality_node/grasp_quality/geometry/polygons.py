@@ -7,6 +7,7 @@ points ``p`` with ``p . normal <= offset``; several are given as normals (h, 3) 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 _EMPTY = np.zeros((0, 3))
 
@@ -85,17 +86,48 @@ def clip_segment(p0, p1, normals, offsets):
     return (t0, t1) if t0 <= t1 else None
 
 
+#: above this many points, Qhull picks the hull's candidates first
+QHULL_PREFILTER = 32
+
+
 def convex_hull_2d(xy: np.ndarray, eps: float) -> np.ndarray:
     """Indices of the convex hull of points (k, 2), counter-clockwise; points closer than `eps`
     to a hull edge or to another hull vertex are left out. One or two indices for a point or a
-    segment."""
+    segment. Many points (a finely tessellated face) go through Qhull first, so the cost is
+    O(k log k), not O(k^2)."""
+    xy = np.asarray(xy, dtype=float)
+    if len(xy) > QHULL_PREFILTER:
+        try:
+            cand = np.sort(ConvexHull(xy).vertices)
+        except QhullError:  # flat or coincident: the extremes along the spread
+            centred = xy - xy.mean(0)
+            axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+            t = centred @ axis
+            cand = np.unique([int(np.argmin(t)), int(np.argmax(t))])
+        return cand[_hull_sorted(xy[cand], eps)]
+    return _hull_sorted(xy, eps)
+
+
+def _hull_sorted(xy: np.ndarray, eps: float) -> np.ndarray:
+    """`convex_hull_2d` by Andrew's monotone chain; x coordinates within eps of each other sort
+    as equal (by y), so values that tie up to rounding keep the chain's order."""
     pts = np.asarray(xy, dtype=float).tolist()
-    order = sorted(range(len(pts)), key=lambda i: (pts[i][0], pts[i][1]))
-    keep = [order[0]]
-    for i in order[1:]:  # drop near-duplicates (k is small)
-        x, y = pts[i]
-        if all((x - pts[j][0]) ** 2 + (y - pts[j][1]) ** 2 > eps * eps for j in keep):
+    by_x = sorted(range(len(pts)), key=lambda i: pts[i][0])
+    snapped, ref = {}, None
+    for i in by_x:
+        if ref is None or pts[i][0] - ref > eps:
+            ref = pts[i][0]
+        snapped[i] = ref
+    order = sorted(range(len(pts)), key=lambda i: (snapped[i], pts[i][1]))
+    close: dict[int, list[int]] = {}  # near-duplicate pairs (a k-d tree: k may be large)
+    for a, b in cKDTree(np.asarray(xy, dtype=float).reshape(-1, 2)).query_pairs(eps):
+        close.setdefault(a, []).append(b)
+        close.setdefault(b, []).append(a)
+    keep, kept = [], set()
+    for i in order:  # drop near-duplicates of points already kept
+        if not any(j in kept for j in close.get(i, ())):
             keep.append(i)
+            kept.add(i)
     if len(keep) <= 2:
         return np.array(keep)
 

@@ -91,13 +91,10 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
         process=True,
         metadata={"file_path": str(path)},
     )
-    # the file's own mesh (duplicate vertices merged) decides whether it is closed
-    if not mesh.is_watertight:
-        raise GraspInputError(
-            f"{where}: mesh file {path} is not watertight (not closed): {open_mesh_report(mesh)}"
-        )
-    # zero-area triangles carry no surface: drop them (and any vertex left unused) only when the
-    # mesh stays closed; else keep them (contact location skips zero-area triangles anyway)
+    # zero-area triangles carry no surface. A closed file stays closed: they are dropped (with
+    # any vertex left unused) only when the mesh stays closed without them, else kept (contact
+    # location skips them). A file open only through them (a UV sphere's poles) closes when
+    # they go. Anything else open is reported from the file's own mesh.
     keep = mesh.nondegenerate_faces()
     if not np.all(keep):
         trial = mesh.copy()
@@ -105,6 +102,10 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
         trial.remove_unreferenced_vertices()
         if trial.is_watertight:
             mesh = trial
+    if not mesh.is_watertight:
+        raise GraspInputError(
+            f"{where}: mesh file {path} is not watertight (not closed): {open_mesh_report(mesh)}"
+        )
     if not mesh.is_winding_consistent:
         raise GraspInputError(f"{where}: mesh file {path}: triangle winding is not consistent")
     if not mesh.volume > 0:

@@ -1,0 +1,242 @@
+"""Contact regions independent of the tessellation (contact/regions.py): the same physical
+grasp on the same shape meshed from a few hundred to 20,000+ triangles gives the same contact
+types, the same force-closure verdict and epsilon within 5 %, with a small bounded number of
+vertices per region. Shapes from trimesh.creation, written as object files into tmp_path and
+evaluated through the Engine (real meshes, real FCL, real Qhull)."""
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasp_quality.contact.patches import find_patches
+from grasp_quality.contact.regions import simplify_polygon
+from grasp_quality.defaults import MAX_REGION_VERTICES
+from grasp_quality.engine import OK, Engine
+from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.features import mesh_features
+from grasp_quality.model import registry
+from grasp_quality.model.objects import load_object
+
+USER_MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
+
+#: shapes: id -> mesh (metres). Spheres of 20 mm (jaw) and 35 mm (Barrett) radius, upright
+#: cylinders and a mug-like annulus of 20 mm outer radius, a box subdivided 0-6 times.
+SPHERE_MESHES = {
+    **{f"ico{s}": ("icosphere", s) for s in (2, 3, 4, 5)},  # 320, 1280, 5120, 20480 triangles
+    "uv": ("uv_sphere", 90),  # 31,680 triangles
+}
+CYLINDER_SECTIONS = (32, 256, 1024, 5000)  # 128 .. 20,000 triangles
+ANNULUS_SECTIONS = (32, 128, 1024, 5000)  # 256 .. 40,000 triangles
+BOX_SUBDIVISIONS = (0, 2, 4, 6)  # 12 .. 49,152 triangles
+
+
+def _sphere(kind, n, radius):
+    if kind == "icosphere":
+        return trimesh.creation.icosphere(subdivisions=n, radius=radius)
+    # built at unit radius then scaled: trimesh merges a small UV sphere's pole vertices
+    # into an open mesh
+    m = trimesh.creation.uv_sphere(radius=1.0, count=[n, n])
+    m.apply_scale(radius)
+    assert m.is_watertight
+    return m
+
+
+def _box(k):
+    b = trimesh.creation.box((0.03, 0.04, 0.05))
+    for _ in range(k):
+        b = b.subdivide()
+    return b
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory):
+    root = tmp_path_factory.mktemp("region_models")
+    meshes = {}
+    for name, (kind, n) in SPHERE_MESHES.items():
+        meshes[f"s20_{name}"] = _sphere(kind, n, 0.02)
+        meshes[f"s35_{name}"] = _sphere(kind, n, 0.035)
+    for s in CYLINDER_SECTIONS:
+        meshes[f"cyl{s}"] = trimesh.creation.cylinder(radius=0.02, height=0.05, sections=s)
+    for s in ANNULUS_SECTIONS:
+        meshes[f"mug{s}"] = trimesh.creation.annulus(
+            r_min=0.015, r_max=0.02, height=0.05, sections=s
+        )
+    for k in BOX_SUBDIVISIONS:
+        meshes[f"box{k}"] = _box(k)
+    for name, mesh in meshes.items():
+        d = root / "objects" / name
+        d.mkdir(parents=True)
+        mesh.export(d / f"{name}.stl")
+        (d / f"{name}.yaml").write_text(f"mesh: {name}.stl\nmaterial: wood\nmass: 0.1\n")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("GRASP_QUALITY_MODEL_PATH", os.pathsep.join([str(USER_MODELS), str(root)]))
+    registry.clear_caches()
+    yield Engine()
+    mp.undo()
+    registry.clear_caches()
+
+
+def _jaw(engine, oid):
+    """The test jaw squeezing the object along y, fingers' mid-height at the object's centre."""
+    ev = engine.evaluate("jaw", oid, (0.0, 0.0, -0.03), (0, 0, 0, 1))
+    assert ev.status == OK, ev.message
+    return ev
+
+
+def _bounded(ev):
+    assert all(1 <= len(p.vertices) <= MAX_REGION_VERTICES for p in ev.patches)
+    for p in ev.patches:
+        assert p.vertex_normals.shape == p.vertices.shape
+        assert np.allclose(np.linalg.norm(p.vertex_normals, axis=1), 1.0)
+
+
+def _triangles(engine, oid):
+    return len(registry.load_object_by_id(oid).mesh.faces)
+
+
+def test_pads_on_a_sphere_are_two_points_at_every_tessellation(engine):
+    """Two flat pads on a sphere touch it in two points: two frictional point contacts cannot
+    resist a torque about the line through them (rank 5), whatever the mesh."""
+    for name in SPHERE_MESHES:
+        ev = _jaw(engine, f"s20_{name}")
+        _bounded(ev)
+        assert [p.type for p in ev.patches] == ["point", "point"], (name, ev.message)
+        assert not ev.quality.force_closure and "rank 5" in ev.quality.reason
+        # each point sits where the sphere's normal is the pad's (radial, along y)
+        for p in ev.patches:
+            assert abs(abs(p.normal[1]) - 1.0) < 1e-3
+            assert np.linalg.norm(p.vertices[0]) == pytest.approx(0.02, abs=2e-4)
+
+
+def test_barrett_on_a_sphere_same_verdict_and_epsilon(engine):
+    """The Barrett hand, fingers spread 60 degrees, wrapping a 35 mm sphere from 20 mm below
+    it: force closure at every tessellation, epsilon within 5 % of the finest mesh's."""
+    results = {}
+    for name in SPHERE_MESHES:
+        oid = f"s35_{name}"
+        bottom = float(registry.load_object_by_id(oid).mesh.bounds[0][2])
+        ev = engine.evaluate(
+            "barrett", oid, (0.0, 0.0, bottom - 0.02 - 0.0128), (0, 0, 0, 1), {"spread": 1.047}
+        )
+        assert ev.status == OK, ev.message
+        _bounded(ev)
+        assert len(ev.patches) == 3 and sum(len(p.vertices) for p in ev.patches) <= 4
+        assert ev.quality.force_closure, (name, ev.message)
+        results[name] = ev.quality.epsilon
+    ref = results["uv"]
+    for name, eps in results.items():
+        assert eps == pytest.approx(ref, rel=0.05), (name, results)
+
+
+@pytest.mark.parametrize(
+    "prefix, sections", [("cyl", CYLINDER_SECTIONS), ("mug", ANNULUS_SECTIONS)]
+)
+def test_pads_on_a_cylinder_are_two_lines_at_every_tessellation(engine, prefix, sections):
+    """Flat pads on an upright cylinder (and on the outside of a mug-like annulus) touch it
+    along two lines, the whole height of the body: force closure, the same epsilon."""
+    eps = {}
+    for s in sections:
+        oid = f"{prefix}{s}"
+        ev = _jaw(engine, oid)
+        _bounded(ev)
+        assert [p.type for p in ev.patches] == ["line", "line"], (oid, ev.message)
+        for p in ev.patches:
+            ends = p.vertices[np.argsort(p.vertices[:, 2])]
+            assert ends[:, 2] == pytest.approx([-0.025, 0.025], abs=1e-6)  # the body's height
+            assert np.allclose(np.abs(p.vertex_normals[:, 1]), 1.0, atol=1e-3)
+        assert ev.quality.force_closure
+        eps[s] = ev.quality.epsilon
+    ref = eps[sections[-1]]
+    assert _triangles(engine, f"{prefix}{sections[-1]}") >= 20000
+    for e in eps.values():
+        assert e == pytest.approx(ref, rel=0.05), eps
+
+
+def test_pads_on_a_box_are_its_faces_at_every_tessellation(engine):
+    """A flat face stays the polygon of the feature pairs however finely it is triangulated."""
+    first = None
+    for k in BOX_SUBDIVISIONS:
+        ev = _jaw(engine, f"box{k}")
+        assert [p.type for p in ev.patches] == ["plane", "plane"]
+        assert [len(p.vertices) for p in ev.patches] == [4, 4]
+        assert all(p.normals is None for p in ev.patches)  # one normal per flat face
+        if first is None:
+            first = ev
+            continue
+        assert ev.quality.epsilon == pytest.approx(first.quality.epsilon, rel=1e-9)
+        for a, b in zip(ev.patches, first.patches):
+            assert np.allclose(np.sort(a.vertices, 0), np.sort(b.vertices, 0), atol=1e-9)
+    assert _triangles(engine, f"box{BOX_SUBDIVISIONS[-1]}") > 20000
+
+
+def test_smooth_angle_zero_gives_the_facets_back(engine):
+    """With regions off every touched facet is its own contact (many lines on a fine sphere):
+    the parameter is the user's choice of model."""
+    obj = registry.load_object_by_id("cyl1024")
+    hand = registry.load_hand_by_id("jaw")
+    ev = _jaw(engine, "cyl1024")
+    link = "left_finger"
+    args = (link, hand.links[link].shapes, ev.link_poses[link], obj.mesh)
+    merged, _ = find_patches(*args, mu=1.0)
+    facets, _ = find_patches(*args, mu=1.0, smooth_angle=0.0)
+    assert len(merged) == 1 and len(facets) > 3
+    with pytest.raises(GraspInputError, match="smooth_angle"):
+        find_patches(*args, mu=1.0, smooth_angle=-0.1)
+    with pytest.raises(GraspInputError, match="max_region_vertices"):
+        Engine(max_region_vertices=2)
+
+
+def test_simplify_polygon_keeps_the_largest_polygon_inside():
+    angles = np.linspace(0, 2 * math.pi, 40, endpoint=False)
+    circle = np.c_[np.cos(angles), np.sin(angles)]
+    keep = simplify_polygon(circle, 8)
+    assert len(keep) == 8 and np.all(np.diff(keep) > 0)  # in order
+    x, y = circle[keep].T
+    area = 0.5 * abs(np.sum(x * np.roll(y, -1) - y * np.roll(x, -1)))
+    assert 0.85 * math.pi < area < math.pi  # inside the circle, most of it
+
+
+# --- mesh loading ---------------------------------------------------------------------------
+
+
+def _write(tmp_path, mesh, name="thing"):
+    mesh.export(tmp_path / f"{name}.stl")
+    y = tmp_path / f"{name}.yaml"
+    y.write_text(f"mesh: {name}.stl\nmaterial: wood\nmass: 0.1\n")
+    return y
+
+
+def test_a_closed_mesh_with_a_sliver_stays_closed(tmp_path):
+    """A box with an edge split at its midpoint on one side only: closed thanks to one
+    zero-area triangle; dropping it would open the mesh. It loads, with the box's volume."""
+    box = trimesh.creation.box((0.04, 0.04, 0.04))
+    v, f = box.vertices.tolist(), box.faces.tolist()
+    a, b, c = f[0]
+    m = len(v)
+    v.append(((np.array(v[a]) + np.array(v[b])) / 2).tolist())
+    f[0:1] = [[a, m, c], [m, b, c], [a, b, m]]  # the last one has zero area
+    mesh = trimesh.Trimesh(v, f, process=False)
+    assert mesh.is_watertight and not np.all(mesh.nondegenerate_faces())
+    obj = load_object(_write(tmp_path, mesh))
+    assert obj.volume == pytest.approx(0.04**3, rel=1e-6)  # STL stores float32
+    assert obj.mesh.is_watertight
+
+
+def test_an_open_mesh_says_what_is_open_and_how_to_repair(tmp_path):
+    box = trimesh.creation.box((0.1, 0.1, 0.1))
+    box.update_faces(np.arange(len(box.faces)) != 0)  # one triangle missing: a hole
+    with pytest.raises(GraspInputError) as e:
+        load_object(_write(tmp_path, box))
+    msg = str(e.value)
+    assert "thing.stl" in msg and "3 boundary edge(s)" in msg and "1 connected body" in msg
+    assert "trimesh.repair.fill_holes" in msg and "MeshLab" in msg
+
+
+def test_mesh_features_are_built_at_load(tmp_path):
+    obj = load_object(_write(tmp_path, trimesh.creation.icosphere(subdivisions=3, radius=0.02)))
+    assert obj.features is not None
+    assert mesh_features(obj.mesh) is obj.features  # the engine's lookups find them
