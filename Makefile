@@ -14,6 +14,7 @@ demo: setup
 bench: setup
 	@bash tools/in_env.sh python bench/bench_quality.py
 	@bash tools/in_env.sh python bench/bench_engine.py
+	@bash tools/in_env.sh python bench/bench_geometry.py
 	@bash tools/in_env.sh python bench/bench_ros.py
 	@bash tools/in_env.sh python bench/bench_demo.py
 

@@ -1,0 +1,157 @@
+"""Cost and result of the engine against the triangle count of the object (contact regions,
+contact/regions.py): spheres at 4 tessellations (320 to 20,480 triangles), a cylinder, a
+mug-like annulus, a dense random object (81,920 triangles), with the Barrett hand and the test
+parallel jaw. Prints, per object and hand: load time (mesh features, built once at load),
+contact vertices per region, wrenches, verdict, median time per phase; then the ratio of the
+20k-sphere evaluation time to the 320-sphere one (target <= 2x) and the growth of the costs
+with the triangle count (log-log slope; 1 = linear). All figures measured in this process.
+
+    bash tools/in_env.sh python bench/bench_geometry.py [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src" / "grasp_quality_node"))
+
+from grasp_quality.engine import Engine  # noqa: E402
+from grasp_quality.model import registry  # noqa: E402
+
+PHASES = ("configuration", "precheck", "closing", "contacts", "quality")
+
+
+def _random_blob(subdivisions: int = 6, radius: float = 0.03, seed: int = 0) -> trimesh.Trimesh:
+    """A dense, irregular closed object: an icosphere with smooth random bumps (+-20 %)."""
+    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
+    rng = np.random.default_rng(seed)
+    v = m.vertices
+    r = np.ones(len(v))
+    for _ in range(6):
+        k = rng.normal(size=3)
+        r += 0.2 / 6 * np.sin(3.0 * v @ k + rng.uniform(0, 2 * math.pi))
+    return trimesh.Trimesh(v * (radius * r)[:, None], m.faces)
+
+
+def objects() -> dict[str, trimesh.Trimesh]:
+    out = {
+        f"sphere_{4**s * 20}": trimesh.creation.icosphere(subdivisions=s, radius=0.035)
+        for s in (2, 3, 4, 5)
+    }
+    out["cylinder_20000"] = trimesh.creation.cylinder(radius=0.02, height=0.05, sections=5000)
+    out["mug_8192"] = trimesh.creation.annulus(r_min=0.015, r_max=0.02, height=0.05, sections=1024)
+    out["blob_81920"] = _random_blob()
+    return out
+
+
+def grasps(oid: str, mesh: trimesh.Trimesh) -> dict[str, tuple]:
+    bottom = float(mesh.bounds[0][2])
+    # the jaw's base plate 2 mm below the object (or its fingers' mid-height at its centre)
+    g = {"jaw": ("jaw", oid, (0.0, 0.0, min(-0.03, bottom - 0.002)), (0, 0, 0, 1), {})}
+    # Barrett, fingers spread 60 deg, palm 20 mm below the object
+    g["barrett"] = (
+        "barrett",
+        oid,
+        (0.0, 0.0, bottom - 0.02 - 0.0128),
+        (0, 0, 0, 1),
+        {"spread": 1.047},
+    )
+    return g
+
+
+def _slope(x, y) -> float:
+    lx, ly = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
+    return float(np.polyfit(lx, ly, 1)[0])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5, help="evaluations per grasp (median)")
+    args = ap.parse_args()
+    root = Path(tempfile.mkdtemp(prefix="bench_geometry_"))
+    meshes = objects()
+    for oid, mesh in meshes.items():
+        d = root / "objects" / oid
+        d.mkdir(parents=True)
+        mesh.export(d / f"{oid}.stl")
+        (d / f"{oid}.yaml").write_text(f"mesh: {oid}.stl\nmaterial: plastic\nmass: 0.1\n")
+    os.environ["GRASP_QUALITY_MODEL_PATH"] = os.pathsep.join(
+        [str(ROOT / "test" / "data" / "models"), str(root)]
+    )
+    registry.clear_caches()
+    engine = Engine()
+    print(
+        f"bench_geometry: median of {args.repeat} evaluations per grasp (after one warm-up);"
+        " times in ms"
+    )
+    print(
+        f"{'object':16s} {'tris':>6s} {'load':>7s} {'hand':8s} {'regions':>7s} "
+        f"{'v/reg':>6s} {'wrench':>6s} {'total':>7s} "
+        + " ".join(f"{p[:6]:>6s}" for p in PHASES)
+        + "  verdict"
+    )
+    rows = {}
+    for oid in meshes:
+        t = time.perf_counter()
+        obj = registry.load_object_by_id(oid)
+        load = time.perf_counter() - t
+        for hand, g in grasps(oid, obj.mesh).items():
+            h, o, p, q, j = g
+            engine.evaluate(h, o, p, q, j)  # warm-up: collision scene of the pair
+            runs = []
+            for _ in range(args.repeat):
+                t = time.perf_counter()
+                ev = engine.evaluate(h, o, p, q, j)
+                runs.append((time.perf_counter() - t, ev.timings))
+            total = statistics.median(r[0] for r in runs)
+            phase = {ph: statistics.median(r[1].get(ph, 0.0) for r in runs) for ph in PHASES}
+            nv = [len(pt.vertices) for pt in ev.patches]
+            wrenches = sum(nv) * ev.cone_edges
+            rows[(oid, hand)] = (len(obj.mesh.faces), load, total, phase)
+            if ev.quality is None:
+                verdict = ev.message
+            else:
+                verdict = "force closure" if ev.quality.force_closure else "not force closure"
+                verdict += f" (epsilon {ev.quality.epsilon:.4g})"
+            print(
+                f"{oid:16s} {len(obj.mesh.faces):6d} {1e3 * load:7.0f} {hand:8s} {len(nv):7d} "
+                f"{max(nv, default=0):6d} {wrenches:6d} {1e3 * total:7.1f} "
+                + " ".join(f"{1e3 * phase[ph]:6.1f}" for ph in PHASES)
+                + f"  {verdict}"
+            )
+    print()
+    spheres = [k for k in meshes if k.startswith("sphere_")]
+    for hand in ("barrett", "jaw"):
+        lo, hi = rows[(spheres[0], hand)], rows[(spheres[-1], hand)]
+        print(
+            f"{hand}: evaluation time, {hi[0]}-triangle sphere / {lo[0]}-triangle sphere: "
+            f"{hi[2] / lo[2]:.2f}x (target <= 2x)"
+        )
+        tris = [rows[(s, hand)][0] for s in spheres]
+        print(
+            f"{hand}: growth with triangles over the spheres (log-log slope, 1 = linear): "
+            f"evaluation {_slope(tris, [rows[(s, hand)][2] for s in spheres]):.2f}, contacts "
+            f"{_slope(tris, [rows[(s, hand)][3]['contacts'] for s in spheres]):.2f}, closing "
+            f"{_slope(tris, [rows[(s, hand)][3]['closing'] for s in spheres]):.2f}"
+        )
+    loads = [(rows[(k, "jaw")][0], rows[(k, "jaw")][1]) for k in meshes]
+    print(
+        "load (mesh features, once per object) vs triangles, log-log slope: "
+        f"{_slope([a for a, _ in loads], [b for _, b in loads]):.2f}; "
+        + ", ".join(f"{a} tris {1e3 * b:.0f} ms" for a, b in sorted(loads))
+    )
+
+
+if __name__ == "__main__":
+    main()
