@@ -22,6 +22,7 @@
     materials_file: ""          # friction table YAML; "": the installed config/materials.yaml
     cone_edges: 8               # sides of the friction pyramids; a request's cone_edges 0 means this
     contact_tolerance: 0.0001   # metres: a link this close to the object is in contact
+    contact_smooth_angle: 0.3490658503988659  # rad (20 deg): contact regions (README)
     # extra model roots, each holding hands/<id>/ and objects/<id>/, searched before the
     # installed models (requests still name models by id only), e.g. [/home/me/models]
     # model_paths: []

@@ -155,6 +155,7 @@ class GraspAnalyzer(Node):
             model_paths=self.param("model_paths"),
             tolerance=self.param("contact_tolerance"),
             cone_edges=self.param("cone_edges"),
+            smooth_angle=self.param("contact_smooth_angle"),
         )
 
     def _check_parameters(self, parameters):

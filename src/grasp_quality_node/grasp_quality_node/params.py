@@ -29,7 +29,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE, MAX_CONE_EDGES, MIN_CONE_EDGES
+from grasp_quality.defaults import (
+    DEFAULT_CONTACT_TOLERANCE,
+    DEFAULT_SMOOTH_ANGLE,
+    MAX_CONE_EDGES,
+    MIN_CONE_EDGES,
+)
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model import registry
@@ -43,6 +48,13 @@ ENGINE_PARAMETERS = {
         "contact distance tolerance, metres: a link this close "
         "to the object is in contact, one penetrating it deeper "
         "is in collision (the pre-check)",
+    ),
+    "contact_smooth_angle": (
+        DEFAULT_SMOOTH_ANGLE,
+        True,
+        "contact regions, radians: object edges with a dihedral angle at most this are "
+        "smooth, and one link's contacts on one smooth part of the object form one region "
+        "(0: every facet its own contact)",
     ),
     "model_paths": (
         None,
@@ -112,7 +124,8 @@ def get(node, table, name):
 
 
 def add_model_paths(paths):
-    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH (grasp_quality.model.registry).
+    """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH
+    (grasp_quality.model.registry).
 
     The variable is process-wide: every engine of this process (and any process it starts)
     sees the roots. Nodes call this once, at start, from their `model_paths` parameter; it is
@@ -132,6 +145,7 @@ def make_engine(
     model_paths=(),
     tolerance=DEFAULT_CONTACT_TOLERANCE,
     cone_edges=None,
+    smooth_angle=DEFAULT_SMOOTH_ANGLE,
 ):
     """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
     start and the first evaluation is fast).
@@ -140,7 +154,8 @@ def make_engine(
       model loader itself, so no environment variable is set for it.
     model_paths : extra model roots, see `add_model_paths` (process-wide).
     tolerance : contact tolerance, metres (> 0); cone_edges : the engine's default pyramid
-      sides (None: the Engine's default).
+      sides (None: the Engine's default); smooth_angle : contact regions' smooth angle,
+      radians (parameter contact_smooth_angle).
     ConfigError names the parameter at fault.
     """
     try:
@@ -158,10 +173,14 @@ def make_engine(
                 f"{MIN_CONE_EDGES}..{MAX_CONE_EDGES} (a pyramid needs "
                 f"{MIN_CONE_EDGES} sides; more than the limit wedges the server)"
             ) from None
+    try:
+        validate.smooth_angle(smooth_angle)
+    except GraspInputError as exc:
+        raise ConfigError(f"parameter contact_smooth_angle: {exc}") from None
     add_model_paths(model_paths)
     if materials_file and not os.path.isfile(materials_file):
         raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
-    options = {"tolerance": float(tolerance)}
+    options = {"tolerance": float(tolerance), "smooth_angle": float(smooth_angle)}
     if cone_edges is not None:
         options["cone_edges"] = cone_edges
     try:

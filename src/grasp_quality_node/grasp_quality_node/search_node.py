@@ -203,6 +203,7 @@ class GraspSearch(Node):
             materials_file=p("materials_file"),
             model_paths=p("model_paths"),
             tolerance=p("contact_tolerance"),
+            smooth_angle=p("contact_smooth_angle"),
         )
 
         services = [s for s in p("services") if s]
