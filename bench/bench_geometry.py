@@ -26,8 +26,8 @@ import trimesh
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src" / "grasp_quality_node"))
 
-from grasp_quality.engine import Engine  # noqa: E402
-from grasp_quality.model import registry  # noqa: E402
+from grasp_quality.engine import Engine
+from grasp_quality.model import registry
 
 PHASES = ("configuration", "precheck", "closing", "contacts", "quality")
 

@@ -39,6 +39,14 @@
     grid.maximum: [0.105, 0.045]
     grid.step: [0.015, 0.015]
     grid.frame: object                          # offsets along the object frame's axes
+    strategy: grid                              # grid: every grid point (the paper's);
+                                                # optimize: differential evolution within the
+                                                # grid's minimum and maximum (or optimize.*:
+                                                # coordinates, minimum, maximum, which may also
+                                                # name roll, pitch, yaw and spread)
+    evaluations: 105                            # optimize: points proposed in all
+    seed: 0                                     # optimize: the same seed, the same points
+    objective: epsilon                          # optimize: the measure maximised (or volume)
     joint_names: [spread]
     joint_positions: [0.0]                      # rad: fingers 1 and 2 opposite finger 3
     close_fingers: true                         # the servers close the fingers (section 3.2)
@@ -46,10 +54,11 @@
     precheck: true
     contact_tolerance: 0.0001                   # m, the pre-check's (as the servers': a link
                                                 # penetrating deeper is in collision)
-    services: [evaluate_grasp]                  # e.g. [/a/evaluate_grasp, /b/evaluate_grasp]
+    # left to the launch arguments (set before this file: a value here wins over them):
+    # services: [evaluate_grasp]                  # e.g. [/a/evaluate_grasp, /b/evaluate_grasp]
     in_flight: 2                                # per server
     request_timeout: 30.0                       # s, then the request is re-sent
     retries: 3
     server_wait: 30.0                           # s
-    bag_path: ""                                # "": bags/search_barrett_phone_<timestamp>
+    # bag_path: ""                                # "": bags/search_barrett_phone_<timestamp>
     materials_file: ""                          # "": the installed config/materials.yaml

@@ -6,255 +6,71 @@ Runs inside the built environment (tools/in_env.sh, after tools/setup.sh):
 1. starts the grasp_analyzer node (config/analyzer.yaml) as a subprocess, with its
    evaluate_grasp service (set-up ends when the service answers);
 2. runs the grasp_search node over the paper's grid (config/search.yaml), its bag to
-   bags/paper_grid (replaced on every run);
+   bags/paper_grid (replaced on every run), and over the larger grid the paper's 82 valid
+   positions call for (config/search_large.yaml, bag bags/paper_grid_large);
 3. evaluates the paper's example grasps (config/examples.yaml) through the evaluate_grasp
    service (an rclpy client in this process);
 4. reads the search records back from the bag (rosbags), draws the paper's figures 2 to 8 into
    out/figures/ and prints the table beside the paper's Table 1, with the comparisons that must
-   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also goes to
-   out/demo_table.txt;
-5. stops the node (SIGINT) and checks that it exited cleanly.
+   hold (grasp_quality.experiments.paper), the grid summary and the wall time; the table also
+   goes to out/demo_table.txt;
+5. stops the node (SIGINT) and checks that it exited cleanly;
+6. runs the grasp planner (grasp_search with strategy optimize: differential evolution, seed
+   0, grasp_quality.experiments.planner) on the paper's set-up with the grid's budget of 105
+   evaluations, through the same evaluate_grasp server (bags bags/paper_planner_<k>): y and z
+   within the grid's bounds (spread 0), then with the spread and with the hand's rotation
+   about its approach axis (yaw) freed; compares the best epsilon with the grid's and draws
+   the convergence figure (best epsilon against evaluations, grid and planner on one plot).
 
 Isolation: a ROS_DOMAIN_ID of its own and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the
 environment sets them. Exit status 0 when every comparison passes, 1 when one fails, 2 when the
 demo could not run (a node did not start, a request failed).
 
-bench/bench_demo.py imports the pieces below (AnalyzerProcess, run_search, ExampleClient, ...).
+Running the nodes and the service client are tools/nodes.py's (shared with the benchmarks).
 """
 
 from __future__ import annotations
 
 import os
 import pathlib
-import re
 import shutil
 import signal
-import subprocess
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "config"
+import numpy as np
+from nodes import (  # sets the ROS isolation on import (rclpy loads later, lazily)
+    CONFIG,
+    ROOT,
+    AnalyzerProcess,
+    ExampleClient,
+    RunError,
+    read_search_bag,
+    run_search,
+    search_wall_time,
+)
+
+from grasp_quality.contact.patches import ContactPatch
+from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.engine import GraspEvaluation, patch_counts, patch_point_contacts
+from grasp_quality.experiments import paper
+from grasp_quality.geometry.transforms import pose_matrix
+from grasp_quality.model import registry
+from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.status import PatchType, RecordStatus
+from grasp_quality.wrench_space.quality import evaluate_contacts
+
 OUT = ROOT / "out"
 FIGURES = OUT / "figures"
 BAGS = ROOT / "bags"
-PACKAGE = "grasp_quality_node"
-
-
-def isolate_ros():
-    """A domain of our own and discovery on this machine only, unless the user set them."""
-    os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
-
-
-isolate_ros()  # before rclpy is imported anywhere
-
-import numpy as np  # noqa: E402
-
-from grasp_quality.contact.patches import ContactPatch  # noqa: E402
-from grasp_quality.engine import GraspEvaluation, patch_point_contacts  # noqa: E402
-from grasp_quality.experiments import paper  # noqa: E402
-from grasp_quality.geometry.transforms import pose_matrix  # noqa: E402
-from grasp_quality.model import registry
-from grasp_quality.model.hand import full_joint_values, link_poses  # noqa: E402
-from grasp_quality.wrench_space.quality import evaluate_contacts  # noqa: E402
-
-
-class DemoError(RuntimeError):
-    """The demo could not run (not a failed comparison)."""
-
-
-def executable(name):
-    """<prefix>/lib/grasp_quality_node/<name> of the first AMENT_PREFIX_PATH prefix holding it."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        path = pathlib.Path(prefix, "lib", PACKAGE, name)
-        if prefix and path.is_file() and os.access(path, os.X_OK):
-            return path
-    raise DemoError(f"{PACKAGE}/{name} is not installed: run `bash tools/setup.sh`")
-
-
-# ------------------------------------------------------------------------------------ nodes
-class AnalyzerProcess:
-    """The grasp_analyzer node in its own process group, log in `log_path`."""
-
-    def __init__(self, log_path, params_file=CONFIG / "analyzer.yaml", namespace=""):
-        self.log_path = pathlib.Path(log_path)
-        self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self._log = open(self.log_path, "wb")
-        self.service = (f"/{namespace.strip('/')}" if namespace else "") + "/evaluate_grasp"
-        argv = [str(executable("grasp_analyzer")), "--ros-args", "--params-file", str(params_file)]
-        if namespace:
-            argv += ["-r", f"__ns:={self.service.rsplit('/', 1)[0]}"]
-        self.popen = subprocess.Popen(
-            argv,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-
-    def alive(self):
-        return self.popen.poll() is None
-
-    def output(self):
-        return self.log_path.read_text(errors="replace")
-
-    def stop(self, timeout=10.0):
-        """SIGINT (rclpy shuts down cleanly), then SIGTERM, then SIGKILL; returns the exit code."""
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
-            if self.popen.poll() is not None:
-                break
-            try:
-                os.killpg(self.popen.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.popen.wait(wait)
-            except subprocess.TimeoutExpired:
-                continue
-        self._log.close()
-        return self.popen.returncode
-
-
-def run_search(
-    bag_path, log_path, params_file=CONFIG / "search.yaml", timeout=300.0, services=None
-):
-    """Run the grasp_search node to completion.
-
-    services : evaluate_grasp service names (None: the params file's).
-    Returns (exit code, seconds, its output, [(seconds since the start, line)] as the lines
-    arrived).
-    """
-    argv = [
-        str(executable("grasp_search")),
-        "--ros-args",
-        "--params-file",
-        str(params_file),
-        "-p",
-        f"bag_path:={bag_path}",
-    ]
-    if services:
-        argv += ["-p", "services:=[" + ", ".join(f'"{s}"' for s in services) + "]"]
-    t = time.perf_counter()
-    proc = subprocess.Popen(
-        argv,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        stdin=subprocess.DEVNULL,
-        text=True,
-        bufsize=1,
-    )
-    lines = []
-    try:
-        for line in proc.stdout:
-            lines.append((time.perf_counter() - t, line.rstrip("\n")))
-            if time.perf_counter() - t > timeout:
-                break
-        code = proc.wait(timeout=max(1.0, timeout - (time.perf_counter() - t)))
-    except subprocess.TimeoutExpired:
-        raise DemoError(f"grasp_search did not finish within {timeout:g} s") from None
-    finally:
-        if proc.poll() is None:  # interrupted or timed out: let it close its bag
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(10.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-    seconds = time.perf_counter() - t
-    output = "\n".join(text for _, text in lines)
-    pathlib.Path(log_path).write_text(output + "\n")
-    return code, seconds, output, lines
-
-
-def search_timeline(lines):
-    """Seconds since the process start at which the search node logged its start (models
-    loaded), its pre-check result and its summary (the search done), from `run_search`'s lines;
-    None for one not found."""
-
-    def first(pattern):
-        return next((t for t, text in lines if re.search(pattern, text)), None)
-
-    return {
-        "started": first(r"\]: \w+ on \w+: "),
-        "prechecked": first(r"\]: pre-check: "),
-        "finished": first(r"^grasp_search: "),
-    }
-
-
-def search_wall_time(output):
-    """From the search node's summary: (wall time, pre-check, evaluation phase) in seconds,
-    the evaluation phase (first request to last answer) None when not printed; None when the
-    summary has no wall time."""
-    m = re.search(r"wall time ([0-9.]+) s \(pre-check ([0-9.]+) s\)", output)
-    if not m:
-        return None
-    phase = re.search(r"evaluation phase ([0-9.]+) s", output)
-    return float(m.group(1)), float(m.group(2)), float(phase.group(1)) if phase else None
-
-
-class ExampleClient:
-    """An rclpy node in this process calling evaluate_grasp."""
-
-    def __init__(self, service="/evaluate_grasp"):
-        import rclpy
-
-        from grasp_quality_msgs.srv import EvaluateGrasp
-        from grasp_quality_node.params import service_qos
-
-        self.rclpy = rclpy
-        rclpy.init()
-        self.node = rclpy.create_node("paper_demo")
-        self.client = self.node.create_client(EvaluateGrasp, service, qos_profile=service_qos())
-        self.request_type = EvaluateGrasp.Request
-
-    def wait(self, timeout, analyzers=(), services=()):
-        """Wait until this client's service (and the other `services`) are discovered: True;
-        False when an analyzer process died or time ran out."""
-        from grasp_quality_msgs.srv import EvaluateGrasp
-
-        clients = [self.client] + [self.node.create_client(EvaluateGrasp, s) for s in services]
-        end = time.monotonic() + timeout
-        try:
-            while time.monotonic() < end:
-                if any(not a.alive() for a in analyzers):
-                    return False
-                if all(c.wait_for_service(timeout_sec=0.1) for c in clients):
-                    return True
-            return False
-        finally:
-            for c in clients[1:]:
-                self.node.destroy_client(c)
-
-    def call(self, hand, object_id, position, quaternion, joints, timeout=60.0):
-        """(response, round trip seconds) of one request (fingers closed as in the paper)."""
-        from sensor_msgs.msg import JointState
-
-        req = self.request_type(hand=hand, object=object_id, as_given=False, cone_edges=0)
-        p, q = req.hand_pose.position, req.hand_pose.orientation
-        p.x, p.y, p.z = (float(v) for v in position)
-        q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
-        req.joints = JointState(name=list(joints), position=[float(v) for v in joints.values()])
-        t = time.perf_counter()
-        future = self.client.call_async(req)
-        self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
-        rtt = time.perf_counter() - t
-        if not future.done():
-            raise DemoError(f"evaluate_grasp: no answer within {timeout:g} s")
-        return future.result(), rtt
-
-    def close(self):
-        self.node.destroy_node()
-        self.rclpy.try_shutdown()
 
 
 # ------------------------------------------------------------------------------------ data
 def evaluation_from_response(response):
     """The core GraspEvaluation of an evaluate_grasp response: contacts, final joints and pose
     from the message; link poses from the hand model; the wrench space recomputed from the
-    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own computation)."""
+    contacts (grasp_quality.wrench_space.quality.evaluate_contacts, the server's own
+    computation)."""
     from grasp_quality_node.convert import CONTACT_TYPES, pose_arrays
 
     types = {v: k for k, v in CONTACT_TYPES.items()}
@@ -300,41 +116,9 @@ def evaluation_from_response(response):
     )
 
 
-def read_search_bag(bag_path):
-    """The grid search's records from its bag (rosbags): a list of dicts with index, values,
-    status, message, position (3,), quaternion (4,), force_closure, epsilon, volume,
-    compute_time, ordered by index."""
-    from rosbags.rosbag2 import Reader
-
-    from grasp_quality_node.bags import typestore
-
-    store = typestore()
-    out = []
-    with Reader(bag_path) as reader:
-        conns = [c for c in reader.connections if c.topic.endswith("search_records")]
-        for conn, _stamp, raw in reader.messages(connections=conns):
-            rec = store.deserialize_cdr(raw, conn.msgtype)
-            p, q = rec.hand_pose.position, rec.hand_pose.orientation
-            out.append(
-                {
-                    "index": int(rec.index),
-                    "values": [float(v) for v in rec.values],
-                    "status": rec.status,
-                    "message": rec.message,
-                    "position": np.array([p.x, p.y, p.z]),
-                    "quaternion": np.array([q.x, q.y, q.z, q.w]),
-                    "force_closure": bool(rec.quality.force_closure),
-                    "epsilon": float(rec.quality.epsilon),
-                    "volume": float(rec.quality.volume),
-                    "compute_time": float(rec.quality.compute_time),
-                }
-            )
-    return sorted(out, key=lambda r: r["index"])
-
-
 def grid_summary(records):
     """Counts and the best record (highest epsilon, then volume) of the search records."""
-    evaluated = [r for r in records if r["status"] == "evaluated"]
+    evaluated = [r for r in records if r["status"] == RecordStatus.EVALUATED]
     best = max(
         (r for r in evaluated if r["force_closure"]),
         key=lambda r: (r["epsilon"], r["volume"]),
@@ -342,9 +126,9 @@ def grid_summary(records):
     )
     return {
         "points": len(records),
-        "valid": sum(r["status"] != "collision" for r in records),
-        "collision": sum(r["status"] == "collision" for r in records),
-        "errors": sum(r["status"] == "error" for r in records),
+        "valid": sum(r["status"] != RecordStatus.COLLISION for r in records),
+        "collision": sum(r["status"] == RecordStatus.COLLISION for r in records),
+        "errors": sum(r["status"] == RecordStatus.ERROR for r in records),
         "evaluated": len(evaluated),
         "force_closure": sum(r["force_closure"] for r in evaluated),
         "best": best,
@@ -365,11 +149,103 @@ def preset_matches(record, example, tol=1e-9):
 
 # ------------------------------------------------------------------------------------ table
 def contact_counts(patches):
-    return tuple(sum(p.type == k for p in patches) for k in ("point", "line", "plane"))
+    """(point, line, plane) counts of the contact types."""
+    counts = patch_counts(patches)
+    return counts[PatchType.POINT], counts[PatchType.LINE], counts[PatchType.PLANE]
+
+
+# ------------------------------------------------------------------------------------ planner
+#: the planner's set-ups on the paper's search (config/search.yaml): label -> extra coordinates
+#: (name, minimum, maximum) freed besides the grid's y and z within the grid's bounds
+PLANNER_SETUPS = {
+    "y, z (spread 0)": (),
+    "y, z, spread": (("spread", 0.0, float(np.pi)),),
+    "y, z, yaw (spread 0)": (("yaw", -float(np.pi) / 2, float(np.pi) / 2),),
+}
+PLANNER_SEED = 0
+
+
+def planner_params_file(path, extra, evaluations, seed=PLANNER_SEED):
+    """Write a grasp_search params file: config/search.yaml with strategy optimize, the grid's
+    coordinates and bounds plus `extra` [(name, lo, hi)], `evaluations` and `seed`."""
+    import yaml
+
+    data = yaml.safe_load((CONFIG / "search.yaml").read_text())
+    (node,) = data.values()
+    p = node["ros__parameters"]
+    p["strategy"], p["evaluations"], p["seed"] = "optimize", int(evaluations), int(seed)
+    p["optimize.coordinates"] = list(p["grid.coordinates"]) + [e[0] for e in extra]
+    p["optimize.minimum"] = [float(v) for v in p["grid.minimum"]] + [float(e[1]) for e in extra]
+    p["optimize.maximum"] = [float(v) for v in p["grid.maximum"]] + [float(e[2]) for e in extra]
+
+    class Quoted(yaml.SafeDumper):  # every string quoted: rcl reads a bare y as a bool
+        pass
+
+    Quoted.add_representer(
+        str, lambda d, v: d.represent_scalar("tag:yaml.org,2002:str", v, style='"')
+    )
+    pathlib.Path(path).write_text(yaml.dump(data, Dumper=Quoted, sort_keys=False))
+    return path
+
+
+def planner_lines(runs, grid_best, evaluations):
+    """The report's lines on the planner runs [(label, records from its bag, seconds)] and the
+    verdicts: (lines, the y-z run matches the grid, a run with orientation freed beats it)."""
+    lines = [
+        f"Grasp planner (grasp_search, strategy optimize: differential evolution, seed "
+        f"{PLANNER_SEED}, {evaluations} evaluations = the grid's points, bounds = the grid's; "
+        "through the evaluate_grasp server):"
+    ]
+    matched = freed_higher = False
+    for label, records, seconds in runs:
+        fc = [r for r in records if r["force_closure"]]
+        evaluated = sum(r["status"] == RecordStatus.EVALUATED for r in records)
+        collisions = sum(r["status"] == RecordStatus.COLLISION for r in records)
+        if not fc:
+            lines.append(f"  {label}: no force-closure grasp in {len(records)} evaluations")
+            continue
+        best = max(fc, key=lambda r: (r["epsilon"], r["volume"]))
+        values = ", ".join(
+            f"{n} {v * 1000:+.1f} mm" if n in ("x", "y", "z") else f"{n} {np.degrees(v):+.1f} deg"
+            for n, v in zip(best["coordinates"], best["values"])
+        )
+        verdict = ">=" if best["epsilon"] >= grid_best else "<"
+        lines.append(
+            f"  {label}: best epsilon {best['epsilon']:.4f} {verdict} grid best {grid_best:.4f}, "
+            f"at evaluation {best['index'] + 1} (generation {best['iteration']}; {values}); "
+            f"{len(records)} evaluations, {evaluated} evaluated by the server, {collisions} "
+            f"in collision (pre-check); {seconds:.1f} s"
+        )
+        if label.startswith("y, z (") and best["epsilon"] >= grid_best:
+            matched = True
+        if "yaw" in label and best["epsilon"] > grid_best:
+            freed_higher = True
+    return lines, matched, freed_higher
+
+
+def best_curve(records):
+    """(n,) the best epsilon after each of the records in index order (0 before any force
+    closure): a convergence curve."""
+    eps = [
+        r["epsilon"] if r["force_closure"] else 0.0
+        for r in sorted(records, key=lambda r: r["index"])
+    ]
+    return np.maximum.accumulate(np.array(eps)) if eps else np.zeros(0)
 
 
 def format_table(
-    examples, evaluations, checks, ranking, grid, grid_ok, times, figures, bag, search_line=""
+    examples,
+    evaluations,
+    checks,
+    ranking,
+    grid,
+    grid_ok,
+    times,
+    figures,
+    bag,
+    search_line="",
+    large=None,
+    planner=None,
 ):
     """The demo's report as text."""
     lines = []
@@ -387,7 +263,8 @@ def format_table(
         "scale r = max radius of the"
     )
     add(
-        "handset from its centre of gravity; 8-sided friction pyramids; sum of normal forces "
+        f"handset from its centre of gravity; {DEFAULT_CONE_EDGES}-sided friction pyramids; sum "
+        "of normal forces "
         "<= 1 (the paper's choices)."
     )
     add("")
@@ -453,12 +330,45 @@ def format_table(
     if search_line:
         add(f"  {search_line}")
     add(f"  bag: {bag} (rosbags / any MCAP reader)")
+    if large is not None:
+        lg, lbag = large
+        add(
+            f"Larger grid (config/search_large.yaml, y -150..150 mm, z -90..90 mm): "
+            f"{lg['points']} grid points, {lg['valid']} valid (the paper had "
+            f"{paper.PAPER_GRID_VALID}), {lg['collision']} in collision, {lg['errors']} errors; "
+            f"{lg['evaluated']} evaluated, {lg['force_closure']} force closure"
+        )
+        if lg["best"]:
+            add(
+                f"  best: epsilon {lg['best']['epsilon']:.4f} at palm centre "
+                f"{_pos(lg['best']['position'])}; {lg['past_ends']} of the valid points have "
+                "the palm centre past the handset's ends"
+            )
+        add(f"  bag: {lbag}")
+    if planner is not None:
+        lines_, matched, freed = planner
+        add("")
+        for line in lines_:
+            add(line)
+        add(
+            f"  {'PASS' if matched else 'FAIL'}  the planner on y, z reaches the grid's best "
+            "epsilon within the grid's number of points"
+        )
+        add(
+            f"  {'PASS' if freed else 'FAIL'}  with the orientation freed (yaw) it finds a "
+            "higher epsilon than the grid's best"
+        )
     add("")
     add(
         f"Wall time: set-up {times['setup']:.1f} s (analyzer node start until its service "
         f"is up), work {times['work']:.1f} s = grid search {times['search']:.1f} s + "
         f"{len(examples)} example grasps through the service {times['examples']:.2f} s + "
-        f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
+        + (
+            f"larger grid {times['large']:.1f} s + planner {times['planner']:.1f} s + "
+            if "large" in times
+            else ""
+        )
+        + f"bag, figures and table {times['report']:.1f} s; total {times['total']:.1f} s"
     )
     add(
         f"  (the paper's grid search: {paper.PAPER_SEARCH_SECONDS / 60:.0f} min for "
@@ -468,6 +378,63 @@ def format_table(
     add(f"Figures ({_rel(FIGURES)}/):")
     for path, what in figures:
         add(f"  {pathlib.Path(path).name:<36} {what}")
+    return "\n".join(lines)
+
+
+#: The measures the demo asks for beyond the paper's two (README, Measures), and the robust
+#: sampling: 8 samples, 1 mm, 0.01 rad, 10 % friction, seed 0.
+DEMO_MEASURES = [
+    "epsilon_l1",
+    "epsilon_linf",
+    "volume_linf",
+    "gravity_resistance",
+    "min_singular_value",
+    "isotropy",
+    "robust_epsilon_mean",
+    "force_closure_probability",
+]
+
+
+def ask_measures(req):
+    """Set the demo's measure fields on an EvaluateGrasp request: gravity along -z of the
+    handset's frame (the handset lying on its back)."""
+    req.measures = list(DEMO_MEASURES)
+    req.gravity_direction.z = -1.0
+    req.samples, req.translation_sigma, req.rotation_sigma = 8, 1e-3, 0.01
+    req.friction_sigma, req.seed = 0.1, 0
+
+
+def format_measures(examples, responses, seconds):
+    """The measures table: one row per example grasp, one column per DEMO_MEASURES name."""
+    short = {
+        "epsilon_l1": "eps_L1",
+        "epsilon_linf": "eps_Linf",
+        "volume_linf": "vol_Linf",
+        "gravity_resistance": "gravity",
+        "min_singular_value": "sigma_min",
+        "isotropy": "isotropy",
+        "robust_epsilon_mean": "robust_eps",
+        "force_closure_probability": "P(FC)",
+    }
+    head = f"{'grasp':<28}" + "".join(f"{short[n]:>11}" for n in DEMO_MEASURES)
+    lines = [
+        "Measures beyond the paper (evaluate_grasp measures; gravity along -z; robust: 8 "
+        "samples, 1 mm, 0.01 rad, 10 % friction, seed 0):",
+        head,
+        "-" * len(head),
+    ]
+    for name, ex in examples.items():
+        r = responses[name]
+        if not r.success:
+            lines.append(f"{ex.label:<28} refused: {r.message}")
+            continue
+        got = {m.name: m.value for m in r.measures}
+        lines.append(f"{ex.label:<28}" + "".join(f"{got[n]:>11.4g}" for n in DEMO_MEASURES))
+    lines.append(
+        "eps: N per N of total (L1) or each contact's (Linf) normal force; vol_Linf estimated "
+        "beyond small grasps; gravity: N per N of total normal force (README, Measures)."
+    )
+    lines.append(f"These {len(responses)} requests took {seconds:.1f} s (not in the times above).")
     return "\n".join(lines)
 
 
@@ -488,15 +455,18 @@ def _rel(path):
 
 # ------------------------------------------------------------------------------------ main
 def main():
-    from grasp_quality import figures as figs
+    from grasp_quality.experiments.drawing import convergence_figure
+    from grasp_quality.experiments.paper_figures import paper_figures
 
     t0 = time.perf_counter()
     OUT.mkdir(parents=True, exist_ok=True)
     FIGURES.mkdir(parents=True, exist_ok=True)
     examples = paper.load_examples(CONFIG / "examples.yaml")
-    bag = BAGS / "paper_grid"  # the demo's own bag, replaced on every run
-    if bag.exists():
-        shutil.rmtree(bag)
+    bag = BAGS / "paper_grid"  # the demo's own bags, replaced on every run
+    bag_large = BAGS / "paper_grid_large"
+    for b in (bag, bag_large):
+        if b.exists():
+            shutil.rmtree(b)
     print(
         f"demo: ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery "
         f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; starting grasp_analyzer ...",
@@ -507,7 +477,7 @@ def main():
     try:
         client = ExampleClient()
         if not client.wait(60.0, [analyzer]):
-            raise DemoError(
+            raise RunError(
                 "grasp_analyzer did not offer evaluate_grasp within 60 s:\n"
                 + analyzer.output()[-3000:]
             )
@@ -516,7 +486,7 @@ def main():
         print(f"demo: grid search (config/search.yaml), bag {_rel(bag)} ...", flush=True)
         code, search_seconds, search_out, _ = run_search(bag, OUT / "demo_search.log")
         if code != 0:
-            raise DemoError(f"grasp_search exited with {code}:\n{search_out[-3000:]}")
+            raise RunError(f"grasp_search exited with {code}:\n{search_out[-3000:]}")
         t_search = time.perf_counter()
 
         print("demo: the example grasps through evaluate_grasp ...", flush=True)
@@ -524,7 +494,7 @@ def main():
         for name, ex in examples.items():
             response, rtt = client.call(ex.hand, ex.object, ex.position, ex.quaternion, ex.joints)
             if not response.success:
-                raise DemoError(
+                raise RunError(
                     f"{name} ({ex.label}): evaluate_grasp answered success false: "
                     f"{response.message}"
                 )
@@ -532,13 +502,55 @@ def main():
             if abs(ev.quality.epsilon - response.epsilon) > 1e-9 or abs(
                 ev.quality.volume - response.volume
             ) > 1e-9 * max(1.0, response.volume):
-                raise DemoError(
+                raise RunError(
                     f"{name}: the wrench space rebuilt from the response's contacts "
                     f"(epsilon {ev.quality.epsilon}) differs from the server's "
                     f"({response.epsilon})"
                 )
             evaluations[name], answers[name] = ev, (response, rtt)
         t_examples = time.perf_counter()
+        print("demo: the measures beyond the paper through evaluate_grasp ...", flush=True)
+        measures = {
+            name: client.call(
+                ex.hand, ex.object, ex.position, ex.quaternion, ex.joints, 300.0, ask_measures
+            )[0]
+            for name, ex in examples.items()
+        }
+        measures_seconds = time.perf_counter() - t_examples
+
+        print(
+            f"demo: grid search on the larger grid (config/search_large.yaml), bag "
+            f"{_rel(bag_large)} ...",
+            flush=True,
+        )
+        code, _, large_out, _ = run_search(
+            bag_large, OUT / "demo_search_large.log", params_file=CONFIG / "search_large.yaml"
+        )
+        if code != 0:
+            raise RunError(
+                f"grasp_search (search_large.yaml) exited with {code}:\n{large_out[-3000:]}"
+            )
+        t_large = time.perf_counter()
+
+        planner_runs = []
+        for k, (label, extra) in enumerate(PLANNER_SETUPS.items()):
+            n = len(read_search_bag(bag))
+            pbag = BAGS / f"paper_planner_{k}"
+            if pbag.exists():
+                shutil.rmtree(pbag)
+            params_file = planner_params_file(OUT / f"demo_planner_{k}.yaml", extra, n)
+            print(
+                f"demo: grasp planner, {label}, {n} evaluations, bag {_rel(pbag)} ...", flush=True
+            )
+            code, seconds, p_out, _ = run_search(
+                pbag, OUT / f"demo_planner_{k}.log", params_file=params_file
+            )
+            if code != 0:
+                raise RunError(
+                    f"grasp_search (planner, {label}) exited with {code}:\n{p_out[-3000:]}"
+                )
+            planner_runs.append((label, pbag, seconds))
+        t_planner = time.perf_counter()
     finally:
         if client is not None:
             client.close()
@@ -563,8 +575,47 @@ def main():
         if grid["best"] is None
         else [r["index"] for r in records].index(grid["best"]["index"]),
     }
+    large_records = read_search_bag(bag_large)
+    large = grid_summary(large_records)
+    ends = registry.load_object_by_id("phone").mesh.bounds[:, 1]
+    large["past_ends"] = sum(
+        r["status"] != RecordStatus.COLLISION and not ends[0] <= r["position"][1] <= ends[1]
+        for r in large_records
+    )
+    large_data = {
+        "positions": np.array([r["position"] for r in large_records]),
+        "epsilon": np.array([r["epsilon"] for r in large_records]),
+        "status": np.array([r["status"] for r in large_records]),
+        "best": None
+        if large["best"] is None
+        else [r["index"] for r in large_records].index(large["best"]["index"]),
+    }
+
+    budget = grid["points"]
+    runs = [(label, read_search_bag(pbag), seconds) for label, pbag, seconds in planner_runs]
+    grid_best = grid["best"]["epsilon"] if grid["best"] else 0.0
+    planner = planner_lines(runs, grid_best, budget)
+
     print("demo: figures ...", flush=True)
-    written = figs.paper_figures(FIGURES, evaluations, examples, grid=grid_data)
+    written = paper_figures(FIGURES, evaluations, examples, grid=grid_data, large_grid=large_data)
+    written.append(
+        (
+            convergence_figure(
+                FIGURES / "convergence.png",
+                [("grid search (config/search.yaml), index order", best_curve(records))]
+                + [
+                    (f"planner, {label}, seed {PLANNER_SEED}", best_curve(recs))
+                    for label, recs, _ in runs
+                ],
+                title="Best epsilon against evaluations: the paper's grid and the grasp planner",
+                caption=f"Palm against the handset's +x side face; the planner (differential "
+                "evolution, through grasp_search and the evaluate_grasp server) within the grid's "
+                f"bounds and its {budget} points. Collisions count as evaluations (the pre-check "
+                "rejects them before any server).",
+            ),
+            "convergence: best epsilon against evaluations, grid search and planner",
+        )
+    )
     t_end = time.perf_counter()
     own = search_wall_time(search_out)
     search_line = (
@@ -581,9 +632,12 @@ def main():
         "setup": t_setup - t0,
         "search": t_search - t_setup,
         "examples": t_examples - t_search,
-        "report": t_end - t_examples,
-        "work": t_end - t_setup,
-        "total": t_end - t0,
+        # the measures beyond the paper are timed apart (printed with their own table)
+        "large": t_large - t_examples - measures_seconds,
+        "planner": t_planner - t_large,
+        "report": t_end - t_planner,
+        "work": t_end - t_setup - measures_seconds,
+        "total": t_end - t0 - measures_seconds,
     }
     table = format_table(
         examples,
@@ -596,18 +650,24 @@ def main():
         written,
         _rel(bag),
         search_line,
+        large=(large, _rel(bag_large)),
+        planner=planner,
     )
     print()
     print(table)
     (OUT / "demo_table.txt").write_text(table + "\n")
+    extra = format_measures(examples, measures, measures_seconds)
+    print()
+    print(extra)
+    (OUT / "demo_measures.txt").write_text(extra + "\n")
     print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
-    return 0 if all(c.passed for c in checks) and grid_ok else 1
+    return 0 if all(c.passed for c in checks) and grid_ok and all(planner[1:]) else 1
 
 
 if __name__ == "__main__":
     try:
         sys.exit(main())
-    except DemoError as exc:
+    except RunError as exc:
         print(f"demo: {exc}", file=sys.stderr)
         sys.exit(2)
     except KeyboardInterrupt:

@@ -42,3 +42,72 @@ DEFAULT_OBJECT = "phone"
 
 #: Grids larger than this are refused (a typo in a step should not start a year-long search).
 MAX_GRID_POINTS = 1_000_000
+
+# ---- measures beyond the paper (wrench_space/measures, robustness.py) -----------------------
+#: Contact models of a request: the paper's hard point contact, or a soft finger that also
+#: applies a torsional moment about its normal (wrench_space/contact_models.py).
+DEFAULT_CONTACT_MODEL = "hard"
+#: Soft finger: radius a of the (assumed circular) contact patch of one point contact, metres.
+#: The torsional friction limit is SOFT_TORSION_FACTOR * mu * a per unit normal force.
+DEFAULT_SOFT_CONTACT_RADIUS = 5e-3
+#: Uniform pressure over a disc of radius a: max torsion = (2/3) mu a f_n (Coulomb friction
+#: integrated over the disc; Howe & Cutkosky 1996, eq. for the "uniform pressure" patch).
+SOFT_TORSION_FACTOR = 2.0 / 3.0
+#: Largest number of perturbed samples one request may ask for (each closes the fingers, finds
+#: the contacts and hulls again: about 0.1 to 0.3 s each on the paper's grasps).
+MAX_ROBUST_SAMPLES = 256
+#: L-infinity: the exact Minkowski sum (pruned to hull vertices after every contact) is built
+#: while the candidate sums of the next step stay at most this many; beyond it epsilon_linf comes
+#: from support-function refinement (exact to LINF_EPSILON_RTOL) and volume_linf is estimated.
+LINF_EXACT_CANDIDATES = 4000
+#: epsilon_linf refinement stops when its upper and lower bounds differ by at most this (relative).
+LINF_EPSILON_RTOL = 1e-9
+#: epsilon_linf refinement gives up after this many rounds (the bounds are then reported).
+LINF_MAX_ROUNDS = 500
+#: Directions (antithetic pairs) of the volume_linf estimate, and its seed (fixed: the estimate is
+#: a deterministic function of the contacts).
+LINF_VOLUME_DIRECTIONS = 256
+LINF_VOLUME_SEED = 20260101
+
+#: Search strategies (grasp_quality.status.SearchStrategy): the grid by default (the paper's).
+DEFAULT_STRATEGY = "grid"
+#: The optimiser's budget when none is given: the paper's grid of config/search.yaml has 105
+#: points.
+DEFAULT_EVALUATIONS = 105
+#: Budgets above this are refused (as MAX_GRID_POINTS for grids).
+MAX_EVALUATIONS = 100_000
+#: The optimiser's seed when none is given.
+DEFAULT_SEED = 0
+#: Measures of an answer a search can maximise (fields of grasp_quality_msgs/GraspQuality).
+OBJECTIVES = ("epsilon", "volume")
+DEFAULT_OBJECTIVE = "epsilon"
+#: The optimiser's score of a collision or a failed evaluation: below every measure (epsilon
+#: and volume are >= 0, and 0 when not force closure).
+FAILURE_SCORE = -1.0
+
+#: Link colours (RGB in [0, 1]) when a grasp profile gives none (its `colors` and the fingers'
+#: `color`): the palm and base link, finger k from FINGER_PALETTE (cycled; links light, the tip
+#: link dark), any other link.
+PALM_COLOR = (0.95, 0.85, 0.25)
+FINGER_PALETTE = (
+    (0.85, 0.30, 0.30),
+    (0.25, 0.40, 0.85),
+    (0.20, 0.65, 0.25),
+    (0.70, 0.35, 0.80),
+    (0.90, 0.55, 0.15),
+)
+DEFAULT_LINK_COLOR = (0.6, 0.6, 0.6)
+#: A SearchGrasps goal (anyone on the network may send one) may ask for at most this many grid
+#: points: the paper's grid has 105; 10,000 points at ~0.2 s each is half an hour on one server.
+MAX_GOAL_GRID_POINTS = 10_000
+
+#: Ranges the nodes declare in their parameter descriptors (inclusive): the analyzer's topic
+#: rate in Hz and the contact tolerance in metres (a positive length up to 5 cm).
+MAX_RATE_RANGE = (0.01, 1000.0)
+CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)
+
+#: Objects registered at runtime (register_object): at most this many triangles each (the
+#: shipped handset has 2,000; collision and contact cost grow with the triangles) ...
+MAX_OBJECT_TRIANGLES = 100_000
+#: ... and at most this many held at once: registering one more drops the oldest.
+MAX_REGISTERED_OBJECTS = 16

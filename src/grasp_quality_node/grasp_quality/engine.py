@@ -7,9 +7,12 @@ directories (see `models`) and cached with their collision scenes.
 
 import threading
 import time
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality import validate
 from grasp_quality.contact.closing import close_fingers
@@ -17,16 +20,23 @@ from grasp_quality.contact.collision import build_scene, link_distance, penetrat
 from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_patches
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
+    DEFAULT_CONTACT_MODEL,
     DEFAULT_CONTACT_TOLERANCE,
     DEFAULT_SMOOTH_ANGLE,
     MAX_REGION_VERTICES,
 )
 from grasp_quality.model import registry
 from grasp_quality.model.configuration import make_configuration
-from grasp_quality.model.hand import full_joint_values, link_poses
+from grasp_quality.model.hand import Hand, full_joint_values, link_poses
 from grasp_quality.model.materials import load_friction_table
-from grasp_quality.status import PatchType, Status
-from grasp_quality.wrench_space.quality import QualityResult, evaluate_contacts
+from grasp_quality.model.objects import GraspObject
+from grasp_quality.status import ContactModel, PatchType, Status
+from grasp_quality.wrench_space.contact_models import contact_wrench_groups
+from grasp_quality.wrench_space.quality import (
+    QualityResult,
+    evaluate_contacts,
+    evaluate_wrenches,
+)
 
 #: Status of an evaluation that was scored; of a configuration whose open hand penetrates the
 #: object (not scored).
@@ -47,6 +57,9 @@ class GraspEvaluation:
     torque_origin : (3,) object frame, metres; max_radius : torque scale r, metres.
     cone_edges : sides of every friction pyramid.
     timings : seconds per phase: 'configuration', 'precheck', 'closing', 'contacts', 'quality'.
+    contact_model : 'hard' or 'soft'; wrench_groups : (n, g, 6) every point contact's edge
+    wrenches (wrench_space.contact_models), whose rows `quality` hulled; None in collision.
+    friction_scale : the factor applied to every friction coefficient (robust sampling).
     """
 
     hand: str
@@ -64,6 +77,13 @@ class GraspEvaluation:
     cone_edges: int = DEFAULT_CONE_EDGES
     colliding_links: tuple = ()
     timings: dict = field(default_factory=dict)
+    contact_model: str = DEFAULT_CONTACT_MODEL
+    wrench_groups: np.ndarray | None = field(default=None, repr=False)
+    friction_scale: float = 1.0
+
+
+#: collision scenes (hand, object pairs) an Engine keeps, oldest dropped first
+MAX_SCENES = 64
 
 
 class Engine:
@@ -79,13 +99,13 @@ class Engine:
 
     def __init__(
         self,
-        materials_path=None,
+        materials_path: str | Path | None = None,
         *,
-        cone_edges=DEFAULT_CONE_EDGES,
-        tolerance=DEFAULT_CONTACT_TOLERANCE,
-        smooth_angle=DEFAULT_SMOOTH_ANGLE,
-        max_region_vertices=MAX_REGION_VERTICES,
-    ):
+        cone_edges: int = DEFAULT_CONE_EDGES,
+        tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+        smooth_angle: float = DEFAULT_SMOOTH_ANGLE,
+        max_region_vertices: int = MAX_REGION_VERTICES,
+    ) -> None:
         self.materials_path = materials_path or registry.materials_path()
         self.friction = load_friction_table(self.materials_path)
         self.cone_edges = validate.cone_edges(cone_edges, capped=True)
@@ -95,7 +115,7 @@ class Engine:
         self._scenes = {}
         self._lock = threading.Lock()
 
-    def load(self, hand_id, object_id):
+    def load(self, hand_id: str, object_id: str) -> tuple[Hand, GraspObject]:
         """(Hand, GraspObject) for two installed ids (GraspInputError if unknown), checked
         against this engine's friction table; loads them now (e.g. at node start)."""
         with self._lock:
@@ -113,10 +133,20 @@ class Engine:
         if cached is None or cached[0] is not hand or cached[1] is not obj:
             for link in hand.links.values():  # an unknown pair fails here, naming both
                 self.friction.mu(link.material, obj.material)
+            self._scenes.pop(key, None)
+            while len(self._scenes) >= MAX_SCENES:  # bounded: registered objects come and go
+                self._scenes.pop(next(iter(self._scenes)))
             self._scenes[key] = (hand, obj, build_scene(hand, obj.mesh))
         return self._scenes[key]
 
-    def precheck(self, hand_id, object_id, position, quaternion, joints=None):
+    def precheck(
+        self,
+        hand_id: str,
+        object_id: str,
+        position: ArrayLike,
+        quaternion: ArrayLike,
+        joints: Mapping[str, float] | None = None,
+    ) -> tuple[str, ...]:
         """Links of the open hand that penetrate the object at this configuration (tuple)."""
         with self._lock:
             hand, _, scene = self._models(hand_id, object_id)
@@ -131,8 +161,18 @@ class Engine:
         return poses, tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
 
     def evaluate(
-        self, hand_id, object_id, position, quaternion, joints=None, *, close=True, cone_edges=None
-    ):
+        self,
+        hand_id: str,
+        object_id: str,
+        position: ArrayLike,
+        quaternion: ArrayLike,
+        joints: Mapping[str, float] | None = None,
+        *,
+        close: bool = True,
+        cone_edges: int | None = None,
+        contact_model: str | None = None,
+        friction_scale: float = 1.0,
+    ) -> GraspEvaluation:
         """Evaluate one configuration.
 
         position : (3,) hand base link position in the object frame, metres.
@@ -141,6 +181,10 @@ class Engine:
         close : True closes each finger until contact (section 3.2); False evaluates `joints`
           exactly as given (closing and coupled joints included).
         cone_edges : sides of the friction pyramids (None or 0: the engine's default).
+        contact_model : 'hard' (None, '': the paper's point contacts) or 'soft' (also torsion
+          about each normal; wrench_space.contact_models).
+        friction_scale : factor >= 0 on every friction coefficient of the table (robust
+          sampling; 1 leaves them as they are).
         Raises GraspInputError (a ValueError) naming the bad field, joint or id.
         """
         edges = (
@@ -148,12 +192,16 @@ class Engine:
             if cone_edges in (None, 0)
             else validate.cone_edges(cone_edges, capped=True)
         )
+        model = validate.contact_model(contact_model)
+        scale = validate.number(friction_scale, "friction_scale", nonnegative=True)
         with self._lock:
             return self._evaluate(
-                hand_id, object_id, position, quaternion, joints or {}, close, edges
+                hand_id, object_id, position, quaternion, joints or {}, close, edges, model, scale
             )
 
-    def _evaluate(self, hand_id, object_id, position, quaternion, joints, close, edges):
+    def _evaluate(
+        self, hand_id, object_id, position, quaternion, joints, close, edges, model, scale
+    ):
         timings = {}
         t = time.perf_counter()
         hand, obj, scene = self._models(hand_id, object_id)
@@ -170,6 +218,8 @@ class Engine:
             torque_origin=obj.center_of_mass,
             max_radius=obj.max_radius,
             cone_edges=edges,
+            contact_model=model,
+            friction_scale=scale,
         )
         if colliding:
             return GraspEvaluation(
@@ -197,7 +247,7 @@ class Engine:
                 link.shapes,
                 poses[name],
                 obj.mesh,
-                mu=self.friction.mu(link.material, obj.material),
+                mu=self.friction.mu(link.material, obj.material) * scale,
                 tolerance=self.tolerance,
                 smooth_angle=self.smooth_angle,
                 max_region_vertices=self.max_region_vertices,
@@ -206,12 +256,23 @@ class Engine:
             dropped += lost
         t = _lap(timings, "contacts", t)
 
-        quality = evaluate_contacts(
-            *patch_point_contacts(patches),
+        points = patch_point_contacts(patches)
+        groups = contact_wrench_groups(
+            *points,
             torque_origin=obj.center_of_mass,
             max_radius=obj.max_radius,
             cone_edges=edges,
+            contact_model=model,
         )
+        if model == ContactModel.HARD or not patches:  # the paper's path, as it always was
+            quality = evaluate_contacts(
+                *points,
+                torque_origin=obj.center_of_mass,
+                max_radius=obj.max_radius,
+                cone_edges=edges,
+            )
+        else:
+            quality = evaluate_wrenches(groups.reshape(-1, 6))
         _lap(timings, "quality", t)
         message = summary_line(quality, patches)
         return GraspEvaluation(
@@ -223,16 +284,17 @@ class Engine:
             dropped=tuple(dropped),
             quality=quality,
             timings=timings,
+            wrench_groups=groups,
             **common,
         )
 
 
-def patch_counts(patches) -> dict[PatchType, int]:
+def patch_counts(patches: Iterable[ContactPatch]) -> dict[PatchType, int]:
     """{PatchType: how many of `patches` are of it}, in the order point, line, plane."""
     return {kind: sum(p.type == kind for p in patches) for kind in PatchType}
 
 
-def summary_line(quality: QualityResult, patches) -> str:
+def summary_line(quality: QualityResult, patches: Iterable[ContactPatch]) -> str:
     """The one-line summary of a scored evaluation: verdict, epsilon, volume, patch counts and
     the reason when not force closure (the service's message, the logs, the figures)."""
     counts = patch_counts(patches)
@@ -245,7 +307,9 @@ def summary_line(quality: QualityResult, patches) -> str:
     )
 
 
-def patch_point_contacts(patches):
+def patch_point_contacts(
+    patches: Iterable[ContactPatch],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nguyen's decomposition: one point contact per patch vertex, with the vertex's own
     normal (a curved region's vertices each have theirs: `ContactPatch.vertex_normals`).
 

@@ -10,26 +10,31 @@ import numbers
 import re
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality.defaults import (
+    DEFAULT_CONTACT_MODEL,
     MAX_CONE_EDGES,
+    MAX_EVALUATIONS,
     MAX_REGION_VERTICES,
     MAX_SMOOTH_ANGLE,
     MIN_CONE_EDGES,
     MIN_REGION_VERTICES,
+    OBJECTIVES,
 )
 from grasp_quality.errors import GraspInputError
+from grasp_quality.status import ContactModel, SearchStrategy
 
 #: The one id rule for hands, objects and model files (whole string: no trailing newline).
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]+")
 
 
-def is_number(value) -> bool:
+def is_number(value: object) -> bool:
     """True for an int or float that is not a bool (numpy scalars included)."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
-def number(value, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+def number(value: object, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
     """`value` as a finite float (a real number, not a bool); with `positive` > 0, with
     `nonnegative` >= 0. GraspInputError naming `name` otherwise."""
     if isinstance(value, np.ndarray) and value.shape == ():
@@ -46,7 +51,7 @@ def number(value, name: str, *, positive: bool = False, nonnegative: bool = Fals
     return v
 
 
-def as_finite_array(name: str, value, shape) -> np.ndarray:
+def as_finite_array(name: str, value: ArrayLike, shape: tuple[int | None, ...]) -> np.ndarray:
     """``value`` as a float array of ``shape`` (None = any length; ``()`` also accepts 1-D).
 
     Empty input of any shape becomes the empty array of ``shape`` with length 0. Raises
@@ -74,7 +79,7 @@ def as_finite_array(name: str, value, shape) -> np.ndarray:
     return a
 
 
-def vector(value, n: int, name: str) -> np.ndarray:
+def vector(value: ArrayLike, n: int, name: str) -> np.ndarray:
     """`value` as an (n,) finite float array; GraspInputError naming `name` otherwise."""
     try:
         v = np.asarray(value, dtype=float)
@@ -87,7 +92,7 @@ def vector(value, n: int, name: str) -> np.ndarray:
     return v
 
 
-def cone_edges(edges, *, capped: bool = False) -> int:
+def cone_edges(edges: object, *, capped: bool = False) -> int:
     """Sides of a friction pyramid: an int >= MIN_CONE_EDGES (and <= MAX_CONE_EDGES when
     `capped`, as every engine request is)."""
     if (
@@ -104,7 +109,7 @@ def cone_edges(edges, *, capped: bool = False) -> int:
     return int(edges)
 
 
-def tolerance(value, name: str = "contact tolerance") -> float:
+def tolerance(value: object, name: str = "contact tolerance") -> float:
     """A contact tolerance: a positive finite number of metres."""
     if not (is_number(value) and math.isfinite(value) and value > 0):
         raise GraspInputError(f"{name}: {value!r} must be a positive number of metres")
@@ -131,7 +136,7 @@ def region_vertices(value, name: str = "max_region_vertices") -> int:
     return int(value)
 
 
-def friction(mu, count: int, name: str = "mu") -> np.ndarray:
+def friction(mu: ArrayLike, count: int, name: str = "mu") -> np.ndarray:
     """``mu`` (scalar or (count,)) as a validated (count,) float array of coefficients >= 0."""
     mu = as_finite_array(name, mu, ())
     if mu.ndim == 0:
@@ -143,7 +148,7 @@ def friction(mu, count: int, name: str = "mu") -> np.ndarray:
     return mu
 
 
-def coefficient(value, where: str) -> float:
+def coefficient(value: object, where: str) -> float:
     """One friction coefficient: a finite number >= 0."""
     if not is_number(value):
         raise GraspInputError(f"{where}: mu must be a number, got {value!r}")
@@ -153,7 +158,7 @@ def coefficient(value, where: str) -> float:
     return mu
 
 
-def radius(max_radius) -> float:
+def radius(max_radius: object) -> float:
     """A torque scale r: a positive finite float."""
     r = as_finite_array("max_radius", max_radius, ())
     if r.ndim != 0 or not r > 0:
@@ -161,8 +166,97 @@ def radius(max_radius) -> float:
     return float(r)
 
 
-def model_id(kind: str, value) -> str:
+def model_id(kind: str, value: object) -> str:
     """`value` if it is an id (ID_PATTERN, whole string); GraspInputError naming `kind`."""
     if not isinstance(value, str) or not ID_PATTERN.fullmatch(value):
         raise GraspInputError(f"invalid {kind} id {value!r}: ids match {ID_PATTERN.pattern}")
     return value
+
+
+# ---- measures beyond the paper -----------------------------------------------------------------
+
+
+def contact_model(value: object) -> str:
+    """'hard' or 'soft' ('' means the default, 'hard'); GraspInputError naming contact_model."""
+    if value in ("", None):
+        return DEFAULT_CONTACT_MODEL
+    if not isinstance(value, str) or value not in {str(m) for m in ContactModel}:
+        raise GraspInputError(
+            f"contact_model: {value!r} is not one of {', '.join(str(m) for m in ContactModel)}"
+        )
+    return str(value)
+
+
+def direction(value: ArrayLike, name: str) -> np.ndarray:
+    """A non-zero finite 3-vector, returned as a unit vector; GraspInputError naming `name`."""
+    v = vector(value, 3, name)
+    length = float(np.linalg.norm(v))
+    if not length > 0:
+        raise GraspInputError(f"{name}: the zero vector is not a direction")
+    return v / length
+
+
+def task_wrenches(value: ArrayLike, name: str = "task_wrenches") -> np.ndarray:
+    """(k, 6) finite task wrenches [force N, torque N m], k >= 1, none zero."""
+    w = as_finite_array(name, value, (None, 6))
+    if len(w) == 0:
+        raise GraspInputError(f"{name}: no task wrenches given")
+    zero = ~np.any(w != 0, axis=1)
+    if zero.any():
+        raise GraspInputError(f"{name}[{int(np.argmax(zero))}]: a zero wrench is not a task")
+    return w
+
+
+def samples(value: object, cap: int, name: str = "samples") -> int:
+    """A sample count: an integer in 0..cap."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise GraspInputError(f"{name}: expected an integer >= 0, got {value!r}")
+    if value > cap:
+        raise GraspInputError(f"{name}: {value} is more than the cap {cap}")
+    return int(value)
+
+
+def strategy(value: object) -> SearchStrategy:
+    """A search strategy's name: 'grid' or 'optimize'."""
+    try:
+        return SearchStrategy(str(value))
+    except ValueError:
+        raise GraspInputError(
+            f"strategy {value!r} must be one of {', '.join(s.value for s in SearchStrategy)}"
+        ) from None
+
+
+def evaluations(value: object) -> int:
+    """An optimiser's budget: an integer from 1 to MAX_EVALUATIONS."""
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or not 1 <= value <= MAX_EVALUATIONS
+    ):
+        raise GraspInputError(
+            f"evaluations: {value!r} must be an integer from 1 to {MAX_EVALUATIONS}"
+        )
+    return int(value)
+
+
+def seed(value: object) -> int:
+    """An optimiser's seed: an integer >= 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise GraspInputError(f"seed: {value!r} must be an integer >= 0")
+    return int(value)
+
+
+def objective(value: object) -> str:
+    """The measure a search maximises: one of OBJECTIVES."""
+    if value not in OBJECTIVES:
+        raise GraspInputError(f"objective: {value!r} must be one of {', '.join(OBJECTIVES)}")
+    return str(value)
+
+
+def rgb(value: object, where: str) -> tuple[float, float, float]:
+    """A colour: three numbers in [0, 1] (red, green, blue)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3 or not all(map(is_number, value)):
+        raise GraspInputError(f"{where}: a colour must be [r, g, b], got {value!r}")
+    if not all(0.0 <= float(c) <= 1.0 for c in value):
+        raise GraspInputError(f"{where}: colour components must be in [0, 1], got {value!r}")
+    return (float(value[0]), float(value[1]), float(value[2]))

@@ -19,15 +19,21 @@ Topics and services (relative names: push the node into a namespace to run sever
   and ``grasp_markers`` (visualization_msgs/MarkerArray, see markers.py; computed only while
   someone subscribes, since the four hull slices cost more than the evaluation);
 * serves ``evaluate_grasp`` (grasp_quality_msgs/srv/EvaluateGrasp) for any installed hand and
-  object named in the request.
+  object named in the request;
+* serves ``register_object`` (grasp_quality_msgs/srv/RegisterObject): an object sent at runtime
+  (a mesh, or a box / sphere / cylinder), checked as an object file is, held in this process's
+  model registry (grasp_quality.model.registry.register_object) and from then on usable by
+  evaluate_grasp, the topic path (parameter ``object``) and searches served by this analyzer
+  like an installed object. An installed id is refused; at most MAX_REGISTERED_OBJECTS are
+  held, the oldest registration dropped when one more comes.
 
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
 different lengths) or a pose in collision is answered with success false and a message naming the
 problem; on the topic path it is logged as one warning, no grasp_quality or closed_joint_states
 is published, and the markers of the last good evaluation are deleted (once: they no longer
-apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything else),
-never a path.
+apply). Requests name installed models by id only (grasp_quality.model.registry refuses anything
+else), never a path.
 
 Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
 ``object_frame``, ``close_fingers`` and ``ignore_unknown_joints`` may change at runtime (ros2 param
@@ -51,11 +57,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
+from grasp_quality import validate
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_HAND,
     DEFAULT_OBJECT,
     MAX_CONE_EDGES,
+    MAX_RATE_RANGE,
     MIN_CONE_EDGES,
 )
 from grasp_quality.errors import GraspInputError
@@ -63,7 +71,7 @@ from grasp_quality.model import registry
 from grasp_quality.status import Status
 from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
-from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_msgs.srv import EvaluateGrasp, RegisterObject
 
 from . import convert, markers, params
 from .params import ConfigError
@@ -86,6 +94,7 @@ PARAMETERS = {
         f"default sides of the friction pyramids "
         f"({MIN_CONE_EDGES} to {MAX_CONE_EDGES}); a request's "
         "cone_edges 0 means this",
+        (MIN_CONE_EDGES, MAX_CONE_EDGES),
     ),
     "close_fingers": (
         True,
@@ -100,13 +109,30 @@ PARAMETERS = {
         "lacks; true leaves them out (one warning naming them), e.g. a "
         "robot's /joint_states with its arm joints",
     ),
-    "max_rate": (10.0, True, "topic path: at most this many evaluations per second (Hz)"),
+    "max_rate": (
+        10.0,
+        True,
+        "topic path: at most this many evaluations per second (Hz)",
+        MAX_RATE_RANGE,
+    ),
+    "measures": (
+        None,
+        False,
+        "topic path: measure names (README, Measures) published in grasp_quality.measures; "
+        "unset or empty: epsilon_l1 and volume_l1",
+    ),
+    "contact_model": ("hard", False, "topic path: 'hard' (the paper's) or 'soft' contacts"),
+    "gravity_direction": (
+        [0.0, 0.0, 0.0],
+        False,
+        "topic path: gravity direction in the object frame for gravity_resistance (zero: none)",
+    ),
     **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance, model_paths
 }
 
 
 class GraspAnalyzer(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: object) -> None:
         super().__init__(NODE_NAME, **kwargs)
         params.declare(self, PARAMETERS)
         self.engine = self._make_engine()
@@ -117,9 +143,13 @@ class GraspAnalyzer(Node):
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
 
-        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", 10)
-        self.joints_pub = self.create_publisher(JointState, "closed_joint_states", 10)
-        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", 10)
+        self._pending_markers = None  # (evaluation, frame, stamp) whose markers nobody asked for
+        # latched (transient local, depth 1): a late subscriber (RViz, Foxglove) gets the last
+        self.quality_pub = self.create_publisher(GraspQuality, "grasp_quality", params.LATCHED_QOS)
+        self.joints_pub = self.create_publisher(
+            JointState, "closed_joint_states", params.LATCHED_QOS
+        )
+        self.markers_pub = self.create_publisher(MarkerArray, "grasp_markers", params.LATCHED_QOS)
         # depth 1: only the latest input matters; a deeper queue would make the outputs lag
         # behind a stream faster than max_rate
         self.create_subscription(PoseStamped, "hand_pose", self._on_pose, 1)
@@ -127,6 +157,7 @@ class GraspAnalyzer(Node):
         self.create_service(
             EvaluateGrasp, "evaluate_grasp", self._on_evaluate, qos_profile=params.service_qos()
         )
+        self.create_service(RegisterObject, "register_object", self._on_register)
         self.create_timer(1.0 / self.param("max_rate"), self._on_timer)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -140,14 +171,16 @@ class GraspAnalyzer(Node):
         )
 
     # ---- set-up ---------------------------------------------------------------------------
-    def param(self, name):
+    def param(self, name: str) -> object:
         """The current value of a declared parameter (an unset string array is [])."""
         return params.get(self, PARAMETERS, name)
 
     def _make_engine(self):
         rate = self.param("max_rate")
-        if not rate > 0:
-            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)")
+        try:
+            validate.number(rate, "max_rate", positive=True)
+        except GraspInputError:
+            raise ConfigError(f"parameter max_rate: {rate} must be > 0 (Hz)") from None
         return params.make_engine(
             hand=self.param("hand"),
             object_id=self.param("object"),
@@ -193,7 +226,7 @@ class GraspAnalyzer(Node):
     def _on_joints(self, msg):
         self._joints = msg
 
-    def input_key(self):
+    def input_key(self) -> str:
         """What identifies the latest pair: both stamps, the pose and the joints (as text, so
         that a NaN equals itself). A re-sent identical pair is not evaluated again."""
         p, q, j = self._pose.pose.position, self._pose.pose.orientation, self._joints
@@ -208,6 +241,8 @@ class GraspAnalyzer(Node):
         )
 
     def _on_timer(self):
+        if self._pending_markers is not None and self.markers_pub.get_subscription_count():
+            self._publish_markers(*self._pending_markers)  # a subscriber came: draw the last
         if self._pose is None or self._joints is None:
             return
         key = self.input_key()
@@ -228,7 +263,7 @@ class GraspAnalyzer(Node):
                 ignore_unknown=self.param("ignore_unknown_joints"),
             )
             self._warn_ignored(inputs.ignored, hand)
-            evaluation = inputs.call(self.engine)
+            evaluation, measures = self._topic_measured(inputs)
         except GraspInputError as exc:
             self._not_evaluated(f"topic input not evaluated: {exc}", frame, stamp)
             return
@@ -245,7 +280,9 @@ class GraspAnalyzer(Node):
             return
         try:
             quality, joints = (
-                convert.quality_msg(evaluation, frame, stamp),
+                convert.add_measures(
+                    convert.quality_msg(evaluation, frame, stamp), evaluation, measures
+                ),
                 convert.joint_state_msg(evaluation.joints, stamp),
             )
         except Exception as exc:  # noqa: BLE001 - a conversion bug must not stop the node
@@ -260,19 +297,48 @@ class GraspAnalyzer(Node):
         self.quality_pub.publish(quality)
         self.joints_pub.publish(joints)
         if self.markers_pub.get_subscription_count() == 0:
-            return  # the slices cost more than the evaluation: only on demand
+            # the slices cost more than the evaluation: only on demand (the timer draws them
+            # when a subscriber comes)
+            self._pending_markers = (evaluation, frame, stamp, measures)
+            return
+        self._publish_markers(evaluation, frame, stamp, measures)
+
+    def _publish_markers(self, evaluation, frame, stamp, measures=()):
+        self._pending_markers = None
         try:
             slices = (
                 standard_slices(evaluation.quality)
                 if evaluation.quality.equations is not None
                 else None
             )
-            found = markers.evaluation_markers(evaluation, frame, stamp, slices=slices)
+            hand_model, object_model = self.engine.load(evaluation.hand, evaluation.object)
+            found = markers.evaluation_markers(
+                evaluation, frame, stamp, slices=slices, hand=hand_model, obj=object_model
+            )
+            found += markers.measure_markers(evaluation, measures, frame, stamp)
         except Exception as exc:  # noqa: BLE001
             self._warn(f"markers not published: {type(exc).__name__}: {exc}")
             self._clear_markers(frame, stamp)
             return
         self.markers_pub.publish(self._tracker.update(found, frame, stamp))
+
+    def _topic_measured(self, inputs):
+        """(evaluation, measures) of the topic path's inputs with the measure parameters
+        (measures, contact_model, gravity_direction); GraspInputError naming the parameter."""
+        from grasp_quality import validate
+        from grasp_quality.wrench_space.measures import measure_request
+
+        try:
+            request = measure_request(
+                self.param("measures"), gravity_direction=self.param("gravity_direction")
+            )
+            model = validate.contact_model(self.param("contact_model"))
+        except GraspInputError as exc:
+            raise GraspInputError(
+                f"parameters measures/contact_model/gravity_direction: {exc}"
+            ) from None
+        measured = convert.measured_call(inputs, self.engine, request, model)
+        return measured.evaluation, measured.measures
 
     def _not_evaluated(self, text, frame, stamp):
         """The latest input is bad or in collision: warn (once) and delete the markers of the
@@ -283,6 +349,7 @@ class GraspAnalyzer(Node):
     def _clear_markers(self, frame, stamp):
         """Delete every marker published so far (once: nothing is published when none is
         live)."""
+        self._pending_markers = None
         if self._tracker.live:
             self.markers_pub.publish(self._tracker.clear(frame, stamp))
 
@@ -314,10 +381,7 @@ class GraspAnalyzer(Node):
     # ---- service --------------------------------------------------------------------------
     def _on_evaluate(self, request, response):
         try:
-            evaluation = convert.request_inputs(request).call(self.engine)
-            convert.fill_response(
-                response, evaluation, self.param("object_frame"), self.get_clock().now().to_msg()
-            )
+            evaluation = self._evaluate_request(request, response)
         except GraspInputError as exc:
             self.get_logger().info(f"evaluate_grasp refused: {exc}")
             return convert.error_response(response, str(exc))
@@ -327,8 +391,49 @@ class GraspAnalyzer(Node):
         self.get_logger().debug(f"evaluate_grasp: {evaluation.message}")
         return response
 
+    def _evaluate_request(self, request, response):
+        """Evaluate one EvaluateGrasp request with its measures and fill `response`."""
+        from grasp_quality import validate
 
-def main(args=None):
+        inputs = convert.request_inputs(request)
+        wanted = convert.measure_request_of(request)
+        model = validate.contact_model(request.contact_model)
+        measured = convert.measured_call(inputs, self.engine, wanted, model)
+        convert.fill_response(
+            response,
+            measured.evaluation,
+            self.param("object_frame"),
+            self.get_clock().now().to_msg(),
+        )
+        convert.add_measures(response.quality, measured.evaluation, measured.measures)
+        response.measures = list(response.quality.measures)
+        return measured.evaluation
+
+    def _on_register(self, request, response):
+        try:
+            obj = convert.registered_object(request, self.engine.friction)
+            dropped = registry.register_object(obj)
+        except GraspInputError as exc:
+            self.get_logger().info(f"register_object refused: {exc}")
+            response.success, response.message = False, str(exc)
+            return response
+        except Exception as exc:  # noqa: BLE001 - a core bug must not stop the node
+            self.get_logger().error("register_object failed:\n" + traceback.format_exc())
+            response.success = False
+            response.message = f"internal error: {type(exc).__name__}: {exc}"
+            return response
+        self._evaluated = None  # the topic path may be evaluating this id: evaluate again
+        response.success = True
+        response.message = (
+            f"registered object '{obj.id}': {len(obj.mesh.faces)} triangles, "
+            f"{obj.volume * 1e6:.1f} cm^3, {obj.mass:g} kg, material {obj.material}"
+            + (f"; dropped the oldest: {', '.join(dropped)}" if dropped else "")
+        )
+        self.get_logger().info(response.message)
+        return response
+
+
+def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0

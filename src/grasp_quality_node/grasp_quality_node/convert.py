@@ -33,20 +33,40 @@ Core results -> messages:
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from geometry_msgs.msg import Point, Pose, Vector3
+from geometry_msgs.msg import Point, Pose, Vector3, Wrench
 from sensor_msgs.msg import JointState
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_CONE_EDGES, DEFAULT_HAND, DEFAULT_OBJECT
+from grasp_quality.defaults import (
+    DEFAULT_CONE_EDGES,
+    DEFAULT_HAND,
+    DEFAULT_OBJECT,
+    MAX_OBJECT_TRIANGLES,
+)
 from grasp_quality.engine import Status
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.transforms import matrix_to_quaternion
 from grasp_quality.model.configuration import joints_from_lists
-from grasp_quality.status import PatchType
-from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
+from grasp_quality.model.objects import GraspObject, object_from_mesh, primitive_mesh
+from grasp_quality.status import PatchType, RecordStatus
+from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest, SearchRecord
+
+if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.contact.patches import ContactPatch
+    from grasp_quality.engine import Engine, GraspEvaluation
+    from grasp_quality.model.hand import Hand
+    from grasp_quality.robustness import MeasuredEvaluation
+    from grasp_quality.wrench_space.measures import MeasureRequest, MeasureValue
+    from grasp_quality_msgs.msg import Measure
+    from grasp_quality_msgs.srv import EvaluateGrasp
 
 #: Contact patch type of the core (grasp_quality.status.PatchType) -> Contact.msg constant.
 CONTACT_TYPES = {
@@ -54,6 +74,23 @@ CONTACT_TYPES = {
     PatchType.LINE: Contact.LINE,
     PatchType.PLANE: Contact.PLANE,
 }
+
+#: Engine status (grasp_quality.status.Status) -> GraspQuality.msg status_code constant.
+STATUS_CODES = {Status.OK: GraspQuality.OK, Status.COLLISION: GraspQuality.COLLISION}
+#: Search record status (grasp_quality.status.RecordStatus) -> SearchRecord.msg constant.
+RECORD_STATUS_CODES = {
+    RecordStatus.EVALUATED: SearchRecord.EVALUATED,
+    RecordStatus.COLLISION: SearchRecord.COLLISION,
+    RecordStatus.ERROR: SearchRecord.ERROR,
+}
+
+
+def set_record_status(record: SearchRecord, status: str) -> SearchRecord:
+    """Set a SearchRecord's status word and its status_code constant from a RecordStatus."""
+    status = RecordStatus(status)
+    record.status = str(status)
+    record.status_code = RECORD_STATUS_CODES[status]
+    return record
 
 
 @dataclass(frozen=True)
@@ -72,7 +109,7 @@ class GraspInputs:
     cone_edges: int | None = None  # None: the engine's default
     ignored: tuple = ()  # joint names left out: the hand lacks them (topic_inputs)
 
-    def call(self, engine):
+    def call(self, engine: Engine) -> GraspEvaluation:
         return engine.evaluate(
             self.hand,
             self.object,
@@ -88,13 +125,13 @@ class GraspInputs:
 # messages -> core inputs
 
 
-def pose_arrays(pose):
+def pose_arrays(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
     """geometry_msgs/Pose -> (position (3,), quaternion (4,) as (x, y, z, w)), floats as given."""
     p, q = pose.position, pose.orientation
     return (np.array([p.x, p.y, p.z], dtype=float), np.array([q.x, q.y, q.z, q.w], dtype=float))
 
 
-def pose_from_arrays(position, quaternion):
+def pose_from_arrays(position: ArrayLike, quaternion: ArrayLike) -> Pose:
     """position (3,), quaternion (4,) (x, y, z, w) -> geometry_msgs/Pose, floats as given (the
     inverse of `pose_arrays`; no normalisation)."""
     pose = Pose()
@@ -105,8 +142,9 @@ def pose_from_arrays(position, quaternion):
     return pose
 
 
-def joint_dict(joint_state, field_name="joints"):
-    """sensor_msgs/JointState -> {name: position} (grasp_quality.model.configuration.joints_from_lists).
+def joint_dict(joint_state: JointState, field_name: str = "joints") -> dict[str, float]:
+    """sensor_msgs/JointState -> {name: position}
+    (grasp_quality.model.configuration.joints_from_lists).
 
     Raises GraspInputError naming `field_name` when names and positions differ in length, or a
     name is empty or repeated. velocity and effort are ignored.
@@ -123,7 +161,7 @@ def joint_dict(joint_state, field_name="joints"):
         raise GraspInputError(f"{field_name}.name: {exc}") from None
 
 
-def request_inputs(request):
+def request_inputs(request: EvaluateGrasp.Request | GraspRequest) -> GraspInputs:
     """EvaluateGrasp.Request (or GraspRequest) -> GraspInputs, request defaults applied."""
     position, quaternion = pose_arrays(request.hand_pose)
     edges = int(request.cone_edges)
@@ -141,8 +179,15 @@ def request_inputs(request):
 
 
 def topic_inputs(
-    pose, joint_state, hand, object_id, *, close, hand_model=None, ignore_unknown=False
-):
+    pose: Pose,
+    joint_state: JointState,
+    hand: str,
+    object_id: str,
+    *,
+    close: bool,
+    hand_model: Hand | None = None,
+    ignore_unknown: bool = False,
+) -> GraspInputs:
     """Inputs for the topic path: the latest hand pose (geometry_msgs/Pose) and measured
     joint_states.
 
@@ -180,9 +225,9 @@ def topic_inputs(
     )
 
 
-def request_msg(request):
+def request_msg(request: EvaluateGrasp.Request) -> GraspRequest:
     """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
-    return GraspRequest(
+    msg = GraspRequest(
         hand=request.hand,
         object=request.object,
         hand_pose=copy.deepcopy(request.hand_pose),
@@ -190,13 +235,14 @@ def request_msg(request):
         as_given=request.as_given,
         cone_edges=request.cone_edges,
     )
+    return copy_measure_fields(request, msg)
 
 
-def evaluate_request(record):
+def evaluate_request(record: GraspRequest) -> EvaluateGrasp.Request:
     """grasp_quality_msgs/GraspRequest -> EvaluateGrasp.Request (to send a recorded request)."""
     from grasp_quality_msgs.srv import EvaluateGrasp
 
-    return EvaluateGrasp.Request(
+    req = EvaluateGrasp.Request(
         hand=record.hand,
         object=record.object,
         hand_pose=copy.deepcopy(record.hand_pose),
@@ -204,20 +250,21 @@ def evaluate_request(record):
         as_given=record.as_given,
         cone_edges=record.cone_edges,
     )
+    return copy_measure_fields(record, req)
 
 
 # ---------------------------------------------------------------------------------------------
 # core results -> messages
 
 
-def pose_msg(matrix):
+def pose_msg(matrix: ArrayLike) -> Pose:
     """(4, 4) homogeneous matrix -> geometry_msgs/Pose (quaternion with w >= 0, by the core's
     matrix_to_quaternion)."""
     T = np.asarray(matrix, dtype=float)
     return pose_from_arrays(T[:3, 3], matrix_to_quaternion(T[:3, :3]) + 0.0)  # no -0.0
 
 
-def joint_state_msg(joints, stamp=None):
+def joint_state_msg(joints: Mapping[str, float], stamp: Time | None = None) -> JointState:
     """{name: value} -> sensor_msgs/JointState (the mapping's order)."""
     msg = JointState()
     if stamp is not None:
@@ -227,7 +274,7 @@ def joint_state_msg(joints, stamp=None):
     return msg
 
 
-def contact_msg(patch, cone_edges):
+def contact_msg(patch: ContactPatch, cone_edges: int) -> Contact:
     """A core ContactPatch -> grasp_quality_msgs/Contact, with its friction pyramid edges.
 
     Edges are `friction_cone_edges` of the patch normal at every vertex (vertex-major). A
@@ -257,7 +304,9 @@ def contact_msg(patch, cone_edges):
     return msg
 
 
-def quality_msg(evaluation, frame_id, stamp=None):
+def quality_msg(
+    evaluation: GraspEvaluation, frame_id: str, stamp: Time | None = None
+) -> GraspQuality:
     """GraspEvaluation -> grasp_quality_msgs/GraspQuality.
 
     header.frame_id: `frame_id` (the object frame); header.stamp: `stamp` (the time of the
@@ -266,6 +315,7 @@ def quality_msg(evaluation, frame_id, stamp=None):
     """
     ev = evaluation
     msg = GraspQuality(hand=str(ev.hand), object=str(ev.object), status=str(ev.status))
+    msg.status_code = STATUS_CODES[Status(ev.status)]
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
@@ -289,13 +339,21 @@ def quality_msg(evaluation, frame_id, stamp=None):
     msg.volume = float(q.volume)
     msg.reason = str(q.reason)
     if q.worst_wrench is not None:
+        # the hull's wrench is (force, torque / r); worst_wrench in N and N m: torque times r
         w = np.asarray(q.worst_wrench, dtype=float)
         msg.worst_wrench.force = vector_msg(w[:3])
-        msg.worst_wrench.torque = vector_msg(w[3:])
+        msg.worst_wrench.torque = vector_msg(w[3:] * msg.max_radius)
+        msg.worst_wrench_torque_over_r.force = vector_msg(w[:3])
+        msg.worst_wrench_torque_over_r.torque = vector_msg(w[3:])
     return msg
 
 
-def fill_response(response, evaluation, frame_id, stamp=None):
+def fill_response(
+    response: EvaluateGrasp.Response,
+    evaluation: GraspEvaluation,
+    frame_id: str,
+    stamp: Time | None = None,
+) -> EvaluateGrasp.Response:
     """Fill an EvaluateGrasp response from an evaluation; returns the response.
 
     success is true when the configuration was evaluated (force closure or not), false when the
@@ -310,7 +368,7 @@ def fill_response(response, evaluation, frame_id, stamp=None):
     return response
 
 
-def error_response(response, message):
+def error_response(response: EvaluateGrasp.Response, message: str) -> EvaluateGrasp.Response:
     """An EvaluateGrasp response for a refused request: success false, `message`; returns it."""
     response.success = False
     response.message = str(message)
@@ -320,11 +378,152 @@ def error_response(response, message):
     return response
 
 
-def point_msg(v):
+#: shape_msgs/SolidPrimitive type -> grasp_quality.model.objects.primitive_mesh kind
+PRIMITIVE_KINDS = {1: "box", 2: "sphere", 3: "cylinder"}
+
+
+def registered_object(request: object, friction_table: object = None) -> GraspObject:
+    """RegisterObject.Request -> a checked GraspObject (grasp_quality.model.objects): the mesh
+    when it has triangles, else the primitive (BOX, SPHERE, CYLINDER). GraspInputError naming
+    the field."""
+    mesh = request.mesh
+    if len(mesh.triangles):
+        if len(mesh.triangles) > MAX_OBJECT_TRIANGLES:
+            raise GraspInputError(
+                f"mesh: {len(mesh.triangles)} triangles is more than {MAX_OBJECT_TRIANGLES} "
+                f"(decimate it)"
+            )
+        vertices = np.array([(v.x, v.y, v.z) for v in mesh.vertices], dtype=float).reshape(-1, 3)
+        faces = np.array([tuple(t.vertex_indices) for t in mesh.triangles], dtype=np.int64).reshape(
+            -1, 3
+        )
+        where = "mesh"
+    else:
+        kind = PRIMITIVE_KINDS.get(int(request.primitive.type))
+        if kind is None:
+            raise GraspInputError(
+                f"mesh has no triangles and primitive.type {request.primitive.type} is not "
+                f"BOX (1), SPHERE (2) or CYLINDER (3)"
+            )
+        vertices, faces = primitive_mesh(kind, list(request.primitive.dimensions))
+        where = f"primitive ({kind})"
+    return object_from_mesh(
+        request.id,
+        vertices,
+        faces,
+        request.material,
+        request.mass,
+        friction_table=friction_table,
+        where=f"register_object {where}",
+    )
+
+
+def point_msg(v: ArrayLike) -> Point:
     """A 3-vector -> geometry_msgs/Point."""
     return Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
-def vector_msg(v):
+def vector_msg(v: ArrayLike) -> Vector3:
     """A 3-vector -> geometry_msgs/Vector3."""
     return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+# ---------------------------------------------------------------------------------------------
+# measures beyond the paper (issue 13): small, self-contained additions
+
+
+def measure_request_of(request: EvaluateGrasp.Request | GraspRequest) -> MeasureRequest:
+    """EvaluateGrasp.Request (or GraspRequest) -> a validated
+    grasp_quality.wrench_space.measures.MeasureRequest (GraspInputError naming the field)."""
+    from grasp_quality.wrench_space.measures import measure_request
+
+    g = request.gravity_direction
+    return measure_request(
+        list(request.measures),
+        gravity_direction=[g.x, g.y, g.z],
+        task_wrenches=[
+            [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+            for w in request.task_wrenches
+        ],
+        samples=int(request.samples),
+        translation_sigma=float(request.translation_sigma),
+        rotation_sigma=float(request.rotation_sigma),
+        friction_sigma=float(request.friction_sigma),
+        seed=int(request.seed),
+    )
+
+
+def set_measure_fields(
+    request: EvaluateGrasp.Request, measures: MeasureRequest, contact_model: str
+) -> EvaluateGrasp.Request:
+    """Set the measure fields of `request` from a validated MeasureRequest (the inverse of
+    `measure_request_of`; a search sends its configured measures with every point)."""
+    request.measures = [str(n) for n in measures.names]
+    request.contact_model = str(contact_model)
+    g = measures.gravity_direction
+    g = (0.0, 0.0, 0.0) if g is None else g
+    request.gravity_direction.x, request.gravity_direction.y, request.gravity_direction.z = (
+        float(v) for v in g
+    )
+    if measures.task_wrenches is not None:
+        request.task_wrenches = [
+            Wrench(force=vector_msg(w[:3]), torque=vector_msg(w[3:]))
+            for w in measures.task_wrenches
+        ]
+    request.samples = int(measures.samples)
+    request.translation_sigma = float(measures.translation_sigma)
+    request.rotation_sigma = float(measures.rotation_sigma)
+    request.friction_sigma = float(measures.friction_sigma)
+    request.seed = int(measures.seed)
+    return request
+
+
+def measured_call(
+    inputs: GraspInputs, engine: Engine, measure_request: MeasureRequest, contact_model: str
+) -> MeasuredEvaluation:
+    """`GraspInputs` evaluated with its measures (grasp_quality.robustness.evaluate_measured)."""
+    from grasp_quality.robustness import evaluate_measured
+
+    return evaluate_measured(
+        engine,
+        inputs.hand,
+        inputs.object,
+        inputs.position,
+        inputs.quaternion,
+        inputs.joints,
+        close=inputs.close,
+        cone_edges=inputs.cone_edges,
+        contact_model=contact_model,
+        request=measure_request,
+    )
+
+
+def measure_msgs(measures: Mapping[str, MeasureValue]) -> list[Measure]:
+    """{name: MeasureValue} -> [grasp_quality_msgs/Measure] in order."""
+    from grasp_quality_msgs.msg import Measure
+
+    return [
+        Measure(name=m.name, value=float(m.value), unit=m.unit, note=m.note)
+        for m in measures.values()
+    ]
+
+
+def add_measures(
+    quality: GraspQuality, evaluation: GraspEvaluation, measures: Mapping[str, MeasureValue]
+) -> GraspQuality:
+    """Set GraspQuality.contact_model and .measures from an evaluation and its measures;
+    returns the message."""
+    quality.contact_model = str(getattr(evaluation, "contact_model", "") or "hard")
+    quality.measures = measure_msgs(measures)
+    return quality
+
+
+def copy_measure_fields(src: object, dst: object) -> object:
+    """Copy the measure fields of an EvaluateGrasp.Request / GraspRequest onto another."""
+    dst.measures = list(src.measures)
+    dst.contact_model = src.contact_model
+    dst.gravity_direction = copy.deepcopy(src.gravity_direction)
+    dst.task_wrenches = copy.deepcopy(list(src.task_wrenches))
+    for name in ("samples", "translation_sigma", "rotation_sigma", "friction_sigma", "seed"):
+        setattr(dst, name, getattr(src, name))
+    return dst

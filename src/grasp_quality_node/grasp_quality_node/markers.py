@@ -14,6 +14,10 @@ Namespaces (each can be switched on and off in RViz's MarkerArray display):
   parts, arrows from the torque origin (the object's centre of gravity). The external disturbance
   hardest to resist is the opposite of this wrench.
 * ``summary``: text above the object (epsilon, volume, force closure or why not).
+* ``hand_links``: the closed hand, one TRIANGLE_LIST per link (its collision shapes at the final
+  joints; id = the link's index in the hand), grey; and ``object``: the object's mesh
+  (TRIANGLE_LIST, id 0), translucent blue. Both in the object frame, so RViz shows the grasp
+  without TF or robot_state_publisher (given the hand and object models).
 * ``force_at_zero_torque``, ``torque_at_zero_force``, ``force_at_worst_torque``,
   ``torque_at_worst_force``: the four 3-D slices of the grasp wrench space (slices.py) as
   TRIANGLE_LIST meshes, id 0; id 1 is a small sphere at the wrench-space origin, id 2 the label.
@@ -34,6 +38,9 @@ pairs of the previous array that the new one lacks.
 from __future__ import annotations
 
 import colorsys
+import functools
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from builtin_interfaces.msg import Duration
@@ -42,10 +49,21 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
+from grasp_quality.model.shapes import shape_to_mesh
 from grasp_quality.status import PatchType
 from grasp_quality.wrench_space.slices import standard_slices
 
 from .convert import point_msg
+
+if TYPE_CHECKING:
+    from builtin_interfaces.msg import Time
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.engine import GraspEvaluation
+    from grasp_quality.model.hand import Hand
+    from grasp_quality.model.objects import GraspObject
+    from grasp_quality.wrench_space.measures import MeasureValue
+    from grasp_quality.wrench_space.slices import Slice
 
 NS_POINTS = "contact_points"
 NS_PATCHES = "contact_patches"
@@ -53,7 +71,10 @@ NS_PYRAMIDS = "friction_pyramids"
 NS_WORST_FORCE = "worst_force"
 NS_WORST_TORQUE = "worst_torque"
 NS_SUMMARY = "summary"
-#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its order.
+NS_HAND = "hand_links"
+NS_OBJECT = "object"
+#: The slice namespaces: the names of grasp_quality.wrench_space.slices.standard_slices, in its
+#: order.
 SLICE_NAMESPACES = (
     "force_at_zero_torque",
     "torque_at_zero_force",
@@ -87,17 +108,26 @@ _SLICE_COLORS = {
 }
 
 
-def mu_color(mu, alpha=0.6):
+def mu_color(mu: float, alpha: float = 0.6) -> ColorRGBA:
     """Colour of a friction coefficient: hue from blue (mu = 0) to red (mu >= MU_COLOR_MAX)."""
     t = min(max(float(mu) / MU_COLOR_MAX, 0.0), 1.0)
     return _color(colorsys.hsv_to_rgb((1.0 - t) * 2.0 / 3.0, 1.0, 1.0), alpha)
 
 
-def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
+def evaluation_markers(
+    evaluation: GraspEvaluation,
+    frame_id: str,
+    stamp: Time | None = None,
+    *,
+    slices: Sequence[Slice] | None = None,
+    hand: Hand | None = None,
+    obj: GraspObject | None = None,
+) -> list[Marker]:
     """The markers (a list of ADD markers) of one GraspEvaluation.
 
     slices: the evaluation's `standard_slices`, if already computed (computed here otherwise;
-    none for a pose in collision).
+    none for a pose in collision). hand, obj: the Hand and GraspObject models (engine.load):
+    when given, the closed hand's links and the object's mesh are drawn too.
     """
     ev = evaluation
     r = float(getattr(ev, "max_radius", 0.0) or 0.0) or 0.1
@@ -190,10 +220,54 @@ def evaluation_markers(evaluation, frame_id, stamp=None, *, slices=None):
 
     if q is not None and q.equations is not None:
         out += slice_markers(standard_slices(q) if slices is None else slices, r, origin, new)
+    if hand is not None:
+        out += hand_markers(hand, getattr(ev, "link_poses", None) or {}, new)
+    if obj is not None:
+        out.append(object_marker(obj, new))
     return out
 
 
-def slice_markers(slices, r, origin, new):
+@functools.lru_cache(maxsize=256)
+def _shape_triangles(shape: object) -> np.ndarray:
+    """(3k, 3) triangle corners of one collision shape in its link frame (cached: shapes are
+    immutable model data)."""
+    m = shape_to_mesh(shape)
+    return np.asarray(m.vertices, dtype=float)[np.asarray(m.faces)].reshape(-1, 3)
+
+
+def hand_markers(hand: Hand, link_poses: dict, new: Callable[..., Marker]) -> list[Marker]:
+    """One TRIANGLE_LIST per link with shapes, at `link_poses` (link -> (4, 4) in the object
+    frame; links without a pose are left out)."""
+    out = []
+    for i, (name, link) in enumerate(hand.links.items()):
+        pose = link_poses.get(name)
+        if pose is None or not link.shapes:
+            continue
+        corners = np.concatenate([_shape_triangles(sh) for sh in link.shapes])
+        T = np.asarray(pose, dtype=float)
+        world = corners @ T[:3, :3].T + T[:3, 3]
+        m = new(
+            NS_HAND,
+            i,
+            Marker.TRIANGLE_LIST,
+            color=_color(getattr(link, "color", (0.6, 0.6, 0.6)), 1.0),
+        )
+        m.points = [point_msg(v) for v in world]
+        out.append(m)
+    return out
+
+
+def object_marker(obj: GraspObject, new: Callable[..., Marker]) -> Marker:
+    """The object's mesh as one TRIANGLE_LIST (object frame)."""
+    corners = np.asarray(obj.mesh.vertices, dtype=float)[np.asarray(obj.mesh.faces)]
+    m = new(NS_OBJECT, 0, Marker.TRIANGLE_LIST, color=_color((0.3, 0.55, 0.9), 0.5))
+    m.points = [point_msg(v) for v in corners.reshape(-1, 3)]
+    return m
+
+
+def slice_markers(
+    slices: Sequence[Slice], r: float, origin: ArrayLike, new: Callable[..., Marker]
+) -> list[Marker]:
     """Markers of the four slices beside the object (see the module docstring)."""
     out = []
     reach = max(
@@ -227,13 +301,16 @@ def slice_markers(slices, r, origin, new):
     return out
 
 
-def summary_text(evaluation):
+def summary_text(evaluation: GraspEvaluation) -> str:
     """One line: epsilon, volume and force closure (or the status and why)."""
     q = evaluation.quality
     if q is None:
         return f"{evaluation.status}: {evaluation.message}"
     head = "force closure" if q.force_closure else "not force closure"
-    return f"{head}  epsilon {q.epsilon:.4g}  volume {q.volume:.4g}  ({len(evaluation.patches)} contacts)"
+    return (
+        f"{head}  epsilon {q.epsilon:.4g}  volume {q.volume:.4g}  "
+        f"({len(evaluation.patches)} contacts)"
+    )
 
 
 class MarkerTracker:
@@ -246,7 +323,9 @@ class MarkerTracker:
     def __init__(self):
         self._live = None
 
-    def update(self, markers, frame_id, stamp=None):
+    def update(
+        self, markers: Sequence[Marker], frame_id: str, stamp: Time | None = None
+    ) -> MarkerArray:
         array = MarkerArray()
         new = _Factory(frame_id, stamp)
         keys = {(m.ns, m.id) for m in markers}
@@ -264,11 +343,11 @@ class MarkerTracker:
         return array
 
     @property
-    def live(self):
+    def live(self) -> bool:
         """True when markers published through this tracker are still shown (not deleted)."""
         return bool(self._live)
 
-    def clear(self, frame_id, stamp=None):
+    def clear(self, frame_id: str, stamp: Time | None = None) -> MarkerArray:
         """A MarkerArray deleting every marker published so far."""
         return self.update([], frame_id, stamp)
 
@@ -308,3 +387,36 @@ def _polygon_triangles(vertices, normal):
 
 def _color(rgb, alpha):
     return ColorRGBA(r=float(rgb[0]), g=float(rgb[1]), b=float(rgb[2]), a=float(alpha))
+
+
+NS_MEASURES = "measures"
+
+
+def measures_text(measures: Mapping[str, MeasureValue]) -> str:
+    """One line per measure: name and value (the summary's companion)."""
+    return "\n".join(f"{m.name} {m.value:.4g}" for m in measures.values())
+
+
+def measure_markers(
+    evaluation: GraspEvaluation,
+    measures: Mapping[str, MeasureValue],
+    frame_id: str,
+    stamp: Time | None = None,
+) -> list[Marker]:
+    """[a TEXT_VIEW_FACING marker (namespace ``measures``) listing every computed measure, below
+    the summary text], or [] when there are none."""
+    if not measures:
+        return []
+    r = float(getattr(evaluation, "max_radius", 0.0) or 0.0) or 0.1
+    origin = getattr(evaluation, "torque_origin", None)
+    origin = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    m = _Factory(frame_id, stamp)(
+        NS_MEASURES,
+        0,
+        Marker.TEXT_VIEW_FACING,
+        scale=(0, 0, 0.08 * r),
+        color=_color((1, 1, 1), 1.0),
+    )
+    m.pose.position = point_msg(origin + [0.0, 0.0, -1.4 * r])
+    m.text = measures_text(measures)
+    return [m]

@@ -1,7 +1,10 @@
 """Parameter plumbing shared by the nodes: declaring them from a table, reading them typed, and
 making the node's `grasp_quality.engine.Engine` from them.
 
-A node lists its parameters in a table ``PARAMETERS``: name -> (default, read_only, description).
+A node lists its parameters in a table ``PARAMETERS``: name -> (default, read_only, description)
+or (default, read_only, description, (lowest, highest)): the range goes into the descriptor
+(IntegerRange for an int default, FloatingPointRange for a float one; inclusive), so `ros2
+param describe` shows it and rclpy refuses values outside it.
 The default gives the type; a default of None declares a string array without a default (unset
 reads as []). Floats and float lists are declared with dynamic typing, so that a params file may
 write ``5`` for ``5.0``; `get` turns them back into floats (and refuses anything else)::
@@ -18,8 +21,15 @@ contact tolerance, extra model roots).
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING
 
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+)
 from rclpy.exceptions import (
     InvalidParameterTypeException,
     InvalidParameterValueException,
@@ -30,14 +40,19 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from grasp_quality import validate
 from grasp_quality.defaults import (
+    CONTACT_TOLERANCE_RANGE,
     DEFAULT_CONTACT_TOLERANCE,
     DEFAULT_SMOOTH_ANGLE,
     MAX_CONE_EDGES,
+    MAX_SMOOTH_ANGLE,
     MIN_CONE_EDGES,
 )
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model import registry
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
 
 #: The engine's parameters, the same in every node: name -> (default, read_only, description).
 ENGINE_PARAMETERS = {
@@ -48,6 +63,7 @@ ENGINE_PARAMETERS = {
         "contact distance tolerance, metres: a link this close "
         "to the object is in contact, one penetrating it deeper "
         "is in collision (the pre-check)",
+        CONTACT_TOLERANCE_RANGE,
     ),
     "contact_smooth_angle": (
         DEFAULT_SMOOTH_ANGLE,
@@ -55,6 +71,7 @@ ENGINE_PARAMETERS = {
         "contact regions, radians: object edges with a dihedral angle at most this are "
         "smooth, and one link's contacts on one smooth part of the object form one region "
         "(0: every facet its own contact)",
+        (0.0, MAX_SMOOTH_ANGLE),
     ),
     "model_paths": (
         None,
@@ -81,29 +98,61 @@ def _is_float_list(default):
 _is_number = validate.is_number
 
 
-def declare(node, table):
+#: the default of a double-array parameter that is unset unless given (read as [])
+DOUBLE_ARRAY = ()
+
+
+def declare(node: Node, table: Mapping[str, tuple]) -> None:
     """Declare every parameter of `table` on `node` (overrides from the command line and params
     files applied); ConfigError when an override has the wrong type."""
-    for name, (default, read_only, text) in table.items():
+    for name, entry in table.items():
+        default, read_only, text = entry[:3]
+        bounds = entry[3] if len(entry) > 3 else None
         try:
             if default is None:
                 descriptor = ParameterDescriptor(
                     description=text, read_only=read_only, type=ParameterType.PARAMETER_STRING_ARRAY
                 )
                 node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor)
+            elif default == DOUBLE_ARRAY:
+                descriptor = ParameterDescriptor(
+                    description=text, read_only=read_only, type=ParameterType.PARAMETER_DOUBLE_ARRAY
+                )
+                node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, descriptor)
             else:
                 descriptor = ParameterDescriptor(
                     description=text,
                     read_only=read_only,
                     dynamic_typing=_is_float(default) or _is_float_list(default),
                 )
+                if bounds is not None and _is_float(default):
+                    lo, hi = map(float, bounds)
+                    descriptor.floating_point_range = [
+                        FloatingPointRange(from_value=lo, to_value=hi, step=0.0)
+                    ]
+                elif bounds is not None:
+                    lo, hi = map(int, bounds)
+                    descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
                 node.declare_parameter(name, default, descriptor)
-        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        except InvalidParameterValueException:
+            if bounds is not None:
+                raise ConfigError(
+                    f"parameter {name}: {_override(node, name)} is out of range "
+                    f"[{bounds[0]:g}, {bounds[1]:g}]"
+                ) from None
+            raise ConfigError(f"parameter {name}: invalid value {_override(node, name)}") from None
+        except InvalidParameterTypeException as exc:
             kind = "string array" if default is None else type(default).__name__
             raise ConfigError(f"parameter {name}: expected a {kind} ({exc})") from None
 
 
-def get(node, table, name):
+def _override(node: Node, name: str) -> str:
+    """The value a params file or -p gave parameter `name` (for messages), or '?'."""
+    value = node._parameter_overrides.get(name)
+    return "?" if value is None else repr(value.value)
+
+
+def get(node: Node, table: Mapping[str, tuple], name: str) -> object:
     """The current value of parameter `name` of `table`: floats (and float lists) as floats,
     lists as lists, an unset string array as []. ConfigError for a value of the wrong type
     (a float parameter is dynamically typed)."""
@@ -112,6 +161,8 @@ def get(node, table, name):
     except ParameterUninitializedException:
         return []
     default = table[name][0]
+    if default == DOUBLE_ARRAY:
+        return [float(v) for v in value]
     if _is_float(default):
         if not _is_number(value):
             raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
@@ -123,7 +174,7 @@ def get(node, table, name):
     return list(value) if isinstance(default, list) else value
 
 
-def add_model_paths(paths):
+def add_model_paths(paths: Iterable[str]) -> None:
     """Put the model roots `paths` in front of GRASP_QUALITY_MODEL_PATH
     (grasp_quality.model.registry).
 
@@ -139,14 +190,14 @@ def add_model_paths(paths):
 
 def make_engine(
     *,
-    hand,
-    object_id,
-    materials_file="",
-    model_paths=(),
-    tolerance=DEFAULT_CONTACT_TOLERANCE,
-    cone_edges=None,
-    smooth_angle=DEFAULT_SMOOTH_ANGLE,
-):
+    hand: str,
+    object_id: str,
+    materials_file: str = "",
+    model_paths: Iterable[str] = (),
+    tolerance: float = DEFAULT_CONTACT_TOLERANCE,
+    cone_edges: int | None = None,
+    smooth_angle: float = DEFAULT_SMOOTH_ANGLE,
+) -> Engine:
     """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
     start and the first evaluation is fast).
 
@@ -191,13 +242,22 @@ def make_engine(
     return engine
 
 
+#: QoS of outputs whose latest message stays available to a late subscriber (RViz started
+#: after the evaluation, a search's progress): reliable, transient local, depth 1.
+LATCHED_QOS = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
 #: Requests the service queues: with the default depth of 10, requests beyond the 10th in flight
 #: are dropped unanswered (a search sends many at once). Clients sending that many need the same
 #: depth on their side for the responses: use `service_qos()` for both.
 SERVICE_QUEUE_DEPTH = 1000
 
 
-def service_qos():
+def service_qos() -> QoSProfile:
     """QoS of evaluate_grasp (server and clients): reliable, volatile, SERVICE_QUEUE_DEPTH deep."""
     return QoSProfile(
         depth=SERVICE_QUEUE_DEPTH,

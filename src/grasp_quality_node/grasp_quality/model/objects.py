@@ -16,19 +16,26 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 
 from __future__ import annotations
 
-import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
 import yaml
 
-from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE
+from grasp_quality import validate
+from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_OBJECT_TRIANGLES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.features import MeshFeatures, mesh_features, smooth_surface
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.validate import ID_PATTERN
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grasp_quality.model.materials import FrictionTable
 
 _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "source"}
 #: relative tolerance between a given mass and density * volume
@@ -68,58 +75,12 @@ class GraspObject:
 def _number(data: dict, key: str, where: str) -> float | None:
     if key not in data or data[key] is None:
         return None
-    v = data[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise GraspInputError(f"{where}: '{key}' must be a number, got {v!r}")
-    v = float(v)
-    if not math.isfinite(v) or v <= 0:
-        raise GraspInputError(f"{where}: '{key}' must be a finite positive number, got {v!r}")
-    return v
+    return validate.number(data[key], f"{where}: '{key}'", positive=True)
 
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     mesh = load_mesh(path, where, process=False)
-    vertices = np.asarray(mesh.vertices, dtype=float)
-    if not np.all(np.isfinite(vertices)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-        raise GraspInputError(
-            f"{where}: mesh file {path} has {bad} vertices with NaN or infinite coordinates"
-        )
-    mesh = trimesh.Trimesh(
-        vertices=vertices * scale,
-        faces=np.asarray(mesh.faces),
-        process=True,
-        metadata={"file_path": str(path)},
-    )
-    # zero-area triangles carry no surface. A closed file stays closed: they are dropped (with
-    # any vertex left unused) only when the mesh stays closed without them, else kept (contact
-    # location skips them). A file open only through them (a UV sphere's poles) closes when
-    # they go. Anything else open is reported from the file's own mesh.
-    keep = mesh.nondegenerate_faces()
-    if not np.all(keep):
-        trial = mesh.copy()
-        trial.update_faces(keep)
-        trial.remove_unreferenced_vertices()
-        if trial.is_watertight:
-            mesh = trial
-    if not mesh.is_watertight:
-        raise GraspInputError(
-            f"{where}: mesh file {path} is not watertight (not closed): {open_mesh_report(mesh)}"
-        )
-    if not mesh.is_winding_consistent:
-        raise GraspInputError(f"{where}: mesh file {path}: triangle winding is not consistent")
-    if not mesh.volume > 0:
-        raise GraspInputError(
-            f"{where}: mesh file {path} encloses volume {mesh.volume:g} m^3 "
-            f"(faces wound inward, or flat); outward winding is needed"
-        )
-    extent = float(np.max(mesh.extents))
-    if extent > MAX_EXTENT_M:
-        raise GraspInputError(
-            f"{where}: mesh file {path} is {extent:g} m across: meshes are "
-            f"in metres (set 'scale: 0.001' for millimetres)"
-        )
-    return mesh
+    return checked_mesh(mesh.vertices, mesh.faces, f"{where}: mesh file {path}", scale=scale)
 
 
 def open_mesh_report(mesh: trimesh.Trimesh) -> str:
@@ -130,7 +91,7 @@ def open_mesh_report(mesh: trimesh.Trimesh) -> str:
     boundary, nonmanifold = int(np.sum(count == 1)), int(np.sum(count > 2))
     try:
         bodies = int(mesh.body_count)
-    except Exception:  # noqa: BLE001 - informative only
+    except (ValueError, RuntimeError, IndexError):  # informative only
         bodies = -1
     parts = [f"{boundary} boundary edge(s) (holes: edges of one triangle only)"]
     if nonmanifold:
@@ -147,7 +108,144 @@ def open_mesh_report(mesh: trimesh.Trimesh) -> str:
     )
 
 
-def load_object(yaml_path, friction_table=None) -> GraspObject:
+def checked_mesh(
+    vertices: ArrayLike, faces: ArrayLike, where: str, *, scale: float = 1.0
+) -> trimesh.Trimesh:
+    """A closed, outward-wound, finite Trimesh of `vertices` (n, 3) (times `scale`, metres) and
+    `faces` (m, 3) vertex indices, as every object needs (a file's or a registered one):
+    zero-area triangles dropped when the mesh stays closed without them (a closed mesh is never
+    opened); GraspInputError starting with `where` when it is not finite,
+    indexes a missing vertex, is not watertight or consistently wound, encloses no volume, or
+    is more than MAX_EXTENT_M across."""
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or not len(vertices):
+        raise GraspInputError(f"{where}: vertices must be (n, 3), got shape {vertices.shape}")
+    if faces.ndim != 2 or faces.shape[1] != 3 or not len(faces):
+        raise GraspInputError(f"{where}: holds no triangles (faces shape {faces.shape})")
+    if not np.all(np.isfinite(vertices)):
+        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
+        raise GraspInputError(f"{where}: {bad} vertices with NaN or infinite coordinates")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise GraspInputError(
+            f"{where}: a triangle names vertex {int(faces.max())} of {len(vertices)} vertices"
+        )
+    mesh = trimesh.Trimesh(
+        vertices=vertices * scale,
+        faces=faces.astype(np.int64),
+        process=True,
+        metadata={"where": where},
+    )
+    # zero-area triangles carry no surface. A closed file stays closed: they are dropped (with
+    # any vertex left unused) only when the mesh stays closed without them, else kept (contact
+    # location skips them). A file open only through them (a UV sphere's poles) closes when
+    # they go. Anything else open is reported from the file's own mesh.
+    keep = mesh.nondegenerate_faces()
+    if not np.all(keep):
+        trial = mesh.copy()
+        trial.update_faces(keep)
+        trial.remove_unreferenced_vertices()
+        if trial.is_watertight:
+            mesh = trial
+    if not mesh.is_watertight:
+        raise GraspInputError(f"{where} is not watertight (not closed): {open_mesh_report(mesh)}")
+    if not mesh.is_winding_consistent:
+        raise GraspInputError(f"{where}: triangle winding is not consistent")
+    if not mesh.volume > 0:
+        raise GraspInputError(
+            f"{where} encloses volume {mesh.volume:g} m^3 "
+            f"(faces wound inward, or flat); outward winding is needed"
+        )
+    extent = float(np.max(mesh.extents))
+    if extent > MAX_EXTENT_M:
+        raise GraspInputError(
+            f"{where} is {extent:g} m across: meshes are "
+            f"in metres (set 'scale: 0.001' for millimetres)"
+        )
+    return mesh
+
+
+def _finish(oid, mesh, material, mass, density, source) -> GraspObject:
+    mesh.density = density
+    com = np.array(mesh.center_mass, dtype=float)
+    com.setflags(write=False)
+    max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
+    features = mesh_features(mesh)  # built once, here: no evaluation pays for them
+    smooth_surface(mesh, DEFAULT_SMOOTH_ANGLE)
+    return GraspObject(
+        oid, mesh, material, float(mass), float(density), com, max_radius, source, features
+    )
+
+
+def object_from_mesh(
+    object_id: str,
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    material: str,
+    mass: float,
+    *,
+    friction_table: FrictionTable | Iterable[str] | None = None,
+    max_triangles: int = MAX_OBJECT_TRIANGLES,
+    where: str = "object",
+) -> GraspObject:
+    """A GraspObject from a mesh in memory (e.g. sent by a perception stack), checked as an
+    object file is: `vertices` (n, 3) metres in the object frame, `faces` (m, 3) indices, at
+    most `max_triangles`; `material` of `friction_table` (when given); `mass` kg > 0.
+    GraspInputError naming `where` and the field."""
+    oid = object_id
+    if not isinstance(oid, str) or not ID_PATTERN.fullmatch(oid):
+        raise GraspInputError(f"{where}: id must match {ID_PATTERN.pattern}, got {oid!r}")
+    if not isinstance(material, str) or not material.strip():
+        raise GraspInputError(f"{where}: material: missing or empty")
+    material = material.strip()
+    if friction_table is not None and material not in friction_table.materials:
+        raise GraspInputError(
+            f"{where}: unknown material '{material}'; known: {', '.join(friction_table.materials)}"
+        )
+    mass = _number({"mass": mass}, "mass", where)
+    if mass is None:
+        raise GraspInputError(f"{where}: 'mass' (kg) missing")
+    n_faces = int(np.shape(faces)[0]) if np.ndim(faces) else 0
+    if n_faces > max_triangles:
+        raise GraspInputError(
+            f"{where}: mesh of {n_faces} triangles is more than {max_triangles} (decimate it)"
+        )
+    if np.ndim(vertices) and np.shape(vertices)[0] > 3 * max_triangles:
+        raise GraspInputError(f"{where}: {np.shape(vertices)[0]} vertices for {n_faces} triangles")
+    mesh = checked_mesh(vertices, faces, f"{where}: mesh")
+    return _finish(oid, mesh, material, mass, mass / float(mesh.volume), Path(f"<{where}>"))
+
+
+#: solid primitives an object can be registered as (centred at the origin)
+PRIMITIVES = ("box", "sphere", "cylinder")
+
+
+def primitive_mesh(kind: str, dimensions: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of a primitive centred at the origin: 'box' (x, y, z sizes, m),
+    'sphere' (radius), 'cylinder' (height, radius; axis along z), as shape_msgs/SolidPrimitive
+    lays out its dimensions. GraspInputError for another kind or bad dimensions."""
+    want = {"box": 3, "sphere": 1, "cylinder": 2}
+    if kind not in want:
+        raise GraspInputError(f"primitive: type {kind!r} must be one of {', '.join(PRIMITIVES)}")
+    d = np.asarray(dimensions, dtype=float).reshape(-1)
+    if d.shape != (want[kind],) or not np.all(np.isfinite(d)) or not np.all(d > 0):
+        raise GraspInputError(
+            f"primitive: a {kind} needs {want[kind]} positive dimension(s), got {d.tolist()}"
+        )
+    if np.max(d) > MAX_EXTENT_M:
+        raise GraspInputError(f"primitive: {d.tolist()} m is more than {MAX_EXTENT_M} m across")
+    if kind == "box":
+        m = trimesh.creation.box(extents=d)
+    elif kind == "sphere":
+        m = trimesh.creation.icosphere(subdivisions=3, radius=d[0])
+    else:
+        m = trimesh.creation.cylinder(radius=d[1], height=d[0], sections=48)
+    return np.asarray(m.vertices), np.asarray(m.faces)
+
+
+def load_object(
+    yaml_path: str | Path, friction_table: FrictionTable | Iterable[str] | None = None
+) -> GraspObject:
     """Load an object from its YAML (see the module docstring).
 
     friction_table: a `FrictionTable`; when given, the material must be one of its materials.
@@ -203,13 +301,4 @@ def load_object(yaml_path, friction_table=None) -> GraspObject:
             f"volume is {volume:g} m^3, so density * volume = {density * volume:g} kg "
             f"(give one of them)"
         )
-    mesh.density = density
-
-    com = np.array(mesh.center_mass, dtype=float)
-    com.setflags(write=False)
-    max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    features = mesh_features(mesh)
-    smooth_surface(mesh, DEFAULT_SMOOTH_ANGLE)
-    return GraspObject(
-        oid, mesh, material, float(mass), float(density), com, max_radius, yaml_path, features
-    )
+    return _finish(oid, mesh, material, mass, density, yaml_path)
