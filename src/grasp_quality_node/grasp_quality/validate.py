@@ -116,7 +116,7 @@ def tolerance(value: object, name: str = "contact tolerance") -> float:
     return float(value)
 
 
-def smooth_angle(value, name: str = "smooth_angle") -> float:
+def smooth_angle(value: object, name: str = "smooth_angle") -> float:
     """A contact-region smooth angle: radians in [0, MAX_SMOOTH_ANGLE] (0: regions off)."""
     if not (is_number(value) and math.isfinite(value) and 0 <= value <= MAX_SMOOTH_ANGLE):
         raise GraspInputError(
@@ -125,7 +125,7 @@ def smooth_angle(value, name: str = "smooth_angle") -> float:
     return float(value)
 
 
-def region_vertices(value, name: str = "max_region_vertices") -> int:
+def region_vertices(value: object, name: str = "max_region_vertices") -> int:
     """Most vertices of a curved contact region: an int in [MIN_REGION_VERTICES, 64]."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         raise GraspInputError(f"{name}: {value!r} must be an integer")

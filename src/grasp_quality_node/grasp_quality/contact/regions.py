@@ -113,7 +113,9 @@ class SurfaceQuery:
         d = np.linalg.norm(q - points[:, None, :], axis=2)
         return q, np.argmin(d, axis=1), d
 
-    def closest(self, p: np.ndarray, region: int = -1):
+    def closest(
+        self, p: np.ndarray, region: int = -1
+    ) -> tuple[np.ndarray, int, np.ndarray, np.ndarray]:
         """(closest point (3,), its triangle, the triangles looked at (c,), their distances
         (c,)), on the triangles of smooth region `region` only when it is >= 0."""
         p = np.asarray(p, dtype=float).reshape(3)
@@ -128,7 +130,7 @@ class SurfaceQuery:
         near = tris[d <= max(eps, d.min() + 1e-12)]
         return near if len(near) else np.array([k])
 
-    def project(self, p: np.ndarray, region: int = -1):
+    def project(self, p: np.ndarray, region: int = -1) -> tuple[np.ndarray, np.ndarray]:
         """(point on the surface (3,), inward unit normal (3,)) nearest to p (on smooth region
         `region` when >= 0: a region's normals never come from across a sharp edge)."""
         q, k, _, _ = self.closest(p, region)
@@ -169,7 +171,7 @@ def region_of(
     narrow_aspect: float,
     max_vertices: int,
     region: int = -1,
-):
+) -> tuple[str, np.ndarray, np.ndarray]:
     """The region (kind, vertices (k, 3), inward normals (k, 3)) of a curved group's points
     (n, 3) on the object surface; kind is 'point', 'line' or 'plane' (see the module doc)."""
     query.batch(points, region)
