@@ -277,7 +277,11 @@ class RosClient:
     def client(self, srv_type, name):
         key = (srv_type, name)
         if key not in self._clients:
-            self._clients[key] = self.node.create_client(srv_type, name)
+            # the service QoS, as real clients use (the default queue of 10 can drop answers
+            # of a burst of more requests)
+            from grasp_quality_node.params import service_qos
+
+            self._clients[key] = self.node.create_client(srv_type, name, qos_profile=service_qos())
         return self._clients[key]
 
     def wait_for_service(self, srv_type, name, timeout=30.0, proc=None):

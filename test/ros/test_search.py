@@ -399,3 +399,17 @@ def test_every_recover_error_is_one_line(installed, tmp_path):
     assert read_bag(tmp_path / "good_recovered")["/search_records"][0].index == 3
     one_error_line(run_recover(installed, good), tmp_path / "good_recovered", "exists")
     one_error_line(run_recover(installed, good, "/dev/null/out"), "/dev/null/out", "cannot write")
+
+
+def test_an_object_known_nowhere_refuses_to_start_naming_it_and_the_servers(
+    analyzer, launch_node, tmp_path
+):
+    bag = tmp_path / "misspelt"
+    service = analyzer.name_of("evaluate_grasp")
+    proc = start_search(launch_node, bag, [service], object="phnoe", **SMALL)
+    assert proc.wait(60) == 1, log(proc)
+    out = log(proc)
+    refusal = [line for line in out.splitlines() if "cannot start" in line]
+    assert refusal and "unknown object id 'phnoe'" in refusal[0] and service in refusal[0], out
+    assert "grid point" not in out  # no point was sent, none is an error
+    assert read_bag(bag).get("/search_records", []) == []

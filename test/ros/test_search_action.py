@@ -180,3 +180,12 @@ def test_a_second_goal_while_one_runs_is_refused(ros, server, tmp_path):
     cancel = running.cancel_goal_async()
     ros.spin_until(cancel.done, 10)
     assert result_of(ros, running).status == GoalStatus.STATUS_CANCELED, proc.output()
+
+
+def test_a_goal_whose_object_is_known_nowhere_is_aborted_with_the_reason(ros, server, tmp_path):
+    proc, client, _ = server
+    answer = result_of(ros, send(ros, client, goal(object="phnoe", bag_path=str(tmp_path / "b"))))
+    r = answer.result
+    assert answer.status == GoalStatus.STATUS_ABORTED and not r.success, proc.output()
+    assert "unknown object id 'phnoe'" in r.message and "/gq_test/evaluate_grasp" in r.message
+    assert r.done == 0 and r.errors == 0

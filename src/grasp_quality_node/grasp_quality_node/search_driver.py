@@ -49,6 +49,7 @@ from grasp_quality_msgs.msg import SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
 
 from . import bags, convert, params
+from .object_probe import ObjectProbe
 from .params import ConfigError
 
 RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress", "best_grasp"
@@ -168,6 +169,12 @@ class SearchDriver:
         self.best_record: SearchRecord | None = None
         self._futures: dict = {}  # attempt id -> (future, request)
         self.timer = None
+        # an object not installed here: the servers are asked once whether they know it
+        self.probe = (
+            None
+            if config.object in registry.object_ids()
+            else ObjectProbe(config, clients, self._log)
+        )
         self.run = SearchRun(
             config,
             list(clients),
@@ -203,8 +210,18 @@ class SearchDriver:
             self.node.get_logger().info("search cancelled: no more requests are sent")
             self.run.cancel()
         else:
+            now, ready = time.monotonic(), self._ready()
+            if self.probe is not None and not self.probe.settled:
+                refusal = self.probe.step(ready, now)
+                if refusal:
+                    self.node.get_logger().error(f"cannot start: {refusal}")
+                    self.run.stop(f"cannot start: {refusal}")
+                    self._end()
+                    return
+                if not self.probe.settled:
+                    ready = set()  # nothing is dispatched before the answer
             try:
-                self._send(self.run.tick(time.monotonic(), self._ready()))
+                self._send(self.run.tick(now, ready))
             except GraspInputError as exc:
                 self.node.get_logger().error(f"cannot start: {exc}")
                 self.run.stop(f"cannot start: {exc}")
@@ -370,6 +387,8 @@ class SearchDriver:
         """Close the bag (complete and readable), once; forget requests in flight."""
         for aid in list(self._futures):
             self._forget(self.run.dispatcher.attempt(aid))
+        if self.probe is not None:
+            self.probe.forget()
         if self.bag is not None:
             self.bag.close()
             self.bag = None

@@ -106,6 +106,12 @@ def object_ids() -> tuple[str, ...]:
     return tuple(sorted(_scan("objects")))
 
 
+def unknown_id_text(kind: str, model_id: str) -> str:
+    """The start of the error for an unknown `kind` ('hand' or 'object') id: "unknown object
+    id 'teapot'" (the search matches the servers' answers against it)."""
+    return f"unknown {kind} id '{model_id}'"
+
+
 def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     names = ", ".join(sorted(known)) or "(none)"
     if not isinstance(model_id, str) or not ID_PATTERN.fullmatch(model_id):
@@ -116,7 +122,7 @@ def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     if model_id not in known:
         roots = os.pathsep.join(str(r) for r in model_roots())
         raise GraspInputError(
-            f"unknown {kind} id '{model_id}'; known {kind}s: {names} "
+            f"{unknown_id_text(kind, model_id)}; known {kind}s: {names} "
             f"(searched {roots}; add roots with {MODEL_PATH_ENV})"
         )
     return known[model_id]
