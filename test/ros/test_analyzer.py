@@ -30,7 +30,7 @@ class Stream:
 
     def __init__(self, ros, proc, frame="object"):
         self.ros, self.proc, self.frame = ros, proc, frame
-        self._stamps = itertools.count(1)
+        self._stamps = itertools.count(10_000)  # clear of the explicit stamps below
         self.pose_pub = ros.publisher(PoseStamped, proc.name_of("hand_pose"))
         self.joints_pub = ros.publisher(JointState, proc.name_of("joint_states"))
         self.quality = ros.subscribe(GraspQuality, proc.name_of("grasp_quality"))
@@ -76,6 +76,31 @@ class Stream:
             if counts == (len(self.quality), len(self.closed), len(self.markers)):
                 return counts
         raise AssertionError(f"outputs still arriving after {timeout} s")
+
+    def send_good(self, grasp, timeout=20.0, **fields):
+        """Publish a good pair and wait for all three of its outputs (its marker array is the
+        one that adds markers: it is drawn after the quality is published), then for quiet;
+        returns the counts (quality, closed, markers)."""
+        stamp = (next(self._stamps), 0)
+
+        def mine(header):
+            return (header.stamp.sec, header.stamp.nanosec) == stamp
+
+        self.send(grasp, stamp=stamp, **fields)
+        ok = self.ros.spin_until(
+            lambda: (
+                any(mine(q.header) for q in self.quality[-3:])
+                and any(mine(j.header) for j in self.closed[-3:])
+                and any(
+                    m.action == Marker.ADD and mine(m.header)
+                    for a in self.markers[-3:]
+                    for m in a.markers
+                )
+            ),
+            timeout,
+        )
+        assert ok, f"no outputs of a good pair after {timeout} s:\n{self.proc.output()}"
+        return self.settle()
 
     def wait(self, count=1, timeout=10.0):
         ok = self.ros.spin_until(
@@ -174,15 +199,21 @@ def test_bad_topic_input_warns_once_publishes_nothing_and_the_next_is_evaluated(
     stream, analyzer, barrett_grasp, case
 ):
     fields, word = BAD_TOPIC_INPUT[case]
-    stream.send(barrett_grasp)  # a good pair first: the latest state is good
-    stream.wait(len(stream.quality) + 1)
-    before = stream.settle()
+    before = stream.send_good(barrett_grasp)  # a good pair first: the latest state is good
     live = {(m.ns, m.id) for m in stream.markers[-1].markers if m.action == Marker.ADD}
     log_before = analyzer.output().count("\n")
     for _ in range(3):  # the same bad input, three times
         stream.send(barrett_grasp, stamp=(500, 0), **fields)
         stream.ros.spin_for(0.12)
-    stream.ros.spin_for(0.25)
+    # the warning (and the deletion) come whenever the analyzer gets to them; then quiet
+    assert stream.ros.spin_until(
+        lambda: (
+            word in "".join(analyzer.output().splitlines(keepends=True)[log_before:])
+            and (case == "pose in another frame" or len(stream.markers) > before[2])
+        ),
+        20,
+    ), analyzer.output()
+    stream.settle()
     assert (len(stream.quality), len(stream.closed)) == before[:2], case
     cleared = stream.markers[before[2] :]
     if case == "pose in another frame":  # ignored: the evaluated pair still stands
@@ -194,21 +225,19 @@ def test_bad_topic_input_warns_once_publishes_nothing_and_the_next_is_evaluated(
     warnings = [line for line in new_lines if "WARN" in line]
     assert len(warnings) == 1 and word in warnings[0], "\n".join(new_lines)
     assert analyzer.alive
-    stream.send(barrett_grasp)
-    stream.wait(before[0] + 1)
+    stream.send_good(barrett_grasp)
     assert stream.quality[-1].force_closure
 
 
 def test_markers_are_deleted_once_while_the_stream_stays_in_collision(
     stream, analyzer, barrett_grasp
 ):
-    stream.send(barrett_grasp)
-    stream.wait(len(stream.quality) + 1)
-    before = stream.settle()
+    before = stream.send_good(barrett_grasp)
     log_before = analyzer.output().count("\n")
     for k in range(4):  # new stamps: each pair is evaluated
         stream.send(barrett_grasp, position=(0.0, 0.0, 0.0), stamp=(600 + k, 0))
         stream.ros.spin_for(0.15)
+    assert stream.ros.spin_until(lambda: len(stream.markers) > before[2], 20)  # the deletion
     stream.settle()
     assert (len(stream.quality), len(stream.closed)) == before[:2]
     cleared = stream.markers[before[2] :]
