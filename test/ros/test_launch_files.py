@@ -194,6 +194,8 @@ class LaunchChecker:
             unknown = set(child.attrib) - TAGS.get(child.tag, set()) - _COMMON
             if unknown:
                 self.fail(f"<{child.tag}>: unknown attribute(s) {', '.join(sorted(unknown))}")
+            if child.tag == "param" and child.get("value") is not None:
+                self._check_param_value(child.get("name"), self.resolve(child.get("value")))
             if child.tag == "param" and child.get("from") is not None:
                 path = pathlib.Path(self.resolve(child.get("from")))
                 if not path.is_file():
@@ -209,6 +211,26 @@ class LaunchChecker:
                 params,
             )
         )
+
+    def _check_param_value(self, name, text):
+        """launch_ros (evaluate_parameters) reads a <param value> as YAML and accepts only a
+        bool, int, float or string, or a non-empty list of one of them: an empty value is
+        YAML null and stops the launch (TypeError); quote it ('')."""
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            self.fail(f"<param name='{name}'>: value {text!r} is not YAML")
+            return
+        scalar = (bool, int, float, str, bytes)
+        if isinstance(value, list):
+            ok = bool(value) and len({type(v) for v in value}) == 1 and isinstance(value[0], scalar)
+        else:
+            ok = isinstance(value, scalar)
+        if not ok:
+            self.fail(
+                f"<param name='{name}'>: value {text!r} reads as {value!r}, which launch_ros "
+                "refuses (quote an empty string: '')"
+            )
 
     def _tag_include(self, e):
         path = pathlib.Path(self.resolve(e.get("file", "")))
@@ -353,6 +375,10 @@ def test_the_checker_catches_mistakes(tmp_path):
       <node pkg="no_such_pkg" exec="x"/>
       <node pkg="grasp_quality_node" exec="grasp_analyzer"><param from="$(var cfg)"/></node>
       <node pkg="grasp_quality_node" exec="grasp_analyzer"><param from="$(var nope)"/></node>
+      <arg name="empty" default=""/>
+      <node pkg="grasp_quality_node" exec="grasp_analyzer">
+        <param name="object_frame" value="$(var empty)"/>
+      </node>
     </launch>""")
     errors = "\n".join(check_launch_file(bad).errors)
     for text in (
@@ -361,6 +387,7 @@ def test_the_checker_catches_mistakes(tmp_path):
         "no_such_pkg",
         "nope.yaml",
         "$(var nope)",
+        "<param name='object_frame'>: value '' reads as None",
     ):
         assert text in errors, text
     params = tmp_path / "p.yaml"

@@ -34,7 +34,9 @@
         namespace="$(var namespace)" output="screen"
         ros_args="--log-level $(var log_level)">
     <param name="services" value="$(var services)"/>
-    <param name="bag_path" value="$(var bag_path)"/>
+    <!-- quoted: launch_ros reads a value as YAML, and an empty one (the default) is null,
+         which it refuses; '' is the empty string (a path may not hold a single quote) -->
+    <param name="bag_path" value="'$(var bag_path)'"/>
     <param from="$(var params_file)"/>
   </node>
 </launch>
