@@ -69,13 +69,17 @@ def test_replay_into_a_running_analyzer_gives_the_recorded_answers(launch_node, 
         replay.TOPICS["joints"]: ros.publisher(JointState, proc.name_of("joint_states")),
     }
     got = []
-    sub = ros.node.create_subscription(GraspQuality, proc.name_of("grasp_quality"), got.append, 50)
+    # transient local, as the analyzer offers grasp_quality (depth 1): the analyzer's writer may
+    # match this reader only after its first answer (each side discovers the other on its
+    # own); that answer is then delivered at the match. One answer at most is outstanding (the
+    # next input waits for it), so none is lost, and the fresh analyzer has no older one.
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    qos = QoSProfile(depth=50, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    sub = ros.node.create_subscription(GraspQuality, proc.name_of("grasp_quality"), got.append, qos)
     for pub in publishers.values():
-        ros.wait_for_subscribers(pub)
+        ros.wait_for_subscribers(pub)  # our writers matched the analyzer's readers (reliable)
     assert ros.spin_until(lambda: sub.get_publisher_count() >= 1, timeout=10)
-    # our side has matched; give the analyzer's side (its readers discover our writers on their
-    # own) a moment, or the first volatile sample could be dropped
-    ros.spin_for(1.0)
 
     compared = 0
     problems = []
