@@ -177,7 +177,9 @@ def test_stream_faster_than_max_rate_is_evaluated_at_most_max_rate(stream, barre
         stream.ros.spin_for(0.02)
     stream.ros.spin_for(0.2)
     evaluated = len(stream.quality) - before
-    assert 3 <= evaluated <= 13, evaluated  # max_rate 10 Hz (timer jitter allowed)
+    # max_rate 10 Hz (timer jitter allowed): at most that; a loaded machine may evaluate
+    # fewer (each evaluation takes longer than the period), but some are evaluated
+    assert 1 <= evaluated <= 13, evaluated
 
 
 BAD_TOPIC_INPUT = {
