@@ -46,6 +46,8 @@ from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_HAND,
     DEFAULT_OBJECT,
+    MAX_JOINTS,
+    MAX_MESSAGE_LENGTH,
     MAX_OBJECT_TRIANGLES,
 )
 from grasp_quality.engine import Status
@@ -146,15 +148,18 @@ def joint_dict(joint_state: JointState, field_name: str = "joints") -> dict[str,
     """sensor_msgs/JointState -> {name: position}
     (grasp_quality.model.configuration.joints_from_lists).
 
-    Raises GraspInputError naming `field_name` when names and positions differ in length, or a
-    name is empty or repeated. velocity and effort are ignored.
+    Raises GraspInputError naming `field_name` when there are more than MAX_JOINTS names or
+    positions (checked on the lengths alone, before any list is built), names and positions
+    differ in length, or a name is empty, too long or repeated. velocity and effort are ignored.
     """
+    n_names, n_positions = len(joint_state.name), len(joint_state.position)
+    try:
+        validate.joint_counts(n_names, n_positions, field_name)  # the message's own fields
+    except GraspInputError as exc:
+        if n_names != n_positions and max(n_names, n_positions) <= MAX_JOINTS:
+            raise GraspInputError(f"{exc} (names {validate.excerpt(joint_state.name)})") from None
+        raise
     names, positions = list(joint_state.name), [float(v) for v in joint_state.position]
-    if len(names) != len(positions):  # the message's own fields, named
-        raise GraspInputError(
-            f"{field_name}: {len(names)} names {names} but {len(positions)} positions: "
-            f"{field_name}.name and {field_name}.position must have the same length"
-        )
     try:
         return joints_from_lists(names, positions)
     except GraspInputError as exc:
@@ -369,9 +374,10 @@ def fill_response(
 
 
 def error_response(response: EvaluateGrasp.Response, message: str) -> EvaluateGrasp.Response:
-    """An EvaluateGrasp response for a refused request: success false, `message`; returns it."""
+    """An EvaluateGrasp response for a refused request: success false, `message` (at most
+    MAX_MESSAGE_LENGTH characters); returns it."""
     response.success = False
-    response.message = str(message)
+    response.message = validate.clamp(str(message), MAX_MESSAGE_LENGTH)
     response.epsilon = 0.0
     response.volume = 0.0
     response.force_closure = False
