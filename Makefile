@@ -17,6 +17,7 @@ bench: setup
 	@bash tools/in_env.sh python bench/bench_geometry.py
 	@bash tools/in_env.sh python bench/bench_ros.py
 	@bash tools/in_env.sh python bench/bench_demo.py
+	@bash tools/in_env.sh python bench/bench_fuzz.py
 	@bash tools/in_env.sh python bench/bench_measures.py
 
 clean:

@@ -20,7 +20,10 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/launch", glob("launch/*")),
         ("share/" + PACKAGE + "/rviz", glob("rviz/*.rviz")),
-        ("share/" + PACKAGE + "/config", sorted(glob(os.path.join(CONFIG, "*.yaml")))),
+        (
+            "share/" + PACKAGE + "/config",
+            sorted(glob(os.path.join(CONFIG, "*.yaml")) + glob(os.path.join(CONFIG, "*.xml"))),
+        ),
     ],
     install_requires=["setuptools"],
     # colcon test runs pytest on test/ (one test that runs the repository suite)

@@ -85,6 +85,7 @@ def _copy_hand(dst: Path, urdf_text: str | None = None) -> tuple[Path, Path]:
 
 def test_package_resolved_through_ros_package_path(tmp_path, monkeypatch):
     monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
+    monkeypatch.setenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", "1")  # outside the model root
     shutil.copytree(PKG, tmp_path / "ws" / "src" / "vendor_gripper_description")
     urdf, prof = _copy_hand(tmp_path / "elsewhere")
     with pytest.raises(GraspInputError, match="vendor_gripper_description.*not found"):
@@ -96,6 +97,7 @@ def test_package_resolved_through_ros_package_path(tmp_path, monkeypatch):
 
 def test_package_resolved_through_the_ament_index(tmp_path, monkeypatch):
     monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
+    monkeypatch.setenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", "1")  # outside the model root
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     prefix = tmp_path / "install"
     shutil.copytree(PKG, prefix / "share" / "vendor_gripper_description")

@@ -277,8 +277,8 @@ class RosClient:
     def client(self, srv_type, name):
         key = (srv_type, name)
         if key not in self._clients:
-            # the servers' QoS (depth SERVICE_QUEUE_DEPTH): with rclpy's default depth of 10 a
-            # burst of more than 10 requests loses the responses beyond the 10th
+            # the service QoS, as real clients use (the default queue of 10 can drop answers
+            # of a burst of more requests)
             from grasp_quality_node.params import service_qos
 
             self._clients[key] = self.node.create_client(srv_type, name, qos_profile=service_qos())
