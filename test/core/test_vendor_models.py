@@ -85,7 +85,7 @@ def _copy_hand(dst: Path, urdf_text: str | None = None) -> tuple[Path, Path]:
 
 def test_package_resolved_through_ros_package_path(tmp_path, monkeypatch):
     monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
-    monkeypatch.setenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", "1")  # outside the model root
+    monkeypatch.delenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", raising=False)  # not needed
     shutil.copytree(PKG, tmp_path / "ws" / "src" / "vendor_gripper_description")
     urdf, prof = _copy_hand(tmp_path / "elsewhere")
     with pytest.raises(GraspInputError, match="vendor_gripper_description.*not found"):
@@ -97,7 +97,7 @@ def test_package_resolved_through_ros_package_path(tmp_path, monkeypatch):
 
 def test_package_resolved_through_the_ament_index(tmp_path, monkeypatch):
     monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
-    monkeypatch.setenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", "1")  # outside the model root
+    monkeypatch.delenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", raising=False)  # not needed
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     prefix = tmp_path / "install"
     shutil.copytree(PKG, prefix / "share" / "vendor_gripper_description")
@@ -135,3 +135,24 @@ def test_default_closing_direction_unchanged(models):
     assert all(f.closes_toward == "upper" for f in hand.fingers)
     assert hand.open_values() == {"left_joint": 0.0, "right_joint": 0.0}
     assert np.isclose(hand.closed_limit("left_joint"), 0.06)
+
+
+def test_a_package_uri_cannot_leave_its_package(tmp_path, monkeypatch):
+    """package://pkg/../x resolves outside the package's directory: refused, naming the mesh,
+    even though the package itself was found (on ROS_PACKAGE_PATH, outside the model root)."""
+    monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
+    monkeypatch.delenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", raising=False)
+    shutil.copytree(PKG, tmp_path / "ws" / "src" / "vendor_gripper_description")
+    shutil.copy(PKG / "meshes" / "hand.stl", tmp_path / "ws" / "outside.stl")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "ws" / "src"))
+    text = (
+        (HAND_DIR / "vendor_gripper.urdf")
+        .read_text()
+        .replace(
+            "package://vendor_gripper_description/meshes/hand.stl",
+            "package://vendor_gripper_description/../../outside.stl",
+        )
+    )
+    urdf, prof = _copy_hand(tmp_path / "elsewhere", text)
+    with pytest.raises(GraspInputError, match="link 'hand'.*is outside .*vendor_gripper_description"):
+        load_hand(urdf, prof)

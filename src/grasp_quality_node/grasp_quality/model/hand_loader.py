@@ -87,12 +87,13 @@ def package_dirs(pkg: str, urdf_path: Path) -> tuple[list[Path], list[str]]:
     return [c for c in found if c.is_dir()], [x for x in looked if x]
 
 
-def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> Path:
-    """package://pkg/rel (see `package_dirs`; the first package directory holding `rel` wins,
-    else the first one found), file://abs, absolute or relative to the URDF's directory. An
-    unknown package is a GraspInputError naming it and every place searched."""
+def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> tuple[Path, Path | None]:
+    """(path, package directory) of a mesh URI: package://pkg/rel (see `package_dirs`; the
+    first package directory holding `rel` wins, else the first one found), file://abs,
+    absolute or relative to the URDF's directory (package directory None). An unknown package
+    is a GraspInputError naming it and every place searched."""
     if filename.startswith("file://"):
-        return Path(filename[len("file://") :])
+        return Path(filename[len("file://") :]), None
     if filename.startswith("package://"):
         rest = filename[len("package://") :]
         pkg, _, rel = rest.partition("/")
@@ -103,9 +104,11 @@ def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> Path:
         dirs, looked = package_dirs(pkg, urdf_path)
         for d in dirs:
             if (d / rel).is_file():
-                return d / rel
+                return d / rel, d
         if dirs:
-            return dirs[0] / rel  # the package exists, the file does not: load_mesh says so
+            return dirs[0] / rel, dirs[
+                0
+            ]  # the package exists, the file does not: load_mesh says so
         raise GraspInputError(
             f"{where or urdf_path}: package '{pkg}' of mesh URI {filename!r} not found; "
             f"searched: {'; '.join(looked)}. Put the package's directory on "
@@ -113,7 +116,7 @@ def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> Path:
             f"the ROS install that has it"
         )
     p = Path(filename)
-    return p if p.is_absolute() else urdf_path.parent / p
+    return (p if p.is_absolute() else urdf_path.parent / p), None
 
 
 def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
@@ -136,10 +139,9 @@ def _link_shapes(ylink, urdf_path: Path) -> tuple[Shape, ...]:
                     raise GraspInputError(f"{where}: <mesh> without filename")
                 what = f"{urdf_path}: link '{ylink.name}': collision mesh '{g.mesh.filename}'"
                 where_mesh = f"{urdf_path}: link '{ylink.name}': collision mesh"
+                path, package = _resolve_mesh_path(g.mesh.filename, urdf_path, what)
                 m = load_mesh(
-                    confined(
-                        _resolve_mesh_path(g.mesh.filename, urdf_path, what), urdf_path, where_mesh
-                    ),
+                    confined(path, urdf_path, where_mesh, root=package),
                     what,
                     process=True,
                 )

@@ -173,14 +173,22 @@ def model_root_of(model_file: Path) -> Path:
     return f.parent
 
 
-def confined(path: str | os.PathLike, model_file: str | os.PathLike, where: str) -> Path:
+def confined(
+    path: str | os.PathLike,
+    model_file: str | os.PathLike,
+    where: str,
+    root: str | os.PathLike | None = None,
+) -> Path:
     """`path` (a file a model file names, already resolved from its URI or relative form) if
-    it lies inside the model root of `model_file` (`model_root_of`), symlinks followed; else
-    GraspInputError naming `where`. GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 accepts any path."""
+    it lies inside `root`, symlinks followed; else GraspInputError naming `where`. `root`
+    None: the model root of `model_file` (`model_root_of`). A package:// URI passes the
+    package's own directory as `root`: a package found on ROS_PACKAGE_PATH or in an install is
+    a place the user chose, but its `..` cannot leave it.
+    GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 accepts any path."""
     path = Path(path)
     if external_meshes_allowed():
         return path
-    root = model_root_of(model_file)
+    root = model_root_of(model_file) if root is None else Path(root).resolve()
     try:
         real = path.resolve()
     except (OSError, RuntimeError) as exc:  # a symlink loop
