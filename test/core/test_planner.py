@@ -287,3 +287,48 @@ def test_paper_setup_optimizer_matches_the_grid_within_its_budget():
     history = evaluate_in_process(s, engine, "barrett", "phone", batch=4)
     assert len(history) == len(grid) == 105
     assert s.best[1].score >= g.best[1].score
+
+
+@pytest.mark.parametrize("objective", ["min_singular_value", "gravity_resistance"])
+def test_seeded_optimizer_maximises_a_measure_of_the_registry(jaw_and_box, objective):
+    """Any measure the service returns is an objective: each score is that measure of the
+    evaluated grasp, computed apart (the smallest singular value of the wrench matrix by numpy's
+    SVD; gravity resistance from the registry's compute with gravity along -z), the best is the
+    largest of them, and the same seed gives the same run."""
+    from grasp_quality.wrench_space.measures import compute, measure_request
+
+    engine = jaw_and_box
+    z0 = -0.027
+    space = make_space((0.0, 0.0, z0), (0, 0, 0, 1), ["x", "z"], [-0.02, -0.01], [0.02, 0.0])
+    request = measure_request([objective], gravity_direction=[0.0, 0.0, -1.0])
+
+    def measured(c):
+        ev = engine.evaluate("jaw", "box", c.position, c.quaternion, dict(c.joints))
+        if objective == "min_singular_value":
+            return float(np.linalg.svd(np.asarray(ev.quality.wrenches), compute_uv=False)[-1])
+        return compute(request, ev.wrench_groups, ev.quality, ev.max_radius)[objective].value
+
+    runs = []
+    for _ in range(2):
+        s = OptimizeStrategy(space, 16, seed=3, population=8, start_at_base=False)
+        history = evaluate_in_process(
+            s, engine, "jaw", "box", batch=4, objective=objective, measures=request
+        )
+        runs.append((s, history))
+    (s, history), (_, history2) = runs
+    assert len(history) == 16
+    scores = [o.score for _, o in history]
+    assert all(o.status == RecordStatus.EVALUATED for _, o in history)
+    for c, o in history:
+        assert o.score == pytest.approx(measured(c), rel=1e-9, abs=1e-12)
+    assert max(scores) > min(scores)  # the measure varies over the box: a real objective
+    assert s.best[1].score == max(scores)
+    assert scores == [o.score for _, o in history2]
+
+
+def test_unknown_objective_is_refused_naming_it(jaw_and_box):
+    s = OptimizeStrategy(
+        make_space((0, 0, -0.027), (0, 0, 0, 1), ["x"], [-0.01], [0.01]), 4, seed=0
+    )
+    with pytest.raises(GraspInputError, match="objective"):
+        evaluate_in_process(s, jaw_and_box, "jaw", "box", objective="beauty")

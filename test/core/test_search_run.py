@@ -216,3 +216,36 @@ def test_a_bad_first_point_means_the_search_cannot_start(engine):
     run = SearchRun(config, ["local"], engine)
     with pytest.raises(GraspInputError, match="pre-check of grid point 0"):
         run.tick(0.0, {"local"})
+
+
+def test_a_measure_objective_is_added_to_the_requested_measures():
+    """objective: any measure of the registry; the search then asks for it with every point
+    (after the paper's two when no measures are listed, after the listed ones otherwise)."""
+    c = small_config(strategy="optimize", objective="min_singular_value")
+    assert c.objective == "min_singular_value"
+    assert c.measures.names == ("epsilon_l1", "volume_l1", "min_singular_value")
+    c = small_config(
+        strategy="optimize",
+        objective="gravity_resistance",
+        measures=["isotropy"],
+        gravity_direction=[0.0, 0.0, -1.0],
+    )
+    assert c.measures.names == ("isotropy", "gravity_resistance")
+    c = small_config(strategy="optimize", objective="isotropy", measures=["isotropy"])
+    assert c.measures.names == ("isotropy",)
+    assert small_config(strategy="optimize").measures.names == ("epsilon_l1", "volume_l1")
+
+
+@pytest.mark.parametrize(
+    "over, words",
+    [
+        ({"objective": "beauty"}, "objective.*min_singular_value"),
+        # a measure objective that needs an input the search does not give: refused by name
+        ({"objective": "gravity_resistance"}, "gravity_direction"),
+        ({"objective": "robust_epsilon_p05"}, "samples"),
+        ({"objective": "task_scale"}, "task_wrenches"),
+    ],
+)
+def test_a_measure_objective_without_its_inputs_is_refused(over, words):
+    with pytest.raises(GraspInputError, match=words):
+        small_config(strategy="optimize", **over)

@@ -67,7 +67,9 @@ DEFAULT_EVALUATIONS = 105
 MAX_EVALUATIONS = 100_000
 #: The optimiser's seed when none is given.
 DEFAULT_SEED = 0
-#: Measures of an answer a search can maximise (fields of grasp_quality_msgs/GraspQuality).
+#: Measures of an answer a search can maximise (fields of grasp_quality_msgs/GraspQuality);
+#: every name of the measure registry (wrench_space/measures/registry.py) is one too, read from
+#: the answer's GraspQuality.measures (experiments.planner.objective_names).
 OBJECTIVES = ("epsilon", "volume")
 DEFAULT_OBJECTIVE = "epsilon"
 #: The optimiser's score of a collision or a failed evaluation: below every measure (epsilon

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -231,10 +232,13 @@ def seed(value: object) -> int:
     return int(value)
 
 
-def objective(value: object) -> str:
-    """The measure a search maximises: one of OBJECTIVES."""
-    if value not in OBJECTIVES:
-        raise GraspInputError(f"objective: {value!r} must be one of {', '.join(OBJECTIVES)}")
+def objective(value: object, measures: Sequence[str] = ()) -> str:
+    """The measure a search maximises: one of OBJECTIVES (fields of the answer) or of
+    `measures` (the measure registry's names, passed by the caller: this module sits below the
+    wrench space)."""
+    if value not in OBJECTIVES and value not in measures:
+        known = ", ".join((*OBJECTIVES, *measures))
+        raise GraspInputError(f"objective: {value!r} must be one of {known}")
     return str(value)
 
 

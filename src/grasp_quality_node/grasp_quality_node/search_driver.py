@@ -252,6 +252,7 @@ class SearchDriver:
                 force_closure=bool(response.force_closure),
                 epsilon=float(response.epsilon),
                 volume=float(response.volume),
+                measures={m.name: float(m.value) for m in response.quality.measures},
             )
         elif response.quality.status == Status.COLLISION:
             outcome = Outcome(COLLISION, message=response.message)

@@ -116,7 +116,11 @@ PARAMETERS = {
     ),
     "evaluations": (105, True, "optimize: points proposed in all (the budget)"),
     "seed": (0, True, "optimize: the seed (the same seed, the same points and best grasp)"),
-    "objective": ("epsilon", True, "optimize: the measure maximised, 'epsilon' or 'volume'"),
+    "objective": (
+        "epsilon",
+        True,
+        "optimize: the measure maximised: 'epsilon', 'volume' or a measure name (added to measures)",
+    ),
     "optimize.coordinates": (
         None,
         True,

@@ -71,6 +71,9 @@ from grasp_quality.geometry.transforms import (
     quaternion_to_matrix,
 )
 from grasp_quality.status import RecordStatus, SearchStrategy
+from grasp_quality.robustness import evaluate_measured
+from grasp_quality.wrench_space.measures import MeasureRequest, measure_request
+from grasp_quality.wrench_space.measures.registry import DEFAULT_MEASURES, MEASURES
 
 #: pose coordinates an optimiser can vary: translations (m) and rotations (rad)
 POSE_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -122,12 +125,52 @@ class Outcome:
         return self.status == RecordStatus.EVALUATED and self.score is not None
 
 
+#: Every objective a search accepts: the answer's fields, then the measure registry's names.
+OBJECTIVE_NAMES = (*OBJECTIVES, *MEASURES)
+
+
+def check_objective(value: object) -> str:
+    """`value` if it names an answer field (OBJECTIVES) or a registered measure (MEASURES);
+    GraspInputError naming `objective` otherwise."""
+    return validate.objective(value, tuple(MEASURES))
+
+
+def objective_measures(objective: str, names: Sequence[str] = ()) -> tuple[str, ...]:
+    """The measure names a search requests so that its answers carry `objective`: `names` (the
+    search's `measures` parameter) with the objective appended when it is a registered measure
+    not among them; `names` unchanged for 'epsilon' / 'volume' (fields of every answer). An
+    empty `names` stands for the paper's two, which are kept when the objective is added."""
+    names = tuple(names)
+    if objective not in MEASURES or objective in names:
+        return names
+    return (*(names or DEFAULT_MEASURES), objective)
+
+
 def score_of(measures: Mapping[str, float] | object, objective: str = DEFAULT_OBJECTIVE) -> float:
     """The objective's value from an answer: a mapping or an object with the measure as an
-    attribute (a GraspQuality message, a QualityResult)."""
-    objective = validate.objective(objective)
-    value = measures[objective] if isinstance(measures, Mapping) else getattr(measures, objective)
-    return float(value)
+    attribute (a GraspQuality message, a QualityResult), or for a registered measure, its value
+    in the object's `measures` (a mapping name -> value or MeasureValue, or a sequence of
+    Measure messages with name and value)."""
+    objective = check_objective(objective)
+    if isinstance(measures, Mapping):
+        value = measures[objective]
+    elif objective in OBJECTIVES:
+        value = getattr(measures, objective)
+    else:
+        value = measure_value(getattr(measures, "measures", ()), objective)
+    return float(getattr(value, "value", value))
+
+
+def measure_value(measures: Mapping[str, object] | Sequence[object], name: str) -> float:
+    """The value of measure `name` in `measures` (a mapping name -> value or MeasureValue, or a
+    sequence of items with `name` and `value`); KeyError when it is missing."""
+    if isinstance(measures, Mapping):
+        value = measures[name]
+        return float(getattr(value, "value", value))
+    for m in measures:
+        if m.name == name:
+            return float(m.value)
+    raise KeyError(f"the answer carries no measure {name!r}")
 
 
 # ---------------------------------------------------------------------------- the space
@@ -629,7 +672,7 @@ class RunStrategy:
 
     def __init__(self, strategy: Strategy, objective: str = DEFAULT_OBJECTIVE):
         self.inner = strategy
-        self.objective = validate.objective(objective)
+        self.objective = check_objective(objective)
         self.name = strategy.name
 
     @property
@@ -640,11 +683,15 @@ class RunStrategy:
         return [c.index for c in self.inner.ask()]
 
     def observe(self, index: int, outcome: object) -> None:
-        """`outcome`: a search Outcome (status, force_closure, epsilon, volume)."""
+        """`outcome`: a search Outcome (status, force_closure, epsilon, volume, measures)."""
         status = str(outcome.status)
-        score = (
-            float(getattr(outcome, self.objective)) if status == RecordStatus.EVALUATED else None
-        )
+        score = None
+        if status == RecordStatus.EVALUATED:
+            score = (
+                float(getattr(outcome, self.objective))
+                if self.objective in OBJECTIVES
+                else measure_value(outcome.measures, self.objective)
+            )
         self.inner.tell([Outcome(int(index), status, score)])
 
     @property
@@ -674,13 +721,31 @@ def evaluate_in_process(
     precheck: bool = True,
     batch: int | None = None,
     on_outcome: Callable[[Candidate, Outcome], None] | None = None,
+    measures: MeasureRequest | None = None,
 ) -> list[tuple[Candidate, Outcome]]:
     """Run `strategy` to its end against `engine` (a grasp_quality.engine.Engine) in this
     process, one batch at a time: candidates whose open hand penetrates the object are
     collisions (pre-checked, as the search node does), inputs the engine refuses are errors.
     Returns every (candidate, outcome) in candidate order. `on_outcome` is called after each.
+
+    `objective`: 'epsilon', 'volume' or any registered measure name; a measure is computed by
+    grasp_quality.robustness.evaluate_measured with `measures` (a MeasureRequest: gravity
+    direction, task wrenches, samples) plus the objective (objective_measures).
     """
-    objective = validate.objective(objective)
+    objective = check_objective(objective)
+    request = None
+    if objective not in OBJECTIVES:
+        base = measures if measures is not None else MeasureRequest()
+        request = measure_request(
+            objective_measures(objective, base.names),
+            gravity_direction=base.gravity_direction,
+            task_wrenches=base.task_wrenches,
+            samples=base.samples,
+            translation_sigma=base.translation_sigma,
+            rotation_sigma=base.rotation_sigma,
+            friction_sigma=base.friction_sigma,
+            seed=base.seed,
+        )
     try:
         while not strategy.finished:
             cands = strategy.ask(batch)
@@ -695,6 +760,27 @@ def evaluate_in_process(
                         hand, object_id, c.position, c.quaternion, dict(c.joints)
                     ):
                         o = Outcome(c.index, RecordStatus.COLLISION)
+                    elif request is not None:
+                        m = evaluate_measured(
+                            engine,
+                            hand,
+                            object_id,
+                            c.position,
+                            c.quaternion,
+                            dict(c.joints),
+                            close=close,
+                            cone_edges=cone_edges,
+                            request=request,
+                        )
+                        o = (
+                            Outcome(c.index, RecordStatus.COLLISION)
+                            if m.evaluation.quality is None
+                            else Outcome(
+                                c.index,
+                                RecordStatus.EVALUATED,
+                                score_of(m.measures, objective),
+                            )
+                        )
                     else:
                         ev = engine.evaluate(
                             hand,
@@ -737,6 +823,10 @@ def best_so_far(history: Sequence[tuple[Candidate, Outcome]]) -> np.ndarray:
 __all__ = [
     "POSE_COORDINATES",
     "OBJECTIVES",
+    "OBJECTIVE_NAMES",
+    "check_objective",
+    "objective_measures",
+    "measure_value",
     "Candidate",
     "Outcome",
     "SearchSpace",

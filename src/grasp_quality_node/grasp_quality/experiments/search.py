@@ -167,7 +167,9 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
         strategy = validate.strategy(p.get("strategy", DEFAULT_STRATEGY) or DEFAULT_STRATEGY)
         evaluations = validate.evaluations(p.get("evaluations", DEFAULT_EVALUATIONS))
         seed = validate.seed(p.get("seed", DEFAULT_SEED))
-        objective = validate.objective(p.get("objective", DEFAULT_OBJECTIVE) or DEFAULT_OBJECTIVE)
+        objective = planner.check_objective(
+            p.get("objective", DEFAULT_OBJECTIVE) or DEFAULT_OBJECTIVE
+        )
     except GraspInputError as exc:
         raise GraspInputError(f"parameter {exc}") from None
     space = None
@@ -208,8 +210,9 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
             f"parameter contact_tolerance: {tolerance!r} must be > 0 (metres)"
         ) from None
     try:
+        # a measure as objective is requested with every point (added when not listed)
         measures = measure_request(
-            list(p.get("measures", []) or []),
+            list(planner.objective_measures(objective, list(p.get("measures", []) or []))),
             gravity_direction=list(p.get("gravity_direction", [0.0, 0.0, 0.0])),
             samples=p.get("samples", 0),
             translation_sigma=p.get("translation_sigma", 0.0),
@@ -281,14 +284,16 @@ def default_bag_path(
 # ----------------------------------------------------------------------------- strategies
 @dataclass(frozen=True)
 class Outcome:
-    """What a settled point gave: its status, the measures (0 unless evaluated) and the
-    message (the error or pre-check message, "" when evaluated)."""
+    """What a settled point gave: its status, the paper's measures (0 unless evaluated), the
+    message (the error or pre-check message, "" when evaluated) and the requested measures."""
 
     status: RecordStatus
     force_closure: bool = False
     epsilon: float = 0.0
     volume: float = 0.0
     message: str = ""
+    #: the answer's GraspQuality.measures {name: value} (a measure objective is read here)
+    measures: Mapping[str, float] = field(default_factory=dict)
 
 
 class Strategy(Protocol):
