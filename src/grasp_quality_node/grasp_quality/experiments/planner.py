@@ -70,8 +70,8 @@ from grasp_quality.geometry.transforms import (
     normalize_quaternion,
     quaternion_to_matrix,
 )
-from grasp_quality.status import RecordStatus, SearchStrategy
 from grasp_quality.robustness import evaluate_measured
+from grasp_quality.status import RecordStatus, SearchStrategy
 from grasp_quality.wrench_space.measures import MeasureRequest, measure_request
 from grasp_quality.wrench_space.measures.registry import DEFAULT_MEASURES, MEASURES
 
