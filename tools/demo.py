@@ -395,10 +395,25 @@ DEMO_MEASURES = [
 ]
 
 
+#: The measures of the figure comparing the paper's grasps (out/figures/measures.png), with
+#: the short unit under each panel's title: N/N is newtons per newton of normal force (total for
+#: L1, each contact's for L-infinity); the wrench space's torque is divided by r.
+FIGURE_MEASURES = {
+    "epsilon_l1": "N/N total",
+    "epsilon_linf": "N/N each contact",
+    "gravity_resistance": "N/N total, gravity -z",
+    "robust_epsilon_mean": "N/N total, 8 samples",
+    "robust_epsilon_p05": "N/N total, 8 samples",
+    "force_closure_probability": "fraction",
+    "min_singular_value": "N/N",
+    "isotropy": "ratio",
+}
+
+
 def ask_measures(req):
     """Set the demo's measure fields on an EvaluateGrasp request: gravity along -z of the
     handset's frame (the handset lying on its back)."""
-    req.measures = list(DEMO_MEASURES)
+    req.measures = list(dict.fromkeys([*DEMO_MEASURES, *FIGURE_MEASURES]))
     req.gravity_direction.z = -1.0
     req.samples, req.translation_sigma, req.rotation_sigma = 8, 1e-3, 0.01
     req.friction_sigma, req.seed = 0.1, 0
@@ -455,7 +470,7 @@ def _rel(path):
 
 # ------------------------------------------------------------------------------------ main
 def main():
-    from grasp_quality.experiments.drawing import convergence_figure
+    from grasp_quality.experiments.drawing import convergence_figure, measures_figure
     from grasp_quality.experiments.paper_figures import paper_figures
 
     t0 = time.perf_counter()
@@ -616,6 +631,21 @@ def main():
             "convergence: best epsilon against evaluations, grid search and planner",
         )
     )
+    measures_png = measures_figure(
+        FIGURES / "measures.png",
+        {
+            ex.label: {m.name: m.value for m in measures[name].measures}
+            for name, ex in examples.items()
+            if measures[name].success
+        },
+        list(FIGURE_MEASURES),
+        units=FIGURE_MEASURES,
+        title="Measures beyond the paper for its grasps (evaluate_grasp measures)",
+        caption="One panel per measure (README, Measures beyond the paper), one bar per grasp. "
+        "Gravity along -z of the object's frame; robust measures over 8 perturbed evaluations "
+        "(1 mm, 0.01 rad, 10 % friction, seed 0). A grasp that is not force closure has epsilon "
+        "0 and may still resist gravity (the figure-3 grip).",
+    )
     t_end = time.perf_counter()
     own = search_wall_time(search_out)
     search_line = (
@@ -660,6 +690,7 @@ def main():
     print()
     print(extra)
     (OUT / "demo_measures.txt").write_text(extra + "\n")
+    print(f"(the measures of every grasp, as a figure: {_rel(measures_png)})")
     print(f"\n(table also in {_rel(OUT / 'demo_table.txt')}; node logs in {_rel(OUT)}/demo_*.log)")
     return 0 if all(c.passed for c in checks) and grid_ok and all(planner[1:]) else 1
 

@@ -808,3 +808,72 @@ __all__ = [
     "new_figure",
     "save",
 ]
+
+
+def measures_figure(
+    path: str | Path,
+    values: Mapping[str, Mapping[str, float]],
+    names: Sequence[str],
+    *,
+    units: Mapping[str, str] | None = None,
+    title: str = "The measures of the paper's grasps",
+    caption: str | None = None,
+) -> Path:
+    """The measures side by side: one panel per measure (own scale and unit), one bar per
+    grasp, each bar labelled with its value; a grasp without the measure gets no bar.
+
+    values : {grasp label: {measure name: value}} in drawing order; names : measure names, one
+    panel each in this order; units : {name: unit text} under each panel's title.
+    """
+    from matplotlib import colormaps
+
+    grasps = list(values)
+    cols = min(4, max(1, len(names)))
+    rows = math.ceil(len(names) / cols)
+    fig = new_figure(3.3 * cols, 2.9 * rows + (0.9 if caption else 0.3) + 0.5)
+    colors = [colormaps["tab10"](k % 10) for k in range(len(grasps))]
+    x = np.arange(len(grasps))
+    for k, name in enumerate(names):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        got = [values[g].get(name) for g in grasps]
+        y = np.array([np.nan if v is None else float(v) for v in got])
+        ax.bar(x, np.nan_to_num(y), color=colors, width=0.7)
+        top = float(np.nanmax(y)) if np.any(np.isfinite(y)) else 0.0
+        for xi, yi in zip(x, y):
+            if np.isfinite(yi):
+                ax.text(xi, yi, f"{yi:.3g}", ha="center", va="bottom", fontsize=7)
+        ax.set_ylim(0, top * 1.18 if top > 0 else 1.0)
+        ax.set_xticks(x)
+        ax.set_xticklabels([str(i + 1) for i in range(len(grasps))], fontsize=8)
+        unit = (units or {}).get(name, "")
+        ax.set_title(name + (f"\n({unit})" if unit else ""), fontsize=8.5)
+        ax.tick_params(axis="y", labelsize=7)
+        ax.grid(axis="y", alpha=0.3)
+    handles = [_bar_handle(colors[i], f"{i + 1}: {g}") for i, g in enumerate(grasps)]
+    fig.legend(
+        handles=handles,
+        loc="upper center",
+        ncol=min(len(grasps), 3),
+        fontsize=8,
+        frameon=False,
+        bbox_to_anchor=(0.5, 1.0 - 0.35 / fig.get_figheight()),
+    )
+    fig.suptitle(title, fontsize=11, y=1.0 - 0.05 / fig.get_figheight(), va="top")
+    if caption:
+        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8, wrap=True)
+    h = fig.get_figheight()
+    fig.subplots_adjust(
+        left=0.06,
+        right=0.98,
+        top=1.0 - 1.15 / h,
+        bottom=(0.95 if caption else 0.3) / h,
+        hspace=0.62,
+        wspace=0.3,
+    )
+    return save(fig, path)
+
+
+def _bar_handle(color, label):
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor=color, label=label)
