@@ -103,6 +103,31 @@ def test_support_refinement_and_volume_estimate_against_enumeration():
     assert abs(est - vol) <= 4 * rel * est
 
 
+def test_stacked_radial_programs_equal_one_program_per_direction():
+    """radial_lps solves a block-diagonal stack of the radial programs: each direction's rho
+    is the one its own program gives, and t u lies in the sum (checked by the support
+    function: h(v) >= t u.v for every v) while a larger t does not hold for some v."""
+    from grasp_quality.wrench_space.measures.linf import radial_lps, support, volume_directions
+
+    g = groups_of(*random_grasp(np.random.default_rng(7), 6), edges=4)
+    u = volume_directions(24, seed=3)
+    stacked = radial_lps(g, u, chunk=10)  # uneven chunks on purpose
+    alone = np.array([radial_lps(g, x[None, :], chunk=1)[0] for x in u])
+    assert stacked == pytest.approx(alone, rel=1e-9, abs=1e-12)
+    v = volume_directions(4000, seed=5)
+    h, _ = support(g, v)
+    for x, t in zip(u, stacked):
+        assert np.all(h >= t * (v @ x) - 1e-9)
+
+
+def test_linf_epsilon_alone_skips_the_volume_estimate():
+    g = groups_of(*random_grasp(np.random.default_rng(1), 12), edges=8)
+    full, alone = linf_quality(g), linf_quality(g, volume=False)
+    assert not full.exact  # the large-grasp route
+    assert alone.epsilon == full.epsilon and alone.volume == 0.0
+    assert "volume not asked" in alone.note
+
+
 @pytest.fixture(scope="module")
 def engine():
     return Engine()

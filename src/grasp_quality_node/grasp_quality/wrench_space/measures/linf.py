@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import sparse
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
@@ -48,6 +49,8 @@ from grasp_quality.wrench_space.quality import FORCE_CLOSURE_TOL, RANK_RTOL
 
 #: Facets whose support is queried per refinement round.
 ROUND_BATCH = 8
+#: Directions per stacked radial linear program (radial_lps).
+RADIAL_CHUNK = 64
 
 
 @dataclass(frozen=True)
@@ -132,21 +135,46 @@ def linf_epsilon(groups: np.ndarray, start: np.ndarray) -> tuple[float, float, i
 
 def radial_lp(groups: np.ndarray, u: np.ndarray) -> float:
     """rho(u) = max t with t u in the cone sum (a linear program over the edge weights)."""
+    return float(radial_lps(groups, np.asarray(u, dtype=float)[None, :])[0])
+
+
+def radial_lps(groups: np.ndarray, directions: np.ndarray, chunk: int = RADIAL_CHUNK) -> np.ndarray:
+    """rho(u) for each row of (b, 6) `directions`, `chunk` directions per linear program: the
+    programs of different directions share no variable, so one HiGHS call solves a block
+    diagonal stack of them (its optimum is every block's optimum; it saves the per-call
+    set-up, which dominates these small programs). Returns (b,), 0 where a program fails."""
     n, g, _ = groups.shape
-    cost = np.zeros(n * g + 1)
-    cost[-1] = -1.0
-    a_eq = np.hstack([groups.reshape(-1, 6).T, -u[:, None]])
-    a_ub = np.hstack([np.kron(np.eye(n), np.ones((1, g))), np.zeros((n, 1))])
-    res = linprog(
-        cost,
-        A_ub=a_ub,
-        b_ub=np.ones(n),
-        A_eq=a_eq,
-        b_eq=np.zeros(6),
-        bounds=(0, None),
-        method="highs",
-    )
-    return float(-res.fun) if res.status == 0 else 0.0
+    k = n * g + 1  # edge weights and t, per direction
+    eq_block = sparse.csr_matrix(np.hstack([groups.reshape(-1, 6).T, np.zeros((6, 1))]))
+    ub_block = sparse.csr_matrix(np.hstack([np.kron(np.eye(n), np.ones((1, g))), np.zeros((n, 1))]))
+    out = np.zeros(len(directions))
+    for s in range(0, len(directions), chunk):
+        u = directions[s : s + chunk]
+        b = len(u)
+        # -u t in each block's last column
+        t_col = sparse.csr_matrix(
+            (-u.reshape(-1), (np.arange(6 * b), np.repeat(np.arange(b) * k + k - 1, 6))),
+            shape=(6 * b, b * k),
+        )
+        a_eq = sparse.block_diag([eq_block] * b, format="csr") + t_col
+        a_ub = sparse.block_diag([ub_block] * b, format="csr")
+        cost = np.zeros(b * k)
+        cost[k - 1 :: k] = -1.0
+        res = linprog(
+            cost,
+            A_ub=a_ub,
+            b_ub=np.ones(b * n),
+            A_eq=a_eq,
+            b_eq=np.zeros(6 * b),
+            bounds=(0, None),
+            method="highs",
+        )
+        if res.status == 0:
+            out[s : s + b] = res.x[k - 1 :: k]
+        else:  # one failing block fails the stack: solve its directions one by one
+            for i, x in enumerate(u):
+                out[s + i] = radial_lps(groups, x[None, :], chunk=1)[0] if b > 1 else 0.0
+    return out
 
 
 def volume_directions(
@@ -171,7 +199,7 @@ def linf_volume_estimate(
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(dots > 0, -eq[:, 6][None, :] / dots, np.inf)
     rho_b = np.clip(ratio.min(axis=1), 0.0, None)
-    rho_k = np.array([radial_lp(groups, x) for x in u])
+    rho_k = radial_lps(groups, u)
     rho_k = np.maximum(rho_k, rho_b)  # K contains B: only LP round-off could say otherwise
     x, y = rho_k**6, rho_b**6
     r = x.sum() / y.sum()
@@ -183,8 +211,10 @@ def linf_volume_estimate(
     return float(b.volume) * r, se / r if r > 0 else float("nan"), float(b.volume)
 
 
-def linf_quality(groups: ArrayLike) -> LinfResult:
-    """epsilon and volume of the L-infinity wrench space of (n, g, 6) wrench groups."""
+def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
+    """epsilon and volume of the L-infinity wrench space of (n, g, 6) wrench groups. With
+    `volume` False a volume that would be estimated is not (0.0, and the note says so): the
+    estimate's linear programs cost more than epsilon on small grasps."""
     groups = as_finite_array("wrench groups", groups, (None, None, 6))
     n, g, _ = groups.shape
     w = groups.reshape(-1, 6)
@@ -211,8 +241,13 @@ def linf_quality(groups: ArrayLike) -> LinfResult:
     except QhullError:
         start = None
     margin = -float(start.equations[:, 6].max()) if start is not None else 0.0
-    volume, rel, _ = linf_volume_estimate(groups)
-    vol_note = f"volume estimated from {LINF_VOLUME_DIRECTIONS} directions (std error {rel:.1%})"
+    if volume:
+        volume, rel, _ = linf_volume_estimate(groups)
+        vol_note = (
+            f"volume estimated from {LINF_VOLUME_DIRECTIONS} directions (std error {rel:.1%})"
+        )
+    else:
+        volume, vol_note = 0.0, "volume not asked"
     if margin <= tol:
         return LinfResult(0.0, volume, False, "not force closure; " + vol_note)
     lower, upper, rounds, converged = linf_epsilon(groups, w[start.vertices])
@@ -224,4 +259,12 @@ def linf_quality(groups: ArrayLike) -> LinfResult:
     return LinfResult(lower, volume, False, how + "; " + vol_note)
 
 
-__all__ = ["LinfResult", "linf_quality", "minkowski_vertices", "support", "hull_vertices"]
+__all__ = [
+    "LinfResult",
+    "linf_quality",
+    "minkowski_vertices",
+    "support",
+    "hull_vertices",
+    "radial_lp",
+    "radial_lps",
+]
