@@ -26,7 +26,7 @@ import bench_ros
 import numpy as np
 
 from grasp_quality.wrench_space.contact_models import contact_wrench_groups
-from grasp_quality.wrench_space.measures.linf import linf_quality
+from grasp_quality.wrench_space.measures.linf import linf_quality, linf_volume_estimate
 from grasp_quality.wrench_space.quality import evaluate_wrenches
 
 GRID = {
@@ -38,7 +38,15 @@ GRID = {
 
 def linf_scaling(counts):
     print("1. L-infinity quality time against contacts (8 edges, random contacts on a sphere)")
-    print(f"   {'contacts':>8} {'L1 ms':>8} {'Linf s':>8} {'ratio':>8}  route")
+    print(
+        "   Linf s: epsilon and volume (linf_quality); eps s: epsilon_linf alone (its volume not"
+        " estimated);\n   before s: epsilon plus the volume estimate with one radial program per"
+        " direction (the former route),\n   measured here in the same process; ratio: Linf to L1."
+    )
+    print(
+        f"   {'contacts':>8} {'L1 ms':>8} {'Linf s':>8} {'eps s':>8} {'before s':>9} "
+        f"{'speed-up':>9} {'ratio':>7}  route"
+    )
     for n in counts:
         rng = np.random.default_rng(n)
         p = rng.normal(size=(n, 3))
@@ -52,7 +60,20 @@ def linf_scaling(counts):
         t = time.perf_counter()
         r = linf_quality(g)
         t2 = time.perf_counter() - t
-        print(f"   {n:8d} {t1 * 1e3:8.1f} {t2:8.2f} {t2 / t1:8.0f}  {r.note}", flush=True)
+        t = time.perf_counter()
+        linf_quality(g, volume=False)
+        t3 = time.perf_counter() - t
+        if r.exact:
+            before = t2  # the exact sum: no estimate, nothing changed
+        else:
+            t = time.perf_counter()
+            linf_volume_estimate(g, chunk=1)
+            before = t3 + time.perf_counter() - t
+        print(
+            f"   {n:8d} {t1 * 1e3:8.1f} {t2:8.2f} {t3:8.2f} {before:9.2f} {before / t2:8.1f}x "
+            f"{t2 / t1:7.0f}  {r.note}",
+            flush=True,
+        )
 
 
 def search(names, samples, tmp, tag):

@@ -187,10 +187,11 @@ def volume_directions(
 
 
 def linf_volume_estimate(
-    groups: np.ndarray, directions: np.ndarray | None = None
+    groups: np.ndarray, directions: np.ndarray | None = None, chunk: int = RADIAL_CHUNK
 ) -> tuple[float, float, float]:
     """(estimate, relative standard error, vol(B)) of the cone sum's volume, B = conv(0, all
-    edge wrenches) hulled exactly (full rank assumed)."""
+    edge wrenches) hulled exactly (full rank assumed); `chunk` directions per stacked radial
+    program (1: one program per direction, the former route, kept for bench_measures)."""
     u = volume_directions() if directions is None else directions
     w = groups.reshape(-1, 6)
     b = _hull(np.vstack([np.zeros((1, 6)), w]))
@@ -199,7 +200,7 @@ def linf_volume_estimate(
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(dots > 0, -eq[:, 6][None, :] / dots, np.inf)
     rho_b = np.clip(ratio.min(axis=1), 0.0, None)
-    rho_k = radial_lps(groups, u)
+    rho_k = radial_lps(groups, u, chunk)
     rho_k = np.maximum(rho_k, rho_b)  # K contains B: only LP round-off could say otherwise
     x, y = rho_k**6, rho_b**6
     r = x.sum() / y.sum()
