@@ -28,8 +28,10 @@ import yaml
 from grasp_quality import validate
 from grasp_quality.defaults import MAX_OBJECT_TRIANGLES
 from grasp_quality.errors import GraspInputError
+from grasp_quality.model.locations import confined
 from grasp_quality.model.shapes import load_mesh
-from grasp_quality.validate import ID_PATTERN
+from grasp_quality.model.yaml_files import load_yaml
+from grasp_quality.validate import ID_PATTERN, excerpt
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -219,8 +221,7 @@ def load_object(
     if not yaml_path.is_file():
         raise GraspInputError(f"object file {yaml_path} does not exist")
     try:
-        with open(yaml_path) as fh:
-            data = yaml.safe_load(fh)
+        data = load_yaml(yaml_path)
     except (OSError, yaml.YAMLError) as e:
         raise GraspInputError(f"{where}: cannot read object YAML: {e}") from e
     if not isinstance(data, dict):
@@ -228,19 +229,21 @@ def load_object(
     unknown = sorted(str(k) for k in data if k not in _KEYS)
     if unknown:
         raise GraspInputError(
-            f"{where}: unknown key(s) {', '.join(unknown)}; known keys: {', '.join(sorted(_KEYS))}"
+            f"{where}: unknown key(s) {excerpt(', '.join(unknown))}; known keys: "
+            f"{', '.join(sorted(_KEYS))}"
         )
 
     oid = data.get("id", yaml_path.stem)
     if not isinstance(oid, str) or not ID_PATTERN.fullmatch(oid):
-        raise GraspInputError(f"{where}: 'id' must match {ID_PATTERN.pattern}, got {oid!r}")
+        raise GraspInputError(f"{where}: 'id' must match {ID_PATTERN.pattern}, got {excerpt(oid)}")
     for key in ("mesh", "material"):
         if not isinstance(data.get(key), str) or not data[key].strip():
             raise GraspInputError(f"{where}: missing or empty '{key}' (a string)")
     material = data["material"].strip()
     if friction_table is not None and material not in friction_table.materials:
         raise GraspInputError(
-            f"{where}: unknown material '{material}'; known: {', '.join(friction_table.materials)}"
+            f"{where}: unknown material {excerpt(material)}; known: "
+            f"{', '.join(friction_table.materials)}"
         )
     scale = _number(data, "scale", where) or 1.0
     mass = _number(data, "mass", where)
@@ -251,7 +254,7 @@ def load_object(
     mesh_file = Path(data["mesh"])
     if not mesh_file.is_absolute():
         mesh_file = yaml_path.parent / mesh_file
-    mesh = _load_mesh(mesh_file, where, scale)
+    mesh = _load_mesh(confined(mesh_file, yaml_path, f"{where}: mesh"), where, scale)
 
     volume = float(mesh.volume)
     if mass is None:

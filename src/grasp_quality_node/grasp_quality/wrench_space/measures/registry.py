@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from grasp_quality.errors import GraspInputError
+from grasp_quality.validate import excerpt
 
 
 @dataclass(frozen=True)
@@ -137,7 +138,7 @@ def measure_names(names: Sequence[str] | None) -> tuple[str, ...]:
     for i, name in enumerate(names or ()):
         if name not in MEASURES:
             raise GraspInputError(
-                f"measures[{i}]: unknown measure {name!r}; known: {', '.join(MEASURES)}"
+                f"measures[{i}]: unknown measure {excerpt(name)}; known: {', '.join(MEASURES)}"
             )
         if name not in out:
             out.append(name)
