@@ -154,5 +154,5 @@ def test_a_package_uri_cannot_leave_its_package(tmp_path, monkeypatch):
         )
     )
     urdf, prof = _copy_hand(tmp_path / "elsewhere", text)
-    with pytest.raises(GraspInputError, match="link 'hand'.*is outside .*vendor_gripper_description"):
+    with pytest.raises(GraspInputError, match="link 'hand'.*is outside .*gripper_description"):
         load_hand(urdf, prof)
