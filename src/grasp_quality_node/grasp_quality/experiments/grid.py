@@ -27,6 +27,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasp_quality.defaults import MAX_GRID_POINTS
 from grasp_quality.errors import GraspInputError
@@ -157,6 +158,27 @@ class PoseGrid:
         ) + f" ({len(self)} points, offsets along the {self.frame} frame's axes)"
 
 
+def checked_base_pose(
+    base_position: ArrayLike, base_quaternion: ArrayLike, frame: str, what: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """(position (3,), unit quaternion (4,)) of a search's base pose, and `frame` checked
+    against FRAMES; GraspInputError naming the field (`what`: 'grid' or 'optimize')."""
+    try:
+        position = np.asarray(base_position, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as e:
+        raise GraspInputError(
+            f"base position must be 3 numbers, got {excerpt(base_position)}"
+        ) from e
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise GraspInputError(
+            f"base position must be 3 finite numbers (x, y, z), got {position.tolist()}"
+        )
+    quaternion = normalize_quaternion(base_quaternion, "base orientation")
+    if frame not in FRAMES:
+        raise GraspInputError(f"{what} frame {excerpt(frame)} must be one of {', '.join(FRAMES)}")
+    return position, quaternion
+
+
 def make_grid(
     base_position: Sequence[float],
     base_quaternion: Sequence[float],
@@ -176,19 +198,7 @@ def make_grid(
     frame : 'object' (offsets along the object frame's axes) or 'hand' (along the base link's).
     Raises GraspInputError naming the bad coordinate or field.
     """
-    try:
-        position = np.asarray(base_position, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as e:
-        raise GraspInputError(
-            f"base position must be 3 numbers, got {excerpt(base_position)}"
-        ) from e
-    if position.shape != (3,) or not np.all(np.isfinite(position)):
-        raise GraspInputError(
-            f"base position must be 3 finite numbers (x, y, z), got {position.tolist()}"
-        )
-    quaternion = normalize_quaternion(base_quaternion, "base orientation")
-    if frame not in FRAMES:
-        raise GraspInputError(f"grid frame {excerpt(frame)} must be one of {', '.join(FRAMES)}")
+    position, quaternion = checked_base_pose(base_position, base_quaternion, frame, "grid")
     names = [str(c) for c in coordinates]
     lengths = {"minimum": len(minimum), "maximum": len(maximum), "step": len(step)}
     for key, n in lengths.items():

@@ -64,10 +64,9 @@ from grasp_quality.defaults import (
     OBJECTIVES,
 )
 from grasp_quality.errors import GraspInputError
-from grasp_quality.experiments.grid import FRAMES, PoseGrid
+from grasp_quality.experiments.grid import PoseGrid, checked_base_pose
 from grasp_quality.geometry.transforms import (
     matrix_to_quaternion,
-    normalize_quaternion,
     quaternion_to_matrix,
 )
 from grasp_quality.robustness import evaluate_measured
@@ -278,17 +277,7 @@ def make_space(
     """A SearchSpace from parallel lists (as ROS parameters come); GraspInputError naming the
     bad field. `hand` (a grasp_quality.model.hand.Hand), when given, checks that every varied
     joint is one of its settable joints and that its bounds lie within the joint's limits."""
-    try:
-        position = np.asarray(base_position, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as e:
-        raise GraspInputError(f"base position must be 3 numbers, got {base_position!r}") from e
-    if position.shape != (3,) or not np.all(np.isfinite(position)):
-        raise GraspInputError(
-            f"base position must be 3 finite numbers (x, y, z), got {position.tolist()}"
-        )
-    quaternion = normalize_quaternion(base_quaternion, "base orientation")
-    if frame not in FRAMES:
-        raise GraspInputError(f"optimize frame {frame!r} must be one of {', '.join(FRAMES)}")
+    position, quaternion = checked_base_pose(base_position, base_quaternion, frame, "optimize")
     names = [str(c) for c in coordinates]
     if not names:
         raise GraspInputError("optimize: no coordinates to vary")
