@@ -20,6 +20,17 @@ MAX_CONE_EDGES = 16
 #: penetrating it deeper is in collision (the pre-check).
 DEFAULT_CONTACT_TOLERANCE = 1e-4
 
+#: Contact regions (contact/regions.py): object edges whose dihedral angle is at most this (rad,
+#: 20 deg) are smooth, and one link's contacts on one smooth part of the object form one region
+#: (a 32-sided cylinder has 11.25 deg edges, a 320-triangle icosphere about 14 deg; the paper's
+#: handset has none below 72 deg). 0 turns regions off (every facet its own patch).
+DEFAULT_SMOOTH_ANGLE = 0.3490658503988659
+#: Most vertices of a curved region's outline (each is one point contact of Nguyen's
+#: decomposition); largest smooth angle accepted (rad, 60 deg).
+MAX_REGION_VERTICES = 8
+MIN_REGION_VERTICES = 3
+MAX_SMOOTH_ANGLE = 1.0471975511965976
+
 #: |norm - 1| above this rejects a quaternion.
 QUATERNION_NORM_TOL = 1e-6
 #: Slack on joint limits (radians or metres); values within it are clipped to the limit.
@@ -102,7 +113,9 @@ DEFAULT_EVALUATIONS = 105
 MAX_EVALUATIONS = 100_000
 #: The optimiser's seed when none is given.
 DEFAULT_SEED = 0
-#: Measures of an answer a search can maximise (fields of grasp_quality_msgs/GraspQuality).
+#: Measures of an answer a search can maximise (fields of grasp_quality_msgs/GraspQuality);
+#: every name of the measure registry (wrench_space/measures/registry.py) is one too, read from
+#: the answer's GraspQuality.measures (experiments.planner.objective_names).
 OBJECTIVES = ("epsilon", "volume")
 DEFAULT_OBJECTIVE = "epsilon"
 #: The optimiser's score of a collision or a failed evaluation: below every measure (epsilon

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,7 +23,10 @@ from grasp_quality.defaults import (
     MAX_JOINT_NAME_LENGTH,
     MAX_JOINTS,
     MAX_POSITION,
+    MAX_REGION_VERTICES,
+    MAX_SMOOTH_ANGLE,
     MIN_CONE_EDGES,
+    MIN_REGION_VERTICES,
     OBJECTIVES,
     QUALITY_METHODS,
 )
@@ -179,6 +183,26 @@ def tolerance(value: object, name: str = "contact tolerance") -> float:
     if not (is_number(value) and math.isfinite(value) and value > 0):
         raise GraspInputError(f"{name}: {excerpt(value)} must be a positive number of metres")
     return float(value)
+
+
+def smooth_angle(value: object, name: str = "smooth_angle") -> float:
+    """A contact-region smooth angle: radians in [0, MAX_SMOOTH_ANGLE] (0: regions off)."""
+    if not (is_number(value) and math.isfinite(value) and 0 <= value <= MAX_SMOOTH_ANGLE):
+        raise GraspInputError(
+            f"{name}: {value!r} must be a number of radians in [0, {MAX_SMOOTH_ANGLE:.4g}]"
+        )
+    return float(value)
+
+
+def region_vertices(value: object, name: str = "max_region_vertices") -> int:
+    """Most vertices of a curved contact region: an int in [MIN_REGION_VERTICES, 64]."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise GraspInputError(f"{name}: {value!r} must be an integer")
+    if not MIN_REGION_VERTICES <= int(value) <= 8 * MAX_REGION_VERTICES:
+        raise GraspInputError(
+            f"{name}: {value} must be in [{MIN_REGION_VERTICES}, {8 * MAX_REGION_VERTICES}]"
+        )
+    return int(value)
 
 
 def friction(mu: ArrayLike, count: int, name: str = "mu") -> np.ndarray:
@@ -364,10 +388,13 @@ def seed(value: object) -> int:
     return int(value)
 
 
-def objective(value: object) -> str:
-    """The measure a search maximises: one of OBJECTIVES."""
-    if value not in OBJECTIVES:
-        raise GraspInputError(f"objective: {excerpt(value)} must be one of {', '.join(OBJECTIVES)}")
+def objective(value: object, measures: Sequence[str] = ()) -> str:
+    """The measure a search maximises: one of OBJECTIVES (fields of the answer) or of
+    `measures` (the measure registry's names, passed by the caller: this module sits below the
+    wrench space)."""
+    if value not in OBJECTIVES and value not in measures:
+        known = ", ".join((*OBJECTIVES, *measures))
+        raise GraspInputError(f"objective: {excerpt(value)} must be one of {known}")
     return str(value)
 
 

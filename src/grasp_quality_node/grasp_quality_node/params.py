@@ -42,7 +42,9 @@ from grasp_quality import validate
 from grasp_quality.defaults import (
     CONTACT_TOLERANCE_RANGE,
     DEFAULT_CONTACT_TOLERANCE,
+    DEFAULT_SMOOTH_ANGLE,
     MAX_CONE_EDGES,
+    MAX_SMOOTH_ANGLE,
     MIN_CONE_EDGES,
 )
 from grasp_quality.engine import Engine
@@ -62,6 +64,14 @@ ENGINE_PARAMETERS = {
         "to the object is in contact, one penetrating it deeper "
         "is in collision (the pre-check)",
         CONTACT_TOLERANCE_RANGE,
+    ),
+    "contact_smooth_angle": (
+        DEFAULT_SMOOTH_ANGLE,
+        True,
+        "contact regions, radians: object edges with a dihedral angle at most this are "
+        "smooth, and one link's contacts on one smooth part of the object form one region "
+        "(0: every facet its own contact)",
+        (0.0, MAX_SMOOTH_ANGLE),
     ),
     "model_paths": (
         None,
@@ -186,6 +196,7 @@ def make_engine(
     model_paths: Iterable[str] = (),
     tolerance: float = DEFAULT_CONTACT_TOLERANCE,
     cone_edges: int | None = None,
+    smooth_angle: float = DEFAULT_SMOOTH_ANGLE,
 ) -> Engine:
     """The node's Engine, with the models `hand` and `object_id` loaded now (a bad id fails at
     start and the first evaluation is fast).
@@ -194,7 +205,8 @@ def make_engine(
       model loader itself, so no environment variable is set for it.
     model_paths : extra model roots, see `add_model_paths` (process-wide).
     tolerance : contact tolerance, metres (> 0); cone_edges : the engine's default pyramid
-      sides (None: the Engine's default).
+      sides (None: the Engine's default); smooth_angle : contact regions' smooth angle,
+      radians (parameter contact_smooth_angle).
     ConfigError names the parameter at fault.
     """
     try:
@@ -212,10 +224,14 @@ def make_engine(
                 f"{MIN_CONE_EDGES}..{MAX_CONE_EDGES} (a pyramid needs "
                 f"{MIN_CONE_EDGES} sides; more than the limit wedges the server)"
             ) from None
+    try:
+        validate.smooth_angle(smooth_angle)
+    except GraspInputError as exc:
+        raise ConfigError(f"parameter contact_smooth_angle: {exc}") from None
     add_model_paths(model_paths)
     if materials_file and not os.path.isfile(materials_file):
         raise ConfigError(f"parameter materials_file: {materials_file}: no such file")
-    options = {"tolerance": float(tolerance)}
+    options = {"tolerance": float(tolerance), "smooth_angle": float(smooth_angle)}
     if cone_edges is not None:
         options["cone_edges"] = cone_edges
     try:

@@ -7,6 +7,7 @@ points ``p`` with ``p . normal <= offset``; several are given as normals (h, 3) 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 _EMPTY = np.zeros((0, 3))
 
@@ -87,17 +88,48 @@ def clip_segment(
     return (t0, t1) if t0 <= t1 else None
 
 
+#: above this many points, Qhull picks the hull's candidates first
+QHULL_PREFILTER = 32
+
+
 def convex_hull_2d(xy: np.ndarray, eps: float) -> np.ndarray:
     """Indices of the convex hull of points (k, 2), counter-clockwise; points closer than `eps`
     to a hull edge or to another hull vertex are left out. One or two indices for a point or a
-    segment."""
+    segment. Many points (a finely tessellated face) go through Qhull first, so the cost is
+    O(k log k), not O(k^2)."""
+    xy = np.asarray(xy, dtype=float)
+    if len(xy) > QHULL_PREFILTER:
+        try:
+            cand = np.sort(ConvexHull(xy).vertices)
+        except QhullError:  # flat or coincident: the extremes along the spread
+            centred = xy - xy.mean(0)
+            axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+            t = centred @ axis
+            cand = np.unique([int(np.argmin(t)), int(np.argmax(t))])
+        return cand[_hull_sorted(xy[cand], eps)]
+    return _hull_sorted(xy, eps)
+
+
+def _hull_sorted(xy: np.ndarray, eps: float) -> np.ndarray:
+    """`convex_hull_2d` by Andrew's monotone chain; x coordinates within eps of each other sort
+    as equal (by y), so values that tie up to rounding keep the chain's order."""
     pts = np.asarray(xy, dtype=float).tolist()
-    order = sorted(range(len(pts)), key=lambda i: (pts[i][0], pts[i][1]))
-    keep = [order[0]]
-    for i in order[1:]:  # drop near-duplicates (k is small)
-        x, y = pts[i]
-        if all((x - pts[j][0]) ** 2 + (y - pts[j][1]) ** 2 > eps * eps for j in keep):
+    by_x = sorted(range(len(pts)), key=lambda i: pts[i][0])
+    snapped, ref = {}, None
+    for i in by_x:
+        if ref is None or pts[i][0] - ref > eps:
+            ref = pts[i][0]
+        snapped[i] = ref
+    order = sorted(range(len(pts)), key=lambda i: (snapped[i], pts[i][1]))
+    close: dict[int, list[int]] = {}  # near-duplicate pairs (a k-d tree: k may be large)
+    for a, b in cKDTree(np.asarray(xy, dtype=float).reshape(-1, 2)).query_pairs(eps):
+        close.setdefault(a, []).append(b)
+        close.setdefault(b, []).append(a)
+    keep, kept = [], set()
+    for i in order:  # drop near-duplicates of points already kept
+        if not any(j in kept for j in close.get(i, ())):
             keep.append(i)
+            kept.add(i)
     if len(keep) <= 2:
         return np.array(keep)
 
@@ -157,6 +189,49 @@ def closest_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndar
     diff = edges - p
     k = np.argmin(np.einsum("ijk,ijk->ij", diff, diff), axis=1)
     return np.where(inside[:, None], q, edges[np.arange(len(a)), k])
+
+
+def closest_on_triangles_many(
+    p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
+) -> np.ndarray:
+    """Closest points to each of the points p (n, 3) on each triangle (a, b, c) (m, 3) each:
+    (n, m, 3) (Ericson, Real-Time Collision Detection 5.1.5; triangles of non-zero area)."""
+    ab, ac, bc = b - a, c - a, c - b
+    ap = p[:, None, :] - a[None]
+    bp = p[:, None, :] - b[None]
+    cp = p[:, None, :] - c[None]
+
+    def dot(x, y):
+        return np.einsum("nmk,mk->nm", x, y)
+
+    d1, d2, d3, d4, d5, d6 = (
+        dot(ap, ab),
+        dot(ap, ac),
+        dot(bp, ab),
+        dot(bp, ac),
+        dot(cp, ab),
+        dot(cp, ac),
+    )
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        den = va + vb + vc
+        v, w = vb / den, vc / den
+        out = a[None] + v[..., None] * ab[None] + w[..., None] * ac[None]
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        t_ac = d2 / (d2 - d6)
+        t_ab = d1 / (d1 - d3)
+    # regions, lowest priority first (each later one overrides): edges, then vertices
+    cases = [
+        ((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0), b[None] + t_bc[..., None] * bc[None]),
+        ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a[None] + t_ac[..., None] * ac[None]),
+        ((d6 >= 0) & (d5 <= d6), np.broadcast_to(c[None], out.shape)),
+        ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a[None] + t_ab[..., None] * ab[None]),
+        ((d3 >= 0) & (d4 <= d3), np.broadcast_to(b[None], out.shape)),
+        ((d1 <= 0) & (d2 <= 0), np.broadcast_to(a[None], out.shape)),
+    ]
+    for cond, q in cases:
+        out = np.where(cond[..., None], q, out)
+    return out
 
 
 def distance_to_patch(p: np.ndarray, vertices: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -115,6 +115,12 @@ def object_ids() -> tuple[str, ...]:
     return tuple(sorted(_scan("objects")))
 
 
+def unknown_id_text(kind: str, model_id: str) -> str:
+    """The start of the error for an unknown `kind` ('hand' or 'object') id: "unknown object
+    id 'teapot'" (the search matches the servers' answers against it)."""
+    return f"unknown {kind} id {excerpt(model_id)}"
+
+
 def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     names = ", ".join(sorted(known)) or "(none)"
     if not is_model_id(model_id):
@@ -122,7 +128,7 @@ def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
     if model_id not in known:
         roots = os.pathsep.join(str(r) for r in model_roots())
         raise GraspInputError(
-            f"unknown {kind} id {excerpt(model_id)}; known {kind}s: {names} "
+            f"{unknown_id_text(kind, model_id)}; known {kind}s: {names} "
             f"(searched {roots}; add roots with {MODEL_PATH_ENV})"
         )
     return known[model_id]
@@ -167,14 +173,22 @@ def model_root_of(model_file: Path) -> Path:
     return f.parent
 
 
-def confined(path: str | os.PathLike, model_file: str | os.PathLike, where: str) -> Path:
+def confined(
+    path: str | os.PathLike,
+    model_file: str | os.PathLike,
+    where: str,
+    root: str | os.PathLike | None = None,
+) -> Path:
     """`path` (a file a model file names, already resolved from its URI or relative form) if
-    it lies inside the model root of `model_file` (`model_root_of`), symlinks followed; else
-    GraspInputError naming `where`. GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 accepts any path."""
+    it lies inside `root`, symlinks followed; else GraspInputError naming `where`. `root`
+    None: the model root of `model_file` (`model_root_of`). A package:// URI passes the
+    package's own directory as `root`: a package found on ROS_PACKAGE_PATH or in an install is
+    a place the user chose, but its `..` cannot leave it.
+    GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 accepts any path."""
     path = Path(path)
     if external_meshes_allowed():
         return path
-    root = model_root_of(model_file)
+    root = model_root_of(model_file) if root is None else Path(root).resolve()
     try:
         real = path.resolve()
     except (OSError, RuntimeError) as exc:  # a symlink loop

@@ -17,7 +17,7 @@ torque scale r (lambda = 1/r), GraspIt's `computeDefaultMaxRadius`.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -26,8 +26,9 @@ import trimesh
 import yaml
 
 from grasp_quality import validate
-from grasp_quality.defaults import MAX_OBJECT_TRIANGLES
+from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_OBJECT_TRIANGLES
 from grasp_quality.errors import GraspInputError
+from grasp_quality.geometry.features import MeshFeatures, mesh_features, smooth_surface
 from grasp_quality.model.locations import confined
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.model.yaml_files import load_yaml
@@ -52,7 +53,9 @@ class GraspObject:
     id: the object's id; mesh: closed, outward-wound trimesh in the object frame (m);
     material: friction table material; mass (kg); density (kg/m^3, uniform);
     center_of_mass: (3,) m, object frame; max_radius: m, from the centre of mass to the
-    farthest vertex; source: the YAML file.
+    farthest vertex; source: the YAML file; features: the mesh's contact features
+    (`geometry.features`), built once at load (with the default smooth regions), so that no
+    evaluation pays for them.
     """
 
     id: str
@@ -63,6 +66,7 @@ class GraspObject:
     center_of_mass: np.ndarray
     max_radius: float
     source: Path
+    features: MeshFeatures | None = field(default=None, repr=False)
 
     @property
     def volume(self) -> float:
@@ -81,12 +85,38 @@ def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     return checked_mesh(mesh.vertices, mesh.faces, f"{where}: mesh file {path}", scale=scale)
 
 
+def open_mesh_report(mesh: trimesh.Trimesh) -> str:
+    """What is open in a mesh and how to repair it, for error messages: boundary edges (used by
+    one triangle), non-manifold edges (by three or more), the number of bodies."""
+    edges = np.asarray(mesh.edges_sorted, dtype=np.int64).reshape(-1, 2)
+    _, count = np.unique(edges, axis=0, return_counts=True)
+    boundary, nonmanifold = int(np.sum(count == 1)), int(np.sum(count > 2))
+    try:
+        bodies = int(mesh.body_count)
+    except (ValueError, RuntimeError, IndexError):  # informative only
+        bodies = -1
+    parts = [f"{boundary} boundary edge(s) (holes: edges of one triangle only)"]
+    if nonmanifold:
+        parts.append(f"{nonmanifold} edge(s) shared by three or more triangles")
+    if bodies >= 0:
+        parts.append(f"{bodies} connected bod{'y' if bodies == 1 else 'ies'}")
+    return (
+        ", ".join(parts)
+        + "; a closed (watertight) surface is needed for the volume, centre of mass and "
+        "contacts. Repair it, e.g. with trimesh (trimesh.repair.fill_holes(mesh), "
+        "trimesh.repair.fix_winding(mesh), then mesh.export(...)) or MeshLab (Filters > "
+        "Cleaning and Repairing > Remove Duplicate Vertices, Close Holes), or export a closed "
+        "mesh from the CAD or scanning tool"
+    )
+
+
 def checked_mesh(
     vertices: ArrayLike, faces: ArrayLike, where: str, *, scale: float = 1.0
 ) -> trimesh.Trimesh:
     """A closed, outward-wound, finite Trimesh of `vertices` (n, 3) (times `scale`, metres) and
     `faces` (m, 3) vertex indices, as every object needs (a file's or a registered one):
-    zero-area triangles dropped; GraspInputError starting with `where` when it is not finite,
+    zero-area triangles dropped when the mesh stays closed without them (a closed mesh is never
+    opened); GraspInputError starting with `where` when it is not finite,
     indexes a missing vertex, is not watertight or consistently wound, encloses no volume, or
     is more than MAX_EXTENT_M across."""
     vertices = np.asarray(vertices, dtype=float)
@@ -108,16 +138,19 @@ def checked_mesh(
         process=True,
         metadata={"where": where},
     )
-    # zero-area triangles carry no surface; drop them (and any vertex left unused)
+    # zero-area triangles carry no surface. A closed file stays closed: they are dropped (with
+    # any vertex left unused) only when the mesh stays closed without them, else kept (contact
+    # location skips them). A file open only through them (a UV sphere's poles) closes when
+    # they go. Anything else open is reported from the file's own mesh.
     keep = mesh.nondegenerate_faces()
     if not np.all(keep):
-        mesh.update_faces(keep)
-        mesh.remove_unreferenced_vertices()
+        trial = mesh.copy()
+        trial.update_faces(keep)
+        trial.remove_unreferenced_vertices()
+        if trial.is_watertight:
+            mesh = trial
     if not mesh.is_watertight:
-        raise GraspInputError(
-            f"{where} is not watertight (a closed surface "
-            f"is needed for the volume, centre of mass and contacts)"
-        )
+        raise GraspInputError(f"{where} is not watertight (not closed): {open_mesh_report(mesh)}")
     if not mesh.is_winding_consistent:
         raise GraspInputError(f"{where}: triangle winding is not consistent")
     if not mesh.volume > 0:
@@ -139,7 +172,11 @@ def _finish(oid, mesh, material, mass, density, source) -> GraspObject:
     com = np.array(mesh.center_mass, dtype=float)
     com.setflags(write=False)
     max_radius = float(np.max(np.linalg.norm(mesh.vertices - com, axis=1)))
-    return GraspObject(oid, mesh, material, float(mass), float(density), com, max_radius, source)
+    features = mesh_features(mesh)  # built once, here: no evaluation pays for them
+    smooth_surface(mesh, DEFAULT_SMOOTH_ANGLE)
+    return GraspObject(
+        oid, mesh, material, float(mass), float(density), com, max_radius, source, features
+    )
 
 
 def object_from_mesh(
