@@ -43,6 +43,8 @@ ROWS = {"grid.minimum": [-0.105, 0.0], "grid.maximum": [0.105, 0.015]}
 FINE = {**ROWS, "grid.step": [0.0075, 0.0075]}
 #: the same band at 5 mm steps along the handset: 129 points
 FINER = {**ROWS, "grid.step": [0.005, 0.0075]}
+#: four times FINER's points: enough work left for b after it goes on, however fast a is
+FINEST = {**ROWS, "grid.step": [0.0025, 0.00375]}
 #: one point, the palm 0.25 mm into the side face: in collision for a 0.1 mm contact tolerance
 INTO_THE_FACE = {
     "base_position": [0.02775, 0.0, 0.0],
@@ -200,7 +202,7 @@ def test_a_stalled_server_has_its_requests_given_up_and_its_late_answers_dropped
 ):
     servers, names = start_servers(launch_node, ros, ("/stall_a", "/stall_b"))
     bag = tmp_path / "stalled"
-    search = start_search(launch_node, bag, names, request_timeout=1.0, **FINER)
+    search = start_search(launch_node, bag, names, request_timeout=1.0, **FINEST)
     # stop server b (SIGSTOP: its requests wait unanswered) once it has answered: the search
     # gives its requests up after request_timeout and re-sends them to a; then b goes on and
     # answers them late, after the retries, which the search must drop
@@ -217,7 +219,7 @@ def test_a_stalled_server_has_its_requests_given_up_and_its_late_answers_dropped
     assert search.alive, "the search ended before b went on"
     assert search.wait(90) == 0, log(search)
     records = read_bag(bag)["/search_records"]
-    check_records(records, expected_statuses(FINER))
+    check_records(records, expected_statuses(FINEST))
     out = log(search)
     assert "re-queued" in out and "late answer" not in out, out
     assert "duplicates dropped 0" in out, out
