@@ -41,8 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "grasp_qual
 from grasp_quality import evaluate_contacts, evaluate_wrenches
 from grasp_quality.defaults import DEFAULT_CONE_EDGES
 from grasp_quality.engine import Engine
-from grasp_quality.experiments.grid import make_grid
-from grasp_quality.experiments.paper import load_examples, search_params
+from grasp_quality.experiments.paper import paper_wrench_sets
 from grasp_quality.wrench_space.quality import QHULL_OPTIONS
 
 SEARCH = Path(__file__).resolve().parents[1] / "config" / "search.yaml"
@@ -88,28 +87,7 @@ def main(argv=None):
 
 def real_wrench_sets():
     """{name: (k, 6) wrenches} of the paper grid's valid points and of the example grasps."""
-    engine = Engine()
-    p = search_params(SEARCH)
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        p["grid.minimum"],
-        p["grid.maximum"],
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )
-    joints = dict(zip(p["joint_names"], p["joint_positions"]))
-    sets = {}
-    for i, g in enumerate(grid):
-        if not engine.precheck("barrett", "phone", g.position, g.quaternion, joints):
-            ev = engine.evaluate("barrett", "phone", g.position, g.quaternion, joints)
-            sets[f"grid {i}"] = np.array(ev.quality.wrenches)
-    for name, example in load_examples().items():
-        ev = example.evaluate(engine)
-        if ev.quality is not None:
-            sets[name] = np.array(ev.quality.wrenches)
-    return sets
+    return paper_wrench_sets(Engine(), SEARCH)
 
 
 def interleaved(calls, repeats):

@@ -10,8 +10,7 @@ from scipy.spatial import ConvexHull
 import grasp_quality.wrench_space.quality as quality
 from grasp_quality import GraspInputError, evaluate_contacts, evaluate_wrenches
 from grasp_quality.engine import Engine
-from grasp_quality.experiments.grid import make_grid
-from grasp_quality.experiments.paper import load_examples, search_params
+from grasp_quality.experiments.paper import paper_wrench_sets
 
 EPS_RTOL = 1e-12  # the issue's bound on epsilon
 VOL_RTOL = 1e-6  # the issue's bound on volume
@@ -140,29 +139,7 @@ def test_set_aside_wrenches_are_never_hull_vertices(seed):
 @pytest.fixture(scope="module")
 def real_sets():
     """The wrench sets of the paper grid's valid points and of the example grasps."""
-    engine = Engine()
-    p = search_params(SEARCH)
-    grid = make_grid(
-        p["base_position"],
-        p["base_orientation"],
-        p["grid.coordinates"],
-        p["grid.minimum"],
-        p["grid.maximum"],
-        p["grid.step"],
-        frame=p["grid.frame"],
-    )
-    joints = dict(zip(p["joint_names"], p["joint_positions"]))
-    sets = {}
-    for i, g in enumerate(grid):
-        if engine.precheck("barrett", "phone", g.position, g.quaternion, joints):
-            continue
-        ev = engine.evaluate("barrett", "phone", g.position, g.quaternion, joints)
-        sets[f"grid{i}"] = np.array(ev.quality.wrenches)
-    for name, example in load_examples().items():
-        ev = example.evaluate(engine)
-        if ev.quality is not None:
-            sets[name] = np.array(ev.quality.wrenches)
-    return sets
+    return paper_wrench_sets(Engine(), SEARCH)
 
 
 def test_real_sets_of_the_paper_grid_and_examples(real_sets):

@@ -162,6 +162,28 @@ def search_params(path: str | Path) -> dict:
     return flat
 
 
+def paper_wrench_sets(engine: Engine, search_file: str | Path) -> dict[str, np.ndarray]:
+    """{name: (k, 6) wrenches} of the real grasps the benchmarks and the fast-hull tests use:
+    every point of the search in `search_file` (e.g. config/search.yaml) whose open hand is
+    clear of the object ('grid <index>'), and every example of config/examples.yaml."""
+    from grasp_quality.experiments.grid import grid_from_params
+
+    p = search_params(search_file)
+    grid = grid_from_params(p)
+    joints = dict(zip(p["joint_names"], p["joint_positions"]))
+    hand, obj = p.get("hand", "barrett"), p.get("object", "phone")
+    sets = {}
+    for g in grid:
+        if not engine.precheck(hand, obj, g.position, g.quaternion, joints):
+            ev = engine.evaluate(hand, obj, g.position, g.quaternion, joints)
+            sets[f"grid {g.index}"] = np.array(ev.quality.wrenches)
+    for name, example in load_examples().items():
+        ev = example.evaluate(engine)
+        if ev.quality is not None:
+            sets[name] = np.array(ev.quality.wrenches)
+    return sets
+
+
 def max_force_along(quality: QualityResult, direction: ArrayLike) -> float:
     """max over the grasp wrench space of direction . f (force part). The hull's vertices are
     the contact wrenches, so the maximum of a linear function is attained at one of them.
