@@ -112,6 +112,20 @@ def test_every_custom_message_round_trips_through_mcap(tmp_path):
         _assert_same(msg, seen[topic], topic)
 
 
+def test_serialize_gives_the_bytes_of_the_field_by_field_conversion():
+    """bags.serialize hands rclpy messages to rosbags as they are (primitive sequences as numpy
+    views): the same CDR bytes as the full conversion to rosbags messages, and rclpy decodes
+    them to the message written (sequences of numbers, strings and messages, fixed arrays,
+    nested messages; empty and filled)."""
+    store = bags.typestore()
+    messages = {**_messages(), "/empty_record": SearchRecord(), "/empty_quality": GraspQuality()}
+    for topic, msg in messages.items():
+        name = bags.ros_type_name(msg)
+        fast = bags.serialize(msg, store)
+        assert fast == bytes(store.serialize_cdr(bags.to_rosbags(msg, store), name)), topic
+        _assert_same(msg, rclpy_serialization.deserialize_message(fast, type(msg)), topic)
+
+
 def test_registered_types_match_rosidl_hashes():
     """The bags carry the RIHS01 hashes that rosidl generated for the built interfaces."""
     import json

@@ -92,9 +92,57 @@ def _convert(value, store):
 
 
 def serialize(msg: object, store: Typestore | None = None) -> bytes:
-    """CDR bytes of an rclpy message, exact in length (via rosbags)."""
+    """CDR bytes of an rclpy message, exact in length (via rosbags).
+
+    rosbags' serializers read the fields by attribute, so the rclpy message goes in as it is;
+    only its primitive sequences (array.array in rclpy) are handed over as numpy views
+    (`_as_rosbags`). The same bytes as serializing `to_rosbags(msg)`, a few times faster.
+    """
     store = store or typestore()
-    return bytes(store.serialize_cdr(to_rosbags(msg, store), ros_type_name(msg)))
+    return bytes(store.serialize_cdr(_as_rosbags(msg), ros_type_name(msg)))
+
+
+class _View:
+    """Fields of an rclpy message as rosbags' serializers read them (attributes)."""
+
+    def __init__(self, fields: dict) -> None:
+        self.__dict__.update(fields)
+
+
+@functools.cache
+def _plan(cls: type) -> tuple:
+    """(name, nested) of the fields of rclpy message class `cls` that may need converting:
+    messages and sequences of them (nested True), primitive sequences and arrays (False)."""
+    plan = []
+    for name, kind in cls._fields_and_field_types.items():
+        if "/" in kind:
+            plan.append((name, True))
+        elif kind.startswith("sequence<") or kind.endswith("]"):
+            plan.append((name, False))
+    return tuple(plan)
+
+
+def _as_rosbags(msg):
+    """`msg` itself when rosbags can serialize it as it is, else a _View of converted fields."""
+    changed = {}
+    for name, nested in _plan(type(msg)):
+        value = getattr(msg, name)
+        if nested:
+            if isinstance(value, list):
+                new = [_as_rosbags(v) for v in value]
+                if any(a is not b for a, b in zip(new, value)):
+                    changed[name] = new
+            else:
+                new = _as_rosbags(value)
+                if new is not value:
+                    changed[name] = new
+        elif isinstance(value, array.array):
+            changed[name] = np.frombuffer(value, dtype=np.dtype(value.typecode))
+    if not changed:
+        return msg
+    fields = {name: getattr(msg, name) for name in msg._fields_and_field_types}
+    fields.update(changed)
+    return _View(fields)
 
 
 def rosbags_qos(profile: object) -> Qos:

@@ -13,7 +13,8 @@ point to an MCAP bag and publishes it.
     driver.close(); print(driver.summary())
 
 Records: grasp_quality_msgs/SearchRecord on `search_records` (and in the bag), each point once,
-on disk before it is published; `search_progress` (SearchProgress) after every record;
+on disk before it is published (only while a subscription is matched: the topic is volatile, so
+an unmatched publish reaches nobody); `search_progress` (SearchProgress) after every record;
 `best_grasp` when the best grasp changes (both latched: transient local, depth 1). The bag's
 connections carry the publishers' QoS (bags.BagWriter).
 """
@@ -346,7 +347,8 @@ class SearchDriver:
             self.topics.best.publish(rec)
         # on disk first: whatever a subscriber has seen survives a crash of this node
         self._write(self.topics.records.topic_name, rec, stamp.nanoseconds)
-        self.topics.records.publish(rec)
+        if self.topics.records.get_subscription_count():  # volatile: unheard when unmatched
+            self.topics.records.publish(rec)
         self._publish_progress()
 
     def _write(self, topic, msg, stamp_ns) -> None:
