@@ -121,6 +121,26 @@ def test_epsilon_alone_search_on_patch_sets(seed, monkeypatch):
 
 
 @pytest.mark.parametrize("seed", range(6))
+def test_epsilon_alone_search_on_round_point_contact_sets(seed, monkeypatch):
+    """The search where it is hardest: point contacts spread evenly over a sphere, every wrench
+    a hull vertex and every facet near the nearest one (the search needs most wrenches; here
+    allowed up to 95 % of them, so that it answers instead of giving up)."""
+    monkeypatch.setattr(quality, "SEARCH_MIN_WRENCHES", 60)
+    monkeypatch.setattr(quality, "SEARCH_MAX_FRACTION", 0.95)
+    rng = np.random.default_rng(400 + seed)
+    n = 16 + 4 * (seed % 3)
+    z = 1 - (2 * np.arange(n) + 1) / n
+    phi = np.pi * (3 - np.sqrt(5)) * np.arange(n)
+    even = np.column_stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z])
+    p = even @ np.linalg.qr(rng.normal(size=(3, 3)))[0].T
+    w = np.array(evaluate_contacts(p, -p, 0.5, cone_edges=6 + seed % 3).wrenches)
+    assert len(quality._vertex_candidates(w)) == len(w)  # nothing to set aside
+    assert_same(w)
+    alone = evaluate_wrenches(w, volume=False)
+    assert alone.method == "fast" and alone.equations is None and np.isnan(alone.volume)
+
+
+@pytest.mark.parametrize("seed", range(6))
 def test_set_aside_wrenches_are_never_hull_vertices(seed):
     rng = np.random.default_rng(300 + seed)
     w = patch_grasp(rng, 3, 6 + seed)
