@@ -12,7 +12,11 @@ For the paper grid (config/search.yaml, 25 evaluated points) and the larger grid
 Each against the engine time of the evaluated points divided by the servers: the sum of the
 servers' GraspQuality.compute_time of the recorded answers (and, for reference, an in-process
 Engine.evaluate of the same points on an idle core). Printed: the ratios (target <= 1.25 x),
-the 2-vs-1 speed-up (target >= 1.8 x) and the absolute times. The 2 cores are shared by the two
+the 2-vs-1 speed-up (target >= 1.8 x) and the absolute times. Also the CPU seconds of the
+search node and of the servers per goal, and the least wall time that CPU allows on 2 idle
+cores (`cpu_floor`): with 2 servers the search node's CPU (pre-check, records, bag, DDS) shares
+the 2 cores with them, which bounds both the ratio and the speed-up from below the targets
+when that CPU is a large part of the servers'. The 2 cores are shared by the two
 servers, the search node, DDS and this client (and, on the project machine, other engineers'
 work: the load average is printed), so the speed-up has a ceiling below 2: it is measured too.
 
@@ -206,6 +210,15 @@ def measure(servers, repeats, scratch, node):
     return out
 
 
+CORES = 2
+
+
+def cpu_floor(servers: int, node_cpu: float, servers_cpu: float) -> float:
+    """Least wall time of a search whose processes took these CPU seconds, on CORES idle
+    cores: each server's share runs on one core at a time, and all of it on CORES."""
+    return max(servers_cpu / servers, (node_cpu + servers_cpu) / min(CORES, servers + 1))
+
+
 def parallelism():
     """Throughput of 2 CPU-bound processes at once relative to 1 (2.0 on 2 idle cores)."""
     spin = (
@@ -291,6 +304,12 @@ def main(argv=None):
                         f"  {'':32s} {n:7d} CPU: search node {node_cpu:.2f} s, servers "
                         f"{servers_cpu:.2f} s (engine time, a wall time in the servers, "
                         f"{eng:.2f} s: above their CPU when they wait for a core)"
+                    )
+                    floor = cpu_floor(n, node_cpu, servers_cpu)
+                    print(
+                        f"  {'':32s} {n:7d} on {CORES} idle cores this CPU takes at least "
+                        f"{floor:.2f} s: a ratio of at least {floor / (servers_cpu / n):.2f} "
+                        f"(against the servers' CPU / servers)"
                     )
             speedup = walls[mode, 1] / walls[mode, 2]
             print(
