@@ -9,9 +9,13 @@
    agree; epsilon <= 1e-12 relative, volume <= 1e-6 relative).
 2. Epsilon alone (evaluate_wrenches(W, volume=False)) on 1,000-wrench sets against their bare
    hull (target <= 0.1; the full fast evaluate alongside): flat contact patches (5 fingers x 25
-   contacts x 8 edges, 3 fingers x 42) and, as the hard case, 125 point contacts spread evenly
-   over a sphere (every facet is near the nearest one there, so the search needs most wrenches
-   and falls back).
+   contacts x 8 edges, 3 fingers x 42) and, as the hard cases, 125, 80 and 40 point contacts
+   spread evenly over a sphere. There every wrench is a hull vertex and every one lies on a
+   facet within 5 % of epsilon, so the search's subset must hold about half of them before its
+   hull contains the epsilon ball (the vertices of the facets within 1 % of epsilon alone give a
+   hull 20 % short of it): the hull of that subset alone costs about 0.13 x the bare hull at
+   1,000 wrenches, the rounds that grow it add more, and below about 700 wrenches the search
+   passes half of them and gives up ("gave up": the fast full hull follows, after the rounds).
 3. evaluate_contacts with the sphere grasps below (the earlier table).
 
 For 3, 6, 10 and 16 contacts (evenly spread points of a randomly rotated Fibonacci sphere of
@@ -168,16 +172,17 @@ def patch_grasp(rng, fingers, per, radius=0.2):
 def epsilon_alone_part(rng):
     print("2. epsilon alone (volume=False) on 1,000-wrench sets, one run each (the hull takes s)")
     print(
-        f"   {'set':34} {'k':>5} {'hull s':>7} {'alone s':>7} {'ratio':>6} {'method':>6} agree "
+        f"   {'set':34} {'k':>5} {'hull s':>7} {'alone s':>7} {'ratio':>6} {'search':>7} agree "
         f"{'fast s':>7} {'ratio':>6}"
     )
     cases = [
         ("patches 5 fingers x 25 contacts", patch_grasp(rng, 5, 25)),
         ("patches 3 fingers x 42 contacts", patch_grasp(rng, 3, 42)),
     ]
-    p = sphere_points(125) @ random_rotation(rng).T
-    hard = np.array(evaluate_contacts(p, -p, MU, cone_edges=EDGES).wrenches)
-    cases.append(("125 point contacts on a sphere", hard))
+    for n in (125, 80, 40):  # every wrench a hull vertex, every facet near the nearest one
+        p = sphere_points(n) @ random_rotation(rng).T
+        hard = np.array(evaluate_contacts(p, -p, MU, cone_edges=EDGES).wrenches)
+        cases.append((f"{n} point contacts on a sphere", hard))
     met = True
     for i, (name, w) in enumerate(cases):
         alone_s, hull_s, fast_s = interleaved(
@@ -196,11 +201,12 @@ def epsilon_alone_part(rng):
             met &= alone_s / hull_s <= ALONE_TARGET and same
         print(
             f"   {name:34} {len(w):>5} {hull_s:7.2f} {alone_s:7.3f} {alone_s / hull_s:6.3f} "
-            f"{a.method:>6} {'yes' if same else 'NO':>5} {fast_s:7.3f} {fast_s / hull_s:6.3f}"
+            f"{'gave up' if a.equations is not None else 'yes':>7} {'yes' if same else 'NO':>5} "
+            f"{fast_s:7.3f} {fast_s / hull_s:6.3f}"
         )
     print(
-        f"   patch sets: ratio <= {ALONE_TARGET} {'met' if met else 'NOT met'} "
-        f"(the sphere case is not part of the target)"
+        f"   patch sets: ratio <= {ALONE_TARGET} {'met' if met else 'NOT met'}; the sphere "
+        f"sets: see the module docstring"
     )
     return met
 

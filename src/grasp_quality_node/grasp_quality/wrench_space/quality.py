@@ -414,10 +414,10 @@ def _certify(points, simplices, c, s, support):
     upper = float(heights[j])
     # Simplices whose moved distance cannot settle the bound alone: at most delta farther.
     need = np.flatnonzero(c - delta < upper - ctol)
-    if len(need) > 4096:
-        return None
-    rest = np.setdiff1d(need, first)
     lower = float(dist[np.isin(first, need)].min(initial=np.inf))
+    if len(need) > 4096 or lower < upper - ctol:
+        return None  # too many to compute, or already the near ones leave a gap
+    rest = np.setdiff1d(need, first)
     if len(rest):
         lower = min(lower, float(_affine_distance(points[simplices[rest]], s)[0].min()))
     if lower < upper - ctol:
