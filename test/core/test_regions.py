@@ -17,7 +17,7 @@ from grasp_quality.contact.regions import simplify_polygon
 from grasp_quality.defaults import MAX_REGION_VERTICES
 from grasp_quality.engine import OK, Engine
 from grasp_quality.errors import GraspInputError
-from grasp_quality.geometry.features import mesh_features
+from grasp_quality.geometry.features import curvature_along, mesh_features, smooth_surface
 from grasp_quality.model import registry
 from grasp_quality.model.objects import load_object
 
@@ -32,6 +32,7 @@ SPHERE_MESHES = {
 CYLINDER_SECTIONS = (32, 256, 1024, 5000)  # 128 .. 20,000 triangles
 ANNULUS_SECTIONS = (32, 128, 1024, 5000)  # 256 .. 40,000 triangles
 BOX_SUBDIVISIONS = (0, 2, 4, 6)  # 12 .. 49,152 triangles
+CAPSULE_COUNTS = (8, 16, 32, 64, 128)  # 128 .. 32,256 triangles
 
 
 def _sphere(kind, n, radius):
@@ -41,6 +42,17 @@ def _sphere(kind, n, radius):
     # into an open mesh
     m = trimesh.creation.uv_sphere(radius=1.0, count=[n, n])
     m.apply_scale(radius)
+    assert m.is_watertight
+    return m
+
+
+def _capsule(count):
+    """A capsule of 20 mm radius with a 60 mm straight side, its axis along x. Its caps join the
+    side smoothly, so the whole surface is one smooth region, and trimesh meshes the side with
+    triangles that run its whole length (corner normals shared with the caps)."""
+    m = trimesh.creation.capsule(height=3.0, radius=1.0, count=[count, count])
+    m.apply_scale(0.02)
+    m.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [0, 1, 0]))
     assert m.is_watertight
     return m
 
@@ -67,6 +79,8 @@ def engine(tmp_path_factory):
         )
     for k in BOX_SUBDIVISIONS:
         meshes[f"box{k}"] = _box(k)
+    for c in CAPSULE_COUNTS:
+        meshes[f"cap{c}"] = _capsule(c)
     for name, mesh in meshes.items():
         d = root / "objects" / name
         d.mkdir(parents=True)
@@ -156,6 +170,31 @@ def test_pads_on_a_cylinder_are_two_lines_at_every_tessellation(engine, prefix, 
         assert e == pytest.approx(ref, rel=0.05), eps
 
 
+@pytest.mark.parametrize("x", [0.0, 0.012])
+def test_pads_on_a_capsule_side_are_two_lines_at_every_tessellation(engine, x):
+    """Flat pads across the straight side of a capsule (smoothly joined to its caps) touch it
+    along two lines as long as the pads are wide, centred or off centre: force closure and the
+    same epsilon at every tessellation (the side's long triangles do not make it curved)."""
+    eps = {}
+    for c in CAPSULE_COUNTS:
+        oid = f"cap{c}"
+        ev = engine.evaluate("jaw", oid, (x, 0.0, -0.03), (0, 0, 0, 1))
+        assert ev.status == OK, ev.message
+        _bounded(ev)
+        assert [p.type for p in ev.patches] == ["line", "line"], (oid, ev.message)
+        for p in ev.patches:
+            assert np.allclose(np.abs(p.vertices[:, 1]), 0.02, atol=2e-4)  # on the side
+            assert np.ptp(p.vertices[:, 0]) == pytest.approx(0.02, abs=1e-4)  # pad width
+            assert np.mean(p.vertices[:, 0]) == pytest.approx(x, abs=1e-4)
+            assert np.allclose(np.abs(p.vertex_normals[:, 1]), 1.0, atol=1e-3)
+        assert ev.quality.force_closure, (oid, ev.quality.reason)
+        eps[c] = ev.quality.epsilon
+    assert _triangles(engine, f"cap{CAPSULE_COUNTS[-1]}") >= 20000
+    ref = eps[CAPSULE_COUNTS[-1]]
+    for e in eps.values():
+        assert e == pytest.approx(ref, rel=0.05), eps
+
+
 def test_pads_on_a_box_are_its_faces_at_every_tessellation(engine):
     """A flat face stays the polygon of the feature pairs however finely it is triangulated."""
     first = None
@@ -188,6 +227,44 @@ def test_smooth_angle_zero_gives_the_facets_back(engine):
         find_patches(*args, mu=1.0, smooth_angle=-0.1)
     with pytest.raises(GraspInputError, match="max_region_vertices"):
         Engine(max_region_vertices=2)
+
+
+@pytest.mark.parametrize(
+    "mesh, point, normal, along, across",
+    [
+        # sphere R 20 mm: 1/R every way; cylinder R 20 mm (axis z): 0 along, 1/R across; the
+        # capsule's straight side (axis x) the same, though its triangles run its whole length
+        (trimesh.creation.icosphere(subdivisions=5, radius=0.02), [0, 0, 0.02], [0, 0, 1], 50, 50),
+        (
+            trimesh.creation.cylinder(radius=0.02, height=0.05, sections=256),
+            [0.02, 0, 0],
+            [1, 0, 0],
+            0,
+            50,
+        ),
+        (_capsule(64), [0, 0.02, 0], [0, 1, 0], 0, 50),
+    ],
+)
+def test_bending_is_the_surface_curvature(mesh, point, normal, along, across):
+    """The normal-cycle curvature of `SmoothSurface.bending` against the closed form (1/m),
+    along the first tangent (z for the sphere and cylinder, x for the capsule) and across."""
+    surf = smooth_surface(mesh, math.radians(20))
+    f = mesh_features(mesh)
+    region = int(np.bincount(surf.tri_region).argmax())
+    radius = 0.006
+    near = np.all(f.tri_lo <= np.add(point, radius), 1) & np.all(
+        f.tri_hi >= np.subtract(point, radius), 1
+    )
+    tensor = surf.bending(
+        f.tri[near & (surf.tri_region == region)], np.array(point, float), radius, region
+    )
+    n = np.array(normal, float)
+    u = np.array([1.0, 0, 0]) if abs(n[0]) < 0.5 else np.array([0, 0, 1.0])
+    if along == 50:  # the sphere: every tangent
+        u = np.array([1.0, 0, 0])
+    v = np.cross(n, u)
+    assert curvature_along(tensor, n, u) == pytest.approx(along, rel=0.05, abs=0.5)
+    assert curvature_along(tensor, n, v) == pytest.approx(across, rel=0.05, abs=0.5)
 
 
 def test_simplify_polygon_keeps_the_largest_polygon_inside():

@@ -20,17 +20,23 @@ module turns the findings of one link that lie on one smooth part of the object 
    unchanged).
 4. A curved group is one region. Its points are projected on the tangent plane of its mean
    normal; their convex hull gives the outline, with a long axis and a width. Along each of the
-   two axes the surfaces conform when the normal turns by at most `CONFORM_ANGLE` over the
-   region's extent by at most `FLAT_TURNING` (the turning is the least-squares slope of the
-   normal's component along the axis, times the extent: a scanned surface's noise averages
-   out), or when the object surface's sagitta over the extent exceeds `CONFORM_SAGITTA`
+   two axes the surfaces conform when the normal turns over the region's extent by at most
+   `FLAT_TURNING`, or when the object surface's sagitta over the extent exceeds `CONFORM_SAGITTA`
    tolerances (the link follows the curvature, as a finger inside a mug may). Otherwise the
    extent is an artefact of the contact tolerance (a flat pad on a radius R touches a band of
    width 2 sqrt(2 R tol), sagitta tol; a convex link on a convex object less) and the region
    collapses to its middle along that axis: a sphere gives a POINT, a cylinder a LINE along
-   its axis. A PLANE outline is simplified to at most `max_vertices` vertices (dropping the vertex
-   whose removal loses least area: the polygon stays inside the hull, so the wrenches are a
-   subset and epsilon a lower bound).
+   its axis. The turning along an axis is the smaller of two estimates. (a) The least-squares
+   slope of the interpolated normal's component along the axis, times the extent (a scanned
+   surface's noise averages out; exact between vertices that lie on the smooth surface, as on a
+   coarse sphere). (b) The normal curvature along the axis, from the mesh's bent edges in a
+   ball about the region (`SmoothSurface.bending`, the normal-cycle estimate), times the
+   extent. (a) alone is wrong inside long triangles whose corners are shared with a differently
+   bent part: on a capsule's side the corner normals lean towards the caps, so the straight
+   side would seem to turn and a pad's LINE would collapse to a POINT; the side's edges all run
+   along its axis, and (b) sees that it does not bend along it. A PLANE outline is simplified
+   to at most `max_vertices` vertices (dropping the vertex whose removal loses least area: the
+   polygon stays inside the hull, so the wrenches are a subset and epsilon a lower bound).
 5. Every vertex of a region lies on the object surface and carries its own surface normal
    (`ContactPatch.normals`): a curved region keeps its spread of normals.
 """
@@ -42,7 +48,7 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from grasp_quality.geometry.features import MeshFeatures, SmoothSurface
+from grasp_quality.geometry.features import MeshFeatures, SmoothSurface, curvature_along
 from grasp_quality.geometry.polygons import (
     closest_on_triangles_many,
     plane_basis,
@@ -189,8 +195,11 @@ def region_of(
     perp = np.array([-axis[1], axis[0]])
     a3, b3 = axis @ basis, perp @ basis
     len_a, len_b = along[1] - along[0], across[1] - across[0]
-    conform_a = _conforms(_turning(xy @ axis, normals @ a3, len_a), len_a, tol)
-    conform_b = len_b <= eps or _conforms(_turning(xy @ perp, normals @ b3, len_b), len_b, tol)
+    bend = _bending(query, c, nbar, max(len_a, len_b), region)
+    turn_a = min(_turning(xy @ axis, normals @ a3, len_a), curvature_along(bend, nbar, a3) * len_a)
+    turn_b = min(_turning(xy @ perp, normals @ b3, len_b), curvature_along(bend, nbar, b3) * len_b)
+    conform_a = _conforms(turn_a, len_a, tol)
+    conform_b = len_b <= eps or _conforms(turn_b, len_b, tol)
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
     if (
         conform_a
@@ -207,6 +216,24 @@ def region_of(
         return "line", *_on_surface(query, c + ends @ basis, region)
     centre = (mid_a * axis + mid_b * perp)[None]
     return "point", *_on_surface(query, c + centre @ basis, region)
+
+
+def _bending(
+    query: SurfaceQuery, c: np.ndarray, normal: np.ndarray, extent: float, region: int
+) -> np.ndarray:
+    """The object surface's curvature tensor (3, 3) about the region's middle `c` (see
+    `SmoothSurface.bending`), over a ball of half the region's `extent` (m) and at least the
+    shortest edge of the triangle there (so that the ball meets the mesh's bent edges)."""
+    q, k, _, _ = query.closest(c, region)
+    t = query.obj.tri[k]
+    radius = max(0.5 * extent, float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1))))
+    obj = query.obj
+    near = np.flatnonzero(
+        (query.surf.tri_region == region)
+        & np.all(obj.tri_lo <= q + radius, 1)
+        & np.all(obj.tri_hi >= q - radius, 1)
+    )
+    return query.surf.bending(obj.tri[near], q, radius, region)
 
 
 def _hull(xy: np.ndarray, eps: float) -> np.ndarray:

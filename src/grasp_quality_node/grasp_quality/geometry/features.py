@@ -285,7 +285,9 @@ class SmoothSurface:
     tri_region (T,) region index of each triangle; facet_region (F,) of each facet;
     corner_normal (T, 3, 3) outward unit normal at each triangle corner (crease-aware: the
     angle-weighted mean over the region's triangles at that vertex); facet_adjacency (F, F)
-    sparse bool, facets sharing an edge (the diagonal set).
+    sparse bool, facets sharing an edge (the diagonal set). The bent edges inside regions, for
+    `bending`: bend_a, bend_b (E, 3) their ends (m), bend_angle (E,) their signed dihedral angle
+    (rad, > 0 convex), bend_region (E,) their region.
     """
 
     angle: float
@@ -293,6 +295,44 @@ class SmoothSurface:
     facet_region: np.ndarray
     corner_normal: np.ndarray
     facet_adjacency: object
+    bend_a: np.ndarray
+    bend_b: np.ndarray
+    bend_angle: np.ndarray
+    bend_region: np.ndarray
+
+    def bending(
+        self, tri: np.ndarray, centre: np.ndarray, radius: float, region: int
+    ) -> np.ndarray:
+        """(3, 3) the surface's curvature tensor (1/m) averaged over the ball of `radius` (m)
+        about `centre` (3,), from the bent edges of smooth region `region` inside it (the
+        normal-cycle estimate of Cohen-Steiner and Morvan 2003): T = sum_e angle_e |e in ball|
+        e e^T / area in ball, over unit edge directions e. An edge bends the surface across
+        itself, not along itself, so the normal curvature along a tangent direction u is
+        trace(T) - u^T T u (`curvature_along`). `tri` (k, 3, 3) are the region's triangles near the
+        ball, for its area (each triangle's share sampled at fixed barycentric points).
+        Zero when no bent edge or no area lies in the ball."""
+        c = np.asarray(centre, dtype=float)
+        sel = np.flatnonzero(self.bend_region == region)
+        a, b = self.bend_a[sel], self.bend_b[sel]
+        near = np.all(np.minimum(a, b) <= c + radius, 1) & np.all(np.maximum(a, b) >= c - radius, 1)
+        a, b, angle = a[near], b[near], self.bend_angle[sel][near]
+        out = np.zeros((3, 3))
+        if not len(a) or not len(tri):
+            return out
+        d = b - a
+        dd = np.einsum("ij,ij->i", d, d)
+        f = a - c
+        half_b = np.einsum("ij,ij->i", d, f)
+        disc = half_b**2 - dd * (np.einsum("ij,ij->i", f, f) - radius**2)
+        root = np.sqrt(np.clip(disc, 0.0, None))
+        t0 = np.clip((-half_b - root) / dd, 0.0, 1.0)
+        t1 = np.clip((-half_b + root) / dd, 0.0, 1.0)
+        inside = np.where(disc > 0, t1 - t0, 0.0) * np.sqrt(dd)  # |e in ball| (m)
+        e = d / np.sqrt(dd)[:, None]
+        area = float(np.sum(area_in_ball(tri, c, radius)))
+        if area <= 0:
+            return out
+        return np.einsum("i,ij,ik->jk", angle * inside, e, e) / area
 
     def normal_at(self, tri: int, point: np.ndarray, corners: np.ndarray) -> np.ndarray:
         """(3,) outward unit normal at `point` (3,) on triangle `tri` (corners (3, 3)),
@@ -313,6 +353,56 @@ def _cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.array(
         [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
     )
+
+
+def curvature_along(tensor: np.ndarray, normal: np.ndarray, u: np.ndarray) -> float:
+    """|normal curvature| (1/m) along the unit tangent `u` (3,) of a `SmoothSurface.bending`
+    tensor (3, 3) at a point with unit `normal` (3,)."""
+    p = np.eye(3) - np.outer(normal, normal)
+    t = p @ tensor @ p
+    return abs(float(np.trace(t) - u @ t @ u))
+
+
+def area_in_ball(tri: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(k,) the area (m^2) of each triangle of (k, 3, 3) inside the ball of `radius` (m) about
+    `centre` (3,): the disc where the ball cuts the triangle's plane, intersected with the
+    triangle exactly (a sum over its edges of the signed areas of the disc and the triangle
+    (centre, edge): a triangle where the edge runs inside, a circular sector where outside)."""
+    tri = np.asarray(tri, dtype=float).reshape(-1, 3, 3)
+    if not len(tri):
+        return np.zeros(0)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    nn = np.linalg.norm(n, axis=1)
+    ok = nn > 0
+    n = np.where(ok[:, None], n / np.where(ok, nn, 1.0)[:, None], 0.0)
+    d = np.einsum("kj,kj->k", tri[:, 0] - centre, n)
+    rr = np.clip(radius**2 - d**2, 0.0, None)  # disc radius squared
+    rel = tri - (centre + d[:, None] * n)[:, None, :]  # corners about the disc's centre
+    # 2-D coordinates in the plane
+    u = rel[:, 1] - rel[:, 0]
+    u = u / np.maximum(np.linalg.norm(u, axis=1), 1e-300)[:, None]
+    v = np.cross(n, u)
+    x = np.stack([np.einsum("kcj,kj->kc", rel, u), np.einsum("kcj,kj->kc", rel, v)], axis=2)
+    p, q = x, np.roll(x, -1, axis=1)  # (k, 3, 2) each edge p -> q
+    e = q - p
+    a2 = np.einsum("kci,kci->kc", e, e)
+    b = np.einsum("kci,kci->kc", e, p)
+    c2 = np.einsum("kci,kci->kc", p, p) - rr[:, None]
+    disc = b**2 - a2 * c2
+    root = np.sqrt(np.clip(disc, 0.0, None))
+    safe = np.maximum(a2, 1e-300)
+    t0 = np.where(disc > 0, np.clip((-b - root) / safe, 0.0, 1.0), 1.0)
+    t1 = np.where(disc > 0, np.clip((-b + root) / safe, 0.0, 1.0), 1.0)
+    pa, pb = p + t0[..., None] * e, p + t1[..., None] * e
+
+    def cross(s, t):
+        return s[..., 0] * t[..., 1] - s[..., 1] * t[..., 0]
+
+    def sector(s, t):
+        return 0.5 * rr[:, None] * np.arctan2(cross(s, t), np.einsum("kci,kci->kc", s, t))
+
+    area = sector(p, pa) + 0.5 * cross(pa, pb) + sector(pb, q)
+    return np.where(ok, np.abs(area.sum(axis=1)), 0.0)
 
 
 def smooth_surface(mesh: trimesh.Trimesh, angle: float) -> SmoothSurface:
@@ -358,6 +448,17 @@ def _smooth(mesh: trimesh.Trimesh, f: MeshFeatures, angle: float) -> SmoothSurfa
         (np.ones(2 * len(fa) + n_facets, bool), (np.r_[fa, fb, diag], np.r_[fb, fa, diag])),
         shape=(n_facets, n_facets),
     ).tocsr()
-    for a in (region, facet_region, corner):
+    # bent edges inside a region: signed dihedral angle (convex > 0), ends
+    edge_v = np.asarray(mesh.face_adjacency_edges, dtype=np.int64).reshape(-1, 2)[ok]
+    convex_edge = np.asarray(mesh.face_adjacency_convex, dtype=bool)[ok]
+    angles = np.asarray(mesh.face_adjacency_angles, dtype=float)[ok]
+    bent = smooth & (angles > 0) & (region[adj[:, 0]] == region[adj[:, 1]])
+    verts = np.asarray(mesh.vertices, dtype=float)
+    bend_a, bend_b = verts[edge_v[bent, 0]], verts[edge_v[bent, 1]]
+    bend_angle = np.where(convex_edge[bent], angles[bent], -angles[bent])
+    bend_region = region[adj[bent, 0]]
+    for a in (region, facet_region, corner, bend_a, bend_b, bend_angle, bend_region):
         a.setflags(write=False)
-    return SmoothSurface(angle, region, facet_region, corner, facet_adj)
+    return SmoothSurface(
+        angle, region, facet_region, corner, facet_adj, bend_a, bend_b, bend_angle, bend_region
+    )
