@@ -259,7 +259,10 @@ class Engine:
 
         patches, dropped = [], []
         for name, link in hand.links.items():
-            if not link.shapes or link_distance(scene, name, poses[name]) > self.tolerance:
+            if (
+                not link.shapes
+                or link_distance(scene, name, poses[name], self.tolerance) > self.tolerance
+            ):
                 continue
             found, lost = find_patches(
                 name,

@@ -12,16 +12,31 @@ cannot carry them through a surface (see closing.py).
 
 Hand links do not collide with each other in this model (no self-collision): only link-object
 pairs are queried.
+
+Far queries on fine meshes. fcl's distance to a mesh of many triangles is slow when the link is
+far (its bounding volumes prune poorly when all of a curved surface is about as far): 0.8 ms
+against a 20k-triangle sphere at 30 mm, 30 us at 0.1 mm. An object of at least
+`PROXY_MIN_TRIANGLES` triangles therefore also gets an outer convex proxy: the intersection of
+the half-spaces bounding it along `PROXY_DIRECTIONS` fixed directions (it contains the object,
+so the distance to it is a lower bound of the distance to the object, computed by GJK in tens
+of microseconds). A query that only needs to know whether the distance exceeds some `far`
+(the pre-check, the engine's "is this link touching") takes the proxy's distance when it is
+above `far`, and the exact distance otherwise; an answer at or below `far` is always exact.
+Closing does not use it: its advancement steps come from the distances, a lower bound makes
+other steps, and where in the tolerance band a finger then stops moves the contact regions
+(measured: Barrett on a 20k-triangle sphere, epsilon 0.0340 -> 0.0300 with the proxy's steps).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import fcl
 import numpy as np
 import trimesh
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.model.hand import Hand
@@ -31,6 +46,10 @@ from grasp_quality.model.shapes import SPHERE, Shape
 ZERO_DISTANCE = 1e-12
 #: contacts asked of fcl for a penetration depth (pre-check only)
 MAX_CONTACTS = 64
+#: objects with at least this many triangles get an outer convex proxy (see the module doc)
+PROXY_MIN_TRIANGLES = 2000
+#: directions of the proxy's bounding planes (a Fibonacci sphere, plus the six axes)
+PROXY_DIRECTIONS = 128
 
 
 def _bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
@@ -98,6 +117,40 @@ class CollisionScene:
     links: dict[str, list[_ShapeObj]]  # only links with shapes
     request: fcl.DistanceRequest = field(default_factory=fcl.DistanceRequest)
     queries: int = 0  # fcl distance calls so far (statistics)
+    proxy_obj: fcl.CollisionObject | None = None  # outer convex proxy (fine meshes only)
+    proxy_queries: int = 0  # distance calls answered by the proxy (statistics)
+
+
+def _directions(n: int) -> np.ndarray:
+    """(n + 6, 3) unit vectors: a Fibonacci sphere of n points and the six axis directions."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = k * math.pi * (3.0 - math.sqrt(5.0))
+    r = np.sqrt(1.0 - z * z)
+    return np.vstack([np.stack([r * np.cos(phi), r * np.sin(phi), z], 1), np.eye(3), -np.eye(3)])
+
+
+def outer_proxy(vertices: np.ndarray, directions: int = PROXY_DIRECTIONS) -> fcl.Convex | None:
+    """A convex polytope containing every vertex of (n, 3) (so the mesh's convex hull): the
+    intersection of the half-spaces u . x <= max_v u . v over fixed unit directions u. None when
+    the vertices span no volume."""
+    v = np.asarray(vertices, dtype=float)
+    u = _directions(directions)
+    h = (v @ u.T).max(axis=0)
+    inner = v.mean(axis=0)
+    if np.min(h - u @ inner) <= 1e-9 * max(float(np.ptp(v)), 1e-300):
+        return None
+    try:
+        corners = HalfspaceIntersection(np.hstack([u, -h[:, None]]), inner).intersections
+        hull = ConvexHull(corners)
+    except (QhullError, ValueError):
+        return None
+    pts = np.ascontiguousarray(corners[hull.vertices], dtype=np.float64)
+    remap = np.full(len(corners), -1, dtype=np.int64)
+    remap[hull.vertices] = np.arange(len(hull.vertices))
+    tris = remap[hull.simplices]
+    faces = np.hstack([np.full((len(tris), 1), 3), tris]).astype(np.int64).ravel()
+    return fcl.Convex(pts, len(tris), faces)
 
 
 def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
@@ -124,6 +177,7 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
                 entry.bounds = np.asarray(s.mesh.bounds, dtype=float)
             entries.append(entry)
         links[name] = entries
+    proxy = outer_proxy(verts) if len(faces) >= PROXY_MIN_TRIANGLES else None
     return CollisionScene(
         hand,
         object_mesh,
@@ -131,23 +185,39 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
         verts[faces],
         np.array([verts.min(axis=0), verts.max(axis=0)]),
         links,
+        proxy_obj=None if proxy is None else fcl.CollisionObject(proxy, fcl.Transform()),
     )
 
 
-def link_distance(scene: CollisionScene, link: str, pose_in_object: np.ndarray) -> float:
+def _shape_distance(scene: CollisionScene, e: _ShapeObj, far: float | None) -> float:
+    """Distance of shape `e` (transform set) to the object; with `far`, the proxy's lower bound
+    when that is above `far`."""
+    if far is not None and scene.proxy_obj is not None:
+        d = fcl.distance(e.obj, scene.proxy_obj, scene.request, fcl.DistanceResult())
+        if d > far:
+            scene.proxy_queries += 1
+            return float(d)
+    scene.queries += 1
+    return float(fcl.distance(e.obj, scene.object_obj, scene.request, fcl.DistanceResult()))
+
+
+def link_distance(
+    scene: CollisionScene, link: str, pose_in_object: np.ndarray, far: float | None = None
+) -> float:
     """Minimum distance between `link` (its frame at `pose_in_object`) and the object: min over
-    the link's shapes; 0.0 when they touch or intersect; inf for a link without geometry."""
+    the link's shapes; 0.0 when they touch or intersect; inf for a link without geometry.
+
+    With `far` (m), a value above `far` may be a lower bound of the distance (the object's
+    outer proxy, see the module doc); a value at or below `far` is always exact."""
     entries = scene.links.get(link)
     if not entries:
         return float("inf")
     best = float("inf")
-    req = scene.request
     for e in entries:
         T = pose_in_object @ e.shape.origin
         e.obj.setRotation(T[:3, :3])
         e.obj.setTranslation(T[:3, 3])
-        d = fcl.distance(e.obj, scene.object_obj, req, fcl.DistanceResult())
-        scene.queries += 1
+        d = _shape_distance(scene, e, far)
         if d < best:
             best = d
         if best <= ZERO_DISTANCE:
@@ -193,8 +263,7 @@ def penetrating_links(
             T = pose @ e.shape.origin
             e.obj.setRotation(T[:3, :3])
             e.obj.setTranslation(T[:3, 3])
-            d = fcl.distance(e.obj, scene.object_obj, scene.request, fcl.DistanceResult())
-            scene.queries += 1
+            d = _shape_distance(scene, e, tolerance)
             if d <= ZERO_DISTANCE:
                 if _penetration_depth(scene, e) > tolerance:
                     hit = True

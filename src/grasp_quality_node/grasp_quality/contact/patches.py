@@ -385,7 +385,7 @@ class _Context:
 def _sphere(ctx, centre, radius, obj: MeshFeatures):
     tol = ctx.tol
     lo, hi = centre - radius - tol, centre + radius + tol
-    tris = np.flatnonzero(np.all(obj.tri_lo <= hi, 1) & np.all(obj.tri_hi >= lo, 1))
+    tris = obj.tri_index.overlapping(lo, hi)
     if len(tris) == 0:
         return
     t = obj.tri[tris]
@@ -408,7 +408,7 @@ def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
     rot, trans = frame[:3, :3], frame[:3, 3]
     V = link.vertices @ rot.T + trans
     lo, hi = V.min(0) - tol, V.max(0) + tol
-    tris = np.flatnonzero(np.all(obj.tri_lo <= hi, 1) & np.all(obj.tri_hi >= lo, 1))
+    tris = obj.tri_index.overlapping(lo, hi)
     if len(tris) == 0:
         return
     L = _Placed(link, V, rot, trans)
@@ -426,14 +426,12 @@ def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
     oe = obj.edges
     # object edges and corners within the link's box first (a fine mesh has many), then the
     # ones not more than tol outside one link face
-    e0, e1 = ow[oe[:, 0]], ow[oe[:, 1]]
-    box = np.flatnonzero(np.all(np.minimum(e0, e1) <= hi, 1) & np.all(np.maximum(e0, e1) >= lo, 1))
-    s0, s1 = e0[box] @ L.nF.T - L.dF, e1[box] @ L.nF.T - L.dF
+    box = obj.edge_index.overlapping(lo, hi)
+    s0, s1 = ow[oe[box, 0]] @ L.nF.T - L.dF, ow[oe[box, 1]] @ L.nF.T - L.dF
     o_sharp = box[~np.any((s0 > tol) & (s1 > tol), axis=1)]
     o_edges = o_sharp[obj.edge_convex[o_sharp]]
-    wc = ow[obj.corners]
-    cbox = np.flatnonzero(np.all(wc <= hi, 1) & np.all(wc >= lo, 1))
-    o_corners = cbox[~np.any(wc[cbox] @ L.nF.T - L.dF > tol, axis=1)]
+    cbox = obj.corner_index.overlapping(lo, hi)
+    o_corners = cbox[~np.any(ow[obj.corners[cbox]] @ L.nF.T - L.dF > tol, axis=1)]
     flat = _face_face(ctx, L, obj, tris, m, dm, D)
     _link_edge_on_face(ctx, L, obj, tris, m, dm, D)
     _object_edge_on_face(ctx, L, obj, o_edges)

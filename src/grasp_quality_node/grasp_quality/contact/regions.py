@@ -75,7 +75,7 @@ class SurfaceQuery:
     def __init__(self, obj: MeshFeatures, surf: SmoothSurface, points: np.ndarray, reach: float):
         lo, hi = points.min(0) - reach, points.max(0) + reach
         self.obj, self.surf, self.reach = obj, surf, reach
-        self.cand = np.flatnonzero(np.all(obj.tri_lo <= hi, 1) & np.all(obj.tri_hi >= lo, 1))
+        self.cand = obj.tri_index.overlapping(lo, hi)
         self._memo: dict[tuple, tuple] = {}
 
     def _pool(self, region: int) -> np.ndarray:
@@ -228,11 +228,8 @@ def _bending(
     t = query.obj.tri[k]
     radius = max(0.5 * extent, float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1))))
     obj = query.obj
-    near = np.flatnonzero(
-        (query.surf.tri_region == region)
-        & np.all(obj.tri_lo <= q + radius, 1)
-        & np.all(obj.tri_hi >= q - radius, 1)
-    )
+    near = obj.tri_index.overlapping(q - radius, q + radius)
+    near = near[query.surf.tri_region[near] == region]
     return query.surf.bending(obj.tri[near], q, radius, region)
 
 

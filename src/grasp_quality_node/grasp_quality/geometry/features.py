@@ -25,6 +25,7 @@ import trimesh
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from grasp_quality.geometry.boxes import BoxIndex
 from grasp_quality.geometry.polygons import convex_hull_2d, plane_basis, unit
 
 #: adjacent triangles closer than this (rad) to coplanar are one facet
@@ -38,11 +39,13 @@ class MeshFeatures:
     tri (T, 3, 3) triangle corners; tri_source (T,) index of each triangle in the mesh's faces
     (zero-area faces are left out); tri_normal (T, 3) outward unit; tri_facet (T,) facet index;
     tri_side_normal (T, 3, 3) outward unit in-plane normals of the sides a-b, b-c, c-a with
-    tri_side_offset (T, 3) (``p . n <= offset`` inside); tri_lo, tri_hi (T, 3) bounding boxes.
+    tri_side_offset (T, 3) (``p . n <= offset`` inside); tri_lo, tri_hi (T, 3) bounding boxes,
+    tri_index their `BoxIndex`.
     facet_normal (F, 3) outward unit; facet_offset (F,) (``p . n = offset`` on the facet);
     facet_convex (F,) bool, whether the facet is a convex polygon.
-    edges (E, 2) vertex indices of the sharp edges; edge_facets (E, 2); edge_convex (E,) bool.
-    corners (C,) vertex indices; corner_facets (C, K) and corner_edges (C, K) the incident
+    edges (E, 2) vertex indices of the sharp edges; edge_facets (E, 2); edge_convex (E,) bool;
+    edge_index the `BoxIndex` of their bounding boxes. corners (C,) vertex indices (corner_index
+    their `BoxIndex`); corner_facets (C, K) and corner_edges (C, K) the incident
     facets and sharp edges, padded with -1; corner_far (C, K) the far vertex of each incident
     sharp edge (-1 pad).
     Convex meshes only (else empty): facet_loop (F, K) boundary vertex indices counter-clockwise
@@ -60,16 +63,19 @@ class MeshFeatures:
     tri_side_offset: np.ndarray
     tri_lo: np.ndarray
     tri_hi: np.ndarray
+    tri_index: BoxIndex
     facet_normal: np.ndarray
     facet_offset: np.ndarray
     facet_convex: np.ndarray
     edges: np.ndarray
     edge_facets: np.ndarray
     edge_convex: np.ndarray
+    edge_index: BoxIndex
     corners: np.ndarray
     corner_facets: np.ndarray
     corner_edges: np.ndarray
     corner_far: np.ndarray
+    corner_index: BoxIndex
     facet_loop: np.ndarray
     facet_loop_len: np.ndarray
     facet_side_normal: np.ndarray
@@ -143,16 +149,21 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
         tri_side_offset=np.einsum("tsk,tsk->ts", side_n, tri),
         tri_lo=tri.min(1),
         tri_hi=tri.max(1),
+        tri_index=BoxIndex(tri.min(1), tri.max(1)),
         facet_normal=fn,
         facet_offset=f_off,
         facet_convex=_facets_convex(tri, facet, fn, area[good]),
         edges=edges,
         edge_facets=e_fac,
         edge_convex=e_cvx,
+        edge_index=BoxIndex(
+            np.minimum(v[edges[:, 0]], v[edges[:, 1]]), np.maximum(v[edges[:, 0]], v[edges[:, 1]])
+        ),
         corners=corners,
         corner_facets=c_facets,
         corner_edges=c_edges,
         corner_far=c_far,
+        corner_index=BoxIndex(v[corners], v[corners]),
         **(
             loops
             or dict(
@@ -287,7 +298,7 @@ class SmoothSurface:
     angle-weighted mean over the region's triangles at that vertex); facet_adjacency (F, F)
     sparse bool, facets sharing an edge (the diagonal set). The bent edges inside regions, for
     `bending`: bend_a, bend_b (E, 3) their ends (m), bend_angle (E,) their signed dihedral angle
-    (rad, > 0 convex), bend_region (E,) their region.
+    (rad, > 0 convex), bend_region (E,) their region, bend_index the `BoxIndex` of their boxes.
     """
 
     angle: float
@@ -299,6 +310,7 @@ class SmoothSurface:
     bend_b: np.ndarray
     bend_angle: np.ndarray
     bend_region: np.ndarray
+    bend_index: BoxIndex
 
     def bending(
         self, tri: np.ndarray, centre: np.ndarray, radius: float, region: int
@@ -312,10 +324,9 @@ class SmoothSurface:
         ball, for its area (each triangle's share sampled at fixed barycentric points).
         Zero when no bent edge or no area lies in the ball."""
         c = np.asarray(centre, dtype=float)
-        sel = np.flatnonzero(self.bend_region == region)
-        a, b = self.bend_a[sel], self.bend_b[sel]
-        near = np.all(np.minimum(a, b) <= c + radius, 1) & np.all(np.maximum(a, b) >= c - radius, 1)
-        a, b, angle = a[near], b[near], self.bend_angle[sel][near]
+        sel = self.bend_index.overlapping(c - radius, c + radius)
+        sel = sel[self.bend_region[sel] == region]
+        a, b, angle = self.bend_a[sel], self.bend_b[sel], self.bend_angle[sel]
         out = np.zeros((3, 3))
         if not len(a) or not len(tri):
             return out
@@ -460,5 +471,14 @@ def _smooth(mesh: trimesh.Trimesh, f: MeshFeatures, angle: float) -> SmoothSurfa
     for a in (region, facet_region, corner, bend_a, bend_b, bend_angle, bend_region):
         a.setflags(write=False)
     return SmoothSurface(
-        angle, region, facet_region, corner, facet_adj, bend_a, bend_b, bend_angle, bend_region
+        angle,
+        region,
+        facet_region,
+        corner,
+        facet_adj,
+        bend_a,
+        bend_b,
+        bend_angle,
+        bend_region,
+        BoxIndex(np.minimum(bend_a, bend_b), np.maximum(bend_a, bend_b)),
     )

@@ -1,0 +1,65 @@
+"""The broad phase of fine meshes: `geometry.boxes.BoxIndex` against the brute-force box test,
+and the collision scene's outer convex proxy (contact/collision.py) against fcl's exact
+distance to the mesh."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasp_quality.contact.collision import (
+    PROXY_MIN_TRIANGLES,
+    build_scene,
+    link_distance,
+    penetrating_links,
+)
+from grasp_quality.geometry.boxes import BRUTE_FORCE_BELOW, BoxIndex
+from grasp_quality.model import registry
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_box_index_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    n = BRUTE_FORCE_BELOW * 3
+    lo = rng.uniform(-1, 1, (n, 3))
+    size = rng.exponential(0.02, (n, 3))
+    size[: n // 50] *= 40  # a few long boxes (a cylinder's side triangles)
+    hi = lo + size
+    index = BoxIndex(lo, hi)
+    for _ in range(200):
+        q_lo = rng.uniform(-1.2, 1.0, 3)
+        q_hi = q_lo + rng.exponential(0.1, 3)
+        brute = np.flatnonzero(np.all(lo <= q_hi, 1) & np.all(hi >= q_lo, 1))
+        np.testing.assert_array_equal(index.overlapping(q_lo, q_hi), brute)
+
+
+def test_outer_proxy_distances_are_lower_bounds_and_exact_near():
+    """Barrett's links at many poses around a 20k-triangle sphere: with `far`, a distance
+    above far is at most the exact one; at or below far it is the exact one; the pre-check's
+    verdicts are the exact ones."""
+    hand = registry.load_hand_by_id("barrett")
+    mesh = trimesh.creation.icosphere(subdivisions=5, radius=0.035)
+    assert len(mesh.faces) >= PROXY_MIN_TRIANGLES
+    scene = build_scene(hand, mesh)
+    assert scene.proxy_obj is not None
+    rng = np.random.default_rng(1)
+    far = 1e-3
+    used = 0
+    for _ in range(150):
+        link = str(rng.choice([n for n in hand.links if hand.links[n].shapes]))
+        T = np.eye(4)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        T[:3, :3] = q * np.sign(np.linalg.det(q))
+        T[:3, 3] = rng.normal(size=3) * rng.uniform(0.0, 0.08)
+        exact = link_distance(scene, link, T)
+        before = scene.proxy_queries
+        bound = link_distance(scene, link, T, far)
+        used += scene.proxy_queries > before
+        if bound > far:
+            assert bound <= exact + 1e-9
+        else:
+            assert bound == exact
+        poses = {link: T}
+        fine = build_scene(hand, mesh)
+        fine.proxy_obj = None  # the exact pre-check
+        assert penetrating_links(scene, poses) == penetrating_links(fine, poses)
+    assert used > 10  # the proxy answered a good share of the far queries
