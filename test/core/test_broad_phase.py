@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from grasp_quality.contact.closing import close_fingers
 from grasp_quality.contact.collision import (
     PROXY_MIN_TRIANGLES,
     build_scene,
@@ -63,3 +64,22 @@ def test_outer_proxy_distances_are_lower_bounds_and_exact_near():
         fine.proxy_obj = None  # the exact pre-check
         assert penetrating_links(scene, poses) == penetrating_links(fine, poses)
     assert used > 10  # the proxy answered a good share of the far queries
+
+
+@pytest.mark.parametrize("spread, z", [(1.047, -0.0678), (0.0, -0.062), (0.5, -0.07)])
+def test_closing_with_the_proxy_takes_the_same_steps(spread, z):
+    """The proxy only leaves out exact queries that cannot set a step: the closed joints and
+    every finger's outcome are identical with and without it, with fewer exact queries."""
+    hand = registry.load_hand_by_id("barrett")
+    mesh = trimesh.creation.icosphere(subdivisions=5, radius=0.035)
+    pose = np.eye(4)
+    pose[2, 3] = z
+    with_proxy = build_scene(hand, mesh)
+    without = build_scene(hand, mesh)
+    without.proxy_obj = None
+    a, info_a = close_fingers(hand, mesh, pose, {"spread": spread}, with_proxy)
+    b, info_b = close_fingers(hand, mesh, pose, {"spread": spread}, without)
+    assert a == b
+    assert {k: v.status for k, v in info_a.items()} == {k: v.status for k, v in info_b.items()}
+    assert with_proxy.proxy_queries > 0
+    assert with_proxy.queries < without.queries

@@ -53,6 +53,7 @@ from grasp_quality.contact.collision import (
     CollisionScene,
     build_scene,
     link_distance,
+    link_lower_bound,
 )
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.errors import GraspInputError
@@ -184,7 +185,9 @@ class _Sweep:
             ln: max(_speed_bound(hand, ln, self.rates, self.values), 1e-12) for ln in self.links
         }
         self.samples = 0
-        self.last: dict[str, tuple[float, float]] = {}  # link -> (t, exact distance)
+        # link -> (t, distance at t, whether exact: else a lower bound from the proxy)
+        self.last: dict[str, tuple[float, float, bool]] = {}
+        self.proxy = scene.proxy_obj is not None
 
     def _poses(self, t: float) -> dict[str, np.ndarray]:
         P = dict(self.fixed)
@@ -199,8 +202,8 @@ class _Sweep:
         return P
 
     def bound(self, ln: str, t: float) -> float:
-        """Lower bound of link `ln`'s distance at t from its last exact distance (Lipschitz)."""
-        t1, d1 = self.last[ln]
+        """Lower bound of link `ln`'s distance at t from its last distance (Lipschitz)."""
+        t1, d1, _ = self.last[ln]
         return d1 - self.V[ln] * abs(t - t1) if t != t1 else d1
 
     def sample(self, t: float, tolerance: float, overshoot: float | None):
@@ -216,33 +219,54 @@ class _Sweep:
         vals: dict[str, float] = {}
         exact: set[str] = set()
 
-        def query(ln):
+        def poses():
             nonlocal P
             if P is None:
                 P = self._poses(t)
-            d = link_distance(self.scene, ln, P[ln])
-            self.last[ln] = (t, d)
+            return P
+
+        def query(ln):
+            d = link_distance(self.scene, ln, poses()[ln])
+            self.last[ln] = (t, d, True)
             vals[ln] = d
             exact.add(ln)
 
+        def tighten(ln):
+            """The proxy's bound where it is tighter (never an exact value: see collision.py)."""
+            b = link_lower_bound(self.scene, ln, poses()[ln])
+            if b > vals[ln]:
+                vals[ln] = b
+                self.last[ln] = (t, b, False)
+
         for ln in self.links:
             if ln not in self.last:
-                query(ln)
-            else:
-                b = self.bound(ln, t)
-                vals[ln] = b
-                if b <= tolerance:
+                if not self.proxy:
                     query(ln)
+                    continue
+                vals[ln] = -math.inf
+                tighten(ln)
+            else:
+                vals[ln] = self.bound(ln, t)
+                if vals[ln] <= tolerance and self.proxy:
+                    tighten(ln)
+            if vals[ln] <= tolerance:
+                query(ln)
         if overshoot is None:
             return vals, math.inf
 
         def step_of(ln):
             return (0.9 * max(vals[ln], 0.0) + overshoot) / self.V[ln]
 
+        # the step is min over every link of step_of(its exact distance): a link is left
+        # unqueried only when a lower bound shows it cannot set it
         best = min((step_of(ln) for ln in exact), default=math.inf)
         for ln in sorted((ln for ln in self.links if ln not in exact), key=step_of):
             if step_of(ln) >= best:
                 break
+            if self.proxy:
+                tighten(ln)
+                if step_of(ln) >= best:
+                    continue
             query(ln)
             best = min(best, step_of(ln))
         return vals, best
@@ -251,14 +275,14 @@ class _Sweep:
         """Exact distances of every link at t (queries only the ones not known there)."""
         out, P = {}, None
         for ln in self.links:
-            t1, d1 = self.last.get(ln, (None, None))
-            if t1 == t:
+            t1, d1, known = self.last.get(ln, (None, None, False))
+            if t1 == t and known:
                 out[ln] = d1
             else:
                 if P is None:
                     P = self._poses(t)
                 out[ln] = link_distance(self.scene, ln, P[ln])
-                self.last[ln] = (t, out[ln])
+                self.last[ln] = (t, out[ln], True)
         return out
 
 

@@ -22,9 +22,11 @@ so the distance to it is a lower bound of the distance to the object, computed b
 of microseconds). A query that only needs to know whether the distance exceeds some `far`
 (the pre-check, the engine's "is this link touching") takes the proxy's distance when it is
 above `far`, and the exact distance otherwise; an answer at or below `far` is always exact.
-Closing does not use it: its advancement steps come from the distances, a lower bound makes
-other steps, and where in the tolerance band a finger then stops moves the contact regions
-(measured: Barrett on a 20k-triangle sphere, epsilon 0.0340 -> 0.0300 with the proxy's steps).
+Closing uses it only as a bound (`link_lower_bound`) to leave out exact queries of links that
+cannot limit the step or touch: its steps still come from exact distances only, so it takes
+the same steps and stops at the same place as without the proxy. (Steps taken from the proxy's
+distances would move where in the tolerance band a finger stops, and with it the contact
+regions: Barrett on a 20k-triangle sphere, epsilon 0.0340 -> 0.0300.)
 """
 
 from __future__ import annotations
@@ -199,6 +201,28 @@ def _shape_distance(scene: CollisionScene, e: _ShapeObj, far: float | None) -> f
             return float(d)
     scene.queries += 1
     return float(fcl.distance(e.obj, scene.object_obj, scene.request, fcl.DistanceResult()))
+
+
+def link_lower_bound(scene: CollisionScene, link: str, pose_in_object: np.ndarray) -> float:
+    """A lower bound (m) of `link`'s distance to the object from the object's outer proxy
+    (cheap); 0.0 when the scene has no proxy or the link reaches into it; inf without
+    geometry."""
+    entries = scene.links.get(link)
+    if not entries:
+        return float("inf")
+    if scene.proxy_obj is None:
+        return 0.0
+    best = float("inf")
+    for e in entries:
+        T = pose_in_object @ e.shape.origin
+        e.obj.setRotation(T[:3, :3])
+        e.obj.setTranslation(T[:3, 3])
+        d = fcl.distance(e.obj, scene.proxy_obj, scene.request, fcl.DistanceResult())
+        scene.proxy_queries += 1
+        best = min(best, max(float(d), 0.0))
+        if best <= 0.0:
+            return 0.0
+    return best
 
 
 def link_distance(
