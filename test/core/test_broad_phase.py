@@ -13,14 +13,14 @@ from grasp_quality.contact.collision import (
     link_distance,
     penetrating_links,
 )
-from grasp_quality.geometry.boxes import BRUTE_FORCE_BELOW, BoxIndex
+from grasp_quality.geometry.boxes import BoxIndex
 from grasp_quality.model import registry
 
 
 @pytest.mark.parametrize("seed", range(5))
 def test_box_index_matches_brute_force(seed):
     rng = np.random.default_rng(seed)
-    n = BRUTE_FORCE_BELOW * 3
+    n = 6000
     lo = rng.uniform(-1, 1, (n, 3))
     size = rng.exponential(0.02, (n, 3))
     size[: n // 50] *= 40  # a few long boxes (a cylinder's side triangles)
