@@ -142,6 +142,15 @@ class SurfaceQuery:
         q, k, _, _ = self.closest(p, region)
         return q, -self.surf.normal_at(k, q, self.obj.tri[k])
 
+    def project_many(self, points: np.ndarray, region: int = -1) -> tuple[np.ndarray, np.ndarray]:
+        """`project` for many points (n, 3): (surface points (n, 3), inward unit normals)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        self.batch(pts, region)
+        rec = [self._memo[(p.tobytes(), region)] for p in pts]
+        q = np.array([r[0] for r in rec]).reshape(-1, 3)
+        k = np.array([r[1] for r in rec], dtype=np.int64)
+        return q, -self.surf.normals_at(k, q, self.obj.tri[k])
+
     def inward_normal(self, p: np.ndarray, region: int = -1) -> np.ndarray:
         return self.project(p, region)[1]
 
@@ -180,8 +189,7 @@ def region_of(
 ) -> tuple[str, np.ndarray, np.ndarray]:
     """The region (kind, vertices (k, 3), inward normals (k, 3)) of a curved group's points
     (n, 3) on the object surface; kind is 'point', 'line' or 'plane' (see the module doc)."""
-    query.batch(points, region)
-    normals = np.array([query.inward_normal(p, region) for p in points])
+    _, normals = query.project_many(points, region)
     nbar = unit(normals.mean(0))
     if not nbar.any():
         nbar = normals[0]
@@ -278,9 +286,7 @@ def _conforms(turning: float, extent: float, tol: float) -> bool:
 
 
 def _on_surface(query: SurfaceQuery, points: np.ndarray, region: int):
-    query.batch(points, region)
-    out = [query.project(p, region) for p in points]
-    return np.array([q for q, _ in out]), np.array([n for _, n in out])
+    return query.project_many(points, region)
 
 
 __all__ = ["FLAT_TURNING", "CONFORM_SAGITTA", "SurfaceQuery", "simplify_polygon", "region_of"]

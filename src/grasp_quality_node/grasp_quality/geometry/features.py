@@ -359,6 +359,20 @@ class SmoothSurface:
         w = w / max(w.sum(), 1e-12)
         return unit(w @ self.corner_normal[tri])
 
+    def normals_at(self, tris: np.ndarray, points: np.ndarray, corners: np.ndarray) -> np.ndarray:
+        """(n, 3) `normal_at` for many points (n, 3) on triangles `tris` (n,) with corners
+        (n, 3, 3), in one vectorised pass."""
+        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+        n = np.cross(b - a, c - a)
+        nn = np.einsum("ij,ij->i", n, n)
+        safe = np.where(nn > 0, nn, 1.0)
+        w1 = np.einsum("ij,ij->i", np.cross(c - b, points - b), n) / safe
+        w2 = np.einsum("ij,ij->i", np.cross(a - c, points - c), n) / safe
+        w = np.clip(np.stack([w1, w2, 1.0 - w1 - w2], 1), 0.0, None)
+        w = w / np.maximum(w.sum(1), 1e-12)[:, None]
+        w[nn <= 0] = 1.0 / 3.0
+        return unit(np.einsum("ic,icj->ij", w, self.corner_normal[tris]))
+
 
 def _cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.array(
