@@ -1,11 +1,11 @@
 """Cost and result of the engine against the triangle count of the object (contact regions,
-contact/regions.py): spheres at 4 tessellations (320 to 20,480 triangles), a cylinder, a mug-
-like annulus, a capsule (its side smoothly joined to its caps), a dense random object (81,920
-triangles), with the Barrett hand and the test parallel jaw. Prints, per object and hand: load
-time (mesh features, built once at load), contact vertices per region, wrenches, verdict,
-median time per phase; then the ratio of the 20k-sphere evaluation time to the 320-sphere one
-(target <= 2x) and the growth of the costs with the triangle count (log-log slope; 1 = linear).
-All figures measured in this process.
+contact/regions.py): spheres at 4 tessellations (320 to 20,480 triangles), a cylinder, a
+mug-like annulus, a capsule (its side smoothly joined to its caps), a dense random object
+(81,920 triangles), with the Barrett hand and the test parallel jaw. Prints, per object and
+hand: load time (mesh features, built once at load), contact vertices per region, wrenches,
+verdict, median time per phase; then the ratio of the 20k-sphere evaluation time to the
+320-sphere one (target <= 2x) and the growth of the costs with the triangle count (log-log
+slope; 1 = linear). All figures measured in this process.
 
     bash tools/in_env.sh python bench/bench_geometry.py [--repeat N]
 """
