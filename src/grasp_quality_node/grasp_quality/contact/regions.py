@@ -18,25 +18,29 @@ module turns the findings of one link that lie on one smooth part of the object 
    is flat: its patches are kept exactly as found (so a flat face, at any
    tessellation, gives the polygon of the feature pairs, and the polyhedral handset is
    unchanged).
-4. A curved group is one region. Its points are projected on the tangent plane of its mean
-   normal; their convex hull gives the outline, with a long axis and a width. Along each of the
-   two axes the surfaces conform when the normal turns over the region's extent by at most
-   `FLAT_TURNING`, or when the object surface's sagitta over the extent exceeds `CONFORM_SAGITTA`
-   tolerances (the link follows the curvature, as a finger inside a mug may). Otherwise the
-   extent is an artefact of the contact tolerance (a flat pad on a radius R touches a band of
-   width 2 sqrt(2 R tol), sagitta tol; a convex link on a convex object less) and the region
-   collapses to its middle along that axis: a sphere gives a POINT, a cylinder a LINE along
-   its axis. The turning along an axis is the smaller of two estimates. (a) The least-squares
-   slope of the interpolated normal's component along the axis, times the extent (a scanned
-   surface's noise averages out; exact between vertices that lie on the smooth surface, as on a
-   coarse sphere). (b) The normal curvature along the axis, from the mesh's bent edges in a
-   ball about the region (`SmoothSurface.bending`, the normal-cycle estimate), times the
-   extent. (a) alone is wrong inside long triangles whose corners are shared with a differently
-   bent part: on a capsule's side the corner normals lean towards the caps, so the straight
-   side would seem to turn and a pad's LINE would collapse to a POINT; the side's edges all run
-   along its axis, and (b) sees that it does not bend along it. A PLANE outline is simplified
-   to at most `max_vertices` vertices (dropping the vertex whose removal loses least area: the
-   polygon stays inside the hull, so the wrenches are a subset and epsilon a lower bound).
+4. A curved group is one region. Its points are projected on the tangent plane of its mean normal;
+   their convex hull gives the outline, with a long axis and a width. Along each of the two axes
+   the surfaces conform when the normal turns over the region's extent by at most
+   `FLAT_TURNING`, or when the object surface's sagitta over the extent exceeds
+   `CONFORM_SAGITTA` tolerances (the link follows the curvature, as a finger inside a mug may).
+   Otherwise the extent is an artefact of the contact tolerance (a flat pad on a radius R
+   touches a band of width 2 sqrt(2 R tol), sagitta tol; a convex link on a convex object less)
+   and the region collapses to its middle along that axis: a sphere gives a POINT, a cylinder a
+   LINE along its axis. The turning along an axis is the smaller of two estimates. (a) The
+   least-squares slope of the interpolated normal's component along the axis, times the extent
+   (a scanned surface's noise averages out; exact between vertices that lie on the smooth
+   surface, as on a coarse sphere). (b) The normal curvature along the axis, from the mesh's
+   bent edges in a ball about the region (`SmoothSurface.bending`, the normal-cycle estimate),
+   times the extent; the ball is at least as wide as the shortest edge of the triangle at the
+   region's middle, so it holds the edges around that triangle (a skinny triangle's two long
+   sides). (a) alone is wrong inside long triangles whose corners are shared with a differently
+   bent part: on a capsule's side the corner normals lean towards the caps, so the straight side
+   would seem to turn and a pad's LINE would collapse to a POINT; the side's edges all run along
+   its axis, and (b) sees that it does not bend along it. Both are measured over the middle
+   `CENTRAL` share of the extent: a line that runs onto a capsule's rounded end is straight
+   where it lies, though the surface turns at its end. A PLANE outline is simplified to at most
+   `max_vertices` vertices (dropping the vertex whose removal loses least area: the polygon
+   stays inside the hull, so the wrenches are a subset and epsilon a lower bound).
 5. Every vertex of a region lies on the object surface and carries its own surface normal
    (`ContactPatch.normals`): a curved region keeps its spread of normals.
 """
@@ -62,6 +66,8 @@ FLAT_TURNING = math.radians(0.1)
 #: along an axis where the object surface's sagitta over the region exceeds this many contact
 #: tolerances, the link follows the curvature (the region is not the tolerance band alone)
 CONFORM_SAGITTA = 2.0
+#: the share of a region's extent, about its middle, over which its turning is measured
+CENTRAL = 0.8
 
 
 class SurfaceQuery:
@@ -169,7 +175,14 @@ def simplify_polygon(xy: np.ndarray, max_vertices: int) -> np.ndarray:
 
 
 def _turning(x: np.ndarray, y: np.ndarray, extent: float) -> float:
-    """|least-squares slope of y on x| * extent (rad, for y a normal component)."""
+    """|least-squares slope of y on x| * extent (rad, for y a normal component), the slope over
+    the points in the middle CENTRAL share of the extent (all of them when those span less than
+    half the extent: a coarse sampling): a line along a capsule's straight side that runs onto
+    its rounded ends is straight where it is, and its ends do not make it turn."""
+    span = x.max() - x.min()
+    central = np.abs(x - 0.5 * (x.min() + x.max())) <= 0.5 * CENTRAL * span
+    if np.count_nonzero(central) >= 3 and np.ptp(x[central]) >= 0.5 * span:
+        x, y = x[central], y[central]
     dx = x - x.mean()
     var = dx @ dx
     if var <= 0:
@@ -203,7 +216,8 @@ def region_of(
     perp = np.array([-axis[1], axis[0]])
     a3, b3 = axis @ basis, perp @ basis
     len_a, len_b = along[1] - along[0], across[1] - across[0]
-    bend = _bending(query, c, nbar, max(len_a, len_b), region)
+    middle = c + (0.5 * (along[0] + along[1]) * axis + 0.5 * (across[0] + across[1]) * perp) @ basis
+    bend = _bending(query, middle, nbar, CENTRAL * max(len_a, len_b), region)
     turn_a = min(_turning(xy @ axis, normals @ a3, len_a), curvature_along(bend, nbar, a3) * len_a)
     turn_b = min(_turning(xy @ perp, normals @ b3, len_b), curvature_along(bend, nbar, b3) * len_b)
     conform_a = _conforms(turn_a, len_a, tol)
@@ -289,4 +303,11 @@ def _on_surface(query: SurfaceQuery, points: np.ndarray, region: int):
     return query.project_many(points, region)
 
 
-__all__ = ["FLAT_TURNING", "CONFORM_SAGITTA", "SurfaceQuery", "simplify_polygon", "region_of"]
+__all__ = [
+    "FLAT_TURNING",
+    "CONFORM_SAGITTA",
+    "CENTRAL",
+    "SurfaceQuery",
+    "simplify_polygon",
+    "region_of",
+]
