@@ -300,13 +300,26 @@ class RosClient:
                     f"service {name} not available after {timeout} s"
                     + (f":\n{proc.output()}" if proc is not None else "")
                 )
+        self.settle()
         return client
 
+    def settle(self):
+        """Let a just-discovered server finish matching (grasp_quality_node.clients.settle)."""
+        from grasp_quality_node.clients import settle
+
+        settle(self._spin_once)
+
+    def _spin_once(self, timeout_s):
+        self.executor.spin_once(timeout_sec=timeout_s)
+
     def call(self, client, request, timeout=30.0):
-        future = client.call_async(request)
-        self.spin_until(future.done, timeout=timeout)
-        assert future.done(), f"no answer from {client.srv_name} within {timeout} s"
-        return future.result()
+        """The answer to `request`, sent again after 5 s without one (a response lost to the
+        service discovery race: grasp_quality_node.clients.call_service)."""
+        from grasp_quality_node.clients import call_service
+
+        answer = call_service(client, request, timeout, self._spin_once)
+        assert answer is not None, f"no answer from {client.srv_name} within {timeout} s"
+        return answer
 
     def subscribe(self, msg_type, topic, qos=10):
         """Subscribe to `topic`; returns the list the messages are appended to."""

@@ -111,6 +111,7 @@ def server(module_launcher, ros, analyzer, tmp_path_factory):
     client = ActionClient(ros.node, SearchGrasps, proc.name_of("search_grasps"))
     ok = ros.spin_until(lambda: client.server_is_ready() or not proc.alive, 30)
     assert ok and proc.alive, proc.output()
+    ros.settle()  # a goal sent at once can lose its response (clients.settle)
     return proc, client
 
 

@@ -154,3 +154,10 @@ MAX_REGISTERED_OBJECTS = 16
 #: (Qhull on the wrenches themselves, the reference).
 QUALITY_METHODS = ("fast", "exact")
 DEFAULT_QUALITY_METHOD = "fast"
+
+#: Clients of the suite's services (grasp_quality_node.clients): seconds to spin after a
+#: service or action server is first seen, before the first request (ROS 2's service discovery
+#: race can lose the answer to a request sent at once) ...
+DISCOVERY_SETTLE = 0.25
+#: ... and seconds without an answer after which the same (idempotent) request is sent again.
+SERVICE_RESEND_AFTER = 5.0

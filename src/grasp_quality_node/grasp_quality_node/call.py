@@ -16,7 +16,8 @@ response as YAML on stdout (progress goes to stderr):
 Fields left out keep their defaults (an empty request evaluates the default hand and object at the
 identity pose). Unknown fields, and values of the wrong type, are refused, naming them.
 Exit status: 0 answered with success true, 1 answered with success false, 2 bad request text,
-3 no service within --timeout or no answer within --timeout.
+3 no service within --timeout or no answer within --timeout. A request without an answer after
+5 s is sent again (a lost response: `grasp_quality_node.clients`).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import yaml
 
 from grasp_quality.model.yaml_files import parse_yaml
 from grasp_quality.validate import excerpt
+from grasp_quality_node.clients import call_service, settle
 
 SERVICE = "evaluate_grasp"
 TYPE = "grasp_quality_msgs/srv/EvaluateGrasp"
@@ -261,15 +263,18 @@ def main(argv: list[str] | None = None) -> int:
             )
             return 3
         print("requester: making request: " + to_yaml(request, flow=True).strip(), file=sys.stderr)
-        future = client.call_async(request)
-        rclpy.spin_until_future_complete(node, future, timeout_sec=args.timeout)
-        if not future.done():
+
+        def spin_once(timeout_s: float) -> None:
+            rclpy.spin_once(node, timeout_sec=timeout_s)
+
+        settle(spin_once)
+        response = call_service(client, request, args.timeout, spin_once)
+        if response is None:
             print(
                 f"evaluate_grasp: no answer from {client.srv_name} within {args.timeout:g} s",
                 file=sys.stderr,
             )
             return 3
-        response = future.result()
         if args.brief:
             out = {
                 k: to_plain(getattr(response, k))
