@@ -309,6 +309,25 @@ class RosClient:
 
         settle(self._spin_once)
 
+    def wait_for_action(self, client, proc, probe, timeout=60.0):
+        """Wait until action `client`'s server (process `proc`) answers goals: it is ready,
+        and a `probe` goal (one the server refuses at once) gets its response and result; the
+        probe is sent again every 5 s without a response (the response to a goal sent just
+        after discovery can be lost, as a service's can: grasp_quality_node.clients)."""
+        ok = self.spin_until(lambda: client.server_is_ready() or not proc.alive, timeout)
+        assert ok and proc.alive, proc.output()
+        self.settle()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            future = client.send_goal_async(probe)
+            if self.spin_until(future.done, 5.0):
+                handle = future.result()
+                if handle is not None and handle.accepted:
+                    result = handle.get_result_async()
+                    assert self.spin_until(result.done, 30.0), proc.output()
+                return
+        raise AssertionError(f"the action server never answered a goal:\n{proc.output()}")
+
     def _spin_once(self, timeout_s):
         self.executor.spin_once(timeout_sec=timeout_s)
 

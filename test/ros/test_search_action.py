@@ -41,9 +41,7 @@ def server(module_launcher, ros, analyzer, tmp_path_factory):
         params={"services": [analyzer.name_of("evaluate_grasp")], "bag_directory": str(bags_dir)},
     )
     client = ActionClient(ros.node, SearchGrasps, proc.name_of("search_grasps"))
-    ok = ros.spin_until(lambda: client.server_is_ready() or not proc.alive, 30)
-    assert ok and proc.alive, proc.output()
-    ros.settle()  # a goal sent at once can lose its response (clients.settle)
+    ros.wait_for_action(client, proc, goal(hand="no_such_hand"))
     return proc, client, bags_dir
 
 

@@ -109,9 +109,9 @@ def server(module_launcher, ros, analyzer, tmp_path_factory):
         },
     )
     client = ActionClient(ros.node, SearchGrasps, proc.name_of("search_grasps"))
-    ok = ros.spin_until(lambda: client.server_is_ready() or not proc.alive, 30)
-    assert ok and proc.alive, proc.output()
-    ros.settle()  # a goal sent at once can lose its response (clients.settle)
+    ros.wait_for_action(
+        client, proc, optimize_goal(tmp_path_factory.mktemp("probe") / "bag", hand="no_such_hand")
+    )
     return proc, client
 
 
@@ -133,7 +133,7 @@ def run_goal(ros, client, g, feedback=None, cancel_when=None, timeout=120):
     future = client.send_goal_async(g, feedback_callback=feedback)
     ros.spin_until(future.done, 30)
     handle = future.result()
-    assert handle is not None and handle.accepted
+    assert handle is not None and handle.accepted, "no goal response within 30 s"
     if cancel_when is not None:
         assert ros.spin_until(cancel_when, 60)
         cancel = handle.cancel_goal_async()

@@ -19,6 +19,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+from rclpy.client import Client
+
 from grasp_quality.defaults import DISCOVERY_SETTLE, SERVICE_RESEND_AFTER
 
 
@@ -31,12 +33,12 @@ def settle(spin_once: Callable[[float], None], seconds: float = DISCOVERY_SETTLE
 
 
 def call_service(
-    client,
-    request,
+    client: Client,
+    request: object,
     timeout: float,
     spin_once: Callable[[float], None],
     resend_after: float = SERVICE_RESEND_AFTER,
-):
+) -> object | None:
     """The response to `request` from rclpy service `client`, sending it again every
     `resend_after` s without an answer (a lost response, see the module doc); None when no
     answer came within `timeout` s. `spin_once(timeout_s)` spins the client's node once."""
