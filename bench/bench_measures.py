@@ -2,8 +2,9 @@
 
 1. L-infinity quality time against the number of contacts (4 to 20, 8 pyramid edges; contacts
    at random on a sphere, normals inward, mu 0.6, one grasp per count, seeded), against the L1
-   quality of the same wrenches in the same process (ratio). Says which route ran: the exact
-   pruned Minkowski sum, or support refinement with the estimated volume.
+   quality of the same wrenches in the same process (ratio): epsilon_linf by support
+   refinement from the new start and from the former one (the L1 hull), the volume estimate
+   and the former estimator, with their relative standard errors.
 2. Robust quality time against samples through the grasp_search node with 1 and 2 grasp_analyzer
    servers (separate processes): a 6-point grid on the handset's side face, robust measures with
    0, 4 and 8 samples per point (1 mm, 0.01 rad, 10 % friction); the evaluation phase (first
@@ -24,9 +25,15 @@ import time
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import bench_ros
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from grasp_quality.wrench_space.contact_models import contact_wrench_groups
-from grasp_quality.wrench_space.measures.linf import linf_quality, linf_volume_estimate
+from grasp_quality.wrench_space.measures.linf import (
+    epsilon_start,
+    linf_epsilon,
+    linf_quality,
+    linf_volume_estimate,
+)
 from grasp_quality.wrench_space.quality import evaluate_wrenches
 
 GRID = {
@@ -39,13 +46,15 @@ GRID = {
 def linf_scaling(counts):
     print("1. L-infinity quality time against contacts (8 edges, random contacts on a sphere)")
     print(
-        "   Linf s: epsilon and volume (linf_quality); eps s: epsilon_linf alone (its volume not"
-        " estimated);\n   before s: epsilon plus the volume estimate with one radial program per"
-        " direction (the former route),\n   measured here in the same process; ratio: Linf to L1."
+        "   L1: evaluate_wrenches of the same edge wrenches. eps: epsilon_linf alone (support\n"
+        "   refinement from the 12 axis support points), eps before: from the L1 hull (the former\n"
+        "   start); vol: the whitened volume estimate with its relative standard error, vol\n"
+        "   before: the former estimator (ratio to conv(0, edges), no whitening); x L1: ratios to\n"
+        "   the L1 evaluation. All in this process; eps and eps before agree to the digit shown."
     )
     print(
-        f"   {'contacts':>8} {'L1 ms':>8} {'Linf s':>8} {'eps s':>8} {'before s':>9} "
-        f"{'speed-up':>9} {'ratio':>7}  route"
+        f"   {'contacts':>8} {'L1 ms':>7} {'eps s':>6} {'x L1':>5} {'before s':>8} {'x L1':>5}"
+        f" {'vol s':>6} {'x L1':>5} {'se':>6} {'before s':>8} {'se':>6}  epsilon_linf"
     )
     for n in counts:
         rng = np.random.default_rng(n)
@@ -54,24 +63,33 @@ def linf_scaling(counts):
         g = contact_wrench_groups(
             p, -p, np.full(n, 0.6), torque_origin=np.zeros(3), max_radius=1.0, cone_edges=8
         )
+        w = g.reshape(-1, 6)
         t = time.perf_counter()
-        evaluate_wrenches(g.reshape(-1, 6))
+        evaluate_wrenches(w)
         t1 = time.perf_counter() - t
+        r = linf_quality(g, volume=False)
+        if r.exact:
+            t = time.perf_counter()
+            linf_quality(g)
+            print(f"   {n:8d} {t1 * 1e3:7.1f} exact sum {time.perf_counter() - t:.2f} s")
+            continue
+        start = w[ConvexHull(w).vertices]
         t = time.perf_counter()
-        r = linf_quality(g)
+        new = linf_epsilon(g, epsilon_start(g, start))
         t2 = time.perf_counter() - t
         t = time.perf_counter()
-        linf_quality(g, volume=False)
+        old = linf_epsilon(g, start)
         t3 = time.perf_counter() - t
-        if r.exact:
-            before = t2  # the exact sum: no estimate, nothing changed
-        else:
-            t = time.perf_counter()
-            linf_volume_estimate(g, chunk=1)
-            before = t3 + time.perf_counter() - t
+        assert new[3] and old[3] and abs(new[0] - old[0]) <= 1e-9 * max(1.0, old[0])
+        t = time.perf_counter()
+        _, se, _ = linf_volume_estimate(g)
+        t4 = time.perf_counter() - t
+        t = time.perf_counter()
+        _, se0, _ = linf_volume_estimate(g, whiten=0, inner=0, center=False)
+        t5 = time.perf_counter() - t
         print(
-            f"   {n:8d} {t1 * 1e3:8.1f} {t2:8.2f} {t3:8.2f} {before:9.2f} {before / t2:8.1f}x "
-            f"{t2 / t1:7.0f}  {r.note}",
+            f"   {n:8d} {t1 * 1e3:7.1f} {t2:6.2f} {t2 / t1:5.0f} {t3:8.2f} {t3 / t1:5.0f}"
+            f" {t4:6.2f} {t4 / t1:5.0f} {se:6.1%} {t5:8.2f} {se0:6.1%}  {new[0]:.10g}",
             flush=True,
         )
 

@@ -103,6 +103,13 @@ LINF_MAX_ROUNDS = 500
 #: a deterministic function of the contacts).
 LINF_VOLUME_DIRECTIONS = 256
 LINF_VOLUME_SEED = 20260101
+#: volume_linf estimate: the space is first whitened (a linear map making the covariance of its
+#: support points along LINF_WHITEN_DIRECTIONS directions the identity) LINF_WHITEN_ROUNDS times,
+#: and the exactly hulled inner polytope of its ratio estimator holds the support points along
+#: LINF_INNER_DIRECTIONS directions besides the origin and the edge wrenches.
+LINF_WHITEN_ROUNDS = 2
+LINF_WHITEN_DIRECTIONS = 64
+LINF_INNER_DIRECTIONS = 256
 
 #: Search strategies (grasp_quality.status.SearchStrategy): the grid by default (the paper's).
 DEFAULT_STRATEGY = "grid"

@@ -8,21 +8,31 @@ force (all ``(g + 1)^n`` edge sums) and refuses beyond about 10 contacts. Here:
   after each one (a vertex of a Minkowski sum is a sum of vertices), as long as the next step's
   candidate sums stay within LINF_EXACT_CANDIDATES; epsilon and volume come from the final hull.
   In 6-D the vertex count still grows fast (a paper grasp: 9, 63, 272, 882, 5352 vertices after 1
-  to 5 of its 17 point contacts), so larger grasps take the next two routes.
+  to 5 of its 17 point contacts; hulling the 5778 candidates of a 4th contact takes about 6 s),
+  so in practice the exact route covers 3 contacts x 8 edges and larger grasps take the next two.
 * **epsilon_linf by support-function refinement** (the expanding-polytope idea of collision
   detection): the support function of the sum is cheap, ``h(u) = sum_i max(0, max_j w_ij . u)``.
-  Start from the L1 hull (inside K); each round queries ``h`` along the normals of the facets
+  Start from the hull of the support points along the 12 axis directions +-e_k (inside K, and
+  with far fewer points than the L1 hull: rounds re-hull fewer points; the L1 hull's vertices
+  are added when those 12 do not hold the origin strictly inside); each round queries ``h``
+  along the normals of the facets
   nearest the origin and adds the support points (vertices of K) beyond them, and hulls again
   (not with Qhull's incremental mode: after a precision error in an addition it ends the whole
   process, exit code 7, seen on a paper grasp). The nearest facet
   distance is a lower bound of epsilon (the polytope lies inside K) and the smallest ``h(u)`` seen
   over unit ``u`` an upper bound; it stops when they agree to LINF_EPSILON_RTOL.
 * **volume_linf estimated** by the radial function, ``vol = (1/6) integral of rho(u)^6`` over unit
-  directions, as a ratio to the exactly hulled ``B = conv(0, all edge wrenches)`` (inside K):
-  ``vol(K) ~ vol(B) * sum rho_K^6 / sum rho_B^6`` over LINF_VOLUME_DIRECTIONS fixed (seeded,
-  antithetic) directions, ``rho_K`` from a linear program, ``rho_B`` from B's facets. Since
-  ``rho_K >= rho_B`` in every direction the estimate is never below vol(B) >= volume_l1. The
-  note gives its standard error.
+  directions, as a ratio to an exactly hulled inner polytope P (inside K):
+  ``vol(K) ~ vol(P) * sum rho_K^6 / sum rho_P^6`` over LINF_VOLUME_DIRECTIONS fixed (seeded,
+  antithetic) directions, ``rho_K`` from a linear program, ``rho_P`` from P's facets. The
+  ratio's variance is what matters, so (a) the space is first whitened by a linear map
+  (LINF_WHITEN_ROUNDS times: the covariance of support points becomes the identity; volumes
+  scale by the map's determinant), since the paper's grasps give very elongated spaces, and (b)
+  P = conv(0, all edge wrenches, support points along LINF_INNER_DIRECTIONS directions), much
+  closer to K than conv(0, edges) alone. Since ``rho_K >= rho_P`` in every direction the
+  estimate is never below vol(P) >= vol(conv(0, edges)) >= volume_l1: vol(P) is an exact lower
+  bound. The result carries the estimate's relative standard error (delta method over the
+  antithetic pairs) and that lower bound; the note gives both.
 
 Input: (n, g, 6) wrench groups (``contact_models.contact_wrench_groups``). Units as the L1 space's.
 """
@@ -40,9 +50,12 @@ from scipy.spatial import ConvexHull, QhullError
 from grasp_quality.defaults import (
     LINF_EPSILON_RTOL,
     LINF_EXACT_CANDIDATES,
+    LINF_INNER_DIRECTIONS,
     LINF_MAX_ROUNDS,
     LINF_VOLUME_DIRECTIONS,
     LINF_VOLUME_SEED,
+    LINF_WHITEN_DIRECTIONS,
+    LINF_WHITEN_ROUNDS,
 )
 from grasp_quality.validate import as_finite_array
 from grasp_quality.wrench_space.quality import FORCE_CLOSURE_TOL, RANK_RTOL
@@ -56,12 +69,15 @@ RADIAL_CHUNK = 64
 @dataclass(frozen=True)
 class LinfResult:
     """epsilon (wrench units, 0 unless force closure), volume (6-D), whether the volume is exact,
-    and a note on how they were computed."""
+    a note on how they were computed, and for an estimated volume its relative standard error
+    and an exact lower bound (for an exact one: 0.0 and the volume itself)."""
 
     epsilon: float
     volume: float
     exact: bool
     note: str
+    volume_relative_error: float = 0.0
+    volume_lower: float = 0.0
 
 
 def _hull(points):
@@ -108,6 +124,22 @@ def support(groups: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.
     return h, np.einsum("bn,bnk->bk", use, chosen)
 
 
+def epsilon_start(groups: np.ndarray, l1_vertices: np.ndarray | None = None) -> np.ndarray:
+    """Start points (k, 6) for linf_epsilon: the support points of the sum along +-e_k, plus
+    `l1_vertices` (points of the sum holding the origin inside their hull, e.g. the L1 hull's
+    vertices of a force-closure grasp) when those 12 do not hold the origin strictly inside."""
+    _, pts = support(groups, np.vstack([np.eye(6), -np.eye(6)]))
+    pts = np.unique(pts, axis=0)
+    tol = FORCE_CLOSURE_TOL * max(1.0, float(np.abs(groups).sum(axis=(0, 1)).max()))
+    try:
+        inside = len(pts) > 6 and -float(_hull(pts).equations[:, 6].max()) > tol
+    except QhullError:
+        inside = False
+    if inside or l1_vertices is None:
+        return pts
+    return np.vstack([pts, l1_vertices])
+
+
 def linf_epsilon(groups: np.ndarray, start: np.ndarray) -> tuple[float, float, int, bool]:
     """(lower, upper, rounds, converged): bounds on the distance from the origin to the
     boundary of the cone sum, refined from the hull of `start` (points of the sum with the
@@ -138,8 +170,14 @@ def radial_lp(groups: np.ndarray, u: np.ndarray) -> float:
     return float(radial_lps(groups, np.asarray(u, dtype=float)[None, :])[0])
 
 
-def radial_lps(groups: np.ndarray, directions: np.ndarray, chunk: int = RADIAL_CHUNK) -> np.ndarray:
-    """rho(u) for each row of (b, 6) `directions`, `chunk` directions per linear program: the
+def radial_lps(
+    groups: np.ndarray,
+    directions: np.ndarray,
+    chunk: int = RADIAL_CHUNK,
+    center: np.ndarray | None = None,
+) -> np.ndarray:
+    """rho(u) = max t with center + t u in the sum (center: a (6,) point of it, the origin by
+    default) for each row of (b, 6) `directions`, `chunk` directions per linear program: the
     programs of different directions share no variable, so one HiGHS call solves a block
     diagonal stack of them (its optimum is every block's optimum; it saves the per-call
     set-up, which dominates these small programs). Returns (b,), 0 where a program fails."""
@@ -147,6 +185,7 @@ def radial_lps(groups: np.ndarray, directions: np.ndarray, chunk: int = RADIAL_C
     k = n * g + 1  # edge weights and t, per direction
     eq_block = sparse.csr_matrix(np.hstack([groups.reshape(-1, 6).T, np.zeros((6, 1))]))
     ub_block = sparse.csr_matrix(np.hstack([np.kron(np.eye(n), np.ones((1, g))), np.zeros((n, 1))]))
+    c = np.zeros(6) if center is None else np.asarray(center, dtype=float)
     out = np.zeros(len(directions))
     for s in range(0, len(directions), chunk):
         u = directions[s : s + chunk]
@@ -165,7 +204,7 @@ def radial_lps(groups: np.ndarray, directions: np.ndarray, chunk: int = RADIAL_C
             A_ub=a_ub,
             b_ub=np.ones(b * n),
             A_eq=a_eq,
-            b_eq=np.zeros(6 * b),
+            b_eq=np.tile(c, b),
             bounds=(0, None),
             method="highs",
         )
@@ -173,7 +212,7 @@ def radial_lps(groups: np.ndarray, directions: np.ndarray, chunk: int = RADIAL_C
             out[s : s + b] = res.x[k - 1 :: k]
         else:  # one failing block fails the stack: solve its directions one by one
             for i, x in enumerate(u):
-                out[s + i] = radial_lps(groups, x[None, :], chunk=1)[0] if b > 1 else 0.0
+                out[s + i] = radial_lps(groups, x[None, :], 1, c)[0] if b > 1 else 0.0
     return out
 
 
@@ -186,30 +225,73 @@ def volume_directions(
     return np.vstack([half, -half])[:count]
 
 
+def whitening(
+    groups: np.ndarray,
+    rounds: int = LINF_WHITEN_ROUNDS,
+    count: int = LINF_WHITEN_DIRECTIONS,
+    seed: int = LINF_VOLUME_SEED,
+) -> np.ndarray:
+    """(6, 6) linear map M making the sum of the cones of (n, g, 6) `groups` roughly isotropic:
+    each round, the covariance of the support points along `count` seeded directions (with the
+    edge wrenches) becomes the identity. The sum of the mapped groups is M K, of volume
+    |det M| vol(K). The identity when rounds is 0 (or the points are flat)."""
+    m = np.eye(6)
+    g = groups
+    for k in range(rounds):
+        _, sp = support(g, volume_directions(count, seed + 1 + k))
+        val, vec = np.linalg.eigh(np.cov(np.vstack([sp, g.reshape(-1, 6)]).T))
+        if val[0] <= RANK_RTOL * val[-1]:
+            break
+        step = (vec / np.sqrt(val)) @ vec.T
+        g = g @ step.T
+        m = step @ m
+    return m
+
+
 def linf_volume_estimate(
-    groups: np.ndarray, directions: np.ndarray | None = None, chunk: int = RADIAL_CHUNK
+    groups: np.ndarray,
+    directions: np.ndarray | None = None,
+    chunk: int = RADIAL_CHUNK,
+    whiten: int = LINF_WHITEN_ROUNDS,
+    inner: int = LINF_INNER_DIRECTIONS,
+    center: bool = True,
 ) -> tuple[float, float, float]:
-    """(estimate, relative standard error, vol(B)) of the cone sum's volume, B = conv(0, all
-    edge wrenches) hulled exactly (full rank assumed); `chunk` directions per stacked radial
-    program (1: one program per direction, the former route, kept for bench_measures)."""
+    """(estimate, relative standard error, exact lower bound vol(P)) of the cone sum's volume
+    (full rank assumed). `whiten` rounds of whitening; P = conv(0, all edge wrenches, the
+    support points along `inner` seeded directions); radial functions about the mean of P's
+    vertices (`center`) or the origin; `chunk` directions per stacked radial program.
+    whiten=0, inner=0, center=False is the former estimator (P = conv(0, edges), no map, about
+    the origin), kept for bench_measures and the tests."""
     u = volume_directions() if directions is None else directions
-    w = groups.reshape(-1, 6)
-    b = _hull(np.vstack([np.zeros((1, 6)), w]))
-    eq = b.equations
+    m = whitening(groups, whiten)
+    det = abs(float(np.linalg.det(m)))
+    g = groups @ m.T
+    pts = [np.zeros((1, 6)), g.reshape(-1, 6)]
+    if inner:
+        pts.append(
+            np.unique(support(g, volume_directions(inner, LINF_VOLUME_SEED + 100))[1], axis=0)
+        )
+    p = _hull(np.vstack(pts))
+    # radial functions about a point well inside (the mean of P's vertices), not the origin:
+    # the origin is a vertex of every cone, so often near the sum's boundary (on it when the
+    # grasp is not force closure), where rho^6 varies wildly between directions.
+    c = p.points[p.vertices].mean(axis=0) if center else np.zeros(6)
+    eq = p.equations
     dots = u @ eq[:, :6].T  # (N, F)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(dots > 0, -eq[:, 6][None, :] / dots, np.inf)
-    rho_b = np.clip(ratio.min(axis=1), 0.0, None)
-    rho_k = radial_lps(groups, u, chunk)
-    rho_k = np.maximum(rho_k, rho_b)  # K contains B: only LP round-off could say otherwise
-    x, y = rho_k**6, rho_b**6
+        ratio = np.where(dots > 0, -(eq[:, 6] + eq[:, :6] @ c)[None, :] / dots, np.inf)
+    rho_p = np.clip(ratio.min(axis=1), 0.0, None)
+    rho_k = radial_lps(g, u, chunk, c)
+    rho_k = np.maximum(rho_k, rho_p)  # K contains P: only LP round-off could say otherwise
+    x, y = rho_k**6, rho_p**6
     r = x.sum() / y.sum()
     # delta-method standard error of a ratio estimator, over antithetic pairs
     half = len(u) // 2
     xp, yp = x[:half] + x[half : 2 * half], y[:half] + y[half : 2 * half]
     resid = xp - r * yp
     se = float(np.sqrt(resid.var(ddof=1) / half) / yp.mean()) if half > 1 else float("nan")
-    return float(b.volume) * r, se / r if r > 0 else float("nan"), float(b.volume)
+    lower = float(p.volume) / det
+    return lower * r, se / r if r > 0 else float("nan"), lower
 
 
 def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
@@ -234,35 +316,40 @@ def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
             return LinfResult(0.0, 0.0, True, f"Qhull failed: {str(exc).splitlines()[0]}")
         margin = -float(hull.equations[:, 6].max())
         eps = margin if margin > tol else 0.0
-        return LinfResult(
-            eps, float(hull.volume), True, f"exact Minkowski sum ({len(vertices)} vertices)"
-        )
+        vol = float(hull.volume)
+        note = f"exact Minkowski sum ({len(vertices)} vertices)"
+        return LinfResult(eps, vol, True, note, 0.0, vol)
     try:
         start = _hull(w)
     except QhullError:
         start = None
     margin = -float(start.equations[:, 6].max()) if start is not None else 0.0
     if volume:
-        volume, rel, _ = linf_volume_estimate(groups)
+        volume, rel, vol_lower = linf_volume_estimate(groups)
         vol_note = (
-            f"volume estimated from {LINF_VOLUME_DIRECTIONS} directions (std error {rel:.1%})"
+            f"volume estimated from {LINF_VOLUME_DIRECTIONS} directions: relative standard "
+            f"error {rel:.1%}, exact lower bound {vol_lower:.6g}"
         )
     else:
-        volume, vol_note = 0.0, "volume not asked"
+        volume, rel, vol_lower, vol_note = 0.0, 0.0, 0.0, "volume not asked"
     if margin <= tol:
-        return LinfResult(0.0, volume, False, "not force closure; " + vol_note)
-    lower, upper, rounds, converged = linf_epsilon(groups, w[start.vertices])
+        return LinfResult(0.0, volume, False, "not force closure; " + vol_note, rel, vol_lower)
+    lower, upper, rounds, converged = linf_epsilon(groups, epsilon_start(groups, w[start.vertices]))
     how = (
         f"epsilon by support refinement ({rounds} rounds)"
         if converged
         else f"epsilon between {lower:.6g} and {upper:.6g} after {rounds} rounds (lower given)"
     )
-    return LinfResult(lower, volume, False, how + "; " + vol_note)
+    return LinfResult(lower, volume, False, how + "; " + vol_note, rel, vol_lower)
 
 
 __all__ = [
     "LinfResult",
     "linf_quality",
+    "linf_epsilon",
+    "epsilon_start",
+    "linf_volume_estimate",
+    "whitening",
     "minkowski_vertices",
     "support",
     "hull_vertices",
