@@ -18,9 +18,11 @@ from grasp_quality.robustness import evaluate_measured, robust_quality
 from grasp_quality.wrench_space.contact_models import contact_wrench_groups
 from grasp_quality.wrench_space.measures import MEASURES, compute, measure_request
 from grasp_quality.wrench_space.measures.linf import (
+    epsilon_start,
     linf_epsilon,
     linf_quality,
     linf_volume_estimate,
+    minkowski_vertices,
 )
 
 
@@ -85,6 +87,8 @@ def test_linf_matches_the_hull_of_every_edge_sum(n, seed):
     assert got.exact
     assert got.volume == pytest.approx(vol, rel=1e-9)
     assert got.epsilon == pytest.approx(max(eps, 0.0), abs=1e-9)
+    l1 = evaluate_wrenches(g.reshape(-1, 6))  # exact volumes: the L1 space inside
+    assert got.volume >= l1.volume and got.epsilon >= l1.epsilon
 
 
 def test_support_refinement_and_volume_estimate_against_enumeration():
@@ -96,11 +100,49 @@ def test_support_refinement_and_volume_estimate_against_enumeration():
             break
     assert eps > 1e-3
     w = g.reshape(-1, 6)
-    lower, upper, _, converged = linf_epsilon(g, w[ConvexHull(w).vertices])
-    assert converged and lower <= eps + 1e-9 and upper >= eps - 1e-9
-    assert lower == pytest.approx(eps, abs=1e-8)
-    est, rel, _ = linf_volume_estimate(g)
-    assert abs(est - vol) <= 4 * rel * est
+    for start in (w[ConvexHull(w).vertices], epsilon_start(g, w[ConvexHull(w).vertices])):
+        lower, upper, _, converged = linf_epsilon(g, start)
+        assert converged and lower <= eps + 1e-9 and upper >= eps - 1e-9
+        assert lower == pytest.approx(eps, abs=1e-8)
+    est, rel, low = linf_volume_estimate(g)
+    assert low <= vol * (1 + 1e-9) and abs(est - vol) <= 3 * rel * est
+
+
+def test_volume_estimate_against_the_exact_sum():
+    """The estimator used above LINF_EXACT_CANDIDATES, on 12 grasps whose sum is hulled exactly
+    (hard and soft contacts, force closure or not): its exact lower bound lies between the L1
+    volume and the exact one; the estimate is within 3 of its stated standard errors on most
+    and within 5 on all (the stated error is somewhat optimistic: rho^6 has a heavy tail, and
+    on 48 such grasps 2 were beyond 3 and none beyond 5); the former estimator (about the
+    origin, ratio to conv(0, edges)) has standard errors several times larger."""
+    z = []
+    for n, edges, model in [(3, 8, "hard"), (4, 3, "hard"), (2, 6, "soft"), (3, 4, "soft")]:
+        for seed in range(3):
+            g = groups_of(*random_grasp(np.random.default_rng(100 + seed), n), model, edges=edges)
+            assert np.linalg.matrix_rank(g.reshape(-1, 6)) == 6
+            vol = ConvexHull(minkowski_vertices(g, limit=None)).volume
+            est, rel, low = linf_volume_estimate(g)
+            z.append((est - vol) / (rel * est))
+            assert evaluate_wrenches(g.reshape(-1, 6)).volume <= low <= vol * (1 + 1e-9)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                _, rel0, _ = linf_volume_estimate(g, whiten=0, inner=0, center=False)
+            assert not rel0 < 2 * rel  # nan (the origin on the sum's boundary) or larger
+    z = np.abs(np.array(z))
+    assert np.all(z <= 5) and np.mean(z <= 3) >= 0.75
+
+
+@pytest.mark.parametrize("name", ["grasp2", "grasp4", "grasp1"])
+def test_epsilon_from_the_axis_start_equals_the_l1_start(paper, name):
+    """epsilon_linf of the paper's grasps (6, 7 and 17 contacts x 8 edges) from the fast start
+    equals the former route's (refinement from the L1 hull), both certified to 1e-9."""
+    g = np.asarray(paper[name].wrench_groups)
+    w = g.reshape(-1, 6)
+    l1 = w[ConvexHull(w).vertices]
+    fast, ref = linf_epsilon(g, epsilon_start(g, l1)), linf_epsilon(g, l1)
+    assert fast[3] and ref[3]
+    assert fast[0] == pytest.approx(ref[0], rel=1e-9)
+    got = linf_quality(g, volume=False)
+    assert got.epsilon == fast[0] > paper[name].quality.epsilon
 
 
 def test_stacked_radial_programs_equal_one_program_per_direction():
@@ -136,7 +178,7 @@ def engine():
 @pytest.fixture(scope="module")
 def paper(engine):
     ex = load_examples()
-    return {k: ex[k].evaluate(engine) for k in ("grasp2", "grasp4", "figure3")}
+    return {k: ex[k].evaluate(engine) for k in ("grasp1", "grasp2", "grasp4", "figure3")}
 
 
 @pytest.mark.parametrize("name", ["grasp2", "grasp4", "figure3"])
@@ -148,6 +190,7 @@ def test_l1_space_inside_linf_space(paper, name):
     assert m["volume_l1"].value == ev.quality.volume
     assert m["epsilon_linf"].value >= m["epsilon_l1"].value
     assert m["volume_linf"].value >= m["volume_l1"].value
+    assert "exact lower bound" in m["volume_linf"].note  # an estimate here: says so
     if ev.quality.force_closure:  # the L-inf space holds n times the L1 ball at most
         assert m["epsilon_linf"].value > m["epsilon_l1"].value
 
