@@ -47,10 +47,11 @@ def linf_scaling(counts):
     print("1. L-infinity quality time against contacts (8 edges, random contacts on a sphere)")
     print(
         "   L1: evaluate_wrenches of the same edge wrenches. eps: epsilon_linf alone (support\n"
-        "   refinement from the 12 axis support points), eps before: from the L1 hull (the former\n"
-        "   start); vol: the whitened volume estimate with its relative standard error, vol\n"
-        "   before: the former estimator (ratio to conv(0, edges), no whitening); x L1: ratios to\n"
-        "   the L1 evaluation. All in this process; eps and eps before agree to the digit shown."
+        "   refinement from the 12 axis support points, 8 facets per round no two nearly\n"
+        "   parallel), eps before: the former route (from the L1 hull, the 8 nearest facets);\n"
+        "   vol: the whitened volume estimate and its relative standard error (se); vol before:\n"
+        "   the former estimator (about the origin, ratio to conv(0, edges), no whitening). x L1:\n"
+        "   ratios to the L1 evaluation. One process; eps and eps before agree to 1e-9."
     )
     print(
         f"   {'contacts':>8} {'L1 ms':>7} {'eps s':>6} {'x L1':>5} {'before s':>8} {'x L1':>5}"
@@ -78,7 +79,7 @@ def linf_scaling(counts):
         new = linf_epsilon(g, epsilon_start(g, start))
         t2 = time.perf_counter() - t
         t = time.perf_counter()
-        old = linf_epsilon(g, start)
+        old = linf_epsilon(g, start, batch=8, max_cos=2.0)
         t3 = time.perf_counter() - t
         assert new[3] and old[3] and abs(new[0] - old[0]) <= 1e-9 * max(1.0, old[0])
         t = time.perf_counter()

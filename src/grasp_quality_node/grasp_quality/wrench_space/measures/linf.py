@@ -15,12 +15,12 @@ force (all ``(g + 1)^n`` edge sums) and refuses beyond about 10 contacts. Here:
   Start from the hull of the support points along the 12 axis directions +-e_k (inside K, and
   with far fewer points than the L1 hull: rounds re-hull fewer points; the L1 hull's vertices
   are added when those 12 do not hold the origin strictly inside); each round queries ``h``
-  along the normals of the facets
-  nearest the origin and adds the support points (vertices of K) beyond them, and hulls again
-  (not with Qhull's incremental mode: after a precision error in an addition it ends the whole
-  process, exit code 7, seen on a paper grasp). The nearest facet
-  distance is a lower bound of epsilon (the polytope lies inside K) and the smallest ``h(u)`` seen
-  over unit ``u`` an upper bound; it stops when they agree to LINF_EPSILON_RTOL.
+  along the normals of up to ROUND_BATCH facets nearest the origin, no two nearly parallel,
+  adds the support points (vertices of K) beyond them, and hulls again (not with Qhull's
+  incremental mode: after a precision error in an addition it ends the whole process, exit
+  code 7, seen on a paper grasp). The nearest facet distance is a lower bound of epsilon (the
+  polytope lies inside K) and the smallest ``h(u)`` seen over unit ``u`` an upper bound; it
+  stops when they agree to LINF_EPSILON_RTOL.
 * **volume_linf estimated** by the radial function, ``vol = (1/6) integral of rho(u)^6`` over unit
   directions, as a ratio to an exactly hulled inner polytope P (inside K):
   ``vol(K) ~ vol(P) * sum rho_K^6 / sum rho_P^6`` over LINF_VOLUME_DIRECTIONS fixed (seeded,
@@ -29,7 +29,8 @@ force (all ``(g + 1)^n`` edge sums) and refuses beyond about 10 contacts. Here:
   (LINF_WHITEN_ROUNDS times: the covariance of support points becomes the identity; volumes
   scale by the map's determinant), since the paper's grasps give very elongated spaces, and (b)
   P = conv(0, all edge wrenches, support points along LINF_INNER_DIRECTIONS directions), much
-  closer to K than conv(0, edges) alone. Since ``rho_K >= rho_P`` in every direction the
+  closer to K than conv(0, edges) alone, and (c) both radial functions are taken about the mean
+  of P's vertices, not the origin (a vertex of every cone, often near K's boundary). Since ``rho_K >= rho_P`` in every direction the
   estimate is never below vol(P) >= vol(conv(0, edges)) >= volume_l1: vol(P) is an exact lower
   bound. The result carries the estimate's relative standard error (delta method over the
   antithetic pairs) and that lower bound; the note gives both.
@@ -60,8 +61,14 @@ from grasp_quality.defaults import (
 from grasp_quality.validate import as_finite_array
 from grasp_quality.wrench_space.quality import FORCE_CLOSURE_TOL, RANK_RTOL
 
-#: Facets whose support is queried per refinement round.
+#: Facets whose support is queried per refinement round: the nearest ones below the upper bound,
+#: skipping a facet whose normal is within ROUND_MAX_COS (cosine) of one already picked (the
+#: support points of near-parallel facets are mostly the same region's; measured on the
+#: benchmark's and the paper's grasps, about 1.5 x fewer seconds than the 4 or 8 nearest).
 ROUND_BATCH = 8
+ROUND_MAX_COS = 0.99
+#: Candidates (nearest facets) scanned for that pick per round.
+ROUND_SCAN = 400
 #: Directions per stacked radial linear program (radial_lps).
 RADIAL_CHUNK = 64
 
@@ -140,10 +147,29 @@ def epsilon_start(groups: np.ndarray, l1_vertices: np.ndarray | None = None) -> 
     return np.vstack([pts, l1_vertices])
 
 
-def linf_epsilon(groups: np.ndarray, start: np.ndarray) -> tuple[float, float, int, bool]:
+def _diverse(normals, candidates, batch, max_cos):
+    """Up to `batch` of `candidates` (indices into (F, 6) unit `normals`, nearest first), each
+    with a cosine below `max_cos` to every one picked before it."""
+    chosen: list[int] = []
+    for f in candidates:
+        if not chosen or float((normals[chosen] @ normals[f]).max()) < max_cos:
+            chosen.append(int(f))
+            if len(chosen) >= batch:
+                break
+    return np.array(chosen, dtype=int)
+
+
+def linf_epsilon(
+    groups: np.ndarray,
+    start: np.ndarray,
+    batch: int = ROUND_BATCH,
+    max_cos: float = ROUND_MAX_COS,
+) -> tuple[float, float, int, bool]:
     """(lower, upper, rounds, converged): bounds on the distance from the origin to the
     boundary of the cone sum, refined from the hull of `start` (points of the sum with the
-    origin strictly inside their hull, e.g. all edge wrenches of a force-closure grasp)."""
+    origin strictly inside their hull, e.g. all edge wrenches of a force-closure grasp),
+    querying up to `batch` facets per round, no two with a cosine of `max_cos` or more (above 1:
+    the `batch` nearest, the former rule, kept for bench_measures)."""
     pts = start
     upper, rounds = np.inf, 0
     scale = max(1.0, float(np.abs(groups).sum(axis=(0, 1)).max()))
@@ -153,14 +179,13 @@ def linf_epsilon(groups: np.ndarray, start: np.ndarray) -> tuple[float, float, i
         d = -hull.equations[:, 6]
         order = np.argsort(d)
         lower = float(d[order[0]])
-        pick = order[:ROUND_BATCH]
-        pick = pick[d[pick] < upper]
+        pick = _diverse(hull.equations[:, :6], order[d[order] < upper][:ROUND_SCAN], batch, max_cos)
         h, points = support(groups, hull.equations[pick, :6])
         upper = min(upper, float(h.min()) if len(h) else upper)
         converged = upper - lower <= LINF_EPSILON_RTOL * scale
-        if converged or rounds >= LINF_MAX_ROUNDS:
-            return lower, upper, rounds, converged
         beyond = h - d[pick] > LINF_EPSILON_RTOL * scale
+        if converged or rounds >= LINF_MAX_ROUNDS or not beyond.any():  # (nothing to add: stop)
+            return lower, upper, rounds, converged
         pts = np.vstack([pts, np.unique(points[beyond], axis=0)])
         rounds += 1
 
