@@ -30,9 +30,10 @@ force (all ``(g + 1)^n`` edge sums) and refuses beyond about 10 contacts. Here:
   scale by the map's determinant), since the paper's grasps give very elongated spaces, and (b)
   P = conv(0, all edge wrenches, support points along LINF_INNER_DIRECTIONS directions), much
   closer to K than conv(0, edges) alone, and (c) both radial functions are taken about the mean
-  of P's vertices, not the origin (a vertex of every cone, often near K's boundary). Since ``rho_K >= rho_P`` in every direction the
-  estimate is never below vol(P) >= vol(conv(0, edges)) >= volume_l1: vol(P) is an exact lower
-  bound. The result carries the estimate's relative standard error (delta method over the
+  of P's vertices, not the origin (a vertex of every cone, often near K's boundary). Since
+  ``rho_K >= rho_P`` in every direction the estimate is never below vol(P) >=
+  vol(conv(0, edges)) >= volume_l1: vol(P) is an exact lower bound. The result carries the
+  estimate's relative standard error (delta method over the
   antithetic pairs) and that lower bound; the note gives both.
 
 Input: (n, g, 6) wrench groups (``contact_models.contact_wrench_groups``). Units as the L1 space's.
