@@ -109,7 +109,7 @@ LINF_VOLUME_SEED = 20260101
 #: LINF_INNER_DIRECTIONS directions besides the origin and the edge wrenches.
 LINF_WHITEN_ROUNDS = 2
 LINF_WHITEN_DIRECTIONS = 64
-LINF_INNER_DIRECTIONS = 256
+LINF_INNER_DIRECTIONS = 512
 
 #: Search strategies (grasp_quality.status.SearchStrategy): the grid by default (the paper's).
 DEFAULT_STRATEGY = "grid"
