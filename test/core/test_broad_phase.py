@@ -33,41 +33,54 @@ def test_box_index_matches_brute_force(seed):
         np.testing.assert_array_equal(index.overlapping(q_lo, q_hi), brute)
 
 
-def test_outer_proxy_distances_are_lower_bounds_and_exact_near():
-    """Barrett's links at many poses around a 20k-triangle sphere: with `far`, a distance
-    above far is at most the exact one; at or below far it is the exact one; the pre-check's
-    verdicts are the exact ones."""
-    hand = registry.load_hand_by_id("barrett")
-    mesh = trimesh.creation.icosphere(subdivisions=5, radius=0.035)
+@pytest.mark.parametrize(
+    "hand_id, mesh",
+    [
+        ("barrett", trimesh.creation.icosphere(subdivisions=5, radius=0.035)),
+        # a cylinder's rim: where fcl's GJK against the bounding polytope overestimated
+        ("dlr", trimesh.creation.cylinder(radius=0.03, height=0.06, sections=5000)),
+        ("barrett", trimesh.creation.cylinder(radius=0.03, height=0.06, sections=5000)),
+    ],
+)
+def test_half_space_bounds_are_lower_bounds_and_exact_near(hand_id, mesh):
+    """A hand's links at many poses around a fine mesh, half of them close to its surface:
+    with `far`, a distance above far is at most the exact one; at or below far it is the exact
+    one; the pre-check's verdicts are the exact ones."""
+    hand = registry.load_hand_by_id(hand_id)
     assert len(mesh.faces) >= PROXY_MIN_TRIANGLES
     scene = build_scene(hand, mesh)
-    assert scene.proxy_obj is not None
+    exact_scene = build_scene(hand, mesh)
+    exact_scene.proxy = None  # the exact pre-check
+    assert scene.proxy is not None
     rng = np.random.default_rng(1)
-    far = 1e-3
+    far = 1e-4
     used = 0
-    for _ in range(150):
-        link = str(rng.choice([n for n in hand.links if hand.links[n].shapes]))
+    links = [n for n in hand.links if hand.links[n].shapes]
+    verts = np.asarray(mesh.vertices)
+    for i in range(300):
+        link = str(rng.choice(links))
         T = np.eye(4)
         q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
         T[:3, :3] = q * np.sign(np.linalg.det(q))
-        T[:3, 3] = rng.normal(size=3) * rng.uniform(0.0, 0.08)
-        exact = link_distance(scene, link, T)
+        if i % 2:  # near the surface: a mesh vertex (the rim's among them) plus a little
+            T[:3, 3] = verts[rng.integers(len(verts))] + rng.normal(size=3) * 0.01
+        else:
+            T[:3, 3] = rng.normal(size=3) * rng.uniform(0.0, 0.08)
+        exact = link_distance(exact_scene, link, T)
         before = scene.proxy_queries
         bound = link_distance(scene, link, T, far)
         used += scene.proxy_queries > before
         if bound > far:
-            assert bound <= exact + 1e-9
+            assert bound <= exact + 1e-12, (link, bound, exact)
         else:
             assert bound == exact
         poses = {link: T}
-        fine = build_scene(hand, mesh)
-        fine.proxy_obj = None  # the exact pre-check
-        assert penetrating_links(scene, poses) == penetrating_links(fine, poses)
-    assert used > 10  # the proxy answered a good share of the far queries
+        assert penetrating_links(scene, poses) == penetrating_links(exact_scene, poses)
+    assert used > 10  # the bounds answered a good share of the far queries
 
 
 @pytest.mark.parametrize("spread, z", [(1.047, -0.0678), (0.0, -0.062), (0.5, -0.07)])
-def test_closing_with_the_proxy_takes_the_same_steps(spread, z):
+def test_closing_with_the_bounds_takes_the_same_steps(spread, z):
     """The proxy only leaves out exact queries that cannot set a step: the closed joints and
     every finger's outcome are identical with and without it, with fewer exact queries."""
     hand = registry.load_hand_by_id("barrett")
@@ -76,7 +89,7 @@ def test_closing_with_the_proxy_takes_the_same_steps(spread, z):
     pose[2, 3] = z
     with_proxy = build_scene(hand, mesh)
     without = build_scene(hand, mesh)
-    without.proxy_obj = None
+    without.proxy = None
     a, info_a = close_fingers(hand, mesh, pose, {"spread": spread}, with_proxy)
     b, info_b = close_fingers(hand, mesh, pose, {"spread": spread}, without)
     assert a == b

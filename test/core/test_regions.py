@@ -19,7 +19,7 @@ from grasp_quality.engine import OK, Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.features import curvature_along, mesh_features, smooth_surface
 from grasp_quality.model import registry
-from grasp_quality.model.objects import load_object
+from grasp_quality.model.objects import load_object, object_from_mesh
 
 USER_MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
 
@@ -193,6 +193,25 @@ def test_pads_on_a_capsule_side_are_two_lines_at_every_tessellation(engine, x):
     ref = eps[CAPSULE_COUNTS[-1]]
     for e in eps.values():
         assert e == pytest.approx(ref, rel=0.05), eps
+
+
+@pytest.mark.parametrize(
+    "lat, lon, radius", [(16, 64, 0.02), (32, 64, 0.02), (24, 64, 0.015), (20, 64, 0.01)]
+)
+def test_pads_on_a_uv_sphere_of_flat_strips_are_two_points(engine, lat, lon, radius):
+    """A UV sphere of fewer rings than meridians: a pad touches one flat strip of quads, bent
+    only at its border. The mesh's curvature about the contact must see that border (else the
+    strip would pass for flat and the two pads for force closure)."""
+    m = trimesh.creation.uv_sphere(radius=1.0, count=[lat, lon])
+    m.apply_scale(radius)
+    oid = f"uvstrip_{lat}_{lon}_{int(radius * 1e3)}"
+    registry.register_object(object_from_mesh(oid, m.vertices, m.faces, "wood", 0.1))
+    try:
+        ev = _jaw(engine, oid)
+        assert [p.type for p in ev.patches] == ["point", "point"], ev.message
+        assert not ev.quality.force_closure
+    finally:
+        registry.unregister_object(oid)
 
 
 def test_pads_on_a_box_are_its_faces_at_every_tessellation(engine):

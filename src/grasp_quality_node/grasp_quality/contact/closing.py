@@ -187,7 +187,7 @@ class _Sweep:
         self.samples = 0
         # link -> (t, distance at t, whether exact: else a lower bound from the proxy)
         self.last: dict[str, tuple[float, float, bool]] = {}
-        self.proxy = scene.proxy_obj is not None
+        self.proxy = scene.proxy is not None
 
     def _poses(self, t: float) -> dict[str, np.ndarray]:
         P = dict(self.fixed)

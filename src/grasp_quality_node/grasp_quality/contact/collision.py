@@ -16,17 +16,20 @@ pairs are queried.
 Far queries on fine meshes. fcl's distance to a mesh of many triangles is slow when the link is
 far (its bounding volumes prune poorly when all of a curved surface is about as far): 0.8 ms
 against a 20k-triangle sphere at 30 mm, 30 us at 0.1 mm. An object of at least
-`PROXY_MIN_TRIANGLES` triangles therefore also gets an outer convex proxy: the intersection of
-the half-spaces bounding it along `PROXY_DIRECTIONS` fixed directions (it contains the object,
-so the distance to it is a lower bound of the distance to the object, computed by GJK in tens
-of microseconds). A query that only needs to know whether the distance exceeds some `far`
-(the pre-check, the engine's "is this link touching") takes the proxy's distance when it is
-above `far`, and the exact distance otherwise; an answer at or below `far` is always exact.
-Closing uses it only as a bound (`link_lower_bound`) to leave out exact queries of links that
-cannot limit the step or touch: its steps still come from exact distances only, so it takes
-the same steps and stops at the same place as without the proxy. (Steps taken from the proxy's
-distances would move where in the tolerance band a finger stops, and with it the contact
-regions: Barrett on a 20k-triangle sphere, epsilon 0.0340 -> 0.0300.)
+`PROXY_MIN_TRIANGLES` triangles therefore also gets half-space bounds: along `PROXY_DIRECTIONS`
+fixed unit directions u, h_u = max over the object's vertices of u . v, so the object lies in
+every half-space u . x <= h_u. A shape whose points all have u . x >= h_u + d for some u is at
+least d from the object: max over u of (min over the shape of u . x - h_u) is a lower bound of
+its distance (numpy, microseconds; min over a mesh shape's vertices, centre less radius for a
+sphere). Not fcl's GJK against the convex polytope of those half-spaces: its tolerance
+overestimates distances by up to 0.25 mm near a cylinder's rim, so it is no bound. A query that
+only needs to know whether the distance exceeds some `far` (the pre-check, the engine's "is
+this link touching") takes the bound when it is above `far`, and the exact distance otherwise;
+an answer at or below `far` is always exact. Closing uses the bound only to leave out exact
+queries of links that cannot limit the step or touch (`link_lower_bound`): its steps still come
+from exact distances only, so it takes the same steps and stops at the same place as without
+it. (Steps taken from the bounds would move where in the tolerance band a finger stops, and
+with it the contact regions: Barrett on a 20k-triangle sphere, epsilon 0.0340 -> 0.0300.)
 """
 
 from __future__ import annotations
@@ -38,7 +41,6 @@ from dataclasses import dataclass, field
 import fcl
 import numpy as np
 import trimesh
-from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.model.hand import Hand
@@ -48,9 +50,9 @@ from grasp_quality.model.shapes import SPHERE, Shape
 ZERO_DISTANCE = 1e-12
 #: contacts asked of fcl for a penetration depth (pre-check only)
 MAX_CONTACTS = 64
-#: objects with at least this many triangles get an outer convex proxy (see the module doc)
+#: objects with at least this many triangles get half-space bounds (see the module doc)
 PROXY_MIN_TRIANGLES = 2000
-#: directions of the proxy's bounding planes (a Fibonacci sphere, plus the six axes)
+#: directions of the half-space bounds (a Fibonacci sphere, plus the six axes)
 PROXY_DIRECTIONS = 128
 
 
@@ -107,6 +109,7 @@ class _ShapeObj:
     solid: bool  # fcl treats it as a solid (sphere, convex): GJK sees containment
     triangles: np.ndarray | None = None  # (F, 3, 3) shape frame, non-convex meshes only
     bounds: np.ndarray | None = None  # (2, 3) shape-frame AABB of a non-convex mesh
+    points: np.ndarray | None = None  # (k, 3) shape-frame vertices of a mesh (half-space bound)
 
 
 @dataclass(eq=False)
@@ -119,8 +122,8 @@ class CollisionScene:
     links: dict[str, list[_ShapeObj]]  # only links with shapes
     request: fcl.DistanceRequest = field(default_factory=fcl.DistanceRequest)
     queries: int = 0  # fcl distance calls so far (statistics)
-    proxy_obj: fcl.CollisionObject | None = None  # outer convex proxy (fine meshes only)
-    proxy_queries: int = 0  # distance calls answered by the proxy (statistics)
+    proxy: HalfSpaces | None = None  # half-space bounds of the object (fine meshes only)
+    proxy_queries: int = 0  # lower bounds computed from them (statistics)
 
 
 def _directions(n: int) -> np.ndarray:
@@ -132,27 +135,26 @@ def _directions(n: int) -> np.ndarray:
     return np.vstack([np.stack([r * np.cos(phi), r * np.sin(phi), z], 1), np.eye(3), -np.eye(3)])
 
 
-def outer_proxy(vertices: np.ndarray, directions: int = PROXY_DIRECTIONS) -> fcl.Convex | None:
-    """A convex polytope containing every vertex of (n, 3) (so the mesh's convex hull): the
-    intersection of the half-spaces u . x <= max_v u . v over fixed unit directions u. None when
-    the vertices span no volume."""
-    v = np.asarray(vertices, dtype=float)
+@dataclass(frozen=True, eq=False)
+class HalfSpaces:
+    """The object lies in every half-space u . x <= h: normals (k, 3) unit, offsets (k,) (m)."""
+
+    normals: np.ndarray
+    offsets: np.ndarray
+
+    def separation(self, points: np.ndarray, radius: float = 0.0) -> float:
+        """A lower bound (m, may be negative: no separation shown) of the distance from the
+        object to the convex hull of points (n, 3) grown by `radius`."""
+        return float(np.max((self.normals @ points.T).min(axis=1) - self.offsets)) - radius
+
+
+def half_spaces(vertices: np.ndarray, directions: int = PROXY_DIRECTIONS) -> HalfSpaces:
+    """The object's half-space bounds along fixed unit directions, from its vertices (n, 3)."""
     u = _directions(directions)
-    h = (v @ u.T).max(axis=0)
-    inner = v.mean(axis=0)
-    if np.min(h - u @ inner) <= 1e-9 * max(float(np.ptp(v)), 1e-300):
-        return None
-    try:
-        corners = HalfspaceIntersection(np.hstack([u, -h[:, None]]), inner).intersections
-        hull = ConvexHull(corners)
-    except (QhullError, ValueError):
-        return None
-    pts = np.ascontiguousarray(corners[hull.vertices], dtype=np.float64)
-    remap = np.full(len(corners), -1, dtype=np.int64)
-    remap[hull.vertices] = np.arange(len(hull.vertices))
-    tris = remap[hull.simplices]
-    faces = np.hstack([np.full((len(tris), 1), 3), tris]).astype(np.int64).ravel()
-    return fcl.Convex(pts, len(tris), faces)
+    h = (np.asarray(vertices, dtype=float) @ u.T).max(axis=0)
+    for a in (u, h):
+        a.setflags(write=False)
+    return HalfSpaces(u, h)
 
 
 def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
@@ -174,12 +176,13 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
                 ref,
                 solid=not isinstance(geom, fcl.BVHModel),
             )
+            if s.kind != SPHERE:
+                entry.points = np.asarray(s.mesh.vertices, dtype=float)
             if not entry.solid:
                 entry.triangles = np.asarray(s.mesh.vertices)[np.asarray(s.mesh.faces)]
                 entry.bounds = np.asarray(s.mesh.bounds, dtype=float)
             entries.append(entry)
         links[name] = entries
-    proxy = outer_proxy(verts) if len(faces) >= PROXY_MIN_TRIANGLES else None
     return CollisionScene(
         hand,
         object_mesh,
@@ -187,39 +190,41 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
         verts[faces],
         np.array([verts.min(axis=0), verts.max(axis=0)]),
         links,
-        proxy_obj=None if proxy is None else fcl.CollisionObject(proxy, fcl.Transform()),
+        proxy=half_spaces(verts) if len(faces) >= PROXY_MIN_TRIANGLES else None,
     )
 
 
-def _shape_distance(scene: CollisionScene, e: _ShapeObj, far: float | None) -> float:
-    """Distance of shape `e` (transform set) to the object; with `far`, the proxy's lower bound
-    when that is above `far`."""
-    if far is not None and scene.proxy_obj is not None:
-        d = fcl.distance(e.obj, scene.proxy_obj, scene.request, fcl.DistanceResult())
-        if d > far:
-            scene.proxy_queries += 1
-            return float(d)
+def _bound(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> float:
+    """The half-space lower bound of shape `e`'s distance to the object, its frame at T (4, 4)
+    in the object frame."""
+    scene.proxy_queries += 1
+    if e.shape.kind == SPHERE:
+        return scene.proxy.separation(T[:3, 3][None], float(e.shape.radius))
+    return scene.proxy.separation(e.points @ T[:3, :3].T + T[:3, 3])
+
+
+def _shape_distance(scene: CollisionScene, e: _ShapeObj, T: np.ndarray, far: float | None):
+    """Distance of shape `e` (its frame at T, fcl transform set) to the object; with `far`, the
+    half-space lower bound when that is above `far`."""
+    if far is not None and scene.proxy is not None:
+        b = _bound(scene, e, T)
+        if b > far:
+            return b
     scene.queries += 1
     return float(fcl.distance(e.obj, scene.object_obj, scene.request, fcl.DistanceResult()))
 
 
 def link_lower_bound(scene: CollisionScene, link: str, pose_in_object: np.ndarray) -> float:
-    """A lower bound (m) of `link`'s distance to the object from the object's outer proxy
-    (cheap); 0.0 when the scene has no proxy or the link reaches into it; inf without
-    geometry."""
+    """A lower bound (m) of `link`'s distance to the object from its half-space bounds (cheap);
+    0.0 when the scene has none or they show no separation; inf without geometry."""
     entries = scene.links.get(link)
     if not entries:
         return float("inf")
-    if scene.proxy_obj is None:
+    if scene.proxy is None:
         return 0.0
     best = float("inf")
     for e in entries:
-        T = pose_in_object @ e.shape.origin
-        e.obj.setRotation(T[:3, :3])
-        e.obj.setTranslation(T[:3, 3])
-        d = fcl.distance(e.obj, scene.proxy_obj, scene.request, fcl.DistanceResult())
-        scene.proxy_queries += 1
-        best = min(best, max(float(d), 0.0))
+        best = min(best, max(_bound(scene, e, pose_in_object @ e.shape.origin), 0.0))
         if best <= 0.0:
             return 0.0
     return best
@@ -232,7 +237,7 @@ def link_distance(
     the link's shapes; 0.0 when they touch or intersect; inf for a link without geometry.
 
     With `far` (m), a value above `far` may be a lower bound of the distance (the object's
-    outer proxy, see the module doc); a value at or below `far` is always exact."""
+    half-space bounds, see the module doc); a value at or below `far` is always exact."""
     entries = scene.links.get(link)
     if not entries:
         return float("inf")
@@ -241,7 +246,7 @@ def link_distance(
         T = pose_in_object @ e.shape.origin
         e.obj.setRotation(T[:3, :3])
         e.obj.setTranslation(T[:3, 3])
-        d = _shape_distance(scene, e, far)
+        d = _shape_distance(scene, e, T, far)
         if d < best:
             best = d
         if best <= ZERO_DISTANCE:
@@ -287,7 +292,7 @@ def penetrating_links(
             T = pose @ e.shape.origin
             e.obj.setRotation(T[:3, :3])
             e.obj.setTranslation(T[:3, 3])
-            d = _shape_distance(scene, e, tolerance)
+            d = _shape_distance(scene, e, T, tolerance)
             if d <= ZERO_DISTANCE:
                 if _penetration_depth(scene, e) > tolerance:
                     hit = True

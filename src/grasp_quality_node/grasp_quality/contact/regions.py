@@ -31,16 +31,15 @@ module turns the findings of one link that lie on one smooth part of the object 
    (a scanned surface's noise averages out; exact between vertices that lie on the smooth
    surface, as on a coarse sphere). (b) The normal curvature along the axis, from the mesh's
    bent edges in a ball about the region (`SmoothSurface.bending`, the normal-cycle estimate),
-   times the extent; the ball is at least as wide as the shortest edge of the triangle at the
-   region's middle, so it holds the edges around that triangle (a skinny triangle's two long
-   sides). (a) alone is wrong inside long triangles whose corners are shared with a differently
-   bent part: on a capsule's side the corner normals lean towards the caps, so the straight side
-   would seem to turn and a pad's LINE would collapse to a POINT; the side's edges all run along
-   its axis, and (b) sees that it does not bend along it. Both are measured over the middle
-   `CENTRAL` share of the extent: a line that runs onto a capsule's rounded end is straight
-   where it lies, though the surface turns at its end. A PLANE outline is simplified to at most
-   `max_vertices` vertices (dropping the vertex whose removal loses least area: the polygon
-   stays inside the hull, so the wrenches are a subset and epsilon a lower bound).
+   times the extent; the ball reaches one mesh edge past the region on every side, so the mesh's
+   bends at the region's border count (a pad on a UV sphere touches one flat strip of quads,
+   bent at its border) and bends farther away do not. (a) alone is wrong inside long triangles
+   whose corners are shared with a differently bent part: on a capsule's side the corner normals
+   lean towards the caps, so the straight side would seem to turn and a pad's LINE would
+   collapse to a POINT; the side's edges all run along its axis, and (b) sees that it does not
+   bend along it. (b) needs the smooth region (`region` >= 0). A PLANE outline is simplified to
+   at most `max_vertices` vertices (dropping the vertex whose removal loses least area: the
+   polygon stays inside the hull, so the wrenches are a subset and epsilon a lower bound).
 5. Every vertex of a region lies on the object surface and carries its own surface normal
    (`ContactPatch.normals`): a curved region keeps its spread of normals.
 """
@@ -66,8 +65,6 @@ FLAT_TURNING = math.radians(0.1)
 #: along an axis where the object surface's sagitta over the region exceeds this many contact
 #: tolerances, the link follows the curvature (the region is not the tolerance band alone)
 CONFORM_SAGITTA = 2.0
-#: the share of a region's extent, about its middle, over which its turning is measured
-CENTRAL = 0.8
 
 
 class SurfaceQuery:
@@ -175,14 +172,7 @@ def simplify_polygon(xy: np.ndarray, max_vertices: int) -> np.ndarray:
 
 
 def _turning(x: np.ndarray, y: np.ndarray, extent: float) -> float:
-    """|least-squares slope of y on x| * extent (rad, for y a normal component), the slope over
-    the points in the middle CENTRAL share of the extent (all of them when those span less than
-    half the extent: a coarse sampling): a line along a capsule's straight side that runs onto
-    its rounded ends is straight where it is, and its ends do not make it turn."""
-    span = x.max() - x.min()
-    central = np.abs(x - 0.5 * (x.min() + x.max())) <= 0.5 * CENTRAL * span
-    if np.count_nonzero(central) >= 3 and np.ptp(x[central]) >= 0.5 * span:
-        x, y = x[central], y[central]
+    """|least-squares slope of y on x| * extent (rad, for y a normal component)."""
     dx = x - x.mean()
     var = dx @ dx
     if var <= 0:
@@ -217,9 +207,12 @@ def region_of(
     a3, b3 = axis @ basis, perp @ basis
     len_a, len_b = along[1] - along[0], across[1] - across[0]
     middle = c + (0.5 * (along[0] + along[1]) * axis + 0.5 * (across[0] + across[1]) * perp) @ basis
-    bend = _bending(query, middle, nbar, CENTRAL * max(len_a, len_b), region)
-    turn_a = min(_turning(xy @ axis, normals @ a3, len_a), curvature_along(bend, nbar, a3) * len_a)
-    turn_b = min(_turning(xy @ perp, normals @ b3, len_b), curvature_along(bend, nbar, b3) * len_b)
+    turn_a = _turning(xy @ axis, normals @ a3, len_a)
+    turn_b = _turning(xy @ perp, normals @ b3, len_b)
+    if region >= 0:  # the mesh's own curvature, over the region's smooth part only
+        bend = _bending(query, middle, max(len_a, len_b), region)
+        turn_a = min(turn_a, curvature_along(bend, nbar, a3) * len_a)
+        turn_b = min(turn_b, curvature_along(bend, nbar, b3) * len_b)
     conform_a = _conforms(turn_a, len_a, tol)
     conform_b = len_b <= eps or _conforms(turn_b, len_b, tol)
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
@@ -240,15 +233,16 @@ def region_of(
     return "point", *_on_surface(query, c + centre @ basis, region)
 
 
-def _bending(
-    query: SurfaceQuery, c: np.ndarray, normal: np.ndarray, extent: float, region: int
-) -> np.ndarray:
+def _bending(query: SurfaceQuery, c: np.ndarray, extent: float, region: int) -> np.ndarray:
     """The object surface's curvature tensor (3, 3) about the region's middle `c` (see
-    `SmoothSurface.bending`), over a ball of half the region's `extent` (m) and at least the
-    shortest edge of the triangle there (so that the ball meets the mesh's bent edges)."""
+    `SmoothSurface.bending`), over a ball reaching one mesh edge (the shortest of the triangle
+    at `c`) past the region's `extent` (m) on every side: the mesh's bends at the region's
+    border count (a pad on a UV sphere touches one flat strip of quads, bent at its border),
+    bends farther away do not (a capsule's caps, 30 mm from a pad on its side)."""
     q, k, _, _ = query.closest(c, region)
     t = query.obj.tri[k]
-    radius = max(0.5 * extent, float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1))))
+    edge = float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)))
+    radius = 0.5 * extent + edge
     obj = query.obj
     near = obj.tri_index.overlapping(q - radius, q + radius)
     near = near[query.surf.tri_region[near] == region]
@@ -306,7 +300,6 @@ def _on_surface(query: SurfaceQuery, points: np.ndarray, region: int):
 __all__ = [
     "FLAT_TURNING",
     "CONFORM_SAGITTA",
-    "CENTRAL",
     "SurfaceQuery",
     "simplify_polygon",
     "region_of",
