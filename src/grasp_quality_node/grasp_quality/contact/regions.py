@@ -139,23 +139,16 @@ class SurfaceQuery:
         near = tris[d <= max(eps, d.min() + 1e-12)]
         return near if len(near) else np.array([k])
 
-    def project(self, p: np.ndarray, region: int = -1) -> tuple[np.ndarray, np.ndarray]:
-        """(point on the surface (3,), inward unit normal (3,)) nearest to p (on smooth region
-        `region` when >= 0: a region's normals never come from across a sharp edge)."""
-        q, k, _, _ = self.closest(p, region)
-        return q, -self.surf.normal_at(k, q, self.obj.tri[k])
-
     def project_many(self, points: np.ndarray, region: int = -1) -> tuple[np.ndarray, np.ndarray]:
-        """`project` for many points (n, 3): (surface points (n, 3), inward unit normals)."""
+        """(points on the surface (n, 3), inward unit normals (n, 3)) nearest to points (n, 3)
+        (on smooth region `region` when >= 0: a region's normals never come from across a sharp
+        edge)."""
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         self.batch(pts, region)
         rec = [self._memo[(p.tobytes(), region)] for p in pts]
         q = np.array([r[0] for r in rec]).reshape(-1, 3)
         k = np.array([r[1] for r in rec], dtype=np.int64)
         return q, -self.surf.normals_at(k, q, self.obj.tri[k])
-
-    def inward_normal(self, p: np.ndarray, region: int = -1) -> np.ndarray:
-        return self.project(p, region)[1]
 
 
 def simplify_polygon(xy: np.ndarray, max_vertices: int) -> np.ndarray:
@@ -201,7 +194,7 @@ def region_of(
     xy = (points - c) @ basis.T
     hull = _hull(xy, eps)
     if len(hull) == 1:
-        return "point", *_on_surface(query, c + xy[hull] @ basis, region)
+        return "point", *query.project_many(c + xy[hull] @ basis, region)
     width, axis, along, across = width_and_axis(xy[hull])
     perp = np.array([-axis[1], axis[0]])
     a3, b3 = axis @ basis, perp @ basis
@@ -222,15 +215,15 @@ def region_of(
         and not (width <= eps or (width <= narrow and len_a >= narrow_aspect * width))
     ):
         poly = xy[hull][simplify_polygon(xy[hull], max_vertices)]
-        return "plane", *_on_surface(query, c + poly @ basis, region)
+        return "plane", *query.project_many(c + poly @ basis, region)
     if conform_a:
         ends = np.array([t * axis + mid_b * perp for t in along])
-        return "line", *_on_surface(query, c + ends @ basis, region)
+        return "line", *query.project_many(c + ends @ basis, region)
     if conform_b and len_b > eps:
         ends = np.array([mid_a * axis + t * perp for t in across])
-        return "line", *_on_surface(query, c + ends @ basis, region)
+        return "line", *query.project_many(c + ends @ basis, region)
     centre = (mid_a * axis + mid_b * perp)[None]
-    return "point", *_on_surface(query, c + centre @ basis, region)
+    return "point", *query.project_many(c + centre @ basis, region)
 
 
 def _bending(query: SurfaceQuery, c: np.ndarray, extent: float, region: int) -> np.ndarray:
@@ -291,10 +284,6 @@ def _conforms(turning: float, extent: float, tol: float) -> bool:
     object's normal turns by `turning` (rad): the surface is flat there, or its sagitta over the
     extent (turning * extent / 8, a circular arc) is more than the tolerance band explains."""
     return turning <= FLAT_TURNING or turning * extent / 8.0 > CONFORM_SAGITTA * tol
-
-
-def _on_surface(query: SurfaceQuery, points: np.ndarray, region: int):
-    return query.project_many(points, region)
 
 
 __all__ = [

@@ -321,7 +321,7 @@ class SmoothSurface:
         e e^T / area in ball, over unit edge directions e. An edge bends the surface across
         itself, not along itself, so the normal curvature along a tangent direction u is
         trace(T) - u^T T u (`curvature_along`). `tri` (k, 3, 3) are the region's triangles near the
-        ball, for its area (each triangle's share sampled at fixed barycentric points).
+        ball, for its area (exact: `area_in_ball`).
         Zero when no bent edge or no area lies in the ball."""
         c = np.asarray(centre, dtype=float)
         sel = self.bend_index.overlapping(c - radius, c + radius)
@@ -345,23 +345,10 @@ class SmoothSurface:
             return out
         return np.einsum("i,ij,ik->jk", angle * inside, e, e) / area
 
-    def normal_at(self, tri: int, point: np.ndarray, corners: np.ndarray) -> np.ndarray:
-        """(3,) outward unit normal at `point` (3,) on triangle `tri` (corners (3, 3)),
-        interpolated from its corner normals (barycentric)."""
-        a, b, c = corners
-        n = _cross3(b - a, c - a)
-        nn = n @ n
-        if nn <= 0:
-            return unit(self.corner_normal[tri].mean(0))
-        w1 = _cross3(c - b, point - b) @ n / nn
-        w2 = _cross3(a - c, point - c) @ n / nn
-        w = np.clip([w1, w2, 1.0 - w1 - w2], 0.0, None)
-        w = w / max(w.sum(), 1e-12)
-        return unit(w @ self.corner_normal[tri])
-
     def normals_at(self, tris: np.ndarray, points: np.ndarray, corners: np.ndarray) -> np.ndarray:
-        """(n, 3) `normal_at` for many points (n, 3) on triangles `tris` (n,) with corners
-        (n, 3, 3), in one vectorised pass."""
+        """(n, 3) outward unit normals at points (n, 3) on triangles `tris` (n,) with corners
+        (n, 3, 3), interpolated from the corner normals (barycentric; a degenerate triangle
+        gets the mean of its corner normals)."""
         a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
         n = np.cross(b - a, c - a)
         nn = np.einsum("ij,ij->i", n, n)
@@ -372,12 +359,6 @@ class SmoothSurface:
         w = w / np.maximum(w.sum(1), 1e-12)[:, None]
         w[nn <= 0] = 1.0 / 3.0
         return unit(np.einsum("ic,icj->ij", w, self.corner_normal[tris]))
-
-
-def _cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.array(
-        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
-    )
 
 
 def curvature_along(tensor: np.ndarray, normal: np.ndarray, u: np.ndarray) -> float:
