@@ -48,6 +48,8 @@ from grasp_quality import installed as installed_files
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config"
 PACKAGE = "grasp_quality_node"
+# a test resends a topic input that got no answer after this long (s): see send_until
+TOPIC_RESEND_AFTER = 2.0
 
 #: A good Barrett grasp of the handset (the paper's section 4.1.1 set-up): palm facing the back of
 #: the handset (object +z), palm +z along object -z, palm y across the handset (object x), so
@@ -273,6 +275,25 @@ class RosClient:
 
     def spin_for(self, seconds):
         self.spin_until(lambda: False, timeout=seconds)
+
+    def send_until(self, send, predicate, timeout=30.0, every=TOPIC_RESEND_AFTER):
+        """Call send(attempt) (attempt 0, 1, ...) and spin until predicate() is true, sending
+        again every `every` seconds; returns the predicate's last value (falsy on timeout).
+
+        A topic message published right after `wait_for_subscribers` can be lost: our writer
+        has matched the node's reader but the reader may not have matched our writer yet (and
+        a volatile subscriber of ours can miss the node's answer the same way), so a test that
+        waits for the answer to its first message sends it again, as a robot stack's stream
+        would. The node evaluates only a pair that differs from the last, so send(attempt)
+        should make each attempt new (a new stamp)."""
+        deadline = time.monotonic() + timeout
+        attempt = 0
+        while True:
+            send(attempt)
+            value = self.spin_until(predicate, min(every, max(0.0, deadline - time.monotonic())))
+            attempt += 1
+            if value or time.monotonic() >= deadline:
+                return value
 
     def client(self, srv_type, name):
         key = (srv_type, name)

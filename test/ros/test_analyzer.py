@@ -80,14 +80,19 @@ class Stream:
     def send_good(self, grasp, timeout=20.0, **fields):
         """Publish a good pair and wait for all three of its outputs (its marker array is the
         one that adds markers: it is drawn after the quality is published), then for quiet;
-        returns the counts (quality, closed, markers)."""
-        stamp = (next(self._stamps), 0)
+        returns the counts (quality, closed, markers). An unanswered pair is sent again with a
+        new stamp (`RosClient.send_until`)."""
+        stamps = []
+
+        def send(attempt):
+            stamps.append((next(self._stamps), 0))
+            self.send(grasp, stamp=stamps[-1], **fields)
 
         def mine(header):
-            return (header.stamp.sec, header.stamp.nanosec) == stamp
+            return (header.stamp.sec, header.stamp.nanosec) in stamps
 
-        self.send(grasp, stamp=stamp, **fields)
-        ok = self.ros.spin_until(
+        ok = self.ros.send_until(
+            send,
             lambda: (
                 any(mine(q.header) for q in self.quality[-3:])
                 and any(mine(j.header) for j in self.closed[-3:])

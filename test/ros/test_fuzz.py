@@ -138,10 +138,13 @@ def test_topic_burst_warns_once_per_message_bounded_and_recovers(fuzzed, ros):
 
     def send_good():
         before = len(quality)
-        s = (next(stamps), 0)
-        pose_pub.publish(corpus.pose_msg(stamp=s))
-        joints_pub.publish(corpus.joints_msg(stamp=s))
-        assert ros.spin_until(lambda: len(quality) > before, 10), proc.output()[-2000:]
+
+        def send(attempt):  # a new stamp each attempt (an unanswered first pair is resent)
+            s = (next(stamps), 0)
+            pose_pub.publish(corpus.pose_msg(stamp=s))
+            joints_pub.publish(corpus.joints_msg(stamp=s))
+
+        assert ros.send_until(send, lambda: len(quality) > before, 10), proc.output()[-2000:]
         assert quality[-1].force_closure
 
     send_good()

@@ -24,18 +24,24 @@ def test_a_subscriber_after_the_evaluation_gets_its_result(launch_node, ros, bar
     # a volatile subscriber only to learn that the evaluation happened
     first = ros.subscribe(GraspQuality, proc.name_of("grasp_quality"))
     ros.spin_until(lambda: ros.node.count_publishers(proc.name_of("grasp_quality")), 10)
-    pose = PoseStamped()
-    pose.header.frame_id = "object"
-    pose.header.stamp.sec = 42
     p, q = barrett_grasp["position"], barrett_grasp["quaternion"]
-    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, p)
-    o = pose.pose.orientation
-    o.x, o.y, o.z, o.w = map(float, q)
     joints = JointState(name=list(barrett_grasp["joints"]), position=[0.0])
-    pose_pub.publish(pose)
-    joints_pub.publish(joints)
-    assert ros.spin_until(lambda: first, 30), proc.output()
-    ros.spin_for(0.3)  # the evaluation is over: nothing more comes
+
+    def send(attempt):  # every attempt a new stamp in second 42, or it is not evaluated again
+        pose = PoseStamped()
+        pose.header.frame_id = "object"
+        pose.header.stamp.sec, pose.header.stamp.nanosec = 42, attempt
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, p)
+        o = pose.pose.orientation
+        o.x, o.y, o.z, o.w = map(float, q)
+        pose_pub.publish(pose)
+        joints_pub.publish(joints)
+
+    assert ros.send_until(send, lambda: first, 30), proc.output()
+    seen = 0
+    while seen != len(first):  # the evaluations are over (a resent pair's too): nothing more comes
+        seen = len(first)
+        ros.spin_for(0.5)
     # now the late joiners, with the QoS the analyzer offers
     late_q = ros.subscribe(GraspQuality, proc.name_of("grasp_quality"), qos=params.LATCHED_QOS)
     late_j = ros.subscribe(JointState, proc.name_of("closed_joint_states"), qos=params.LATCHED_QOS)
