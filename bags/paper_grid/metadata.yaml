@@ -3,23 +3,23 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 4657659044
+    nanoseconds: 2953061034
   files:
   - duration:
-      nanoseconds: 4657659044
-    message_count: 219
+      nanoseconds: 2953061034
+    message_count: 128
     path: paper_grid.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797445602217619825
-  message_count: 219
+      nanoseconds_since_epoch: 1797856468171885886
+  message_count: 128
   relative_file_paths:
   - paper_grid.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797445602217619825
+    nanoseconds_since_epoch: 1797856468171885886
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 107
+  - message_count: 16
     topic_metadata:
       name: /search_progress
       offered_qos_profiles:
@@ -64,7 +64,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: grasp_quality_msgs/msg/SearchRecord
       type_description_hash: 
-        RIHS01_31a0aea0f7f8a1521731e98418a611b2ad1851541cd674f7812a018825c77dfa
+        RIHS01_8d5b7d26e7ea118bee500f07488c3bb95d1bdd9dd98cc29f7ef0193a680e599b
   - message_count: 7
     topic_metadata:
       name: /best_grasp
@@ -87,5 +87,5 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: grasp_quality_msgs/msg/SearchRecord
       type_description_hash: 
-        RIHS01_31a0aea0f7f8a1521731e98418a611b2ad1851541cd674f7812a018825c77dfa
+        RIHS01_8d5b7d26e7ea118bee500f07488c3bb95d1bdd9dd98cc29f7ef0193a680e599b
   version: 9

@@ -173,3 +173,27 @@ def test_bags_open_in_an_independent_mcap_reader(tmp_path):
     assert schemas["grasp_quality_msgs/msg/GraspQuality"].encoding == "ros2msg"
     assert b"float64 epsilon" in schemas["grasp_quality_msgs/msg/GraspQuality"].data
     assert counts == {topic: 3 for topic in messages}
+
+
+def test_the_shipped_bags_hold_the_current_message_definitions():
+    """A bag under bags/ (make demo's paper grid, the replay bag) must be re-recorded when a
+    message definition changes: its connections' type hashes are the interfaces' as built now,
+    and rclpy (what `ros2 bag play` hands to subscribers) reads every message of it."""
+    import importlib
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[2] / "bags"
+    found = sorted(p.parent for p in root.rglob("metadata.yaml"))
+    assert len(found) >= 2, found
+    store = bags.typestore()
+    for path in found:
+        with AnyReader([path], default_typestore=store) as reader:
+            for c in reader.connections:
+                assert c.digest == store.hash_rihs01(c.msgtype), (
+                    f"{path.relative_to(root)}: {c.topic} was recorded with another {c.msgtype} "
+                    "(regenerate the bag: make demo, or tools/make_replay_bag.py)"
+                )
+            for c, _, raw in reader.messages():
+                pkg, kind, name = c.msgtype.split("/")
+                cls = getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+                rclpy_serialization.deserialize_message(bytes(raw), cls)
