@@ -94,7 +94,7 @@ def test_goal_feedback_result_and_bag(ros, server, tmp_path):
     if fc:
         best = max(fc, key=lambda x: (x.quality.epsilon, x.quality.volume))
         assert r.best.index == best.index and r.best.quality.epsilon == best.quality.epsilon
-    # feedback: a SearchProgress per settled point, the last one complete
+    # feedback: SearchProgress while it runs (at most every PROGRESS_PERIOD), the last complete
     assert feedback and feedback[-1].progress.done == 9 and feedback[-1].progress.total == 9
     dones = [f.progress.done for f in feedback]
     assert dones == sorted(dones)

@@ -168,3 +168,9 @@ DEFAULT_QUALITY_METHOD = "fast"
 DISCOVERY_SETTLE = 0.25
 #: ... and seconds without an answer after which the same (idempotent) request is sent again.
 SERVICE_RESEND_AFTER = 5.0
+
+#: A search publishes its progress (search_progress, the action's feedback, and the bag's copy)
+#: at most once per this many seconds while it runs, and always when it ends: a grid settles
+#: hundreds of points a second in its pre-check, and a message per point cost the search node
+#: more CPU than its records. Every record is still written and published at once.
+PROGRESS_PERIOD = 0.1

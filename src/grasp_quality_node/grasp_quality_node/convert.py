@@ -32,7 +32,7 @@ Core results -> messages:
 
 from __future__ import annotations
 
-import copy
+import array
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -230,13 +230,34 @@ def topic_inputs(
     )
 
 
+def copy_message(msg):
+    """A deep copy of an rclpy message (or a list of them), slot by slot: what copy.deepcopy
+    gives, several times faster (a search copies a request into every record it writes)."""
+    if isinstance(msg, list):
+        return [_copy_value(v) for v in msg]
+    out = type(msg)()
+    for name in msg.__slots__:
+        setattr(out, name, _copy_value(getattr(msg, name)))
+    return out
+
+
+def _copy_value(value):
+    if hasattr(value, "get_fields_and_field_types") or isinstance(value, list):
+        return copy_message(value)
+    if isinstance(value, array.array):
+        return array.array(value.typecode, value)
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    return value  # str, int, float, bool: immutable
+
+
 def request_msg(request: EvaluateGrasp.Request) -> GraspRequest:
     """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
     msg = GraspRequest(
         hand=request.hand,
         object=request.object,
-        hand_pose=copy.deepcopy(request.hand_pose),
-        joints=copy.deepcopy(request.joints),
+        hand_pose=copy_message(request.hand_pose),
+        joints=copy_message(request.joints),
         as_given=request.as_given,
         cone_edges=request.cone_edges,
     )
@@ -250,8 +271,8 @@ def evaluate_request(record: GraspRequest) -> EvaluateGrasp.Request:
     req = EvaluateGrasp.Request(
         hand=record.hand,
         object=record.object,
-        hand_pose=copy.deepcopy(record.hand_pose),
-        joints=copy.deepcopy(record.joints),
+        hand_pose=copy_message(record.hand_pose),
+        joints=copy_message(record.joints),
         as_given=record.as_given,
         cone_edges=record.cone_edges,
     )
@@ -528,8 +549,8 @@ def copy_measure_fields(src: object, dst: object) -> object:
     """Copy the measure fields of an EvaluateGrasp.Request / GraspRequest onto another."""
     dst.measures = list(src.measures)
     dst.contact_model = src.contact_model
-    dst.gravity_direction = copy.deepcopy(src.gravity_direction)
-    dst.task_wrenches = copy.deepcopy(list(src.task_wrenches))
+    dst.gravity_direction = copy_message(src.gravity_direction)
+    dst.task_wrenches = copy_message(list(src.task_wrenches))
     for name in ("samples", "translation_sigma", "rotation_sigma", "friction_sigma", "seed"):
         setattr(dst, name, getattr(src, name))
     return dst

@@ -8,13 +8,14 @@ point to an MCAP bag and publishes it.
     driver = SearchDriver(node, config, clients, topics, engine, bag_path=path,
                           on_progress=..., on_done=..., should_cancel=...)
     driver.start()                                 # a timer does the rest (1 ms ticks while
-                                                   # points wait for the pre-check, then 20 ms)
+                                                   # points wait for the pre-check, then 100 ms)
     ...
     driver.close(); print(driver.summary())
 
 Records: grasp_quality_msgs/SearchRecord on `search_records` (and in the bag), each point once,
 on disk before it is published (only while a subscription is matched: the topic is volatile, so
-an unmatched publish reaches nobody); `search_progress` (SearchProgress) after every record;
+an unmatched publish reaches nobody); `search_progress` (SearchProgress) at most every
+PROGRESS_PERIOD while records come, and at the end;
 `best_grasp` when the best grasp changes (both latched: transient local, depth 1). The bag's
 connections carry the publishers' QoS (bags.BagWriter).
 """
@@ -32,7 +33,7 @@ from rclpy.qos import QoSProfile
 from rosbags.rosbag2 import WriterError
 from sensor_msgs.msg import JointState
 
-from grasp_quality.defaults import DEFAULT_OBJECT
+from grasp_quality.defaults import DEFAULT_OBJECT, PROGRESS_PERIOD
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments.search import (
@@ -58,7 +59,10 @@ RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress",
 #: progress and best grasp: the latest stays available to a late subscriber
 LATCHED = params.LATCHED_QOS
 RECORDS_QOS = QoSProfile(depth=100)
-TICK = 0.02  # s
+#: s, the tick period otherwise: answers are handled (and the next requests sent) as they
+#: come, so the tick only notices timeouts, servers gone or back and cancellation; each wake-up
+#: of rclpy's executor costs the search node CPU that the servers on the same cores lack
+TICK = 0.1
 #: s, the tick period while points wait for their pre-check: the pre-check runs in chunks of
 #: PRECHECK_BUDGET with the answers (and the next requests) handled in between
 FAST_TICK = 0.001
@@ -173,6 +177,7 @@ class SearchDriver:
         self.bag_messages = 0
         self.best_record: SearchRecord | None = None
         self._futures: dict = {}  # attempt id -> (future, request)
+        self._progress_at = -float("inf")  # time.monotonic() of the last progress published
         self.timer = None
         # an object not installed here: the servers are asked once whether they know it
         self.probe = (
@@ -349,7 +354,8 @@ class SearchDriver:
         self._write(self.topics.records.topic_name, rec, stamp.nanoseconds)
         if self.topics.records.get_subscription_count():  # volatile: unheard when unmatched
             self.topics.records.publish(rec)
-        self._publish_progress()
+        if time.monotonic() - self._progress_at >= PROGRESS_PERIOD:
+            self._publish_progress()  # and at the end (_end), whatever the time
 
     def _write(self, topic, msg, stamp_ns) -> None:
         if self.bag is not None:
@@ -373,6 +379,7 @@ class SearchDriver:
         return msg
 
     def _publish_progress(self) -> None:
+        self._progress_at = time.monotonic()
         msg = self.progress()
         self._write(
             self.topics.progress.topic_name,

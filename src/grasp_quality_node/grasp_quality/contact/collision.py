@@ -124,6 +124,7 @@ class CollisionScene:
     queries: int = 0  # fcl distance calls so far (statistics)
     proxy: HalfSpaces | None = None  # half-space bounds of the object (fine meshes only)
     proxy_queries: int = 0  # lower bounds computed from them (statistics)
+    box: HalfSpaces | None = None  # the object's AABB as the six axis half-spaces
 
 
 def _directions(n: int) -> np.ndarray:
@@ -191,6 +192,7 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
         np.array([verts.min(axis=0), verts.max(axis=0)]),
         links,
         proxy=half_spaces(verts) if len(faces) >= PROXY_MIN_TRIANGLES else None,
+        box=half_spaces(verts, directions=0),
     )
 
 
@@ -201,6 +203,16 @@ def _bound(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> float:
     if e.shape.kind == SPHERE:
         return scene.proxy.separation(T[:3, 3][None], float(e.shape.radius))
     return scene.proxy.separation(e.points @ T[:3, :3].T + T[:3, 3])
+
+
+def _apart(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> bool:
+    """Whether shape `e` (its frame at T in the object frame) and the object's convex hull are
+    disjoint by the object's half-space bounds (its AABB; the finer bounds of a fine mesh): a
+    cheap, exact test that the shape neither touches, nor lies inside, nor contains it."""
+    spaces = scene.proxy if scene.proxy is not None else scene.box
+    if e.shape.kind == SPHERE:
+        return spaces.separation(T[:3, 3][None], float(e.shape.radius)) > 0.0
+    return spaces.separation(e.points @ T[:3, :3].T + T[:3, 3]) > 0.0
 
 
 def _shape_distance(scene: CollisionScene, e: _ShapeObj, T: np.ndarray, far: float | None):
@@ -290,6 +302,8 @@ def penetrating_links(
         hit = False
         for e in entries:
             T = pose @ e.shape.origin
+            if _apart(scene, e, T):  # the usual case of a search grid's far links
+                continue
             e.obj.setRotation(T[:3, :3])
             e.obj.setTranslation(T[:3, 3])
             d = _shape_distance(scene, e, T, tolerance)

@@ -124,7 +124,7 @@ class PoseGrid:
         return tuple(len(a.values) for a in self.axes)
 
     def __len__(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64)) if self.axes else 1
+        return math.prod(len(a.values) for a in self.axes)
 
     def __iter__(self):
         return (self[i] for i in range(len(self)))

@@ -387,6 +387,7 @@ class SearchRun:
         self._batch = self._batch_clear = self._batch_collisions = 0
         self._passed = 0  # points that passed the pre-check (all batches)
         self._prechecker = None  # engine.prechecker of the run's hand and object
+        self._grid_points: dict[int, planner.Candidate] = {}  # SearchRun.point of the grid
         #: seconds of pre-check per tick at most (SearchRun.PRECHECK_BUDGET)
         self.precheck_budget = PRECHECK_BUDGET
         self._failed_recorded: set[int] = set()
@@ -577,10 +578,13 @@ class SearchRun:
         lookup = getattr(self.strategy, "candidate", None)
         if lookup is not None:
             return lookup(index)
-        p = self.grid[index]
-        return planner.Candidate(
-            p.index, 0, p.coordinates, p.values, p.position, p.quaternion, self.config.joints
-        )
+        point = self._grid_points.get(index)  # asked for by the pre-check, request and record
+        if point is None:
+            p = self.grid[index]
+            point = self._grid_points[index] = planner.Candidate(
+                p.index, 0, p.coordinates, p.values, p.position, p.quaternion, self.config.joints
+            )
+        return point
 
     def _drop(self, reason: str) -> None:
         for s in self.dispatcher.servers.values():
