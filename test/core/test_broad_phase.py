@@ -50,7 +50,7 @@ def test_half_space_bounds_are_lower_bounds_and_exact_near(hand_id, mesh):
     assert len(mesh.faces) >= PROXY_MIN_TRIANGLES
     scene = build_scene(hand, mesh)
     exact_scene = build_scene(hand, mesh)
-    exact_scene.proxy = None  # the exact pre-check
+    exact_scene.proxy = exact_scene.box = None  # the exact pre-check: fcl on every shape
     assert scene.proxy is not None
     rng = np.random.default_rng(1)
     far = 1e-4
@@ -77,6 +77,38 @@ def test_half_space_bounds_are_lower_bounds_and_exact_near(hand_id, mesh):
         poses = {link: T}
         assert penetrating_links(scene, poses) == penetrating_links(exact_scene, poses)
     assert used > 10  # the bounds answered a good share of the far queries
+
+
+@pytest.mark.parametrize("hand_id", ["barrett", "dlr"])
+def test_the_pre_check_on_a_coarse_object_skips_only_shapes_apart_from_its_box(hand_id):
+    """The handset (12 triangles: no half-space proxy) and a hand at poses around, inside and
+    enclosing it: the pre-check that skips shapes outside the object's AABB gives the verdicts
+    of fcl on every shape, and it skips some."""
+    from grasp_quality.contact import collision
+
+    hand = registry.load_hand_by_id(hand_id)
+    mesh = registry.load_object_by_id("phone").mesh
+    scene = build_scene(hand, mesh)
+    exact_scene = build_scene(hand, mesh)
+    exact_scene.proxy = exact_scene.box = None
+    assert scene.proxy is None and scene.box is not None
+    rng = np.random.default_rng(2)
+    links = [n for n in hand.links if hand.links[n].shapes]
+    size = float(np.max(mesh.extents))
+    hits = skipped = 0
+    apart = collision._apart
+    for i in range(400):
+        T = np.eye(4)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        T[:3, :3] = q * np.sign(np.linalg.det(q))
+        T[:3, 3] = mesh.centroid + rng.normal(size=3) * size * (0.05 if i % 4 == 0 else 0.5)
+        poses = {str(rng.choice(links)): T}
+        got = penetrating_links(scene, poses)
+        assert got == penetrating_links(exact_scene, poses), (poses, got)
+        hits += bool(got)
+        (link,) = poses
+        skipped += any(apart(scene, e, T @ e.shape.origin) for e in scene.links[link])
+    assert hits > 20 and skipped > 50, (hits, skipped)
 
 
 @pytest.mark.parametrize("spread, z", [(1.047, -0.0678), (0.0, -0.062), (0.5, -0.07)])

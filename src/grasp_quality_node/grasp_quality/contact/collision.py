@@ -210,6 +210,8 @@ def _apart(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> bool:
     disjoint by the object's half-space bounds (its AABB; the finer bounds of a fine mesh): a
     cheap, exact test that the shape neither touches, nor lies inside, nor contains it."""
     spaces = scene.proxy if scene.proxy is not None else scene.box
+    if spaces is None:  # none (a scene built by hand, or a test's exact reference)
+        return False
     if e.shape.kind == SPHERE:
         return spaces.separation(T[:3, 3][None], float(e.shape.radius)) > 0.0
     return spaces.separation(e.points @ T[:3, :3].T + T[:3, 3]) > 0.0
