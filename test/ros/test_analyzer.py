@@ -19,6 +19,7 @@ from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
 from grasp_quality_node.analyzer import PARAMETERS
 from grasp_quality_node.markers import NS_POINTS, NS_PYRAMIDS, NS_WORST_FORCE, SLICE_NAMESPACES
+from test.ros.conftest import BARRETT_PHONE_GRASP
 
 pytestmark = pytest.mark.ros
 
@@ -46,6 +47,12 @@ class Stream:
             ),
             10,
         )
+        # one answered pair proves the connections both ways (send_until resends a lost first
+        # pair); its outputs are not the tests'
+        self.send_good(BARRETT_PHONE_GRASP)
+        self.earlier_markers = list(self.markers)  # the warm-up's marker arrays
+        for got in (self.quality, self.closed, self.markers):
+            got.clear()
 
     def send(self, grasp, position=None, quaternion=None, joints=None, frame=None, stamp=None):
         """Publish one pose and joint state; stamp (sec, nanosec) defaults to a new one."""
@@ -152,7 +159,8 @@ def test_streamed_pose_and_joints_give_quality_closed_joints_and_markers(stream,
     assert list(closed.name) == list(q.joint_state.name)
 
     array = stream.markers[-1]
-    assert array.markers[0].action == Marker.DELETEALL or len(stream.markers) > 1
+    seen = stream.earlier_markers + stream.markers  # all this stream's subscriber got
+    assert seen[0].markers[0].action == Marker.DELETEALL or len(seen) > 1
     spaces = {m.ns for m in array.markers if m.action == Marker.ADD}
     for ns in (NS_POINTS, NS_PYRAMIDS, NS_WORST_FORCE, *SLICE_NAMESPACES):
         assert ns in spaces, f"{ns} not in {sorted(spaces)}"
