@@ -230,7 +230,7 @@ def topic_inputs(
     )
 
 
-def copy_message(msg):
+def copy_message(msg: object) -> object:
     """A deep copy of an rclpy message (or a list of them), slot by slot: what copy.deepcopy
     gives, several times faster (a search copies a request into every record it writes)."""
     if isinstance(msg, list):
