@@ -415,3 +415,23 @@ def test_an_object_known_nowhere_refuses_to_start_naming_it_and_the_servers(
     assert refusal and "unknown object id 'phnoe'" in refusal[0] and service in refusal[0], out
     assert "grid point" not in out  # no point was sent, none is an error
     assert read_bag(bag).get("/search_records", []) == []
+
+
+def test_the_search_parameters_defaults_are_the_search_configs():
+    """One home for the search's defaults: the nodes declare SearchConfig's, and a parameter
+    set that leaves them out reads back as SearchConfig's."""
+    from grasp_quality.experiments.search import SEARCH_DEFAULTS, read_config
+    from grasp_quality_node import search_server
+
+    shared = ("close_fingers", "cone_edges", "precheck", "services", "in_flight")
+    shared += ("request_timeout", "retries", "server_wait", "bag_path")
+    for name in shared:
+        default = SEARCH_DEFAULTS[name]
+        want = list(default) if isinstance(default, tuple) else default
+        assert search_node.PARAMETERS[name][0] == want, name
+        if name in search_server.PARAMETERS:
+            assert search_server.PARAMETERS[name][0] == want, name
+    params = paper.search_params(CONFIG / "search.yaml")
+    config = read_config({k: v for k, v in params.items() if k not in shared})
+    for name in shared:
+        assert getattr(config, name) == SEARCH_DEFAULTS[name], name

@@ -64,7 +64,12 @@ from rclpy.node import Node
 from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES, MIN_CONE_EDGES
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
-from grasp_quality.experiments.search import SearchConfig, default_bag_path, read_config
+from grasp_quality.experiments.search import (
+    SEARCH_DEFAULTS,
+    SearchConfig,
+    default_bag_path,
+    read_config,
+)
 
 from . import bags, params
 from .params import ConfigError
@@ -132,37 +137,45 @@ PARAMETERS = {
     "joint_names": (["spread"], True, "joints set at every grid point (the settable ones)"),
     "joint_positions": ([0.0], True, "their values, radians or metres (same order)"),
     "close_fingers": (
-        True,
+        SEARCH_DEFAULTS["close_fingers"],
         True,
         "true: the servers close the fingers (the paper); false: evaluate the joints as given",
     ),
     "cone_edges": (
-        0,
+        SEARCH_DEFAULTS["cone_edges"],
         True,
         f"sides of the friction pyramids, {MIN_CONE_EDGES} to {MAX_CONE_EDGES} "
         f"(the servers refuse more); 0: the servers' default",
     ),
     "precheck": (
-        True,
+        SEARCH_DEFAULTS["precheck"],
         True,
         "skip points whose open hand penetrates the object "
         "(Engine.precheck); false sends every point",
     ),
     "services": (
-        ["evaluate_grasp"],
+        list(SEARCH_DEFAULTS["services"]),
         True,
         "evaluate_grasp service names (relative names resolve in this node's namespace)",
     ),
-    "in_flight": (2, True, "requests outstanding per server at most"),
-    "request_timeout": (30.0, True, "seconds before an unanswered request is re-sent"),
-    "retries": (3, True, "re-sends per grid point after lost attempts before it is an error"),
+    "in_flight": (SEARCH_DEFAULTS["in_flight"], True, "requests outstanding per server at most"),
+    "request_timeout": (
+        SEARCH_DEFAULTS["request_timeout"],
+        True,
+        "seconds before an unanswered request is re-sent",
+    ),
+    "retries": (
+        SEARCH_DEFAULTS["retries"],
+        True,
+        "re-sends per grid point after lost attempts before it is an error",
+    ),
     "server_wait": (
-        30.0,
+        SEARCH_DEFAULTS["server_wait"],
         True,
         "seconds to wait for a server (at start, or when all went away) before giving up",
     ),
     "bag_path": (
-        "",
+        SEARCH_DEFAULTS["bag_path"],
         True,
         "output bag directory (must not exist); empty: "
         "bags/search_<hand>_<object>_<YYYYmmdd-HHMMSS> under the current "

@@ -53,7 +53,7 @@ import pathlib
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 from typing import TYPE_CHECKING, Protocol
 
 from grasp_quality import validate
@@ -137,6 +137,11 @@ class SearchConfig:
         return self.grid.describe()
 
 
+#: The defaults of SearchConfig's plain fields by name: the parameter parser (`read_config`) and
+#: the nodes' parameter declarations take theirs from here.
+SEARCH_DEFAULTS = {f.name: f.default for f in fields(SearchConfig) if f.default is not MISSING}
+
+
 def _integer(value, name: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise GraspInputError(f"parameter {name}: {value!r} must be an integer >= {minimum}")
@@ -188,7 +193,7 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
         )
     else:
         grid = grid_from_params(p, max_points=max_points)
-    edges = p.get("cone_edges", 0)
+    edges = p.get("cone_edges", SEARCH_DEFAULTS["cone_edges"])
     if isinstance(edges, bool) or not isinstance(edges, int):
         raise GraspInputError(f"parameter cone_edges: {edges!r} is not an integer")
     if edges != 0 and not MIN_CONE_EDGES <= edges <= MAX_CONE_EDGES:
@@ -196,12 +201,20 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
             f"parameter cone_edges: {edges} must be 0 (the servers' default) "
             f"or {MIN_CONE_EDGES} to {MAX_CONE_EDGES} (the servers refuse more)"
         )
-    services = tuple(s for s in _strings(p.get("services", ["evaluate_grasp"]), "services") if s)
+    services = tuple(
+        s for s in _strings(p.get("services", list(SEARCH_DEFAULTS["services"])), "services") if s
+    )
     if not services:
         raise GraspInputError("parameter services: no evaluate_grasp service named")
     try:
-        timeout = validate.number(p.get("request_timeout", 30.0), "request_timeout", positive=True)
-        wait = validate.number(p.get("server_wait", 30.0), "server_wait", positive=True)
+        timeout = validate.number(
+            p.get("request_timeout", SEARCH_DEFAULTS["request_timeout"]),
+            "request_timeout",
+            positive=True,
+        )
+        wait = validate.number(
+            p.get("server_wait", SEARCH_DEFAULTS["server_wait"]), "server_wait", positive=True
+        )
     except GraspInputError as exc:
         raise GraspInputError(f"parameter {exc}") from None
     tolerance = p.get("contact_tolerance", DEFAULT_CONTACT_TOLERANCE)
@@ -225,7 +238,7 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
         contact_model = validate.contact_model(p.get("contact_model", ContactModel.HARD))
     except GraspInputError as exc:
         raise GraspInputError(f"measure parameters: {exc}") from None
-    bag_path = p.get("bag_path", "")
+    bag_path = p.get("bag_path", SEARCH_DEFAULTS["bag_path"])
     if not isinstance(bag_path, str):
         raise GraspInputError(f"parameter bag_path: {bag_path!r} is not a string")
     return SearchConfig(
@@ -234,13 +247,13 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
         object_frame=str(p.get("object_frame", "object")),
         grid=grid,
         joints=joints,
-        close_fingers=bool(p.get("close_fingers", True)),
+        close_fingers=bool(p.get("close_fingers", SEARCH_DEFAULTS["close_fingers"])),
         cone_edges=int(edges),
-        precheck=bool(p.get("precheck", True)),
+        precheck=bool(p.get("precheck", SEARCH_DEFAULTS["precheck"])),
         services=services,
-        in_flight=_integer(p.get("in_flight", 2), "in_flight", 1),
+        in_flight=_integer(p.get("in_flight", SEARCH_DEFAULTS["in_flight"]), "in_flight", 1),
         request_timeout=timeout,
-        retries=_integer(p.get("retries", 3), "retries", 0),
+        retries=_integer(p.get("retries", SEARCH_DEFAULTS["retries"]), "retries", 0),
         server_wait=wait,
         bag_path=bag_path,
         materials_file=str(p.get("materials_file", "")),
@@ -661,6 +674,7 @@ class _Points:
 
 
 __all__ = [
+    "SEARCH_DEFAULTS",
     "EVALUATED",
     "COLLISION",
     "ERROR",
