@@ -10,7 +10,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 
 from grasp_quality_msgs.srv import EvaluateGrasp
-from grasp_quality_node.clients import call_service
+from grasp_quality_node.clients import SettledServices, call_service
 
 
 def _server(name, delays):
@@ -74,3 +74,23 @@ def test_no_answer_at_all_is_none_at_the_timeout(ros):
         assert count["n"] == 3  # sent at 0, 1 and 2 s
     finally:
         _close(node, executor, stop)
+
+
+def test_settled_names_a_service_only_after_it_has_been_ready_a_while(ros):
+    client = ros.node.create_client(EvaluateGrasp, "/clients_test/settle")
+    settled = SettledServices(0.5)
+    clients = {"s": client}
+    assert settled(clients) == set()  # no server yet
+    node, executor, _, stop = _server("/clients_test/settle", [])
+    try:
+        assert ros.spin_until(client.service_is_ready, 10)
+        seen = time.monotonic()
+        assert settled(clients, seen) == set()  # just discovered
+        assert settled(clients, seen + 0.4) == set()
+        assert settled(clients, seen + 0.5) == {"s"}
+        assert SettledServices(0.5)(clients, seen + 0.5) == set()  # another tracker starts anew
+    finally:
+        _close(node, executor, stop)
+    assert ros.spin_until(lambda: not client.service_is_ready(), 10)
+    assert settled(clients) == set()
+    ros.node.destroy_client(client)

@@ -12,12 +12,16 @@ a loaded machine. Two remedies, both here:
 * `call_service`: if no answer came within `resend_after`, send the same request again (the
   suite's services are idempotent: an evaluation or a registration asked twice gives the same
   answer), and take the first answer that arrives.
+
+A caller that polls many services from a timer (the search driver) cannot spin in place:
+`SettledServices` tells which of its clients have been ready for `DISCOVERY_SETTLE` seconds.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+import weakref
+from collections.abc import Callable, Mapping
 
 from rclpy.client import Client
 
@@ -65,3 +69,27 @@ def call_service(
 
 
 __all__ = ["settle", "call_service"]
+
+
+class SettledServices:
+    """Which clients have been ready (`service_is_ready`) without a break for `seconds`.
+
+    The time a client was first seen ready is kept per client object, so one tracker shared by
+    the runs of a long-lived node (the action server's goals) settles each server once."""
+
+    def __init__(self, seconds: float = DISCOVERY_SETTLE) -> None:
+        self.seconds = float(seconds)
+        self._since: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+    def __call__(self, clients: Mapping[str, Client], now: float | None = None) -> set[str]:
+        """Names of `clients` ready and settled at `now` (time.monotonic())."""
+        now = time.monotonic() if now is None else now
+        out = set()
+        for name, client in clients.items():
+            if not client.service_is_ready():
+                self._since.pop(client, None)
+                continue
+            since = self._since.setdefault(client, now)
+            if now - since >= self.seconds:
+                out.add(name)
+        return out

@@ -52,6 +52,7 @@ from grasp_quality_msgs.msg import SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
 
 from . import bags, convert, params
+from .clients import SettledServices
 from .object_probe import ObjectProbe
 from .params import ConfigError
 
@@ -59,6 +60,10 @@ RECORDS_TOPIC, PROGRESS_TOPIC, BEST_TOPIC = "search_records", "search_progress",
 #: progress and best grasp: the latest stays available to a late subscriber
 LATCHED = params.LATCHED_QOS
 RECORDS_QOS = QoSProfile(depth=100)
+#: the servers a search sends to: ready for DISCOVERY_SETTLE s (clients.py: a request sent at
+#: once after discovery can lose its answer, and the search would wait request_timeout for it);
+#: one tracker for the process, so the action server's long-lived clients settle once
+_SETTLED = SettledServices()
 #: s, the tick period otherwise: answers are handled (and the next requests sent) as they
 #: come, so the tick only notices timeouts, servers gone or back and cancellation; each wake-up
 #: of rclpy's executor costs the search node CPU that the servers on the same cores lack
@@ -210,7 +215,7 @@ class SearchDriver:
         return self.run.finished
 
     def _ready(self) -> set:
-        return {name for name, c in self.clients.items() if c.service_is_ready()}
+        return _SETTLED(self.clients)
 
     def tick(self) -> None:
         if self.run.finished:
