@@ -19,7 +19,6 @@ from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
 from grasp_quality_node.analyzer import PARAMETERS
 from grasp_quality_node.markers import NS_POINTS, NS_PYRAMIDS, NS_WORST_FORCE, SLICE_NAMESPACES
-from test.ros.conftest import BARRETT_PHONE_GRASP
 
 pytestmark = pytest.mark.ros
 
@@ -29,7 +28,8 @@ CONFIG_MATERIALS = pathlib.Path(__file__).resolve().parents[2] / "config" / "mat
 class Stream:
     """Publishes hand_pose and joint_states into one analyzer; collects its three outputs."""
 
-    def __init__(self, ros, proc, frame="object"):
+    def __init__(self, ros, proc, warmup, frame="object"):
+        """warmup: a good grasp (the barrett_grasp fixture) for the first, resent pair."""
         self.ros, self.proc, self.frame = ros, proc, frame
         self._stamps = itertools.count(10_000)  # clear of the explicit stamps below
         self.pose_pub = ros.publisher(PoseStamped, proc.name_of("hand_pose"))
@@ -48,9 +48,8 @@ class Stream:
             10,
         )
         # one answered pair proves the connections both ways (send_until resends a lost first
-        # pair); its outputs are not the tests'
-        self.send_good(BARRETT_PHONE_GRASP)
-        self.earlier_markers = list(self.markers)  # the warm-up's marker arrays
+        # pair; later pairs are sent once); its outputs are not the tests'
+        self.send_good(warmup, resend=True)
         for got in (self.quality, self.closed, self.markers):
             got.clear()
 
@@ -84,11 +83,12 @@ class Stream:
                 return counts
         raise AssertionError(f"outputs still arriving after {timeout} s")
 
-    def send_good(self, grasp, timeout=20.0, **fields):
+    def send_good(self, grasp, timeout=20.0, resend=False, **fields):
         """Publish a good pair and wait for all three of its outputs (its marker array is the
         one that adds markers: it is drawn after the quality is published), then for quiet;
-        returns the counts (quality, closed, markers). An unanswered pair is sent again with a
-        new stamp (`RosClient.send_until`)."""
+        returns the counts (quality, closed, markers). With `resend`, an unanswered pair is
+        sent again with a new stamp (`RosClient.send_until`) and the outputs awaited are the
+        last pair's (the analyzer evaluates the latest pair only: nothing comes after them)."""
         stamps = []
 
         def send(attempt):
@@ -96,11 +96,10 @@ class Stream:
             self.send(grasp, stamp=stamps[-1], **fields)
 
         def mine(header):
-            return (header.stamp.sec, header.stamp.nanosec) in stamps
+            return (header.stamp.sec, header.stamp.nanosec) == stamps[-1]
 
-        ok = self.ros.send_until(
-            send,
-            lambda: (
+        def answered():
+            return (
                 any(mine(q.header) for q in self.quality[-3:])
                 and any(mine(j.header) for j in self.closed[-3:])
                 and any(
@@ -108,9 +107,13 @@ class Stream:
                     for a in self.markers[-3:]
                     for m in a.markers
                 )
-            ),
-            timeout,
-        )
+            )
+
+        if resend:
+            ok = self.ros.send_until(send, answered, timeout)
+        else:
+            send(0)
+            ok = self.ros.spin_until(answered, timeout)
         assert ok, f"no outputs of a good pair after {timeout} s:\n{self.proc.output()}"
         return self.settle()
 
@@ -130,8 +133,8 @@ class Stream:
 
 
 @pytest.fixture(scope="module")
-def stream(ros, analyzer):
-    return Stream(ros, analyzer)
+def stream(ros, analyzer, barrett_grasp):
+    return Stream(ros, analyzer, barrett_grasp)
 
 
 def test_streamed_pose_and_joints_give_quality_closed_joints_and_markers(stream, barrett_grasp):
@@ -159,8 +162,8 @@ def test_streamed_pose_and_joints_give_quality_closed_joints_and_markers(stream,
     assert list(closed.name) == list(q.joint_state.name)
 
     array = stream.markers[-1]
-    seen = stream.earlier_markers + stream.markers  # all this stream's subscriber got
-    assert seen[0].markers[0].action == Marker.DELETEALL or len(seen) > 1
+    # not the node's first array (the warm-up's came before): no DELETEALL, stale ones deleted
+    assert all(m.action != Marker.DELETEALL for m in array.markers)
     spaces = {m.ns for m in array.markers if m.action == Marker.ADD}
     for ns in (NS_POINTS, NS_PYRAMIDS, NS_WORST_FORCE, *SLICE_NAMESPACES):
         assert ns in spaces, f"{ns} not in {sorted(spaces)}"
@@ -300,7 +303,7 @@ def test_runtime_hand_and_object_changes_are_checked_by_loading_them(
     assert not path.successful and "../barrett" in path.reason
     hand, obj = _get(ros, proc, "hand", "object")
     assert (hand.string_value, obj.string_value) == ("barrett", "phone")  # kept
-    stream = Stream(ros, proc)  # ... and the topic path still works
+    stream = Stream(ros, proc, barrett_grasp)  # ... and the topic path still works
     stream.send(barrett_grasp)
     stream.wait()
     assert stream.quality[-1].hand == "barrett" and stream.quality[-1].force_closure
@@ -320,7 +323,7 @@ def test_ignore_unknown_joints_leaves_out_the_arm_joints_with_one_warning(
         params={"ignore_unknown_joints": True},
     )
     ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
-    stream = Stream(ros, proc)
+    stream = Stream(ros, proc, barrett_grasp)
     robot = {"shoulder_pan_joint": 0.3, **barrett_grasp["joints"], "elbow_joint": -1.2}
     for k in range(3):
         stream.send(barrett_grasp, joints=robot, stamp=(100 + k, 0))
@@ -400,7 +403,7 @@ def test_name_namespace_parameters_from_the_command_line_and_clean_shutdown(
 
     # close_fingers false: the measured joints are evaluated as given, the coupled (distal)
     # joints included: a distal joint that broke away keeps its measured value.
-    stream = Stream(ros, proc, frame="phone")
+    stream = Stream(ros, proc, dict(barrett_grasp, joints=closed), frame="phone")
     stream.send(barrett_grasp, joints=closed)
     stream.wait()
     q = stream.quality[-1]

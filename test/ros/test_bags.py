@@ -181,9 +181,19 @@ def test_the_shipped_bags_hold_the_current_message_definitions():
     and rclpy (what `ros2 bag play` hands to subscribers) reads every message of it."""
     import importlib
     import pathlib
+    import subprocess
 
-    root = pathlib.Path(__file__).resolve().parents[2] / "bags"
-    found = sorted(p.parent for p in root.rglob("metadata.yaml"))
+    top = pathlib.Path(__file__).resolve().parents[2]
+    root = top / "bags"
+    # the bags in git (a developer's own runs under bags/ are not shipped)
+    listed = subprocess.run(
+        ["git", "ls-files", "--", "bags/*metadata.yaml"],
+        cwd=top,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    found = sorted((top / name).parent for name in listed)
     assert len(found) >= 2, found
     store = bags.typestore()
     for path in found:

@@ -136,18 +136,29 @@ def test_topic_burst_warns_once_per_message_bounded_and_recovers(fuzzed, ros):
 
     stamps = iter(range(1, 10**6))
 
-    def send_good():
-        before = len(quality)
+    def send_good(resend=False):
+        """A good pair, and its answer awaited; with `resend` (the first pair only: it proves
+        the connections) a lost pair is sent again with a new stamp, and the last one's answer
+        is awaited. After a bad case it is sent once: a good pair the node ignores fails."""
+        sent = []
 
-        def send(attempt):  # a new stamp each attempt (an unanswered first pair is resent)
-            s = (next(stamps), 0)
-            pose_pub.publish(corpus.pose_msg(stamp=s))
-            joints_pub.publish(corpus.joints_msg(stamp=s))
+        def send(attempt):
+            sent.append((next(stamps), 0))
+            pose_pub.publish(corpus.pose_msg(stamp=sent[-1]))
+            joints_pub.publish(corpus.joints_msg(stamp=sent[-1]))
 
-        assert ros.send_until(send, lambda: len(quality) > before, 10), proc.output()[-2000:]
+        def answered():
+            return any((q.header.stamp.sec, q.header.stamp.nanosec) == sent[-1] for q in quality)
+
+        if resend:
+            ok = ros.send_until(send, answered, 30)
+        else:
+            send(0)
+            ok = ros.spin_until(answered, 10)
+        assert ok, proc.output()[-2000:]
         assert quality[-1].force_closure
 
-    send_good()
+    send_good(resend=True)
     base = settled_rss_kb(pid, quiet=0.3)
     for case in corpus.topic_cases():
         log_start = len(proc.output().splitlines())

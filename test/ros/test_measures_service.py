@@ -89,7 +89,7 @@ def test_topic_path_publishes_the_measure_parameters(ros, launch_node, barrett_g
             "gravity_direction": [0.0, 0.0, -1.0],
         },
     )
-    stream = Stream(ros, proc)
+    stream = Stream(ros, proc, barrett_grasp)
     stream.send(barrett_grasp)
     stream.wait()
     q = stream.quality[-1]

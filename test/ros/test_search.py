@@ -280,10 +280,13 @@ def test_search_interrupted_closes_its_bag(analyzer, launch_node, tmp_path):
     proc.signal(signal.SIGINT)
     assert proc.wait(15) == 130, log(proc)
     assert "INTERRUPTED" in log(proc)
-    records = read_bag(bag)["/search_records"]  # a complete bag, readable as is
+    topics = read_bag(bag)
+    records = topics["/search_records"]  # a complete bag, readable as is
     indices = [r.index for r in records]
     assert len(indices) == len(set(indices)) and {r.index for r in on_disk} <= set(indices)
     assert len(indices) < 87
+    last = topics["/search_progress"][-1]  # progress is held back at most PROGRESS_PERIOD
+    assert last.done == len(records) and last.total == 87  # ... and written at the interrupt
 
 
 def test_no_server_gives_up_and_records_every_point(launch_node, tmp_path):

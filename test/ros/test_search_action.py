@@ -123,9 +123,11 @@ def test_cancel_mid_search_leaves_a_complete_bag(ros, server, tmp_path):
     assert answer.status == GoalStatus.STATUS_CANCELED, proc.output()
     r = answer.result
     assert not r.success and r.message == "cancelled" and r.done < r.total == 87
-    records = read_bag(bag)["/act/search_records"]  # complete and readable as it is
+    topics = read_bag(bag)
+    records = topics["/act/search_records"]  # complete and readable as it is
     indices = [x.index for x in records]
     assert len(indices) == len(set(indices)) == r.done
+    assert topics["/act/search_progress"][-1].done == r.done  # the last progress is written
     expected = expected_statuses(FINE)
     assert all(x.status == expected[x.index] for x in records)
 

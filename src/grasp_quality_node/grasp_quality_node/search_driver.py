@@ -15,7 +15,8 @@ point to an MCAP bag and publishes it.
 Records: grasp_quality_msgs/SearchRecord on `search_records` (and in the bag), each point once,
 on disk before it is published (only while a subscription is matched: the topic is volatile, so
 an unmatched publish reaches nobody); `search_progress` (SearchProgress) at most every
-PROGRESS_PERIOD while records come, and at the end;
+PROGRESS_PERIOD while records come (a tick publishes one held back), and at the end, also of an
+interrupted search (`close`);
 `best_grasp` when the best grasp changes (both latched: transient local, depth 1). The bag's
 connections carry the publishers' QoS (bags.BagWriter).
 """
@@ -152,9 +153,10 @@ class SearchDriver:
 
     config : the checked SearchConfig; clients : make_clients(); topics : SearchTopics;
     engine : the pre-check's Engine; bag_path : the bag directory to create (must not exist);
-    on_progress(SearchProgress) after every record; on_done() once, when the search ended and
-    the bag is closed; should_cancel() polled every tick (an action's cancel request);
-    strategy : the core strategy (default: the whole grid).
+    on_progress(SearchProgress) with each progress (at most every PROGRESS_PERIOD, and the
+    last); on_done() once, when the search ended and the bag is closed; should_cancel() polled
+    every tick (an action's cancel request); strategy : the core strategy (default: the whole
+    grid).
     """
 
     def __init__(
@@ -183,6 +185,7 @@ class SearchDriver:
         self.best_record: SearchRecord | None = None
         self._futures: dict = {}  # attempt id -> (future, request)
         self._progress_at = -float("inf")  # time.monotonic() of the last progress published
+        self._progress_stale = False  # records settled since that progress
         self.timer = None
         # an object not installed here: the servers are asked once whether they know it
         self.probe = (
@@ -243,6 +246,7 @@ class SearchDriver:
         if self.run.finished:
             self._end()
             return
+        self._progress_if_due()
         period = int(1e9 * (FAST_TICK if self.run.prechecking else TICK))
         if self.timer is not None and self.timer.timer_period_ns != period:
             self.timer.timer_period_ns = period
@@ -359,8 +363,8 @@ class SearchDriver:
         self._write(self.topics.records.topic_name, rec, stamp.nanoseconds)
         if self.topics.records.get_subscription_count():  # volatile: unheard when unmatched
             self.topics.records.publish(rec)
-        if time.monotonic() - self._progress_at >= PROGRESS_PERIOD:
-            self._publish_progress()  # and at the end (_end), whatever the time
+        self._progress_stale = True
+        self._progress_if_due()  # else the next tick, or the end (_end, close), publishes it
 
     def _write(self, topic, msg, stamp_ns) -> None:
         if self.bag is not None:
@@ -383,8 +387,14 @@ class SearchDriver:
             msg.best_index = int(t.best.index)
         return msg
 
+    def _progress_if_due(self) -> None:
+        """Progress of the records settled since the last one, once PROGRESS_PERIOD is over."""
+        if self._progress_stale and time.monotonic() - self._progress_at >= PROGRESS_PERIOD:
+            self._publish_progress()
+
     def _publish_progress(self) -> None:
         self._progress_at = time.monotonic()
+        self._progress_stale = False
         msg = self.progress()
         self._write(
             self.topics.progress.topic_name,
@@ -407,14 +417,28 @@ class SearchDriver:
 
     # ---- the end ------------------------------------------------------------------------
     def close(self) -> None:
-        """Close the bag (complete and readable), once; forget requests in flight."""
+        """Close the bag (complete and readable), once, its last progress that of its last
+        record (also when the search was interrupted); forget requests in flight."""
         for aid in list(self._futures):
             self._forget(self.run.dispatcher.attempt(aid))
         if self.probe is not None:
             self.probe.forget()
         if self.bag is not None:
+            if self._progress_stale:
+                self._final_progress()
             self.bag.close()
             self.bag = None
+
+    def _final_progress(self) -> None:
+        """The progress of an interrupted search: into the bag at least (the node's context
+        may be shut down already, and then it cannot be published)."""
+        if self.node.context.ok():
+            self._publish_progress()
+            return
+        self._progress_stale = False
+        msg = self.progress()
+        stamp = rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds
+        self._write(self.topics.progress.topic_name, msg, stamp)
 
     def summary(self, interrupted: bool = False) -> str:
         return self.run.summary(

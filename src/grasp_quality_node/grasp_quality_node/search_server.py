@@ -13,7 +13,8 @@ directory). The search is the one of `grasp_search`: the same SearchConfig check
 the core's SearchRun (pre-check, dispatch, retries, bag, the search_records / search_progress /
 best_grasp topics).
 
-* Feedback: a SearchProgress after every settled point.
+* Feedback: a SearchProgress at most every PROGRESS_PERIOD (0.1 s) while points settle, and
+  one at the end.
 * Result: the best SearchRecord (has_best false when none is force closure), the counts and
   the bag path; success false with the reason when aborted.
 * Cancel: no more requests are sent, those in flight are dropped (their points stay

@@ -400,7 +400,8 @@ class SearchRun:
         self._batch = self._batch_clear = self._batch_collisions = 0
         self._passed = 0  # points that passed the pre-check (all batches)
         self._prechecker = None  # engine.prechecker of the run's hand and object
-        self._grid_points: dict[int, planner.Candidate] = {}  # SearchRun.point of the grid
+        #: SearchRun.point of the grid points not yet settled (pre-check, request, record)
+        self._grid_points: dict[int, planner.Candidate] = {}
         #: seconds of pre-check per tick at most (SearchRun.PRECHECK_BUDGET)
         self.precheck_budget = PRECHECK_BUDGET
         self._failed_recorded: set[int] = set()
@@ -635,6 +636,7 @@ class SearchRun:
             self.log("warning", f"grid point {index}: {outcome.message}")
         self.strategy.observe(index, outcome)
         self.on_record(Settled(index, outcome, server, answer, best))
+        self._grid_points.pop(index, None)  # settled: built again if ever asked (the summary)
 
     def _check_finished(self) -> bool:
         if (
