@@ -5,7 +5,9 @@ mug-like annulus, a capsule (its side smoothly joined to its caps), a dense rand
 hand: load time (mesh features, built once at load), contact vertices per region, wrenches,
 verdict, median time per phase; then the ratio of the 20k-sphere evaluation time to the
 320-sphere one (target <= 2x) and the growth of the costs with the triangle count (log-log
-slope; 1 = linear). All figures measured in this process.
+slope; 1 = linear); and each sphere grasp's epsilon against the grasp on the true sphere it
+approximates (the same final joints; contacts at the links' nearest points of the sphere):
+the model's bias, not its spread across tessellations. All figures measured in this process.
 
     bash tools/in_env.sh python bench/bench_geometry.py [--repeat N]
 """
@@ -75,6 +77,46 @@ def grasps(oid: str, mesh: trimesh.Trimesh) -> dict[str, tuple]:
     return g
 
 
+def _true_sphere_epsilon(ev, obj) -> float:
+    """Epsilon of `ev`'s grasp on the sphere its mesh approximates (centre and radius from the
+    mesh's bounds): each contact link's nearest point of the true sphere at the final joints,
+    normal radial, the grasp's friction; None when a contact link reaches inside the sphere
+    (a coarse mesh is inscribed in it: the fingers close further)."""
+    import fcl
+
+    from grasp_quality.contact.collision import build_scene
+    from grasp_quality.wrench_space.quality import evaluate_contacts
+
+    lo, hi = obj.mesh.bounds
+    centre, radius = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
+    sphere = fcl.CollisionObject(fcl.Sphere(radius), fcl.Transform(centre))
+    scene = build_scene(registry.load_hand_by_id(ev.hand), obj.mesh)
+    points = []
+    for link in sorted({p.link for p in ev.patches}):
+        best = None
+        for e in scene.links[link]:
+            T = ev.link_poses[link] @ e.shape.origin
+            e.obj.setRotation(T[:3, :3])
+            e.obj.setTranslation(T[:3, 3])
+            result = fcl.DistanceResult()
+            d = fcl.distance(e.obj, sphere, fcl.DistanceRequest(enable_nearest_points=True), result)
+            if d <= 0.0:
+                return None
+            if best is None or d < best[0]:
+                best = (d, np.asarray(result.nearest_points[1], dtype=float))
+        points.append(best[1])
+    points = np.array(points)
+    normals = (centre - points) / np.linalg.norm(centre - points, axis=1)[:, None]
+    return evaluate_contacts(
+        points,
+        normals,
+        ev.patches[0].mu,
+        torque_origin=obj.center_of_mass,
+        max_radius=obj.max_radius,
+        cone_edges=ev.cone_edges,
+    ).epsilon
+
+
 def _slope(x, y) -> float:
     lx, ly = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
     return float(np.polyfit(lx, ly, 1)[0])
@@ -106,7 +148,7 @@ def main() -> None:
         + " ".join(f"{p[:6]:>6s}" for p in PHASES)
         + "  verdict"
     )
-    rows = {}
+    rows, truth = {}, {}
     for oid in meshes:
         t = time.perf_counter()
         obj = registry.load_object_by_id(oid)
@@ -124,6 +166,8 @@ def main() -> None:
             nv = [len(pt.vertices) for pt in ev.patches]
             wrenches = sum(nv) * ev.cone_edges
             rows[(oid, hand)] = (len(obj.mesh.faces), load, total, phase)
+            if oid.startswith("sphere_") and ev.quality is not None:
+                truth[(oid, hand)] = (ev.quality.epsilon, _true_sphere_epsilon(ev, obj))
             if ev.quality is None:
                 verdict = ev.message
             else:
@@ -139,9 +183,25 @@ def main() -> None:
     spheres = [k for k in meshes if k.startswith("sphere_")]
     for hand in ("barrett", "jaw"):
         lo, hi = rows[(spheres[0], hand)], rows[(spheres[-1], hand)]
+        # interleaved: the two evaluations one after the other, many times; the median of the
+        # pairs' ratios (this machine's speed drifts by 1.5x within a minute: the table's
+        # medians, taken a minute apart, can make the ratio anything from 1.5x to 2.8x)
+        pair = [
+            grasps(s, registry.load_object_by_id(s).mesh)[hand] for s in (spheres[0], spheres[-1])
+        ]
+        ratios = []
+        for _ in range(max(9, 3 * args.repeat)):
+            took = []
+            for g in pair:
+                t = time.perf_counter()
+                engine.evaluate(*g)
+                took.append(time.perf_counter() - t)
+            ratios.append(took[1] / took[0])
+        q1, med, q3 = np.percentile(ratios, [25, 50, 75])
         print(
             f"{hand}: evaluation time, {hi[0]}-triangle sphere / {lo[0]}-triangle sphere: "
-            f"{hi[2] / lo[2]:.2f}x (target <= 2x)"
+            f"{med:.2f}x (median of {len(ratios)} interleaved pairs, quartiles {q1:.2f} to "
+            f"{q3:.2f}; the table's medians give {hi[2] / lo[2]:.2f}x) (target <= 2x)"
         )
         tris = [rows[(s, hand)][0] for s in spheres]
         print(
@@ -150,6 +210,19 @@ def main() -> None:
             f"{_slope(tris, [rows[(s, hand)][3]['contacts'] for s in spheres]):.2f}, closing "
             f"{_slope(tris, [rows[(s, hand)][3]['closing'] for s in spheres]):.2f}"
         )
+    print(
+        "epsilon on the tessellated sphere / on the true sphere (the same final joints, each "
+        "contact at the link's nearest point of the true sphere, radial normal):"
+    )
+    for (oid, hand), (mesh_eps, true_eps) in truth.items():
+        if true_eps is None:
+            print(f"  {hand:8s} {oid:14s} {mesh_eps:.5f} / -: a contact link is inside the sphere")
+        elif true_eps > 0:
+            print(
+                f"  {hand:8s} {oid:14s} {mesh_eps:.5f} / {true_eps:.5f} = {mesh_eps / true_eps:.3f}"
+            )
+        else:
+            print(f"  {hand:8s} {oid:14s} {mesh_eps:.5g} / 0: not force closure on the true sphere")
     loads = [(rows[(k, "jaw")][0], rows[(k, "jaw")][1]) for k in meshes]
     print(
         "load (mesh features, once per object) vs triangles, log-log slope: "
