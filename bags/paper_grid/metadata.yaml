@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2953061034
+    nanoseconds: 3190828020
   files:
   - duration:
-      nanoseconds: 2953061034
+      nanoseconds: 3190828020
     message_count: 128
     path: paper_grid.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797856468171885886
+      nanoseconds_since_epoch: 1797859011590252087
   message_count: 128
   relative_file_paths:
   - paper_grid.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797856468171885886
+    nanoseconds_since_epoch: 1797859011590252087
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 16
