@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src" / "grasp_quality_node"))
 
 from grasp_quality.engine import Engine
+from grasp_quality.experiments.reference import sphere_epsilon
 from grasp_quality.model import registry
 
 PHASES = ("configuration", "precheck", "closing", "contacts", "quality")
@@ -77,44 +78,11 @@ def grasps(oid: str, mesh: trimesh.Trimesh) -> dict[str, tuple]:
     return g
 
 
-def _true_sphere_epsilon(ev, obj) -> float:
+def _true_sphere_epsilon(ev, obj) -> float | None:
     """Epsilon of `ev`'s grasp on the sphere its mesh approximates (centre and radius from the
-    mesh's bounds): each contact link's nearest point of the true sphere at the final joints,
-    normal radial, the grasp's friction; None when a contact link reaches inside the sphere
-    (a coarse mesh is inscribed in it: the fingers close further)."""
-    import fcl
-
-    from grasp_quality.contact.collision import build_scene
-    from grasp_quality.wrench_space.quality import evaluate_contacts
-
+    mesh's bounds; `experiments.reference.sphere_epsilon`)."""
     lo, hi = obj.mesh.bounds
-    centre, radius = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
-    sphere = fcl.CollisionObject(fcl.Sphere(radius), fcl.Transform(centre))
-    scene = build_scene(registry.load_hand_by_id(ev.hand), obj.mesh)
-    points = []
-    for link in sorted({p.link for p in ev.patches}):
-        best = None
-        for e in scene.links[link]:
-            T = ev.link_poses[link] @ e.shape.origin
-            e.obj.setRotation(T[:3, :3])
-            e.obj.setTranslation(T[:3, 3])
-            result = fcl.DistanceResult()
-            d = fcl.distance(e.obj, sphere, fcl.DistanceRequest(enable_nearest_points=True), result)
-            if d <= 0.0:
-                return None
-            if best is None or d < best[0]:
-                best = (d, np.asarray(result.nearest_points[1], dtype=float))
-        points.append(best[1])
-    points = np.array(points)
-    normals = (centre - points) / np.linalg.norm(centre - points, axis=1)[:, None]
-    return evaluate_contacts(
-        points,
-        normals,
-        ev.patches[0].mu,
-        torque_origin=obj.center_of_mass,
-        max_radius=obj.max_radius,
-        cone_edges=ev.cone_edges,
-    ).epsilon
+    return sphere_epsilon(ev, 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)))
 
 
 def _slope(x, y) -> float:

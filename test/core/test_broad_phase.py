@@ -112,9 +112,13 @@ def test_the_pre_check_on_a_coarse_object_skips_only_shapes_apart_from_its_box(h
 
 
 @pytest.mark.parametrize("spread, z", [(1.047, -0.0678), (0.0, -0.062), (0.5, -0.07)])
-def test_closing_with_the_bounds_takes_the_same_steps(spread, z):
-    """The proxy only leaves out exact queries that cannot set a step: the closed joints and
-    every finger's outcome are identical with and without it, with fewer exact queries."""
+def test_closing_with_the_bounds_stops_in_the_band_with_fewer_queries(spread, z):
+    """With the half-space bounds far links step by their bound: another (conservative) step
+    path, so a finger may stop elsewhere in the tolerance band, but with the same outcome, the
+    same touching links at an exact distance in (0, tol], joints within the band's width of
+    the closing without bounds, and far fewer exact queries."""
+    from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE as tol
+
     hand = registry.load_hand_by_id("barrett")
     mesh = trimesh.creation.icosphere(subdivisions=5, radius=0.035)
     pose = np.eye(4)
@@ -124,7 +128,12 @@ def test_closing_with_the_bounds_takes_the_same_steps(spread, z):
     without.proxy = None
     a, info_a = close_fingers(hand, mesh, pose, {"spread": spread}, with_proxy)
     b, info_b = close_fingers(hand, mesh, pose, {"spread": spread}, without)
-    assert a == b
     assert {k: v.status for k, v in info_a.items()} == {k: v.status for k, v in info_b.items()}
+    assert {k: v.touching for k, v in info_a.items()} == {k: v.touching for k, v in info_b.items()}
+    for finger, closing in info_a.items():
+        for link in closing.touching:
+            assert 0.0 < closing.distances[link] <= tol, (finger, link)
+    # a revolute joint through the band: at most tol over the link's lever (>= 10 mm here)
+    assert all(abs(a[j] - b[j]) <= tol / 0.01 for j in a), {j: a[j] - b[j] for j in a}
     assert with_proxy.proxy_queries > 0
-    assert with_proxy.queries < without.queries
+    assert with_proxy.queries < 0.7 * without.queries, (with_proxy.queries, without.queries)

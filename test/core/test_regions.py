@@ -146,6 +146,61 @@ def test_barrett_on_a_sphere_same_verdict_and_epsilon(engine):
         assert eps == pytest.approx(ref, rel=0.05), (name, results)
 
 
+def _barrett_on(engine, oid, **kw):
+    bottom = float(registry.load_object_by_id(oid).mesh.bounds[0][2])
+    return engine.evaluate(
+        "barrett", oid, (0.0, 0.0, bottom - 0.02 - 0.0128), (0, 0, 0, 1), {"spread": 1.047}, **kw
+    )
+
+
+def test_barrett_on_a_fine_sphere_matches_the_exact_sphere(engine):
+    """On the finer meshes the grasp's epsilon is that of the same grasp on the exact sphere
+    (the same joints, each contact at the link's nearest point of the sphere) within 2 %; the
+    middle of the tolerance band, clipped by the link's edge, was 7-12 % off."""
+    from grasp_quality.experiments.reference import sphere_epsilon
+
+    compared = 0
+    for name in SPHERE_MESHES:
+        oid = f"s35_{name}"
+        ev = _barrett_on(engine, oid)
+        lo, hi = registry.load_object_by_id(oid).mesh.bounds
+        true = sphere_epsilon(ev, 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)))
+        if true is None:  # a coarse mesh: a contact link reaches inside the exact sphere
+            continue
+        compared += 1
+        assert ev.quality.epsilon == pytest.approx(true, rel=0.02), (name, true)
+    assert compared >= 2
+
+
+def test_the_contacts_do_not_depend_on_where_in_the_band_a_finger_stopped(engine):
+    """Two valid closings (far links stepping by their half-space bound, or by their exact
+    distance) stop the fingers at different places in the tolerance band; evaluated as they
+    stopped, the grasps have the same regions and epsilon within 0.5 %."""
+    from grasp_quality.contact.closing import close_fingers
+    from grasp_quality.contact.collision import build_scene
+
+    hand = registry.load_hand_by_id("barrett")
+    for name in ("ico5", "uv"):
+        oid = f"s35_{name}"
+        mesh = registry.load_object_by_id(oid).mesh
+        ev = _barrett_on(engine, oid)
+        exact = build_scene(hand, mesh)
+        exact.proxy = None  # every step from an exact distance
+        joints, _ = close_fingers(hand, mesh, ev.pose, {"spread": 1.047}, exact)
+        assert any(abs(joints[j] - ev.joints[j]) > 1e-6 for j in joints)  # another stop
+        other = engine.evaluate(
+            "barrett", oid, ev.pose[:3, 3], _quaternion(ev.pose), joints, close=False
+        )
+        assert [p.type for p in other.patches] == [p.type for p in ev.patches], name
+        assert other.quality.epsilon == pytest.approx(ev.quality.epsilon, rel=0.005), name
+
+
+def _quaternion(T):
+    from grasp_quality.geometry.transforms import matrix_to_quaternion
+
+    return matrix_to_quaternion(T[:3, :3])
+
+
 @pytest.mark.parametrize(
     "prefix, sections", [("cyl", CYLINDER_SECTIONS), ("mug", ANNULUS_SECTIONS)]
 )

@@ -22,7 +22,12 @@ The search is bracketed:
    0 < distance <= tolerance.
 Distances are queried lazily: between queries a link's distance is bounded below by
 d_L - V_L |dt|; a link is queried only when that bound could make it touch or limit the step.
-Typical cost: 10-20 samples per finger, 1-2 fcl distance queries per sample.
+On a fine mesh (one with half-space bounds, collision.py) a link whose bound exceeds
+`BOUND_STEP_DISTANCE` is not queried at all: it steps by its bound, a smaller step than its
+exact distance would allow (still conservative). That changes where in the tolerance band a
+finger stops, which the contact regions do not depend on (regions.py: a collapsed region sits at
+the link's nearest point of the surface, not at the band's middle). Typical cost: 10-20 samples
+per finger, 1-2 fcl distance queries per sample.
 
 Breakaway (Barrett): when the links before the coupled joint (the proximal link) touch first, the
 closing joint stops and the coupled joint (the first joint after the closing joint in the finger
@@ -68,6 +73,9 @@ CONTACT, LIMIT, BLOCKED, STALLED = (
     FingerStatus.STALLED,
 )
 MAX_STEPS = 400  # advancement + bisection samples per phase (a safety net)
+#: m: a link whose half-space lower bound is above this steps by the bound, without an exact
+#: distance (fcl's distance to a fine mesh costs milliseconds when the link is that far)
+BOUND_STEP_DISTANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -211,8 +219,10 @@ class _Sweep:
 
         Every link whose bound is <= tolerance is queried (it may touch or intersect). With
         `overshoot` given (advancement), links are then queried in order of the step their bound
-        allows, until no unqueried link could limit the step. Returns (values, step) with step
-        the advancement step min_L (0.9 d_L + overshoot) / V_L (inf when overshoot is None).
+        allows, until no unqueried link could limit the step; a link whose half-space bound is
+        above BOUND_STEP_DISTANCE steps by that bound unqueried. Returns (values, step) with
+        step the advancement step min_L (0.9 d_L + overshoot) / V_L, d_L the exact distance or
+        the bound (inf when overshoot is None).
         """
         self.samples += 1
         P = None
@@ -266,6 +276,9 @@ class _Sweep:
             if self.proxy:
                 tighten(ln)
                 if step_of(ln) >= best:
+                    continue
+                if vals[ln] > BOUND_STEP_DISTANCE:  # far: the bound sets the step
+                    best = step_of(ln)
                     continue
             query(ln)
             best = min(best, step_of(ln))

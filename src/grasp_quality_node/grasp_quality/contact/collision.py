@@ -25,11 +25,11 @@ sphere). Not fcl's GJK against the convex polytope of those half-spaces: its tol
 overestimates distances by up to 0.25 mm near a cylinder's rim, so it is no bound. A query that
 only needs to know whether the distance exceeds some `far` (the pre-check, the engine's "is
 this link touching") takes the bound when it is above `far`, and the exact distance otherwise;
-an answer at or below `far` is always exact. Closing uses the bound only to leave out exact
-queries of links that cannot limit the step or touch (`link_lower_bound`): its steps still come
-from exact distances only, so it takes the same steps and stops at the same place as without
-it. (Steps taken from the bounds would move where in the tolerance band a finger stops, and
-with it the contact regions: Barrett on a 20k-triangle sphere, epsilon 0.0340 -> 0.0300.)
+an answer at or below `far` is always exact. Closing uses the bound (`link_lower_bound`) to
+leave out exact queries of links that cannot limit the step or touch, and lets a link farther
+than `closing.BOUND_STEP_DISTANCE` step by its bound: conservative steps, a finger stops
+somewhere else in the tolerance band than without the bounds, and the contacts do not depend on
+where (regions.py places a collapsed region at the link's nearest point of the surface).
 """
 
 from __future__ import annotations

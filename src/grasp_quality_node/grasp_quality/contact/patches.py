@@ -203,7 +203,12 @@ def find_patches(
                 "(expected 'mesh' with a mesh, or 'sphere')"
             )
     if smooth_angle > 0:
-        ctx.smooth(obj, smooth_surface(object_mesh, smooth_angle), max_region_vertices)
+        ctx.smooth(
+            obj,
+            smooth_surface(object_mesh, smooth_angle),
+            max_region_vertices,
+            _link_nearest(shapes, pose),
+        )
     return ctx.results()
 
 
@@ -274,7 +279,7 @@ class _Context:
                 near[np.flatnonzero(ok)[d <= reach]] = True
         return near
 
-    def smooth(self, obj: MeshFeatures, surf: SmoothSurface, max_vertices: int):
+    def smooth(self, obj: MeshFeatures, surf: SmoothSurface, max_vertices: int, nearest=None):
         """Findings on one smooth part of the object become one region (see `regions.py`)."""
         items = list(self.patches) + list(self.drops)
         if not items or surf.angle <= 0:
@@ -343,6 +348,7 @@ class _Context:
                 NARROW_ASPECT,
                 max_vertices,
                 region[members[0]],
+                nearest,
             )
             remove.update(id(items[i]) for i in members)
             self.add(PatchType(kind), verts, normals.mean(0), P, normals)
@@ -380,6 +386,39 @@ class _Context:
         patches = sorted(kept, key=lambda p: (_TYPE_ORDER[p.type], tuple(np.round(p.position, 9))))
         drops.sort(key=lambda d: (d.reason, tuple(np.round(d.position, 9))))
         return patches, drops
+
+
+def _link_nearest(shapes, pose):
+    """The function p (3,) -> the link's closest point (3,) to p, object frame (its convex
+    shapes placed at `pose`; placed on the first call)."""
+    parts = []
+
+    def place():
+        for shape in shapes:
+            frame = pose @ np.asarray(shape.origin, dtype=float)
+            if shape.kind == SPHERE:
+                parts.append(("s", frame[:3, 3], float(shape.radius)))
+            elif shape.mesh is not None:
+                t = mesh_features(shape.mesh, convex=True).tri
+                parts.append(("m", t @ frame[:3, :3].T + frame[:3, 3], None))
+
+    def nearest(p):
+        if not parts:
+            place()
+        best, bd = None, math.inf
+        for kind, g, r in parts:
+            if kind == "s":
+                d = np.linalg.norm(p - g)
+                q = g + r * (p - g) / d if d > 0 else g
+            else:
+                qs = closest_on_triangles(p, g[:, 0], g[:, 1], g[:, 2])
+                q = qs[np.argmin(np.linalg.norm(qs - p, axis=1))]
+            dq = float(np.linalg.norm(q - p))
+            if dq < bd:
+                best, bd = q, dq
+        return best
+
+    return nearest
 
 
 def _sphere(ctx, centre, radius, obj: MeshFeatures):

@@ -40,13 +40,24 @@ module turns the findings of one link that lie on one smooth part of the object 
    bend along it. (b) needs the smooth region (`region` >= 0). A PLANE outline is simplified to
    at most `max_vertices` vertices (dropping the vertex whose removal loses least area: the
    polygon stays inside the hull, so the wrenches are a subset and epsilon a lower bound).
-5. Every vertex of a region lies on the object surface and carries its own surface normal
+   On a convex surface (the sign of the interpolated normal's slope along the axis) only
+   flatness conforms: a convex link cannot stay within tol of a convex smooth surface over a
+   sagitta of more than tol (a coarse polyhedron's facet only seems to let it). Where the
+   link is known (`nearest`), a collapse is not the band's middle (clipped by the link's own
+   edge, that moves with where in (0, tol] the finger stopped) but the link's nearest point of
+   the smooth surface: of the sphere osculating it about the region (centre and radius
+   least-squares from the corners and corner normals of the triangles in a ball about the
+   region, v = c + R n), a POINT on that sphere with its radial normal; for a LINE, of the
+   cross-section's circle (corners and normals projected along the line) at each end.
+5. Every vertex of a region lies on the object surface (a collapsed one on the fitted
+   osculating sphere, within the mesh's sagitta of it) and carries its own surface normal
    (`ContactPatch.normals`): a curved region keeps its spread of normals.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -65,6 +76,8 @@ FLAT_TURNING = math.radians(0.1)
 #: along an axis where the object surface's sagitta over the region exceeds this many contact
 #: tolerances, the link follows the curvature (the region is not the tolerance band alone)
 CONFORM_SAGITTA = 2.0
+#: a LINE at most this many tolerances long is a POINT (as in patches.py)
+MIN_LINE_TOLERANCES = 2.0
 
 
 class SurfaceQuery:
@@ -182,9 +195,12 @@ def region_of(
     narrow_aspect: float,
     max_vertices: int,
     region: int = -1,
+    nearest: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[str, np.ndarray, np.ndarray]:
     """The region (kind, vertices (k, 3), inward normals (k, 3)) of a curved group's points
-    (n, 3) on the object surface; kind is 'point', 'line' or 'plane' (see the module doc)."""
+    (n, 3) on the object surface; kind is 'point', 'line' or 'plane' (see the module doc).
+    nearest : p (3,) -> the link's closest point (3,) to p, object frame (None: collapses go to
+    the middle of the band)."""
     _, normals = query.project_many(points, region)
     nbar = unit(normals.mean(0))
     if not nbar.any():
@@ -194,6 +210,10 @@ def region_of(
     xy = (points - c) @ basis.T
     hull = _hull(xy, eps)
     if len(hull) == 1:
+        if nearest is not None and region >= 0:
+            fit = _osculating_point(query, c + xy[hull[0]] @ basis, 0.0, region, nearest)
+            if fit is not None:
+                return "point", fit[0][None], fit[1][None]
         return "point", *query.project_many(c + xy[hull] @ basis, region)
     width, axis, along, across = width_and_axis(xy[hull])
     perp = np.array([-axis[1], axis[0]])
@@ -206,8 +226,11 @@ def region_of(
         bend = _bending(query, middle, max(len_a, len_b), region)
         turn_a = min(turn_a, curvature_along(bend, nbar, a3) * len_a)
         turn_b = min(turn_b, curvature_along(bend, nbar, b3) * len_b)
-    conform_a = _conforms(turn_a, len_a, tol)
-    conform_b = len_b <= eps or _conforms(turn_b, len_b, tol)
+    # a convex link follows the object's curvature only where the object is concave
+    convex_a = _slope(xy @ axis, normals @ a3) < 0
+    convex_b = _slope(xy @ perp, normals @ b3) < 0
+    conform_a = _conforms(turn_a, len_a, tol, convex_a)
+    conform_b = len_b <= eps or _conforms(turn_b, len_b, tol, convex_b)
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
     if (
         conform_a
@@ -216,14 +239,78 @@ def region_of(
     ):
         poly = xy[hull][simplify_polygon(xy[hull], max_vertices)]
         return "plane", *query.project_many(c + poly @ basis, region)
-    if conform_a:
+    fit_ok = nearest is not None and region >= 0
+    short = MIN_LINE_TOLERANCES * tol
+    if conform_a and not (fit_ok and len_a <= short):
         ends = np.array([t * axis + mid_b * perp for t in along])
+        if fit_ok:  # across the axis: the link's nearest point of the osculating circle
+            ends = _across(query, c, basis, ends, perp, len_b, region, nearest, a3)
         return "line", *query.project_many(c + ends @ basis, region)
-    if conform_b and len_b > eps:
+    if conform_b and len_b > eps and not (fit_ok and len_b <= short):
         ends = np.array([mid_a * axis + t * perp for t in across])
+        if fit_ok:
+            ends = _across(query, c, basis, ends, axis, len_a, region, nearest, b3)
         return "line", *query.project_many(c + ends @ basis, region)
     centre = (mid_a * axis + mid_b * perp)[None]
+    if fit_ok:
+        fit = _osculating_point(query, c + centre[0] @ basis, max(len_a, len_b), region, nearest)
+        if fit is not None:
+            return "point", fit[0][None], fit[1][None]
     return "point", *query.project_many(c + centre @ basis, region)
+
+
+def _across(query, c, basis, ends, side, width, region, nearest, keep):
+    """The line's ends (2, 2) (plane coordinates about c) moved along `side` (2,) to the link's
+    nearest point of the osculating circle of the cross-section at each end."""
+    side3 = side @ basis
+    out = ends.copy()
+    for i, e in enumerate(ends):
+        fit = _osculating_point(query, c + e @ basis, width, region, nearest, keep)
+        if fit is not None:
+            out[i] = e + float((fit[0] - (c + e @ basis)) @ side3) * side
+    return out
+
+
+def _osculating_point(query, middle, extent, region, nearest, keep=None):
+    """(point (3,), inward normal (3,)) of the link's nearest point on the sphere osculating the
+    smooth surface about `middle`: centre and radius least-squares from the corner positions and
+    normals of the region's triangles in a ball about it (v = c + R n for v on a sphere). None
+    when the fit is degenerate or the point leaves the ball."""
+    q, k, _, _ = query.closest(middle, region)
+    obj, surf = query.obj, query.surf
+    t = obj.tri[k]
+    edge = float(np.max(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)))
+    radius = 0.5 * extent + edge
+    near = obj.tri_index.overlapping(q - radius, q + radius)
+    near = near[surf.tri_region[near] == region]
+    if len(near) == 0:
+        return None
+    V = obj.tri[near].reshape(-1, 3)
+    N = surf.corner_normal[near].reshape(-1, 3)
+    if keep is not None:  # a cylinder about `keep`: fit the cross-section's circle
+        V = V - np.outer(V @ keep, keep)
+        N = N - np.outer(N @ keep, keep)
+    A = np.zeros((3 * len(V), 4))
+    for j in range(3):
+        A[j::3, j] = 1.0
+    A[:, 3] = N.reshape(-1)
+    sol, *_ = np.linalg.lstsq(A, V.reshape(-1), rcond=None)
+    centre, R = sol[:3], float(sol[3])
+    if not (math.isfinite(R) and R > 0):  # convex only (v = c + R n, outward n)
+        return None
+    if keep is not None:
+        centre = centre - (centre @ keep) * keep + (middle @ keep) * keep
+    link = nearest(centre)
+    d = link - centre
+    if keep is not None:
+        d = d - (d @ keep) * keep
+    if not np.linalg.norm(d) > 0:
+        return None
+    out = unit(d)
+    point = centre + R * out
+    if np.linalg.norm(point - q) > radius:
+        return None
+    return point, -out
 
 
 def _bending(query: SurfaceQuery, c: np.ndarray, extent: float, region: int) -> np.ndarray:
@@ -279,11 +366,20 @@ def _hull(xy: np.ndarray, eps: float) -> np.ndarray:
     return np.array([lo]) if t[hi] - t[lo] <= eps else np.array([lo, hi])
 
 
-def _conforms(turning: float, extent: float, tol: float) -> bool:
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope of y on x (0 when x does not vary)."""
+    dx = x - x.mean()
+    var = dx @ dx
+    return float(dx @ (y - y.mean()) / var) if var > 0 else 0.0
+
+
+def _conforms(turning: float, extent: float, tol: float, convex: bool = False) -> bool:
     """Whether link and object touch along the whole extent (m) of an axis over which the
     object's normal turns by `turning` (rad): the surface is flat there, or its sagitta over the
     extent (turning * extent / 8, a circular arc) is more than the tolerance band explains."""
-    return turning <= FLAT_TURNING or turning * extent / 8.0 > CONFORM_SAGITTA * tol
+    if turning <= FLAT_TURNING:
+        return True
+    return not convex and turning * extent / 8.0 > CONFORM_SAGITTA * tol
 
 
 __all__ = [
