@@ -195,6 +195,36 @@ def test_the_contacts_do_not_depend_on_where_in_the_band_a_finger_stopped(engine
         assert other.quality.epsilon == pytest.approx(ev.quality.epsilon, rel=0.005), name
 
 
+def test_a_point_on_a_cylinder_or_capsule_side_stays_on_the_mesh():
+    """The osculating-sphere placement is for spheres: on a cylinder's or capsule's side (not
+    a sphere there: the fit's corners miss it) a sphere link's and a box edge's POINT stay on
+    the mesh, normal radial within 2 deg (the capsule's interpolated normals lean 1.1 deg
+    towards its caps, as before), at any height."""
+    from grasp_quality.model.shapes import box_shape, sphere_shape
+
+    tol = 1e-4
+    capsule = trimesh.creation.capsule(height=0.05, radius=0.02, count=[32, 32])
+    edge_pose = np.eye(4)
+    edge_pose[:3, :3] = trimesh.transformations.rotation_matrix(math.pi / 4, [0, 1, 0])[:3, :3]
+    for mesh in [
+        trimesh.creation.cylinder(radius=0.02, height=0.05, sections=s) for s in (32, 1024)
+    ] + [capsule]:
+        for z in (0.0, 0.012, 0.02):
+            for shape, gap in (
+                (sphere_shape(0.005), 0.005),
+                (box_shape((0.01, 0.02, 0.01)), 0.005 * math.sqrt(2)),
+            ):
+                pose = edge_pose.copy() if gap > 0.005 else np.eye(4)
+                pose[:3, 3] = (0.02 + gap + 0.5 * tol, 0.0, z)
+                patches, _ = find_patches("L", [shape], pose, mesh, mu=0.5, tolerance=tol)
+                assert len(patches) == 1 and patches[0].type == "point", (z, patches)
+                p = patches[0]
+                assert np.allclose(p.vertices[0], (0.02, 0.0, z), atol=tol), (z, p.vertices)
+                assert p.vertex_normals[0] @ np.array([-1.0, 0.0, 0.0]) > math.cos(
+                    math.radians(2)
+                )  # (a capsule's side leans 1.1 deg: README)
+
+
 def _quaternion(T):
     from grasp_quality.geometry.transforms import matrix_to_quaternion
 

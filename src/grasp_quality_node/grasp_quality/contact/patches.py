@@ -6,7 +6,8 @@ too). Each independent region is classified: a point is a POINT contact (1 verte
 LINE contact (its 2 end points), a polygon a PLANE contact (the corners of its convex hull, which
 spans the same wrenches as the region). Each vertex becomes one point contact with the patch's
 normal and mu (Nguyen's decomposition; `engine.patch_point_contacts`). Vertices lie on the object
-surface, in the object frame.
+surface, in the object frame (a curved region's collapsed POINT on the surface's osculating
+sphere, within the mesh's sagitta plus 2 tol of the mesh: regions.py).
 
 The normal comes from the surface that has a defined tangent plane, found by feature pairs
 between the link and the object (real, sharp features only: `features.py`):
@@ -50,7 +51,12 @@ import numpy as np
 
 from grasp_quality import validate
 from grasp_quality.contact.friction import friction_cone_edges
-from grasp_quality.contact.regions import FLAT_TURNING, SurfaceQuery, region_of
+from grasp_quality.contact.regions import (
+    FLAT_TURNING,
+    MIN_LINE_TOLERANCES,
+    SurfaceQuery,
+    region_of,
+)
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
     DEFAULT_CONTACT_TOLERANCE,
@@ -93,8 +99,6 @@ NARROW_PLANE_WIDTH = 3e-3
 NARROW_ASPECT = 4.0
 #: lengths below this fraction of the tolerance are zero (clipping, merging, degeneracy)
 EPS_FRACTION = 1e-3
-#: a LINE at most this many tolerances long is a POINT (its ends are within the contact band)
-MIN_LINE_TOLERANCES = 2.0
 
 #: a POINT within 2 tol of a patch whose normal is within this angle (rad) of its own is redundant
 SAME_NORMAL_ANGLE = math.radians(10.0)

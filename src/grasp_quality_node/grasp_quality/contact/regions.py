@@ -25,11 +25,11 @@ module turns the findings of one link that lie on one smooth part of the object 
    `CONFORM_SAGITTA` tolerances (the link follows the curvature, as a finger inside a mug may).
    Otherwise the extent is an artefact of the contact tolerance (a flat pad on a radius R
    touches a band of width 2 sqrt(2 R tol), sagitta tol; a convex link on a convex object less)
-   and the region collapses to its middle along that axis: a sphere gives a POINT, a cylinder a
-   LINE along its axis. The turning along an axis is the smaller of two estimates. (a) The
-   least-squares slope of the interpolated normal's component along the axis, times the extent
-   (a scanned surface's noise averages out; exact between vertices that lie on the smooth
-   surface, as on a coarse sphere). (b) The normal curvature along the axis, from the mesh's
+   and the region collapses along that axis (where to: see below): a sphere gives a POINT, a
+   cylinder a LINE along its axis. The turning along an axis is the smaller of two estimates.
+   (a) The least-squares slope of the interpolated normal's component along the axis, times
+   the extent (a scanned surface's noise averages out; exact between vertices that lie on the
+   smooth surface, as on a coarse sphere). (b) The normal curvature along the axis, from the mesh's
    bent edges in a ball about the region (`SmoothSurface.bending`, the normal-cycle estimate),
    times the extent; the ball reaches one mesh edge past the region on every side, so the mesh's
    bends at the region's border count (a pad on a UV sphere touches one flat strip of quads,
@@ -43,15 +43,18 @@ module turns the findings of one link that lie on one smooth part of the object 
    On a convex surface (the sign of the interpolated normal's slope along the axis) only
    flatness conforms: a convex link cannot stay within tol of a convex smooth surface over a
    sagitta of more than tol (a coarse polyhedron's facet only seems to let it). Where the
-   link is known (`nearest`), a collapse is not the band's middle (clipped by the link's own
-   edge, that moves with where in (0, tol] the finger stopped) but the link's nearest point of
-   the smooth surface: of the sphere osculating it about the region (centre and radius
-   least-squares from the corners and corner normals of the triangles in a ball about the
-   region, v = c + R n), a POINT on that sphere with its radial normal; for a LINE, of the
-   cross-section's circle (corners and normals projected along the line) at each end.
-5. Every vertex of a region lies on the object surface (a collapsed one on the fitted
-   osculating sphere, within the mesh's sagitta of it) and carries its own surface normal
-   (`ContactPatch.normals`): a curved region keeps its spread of normals.
+   link is known (`nearest`), a region that collapses to a POINT is not placed at the band's
+   middle (clipped by the link's own edge, that moves with where in (0, tol] the finger
+   stopped) but at the link's nearest point of the sphere osculating the surface about the
+   region (centre and radius least-squares from the corners and corner normals in a ball about
+   it, v = c + R n), with that sphere's radial normal; only where the surface is a sphere
+   there (`_osculating_point`'s checks: the corners' rms miss at most FIT_RESIDUAL of R, the
+   point within the mesh's sagitta plus 2 tol of the mesh, its normal within FIT_NORMAL_ANGLE
+   of the smooth normal). Elsewhere (a cylinder's or capsule's side, a concave or saddle
+   surface) and for a LINE's ends, the middle of the band stays.
+5. Every vertex of a region lies on the object surface (a collapsed POINT on the fitted
+   osculating sphere, within the mesh's sagitta plus 2 tol of it) and carries its own surface
+   normal (`ContactPatch.normals`): a curved region keeps its spread of normals.
 """
 
 from __future__ import annotations
@@ -76,8 +79,14 @@ FLAT_TURNING = math.radians(0.1)
 #: along an axis where the object surface's sagitta over the region exceeds this many contact
 #: tolerances, the link follows the curvature (the region is not the tolerance band alone)
 CONFORM_SAGITTA = 2.0
-#: a LINE at most this many tolerances long is a POINT (as in patches.py)
+#: a LINE at most this many tolerances long is a POINT (its ends are within the contact band;
+#: patches.py takes it from here)
 MIN_LINE_TOLERANCES = 2.0
+#: the osculating sphere of a collapsed region is trusted when its corners' rms miss is at
+#: most this fraction of its radius, and its normal at the contact within this angle (rad) of
+#: the smooth surface's (else the band's middle is kept: a cylinder's side, a capsule's)
+FIT_RESIDUAL = 0.01
+FIT_NORMAL_ANGLE = math.radians(5.0)
 
 
 class SurfaceQuery:
@@ -211,7 +220,7 @@ def region_of(
     hull = _hull(xy, eps)
     if len(hull) == 1:
         if nearest is not None and region >= 0:
-            fit = _osculating_point(query, c + xy[hull[0]] @ basis, 0.0, region, nearest)
+            fit = _osculating_point(query, c + xy[hull[0]] @ basis, 0.0, region, nearest, tol)
             if fit is not None:
                 return "point", fit[0][None], fit[1][None]
         return "point", *query.project_many(c + xy[hull] @ basis, region)
@@ -243,39 +252,29 @@ def region_of(
     short = MIN_LINE_TOLERANCES * tol
     if conform_a and not (fit_ok and len_a <= short):
         ends = np.array([t * axis + mid_b * perp for t in along])
-        if fit_ok:  # across the axis: the link's nearest point of the osculating circle
-            ends = _across(query, c, basis, ends, perp, len_b, region, nearest, a3)
         return "line", *query.project_many(c + ends @ basis, region)
     if conform_b and len_b > eps and not (fit_ok and len_b <= short):
         ends = np.array([mid_a * axis + t * perp for t in across])
-        if fit_ok:
-            ends = _across(query, c, basis, ends, axis, len_a, region, nearest, b3)
         return "line", *query.project_many(c + ends @ basis, region)
     centre = (mid_a * axis + mid_b * perp)[None]
     if fit_ok:
-        fit = _osculating_point(query, c + centre[0] @ basis, max(len_a, len_b), region, nearest)
+        fit = _osculating_point(
+            query, c + centre[0] @ basis, max(len_a, len_b), region, nearest, tol
+        )
         if fit is not None:
             return "point", fit[0][None], fit[1][None]
     return "point", *query.project_many(c + centre @ basis, region)
 
 
-def _across(query, c, basis, ends, side, width, region, nearest, keep):
-    """The line's ends (2, 2) (plane coordinates about c) moved along `side` (2,) to the link's
-    nearest point of the osculating circle of the cross-section at each end."""
-    side3 = side @ basis
-    out = ends.copy()
-    for i, e in enumerate(ends):
-        fit = _osculating_point(query, c + e @ basis, width, region, nearest, keep)
-        if fit is not None:
-            out[i] = e + float((fit[0] - (c + e @ basis)) @ side3) * side
-    return out
-
-
-def _osculating_point(query, middle, extent, region, nearest, keep=None):
+def _osculating_point(query, middle, extent, region, nearest, tol):
     """(point (3,), inward normal (3,)) of the link's nearest point on the sphere osculating the
     smooth surface about `middle`: centre and radius least-squares from the corner positions and
     normals of the region's triangles in a ball about it (v = c + R n for v on a sphere). None
-    when the fit is degenerate or the point leaves the ball."""
+    (the caller keeps the band's middle) when the surface is not a sphere there: the fit is
+    degenerate or concave, its corners miss it by more than FIT_RESIDUAL of its radius (a
+    cylinder's side, a capsule's), the point leaves the ball, lies farther from the mesh than
+    the mesh's sagitta plus 2 tol, or its normal is more than FIT_NORMAL_ANGLE from the smooth
+    surface's normal there."""
     q, k, _, _ = query.closest(middle, region)
     obj, surf = query.obj, query.surf
     t = obj.tri[k]
@@ -287,9 +286,6 @@ def _osculating_point(query, middle, extent, region, nearest, keep=None):
         return None
     V = obj.tri[near].reshape(-1, 3)
     N = surf.corner_normal[near].reshape(-1, 3)
-    if keep is not None:  # a cylinder about `keep`: fit the cross-section's circle
-        V = V - np.outer(V @ keep, keep)
-        N = N - np.outer(N @ keep, keep)
     A = np.zeros((3 * len(V), 4))
     for j in range(3):
         A[j::3, j] = 1.0
@@ -298,17 +294,21 @@ def _osculating_point(query, middle, extent, region, nearest, keep=None):
     centre, R = sol[:3], float(sol[3])
     if not (math.isfinite(R) and R > 0):  # convex only (v = c + R n, outward n)
         return None
-    if keep is not None:
-        centre = centre - (centre @ keep) * keep + (middle @ keep) * keep
+    residual = V - centre - R * N
+    if math.sqrt(float(np.mean(np.sum(residual**2, axis=1)))) > FIT_RESIDUAL * R:
+        return None
     link = nearest(centre)
     d = link - centre
-    if keep is not None:
-        d = d - (d @ keep) * keep
     if not np.linalg.norm(d) > 0:
         return None
     out = unit(d)
     point = centre + R * out
     if np.linalg.norm(point - q) > radius:
+        return None
+    on_mesh, normal = query.project_many(point[None], region)
+    if np.linalg.norm(on_mesh[0] - point) > 2.0 * tol + edge**2 / (8.0 * R):
+        return None
+    if float(-out @ normal[0]) < math.cos(FIT_NORMAL_ANGLE):
         return None
     return point, -out
 
