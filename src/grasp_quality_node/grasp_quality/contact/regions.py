@@ -188,11 +188,7 @@ def simplify_polygon(xy: np.ndarray, max_vertices: int) -> np.ndarray:
 
 def _turning(x: np.ndarray, y: np.ndarray, extent: float) -> float:
     """|least-squares slope of y on x| * extent (rad, for y a normal component)."""
-    dx = x - x.mean()
-    var = dx @ dx
-    if var <= 0:
-        return 0.0
-    return abs(dx @ (y - y.mean()) / var) * extent
+    return abs(_slope(x, y)) * extent
 
 
 def region_of(
