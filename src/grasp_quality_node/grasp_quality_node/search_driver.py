@@ -392,7 +392,9 @@ class SearchDriver:
         if self._progress_stale and time.monotonic() - self._progress_at >= PROGRESS_PERIOD:
             self._publish_progress()
 
-    def _publish_progress(self) -> None:
+    def _publish_progress(self, publish: bool = True) -> None:
+        """The progress now, into the bag and, with `publish`, on the topic and to on_progress
+        (not once the node's context is shut down: an interrupted search's last progress)."""
         self._progress_at = time.monotonic()
         self._progress_stale = False
         msg = self.progress()
@@ -401,6 +403,8 @@ class SearchDriver:
             msg,
             rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds,
         )
+        if not publish:
+            return
         self.topics.progress.publish(msg)
         if self.on_progress is not None:
             self.on_progress(msg)
@@ -424,21 +428,10 @@ class SearchDriver:
         if self.probe is not None:
             self.probe.forget()
         if self.bag is not None:
-            if self._progress_stale:
-                self._final_progress()
+            if self._progress_stale:  # an interrupted search's: the bag's at least
+                self._publish_progress(publish=self.node.context.ok())
             self.bag.close()
             self.bag = None
-
-    def _final_progress(self) -> None:
-        """The progress of an interrupted search: into the bag at least (the node's context
-        may be shut down already, and then it cannot be published)."""
-        if self.node.context.ok():
-            self._publish_progress()
-            return
-        self._progress_stale = False
-        msg = self.progress()
-        stamp = rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds
-        self._write(self.topics.progress.topic_name, msg, stamp)
 
     def summary(self, interrupted: bool = False) -> str:
         return self.run.summary(

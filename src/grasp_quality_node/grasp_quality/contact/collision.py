@@ -308,7 +308,8 @@ def penetrating_links(
                 continue
             e.obj.setRotation(T[:3, :3])
             e.obj.setTranslation(T[:3, 3])
-            d = _shape_distance(scene, e, T, tolerance)
+            # not apart: the half-space bound (the same separation) is <= 0, so exact at once
+            d = _shape_distance(scene, e, T, None)
             if d <= ZERO_DISTANCE:
                 if _penetration_depth(scene, e) > tolerance:
                     hit = True

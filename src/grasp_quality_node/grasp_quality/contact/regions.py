@@ -186,11 +186,6 @@ def simplify_polygon(xy: np.ndarray, max_vertices: int) -> np.ndarray:
     return np.array(keep)
 
 
-def _turning(x: np.ndarray, y: np.ndarray, extent: float) -> float:
-    """|least-squares slope of y on x| * extent (rad, for y a normal component)."""
-    return abs(_slope(x, y)) * extent
-
-
 def region_of(
     points: np.ndarray,
     query: SurfaceQuery,
@@ -225,17 +220,17 @@ def region_of(
     a3, b3 = axis @ basis, perp @ basis
     len_a, len_b = along[1] - along[0], across[1] - across[0]
     middle = c + (0.5 * (along[0] + along[1]) * axis + 0.5 * (across[0] + across[1]) * perp) @ basis
-    turn_a = _turning(xy @ axis, normals @ a3, len_a)
-    turn_b = _turning(xy @ perp, normals @ b3, len_b)
+    # the interpolated normal's least-squares slope along each axis: its turning over the
+    # extent, and its sign (< 0: the surface is convex along that axis)
+    slope_a, slope_b = _slope(xy @ axis, normals @ a3), _slope(xy @ perp, normals @ b3)
+    turn_a, turn_b = abs(slope_a) * len_a, abs(slope_b) * len_b
     if region >= 0:  # the mesh's own curvature, over the region's smooth part only
         bend = _bending(query, middle, max(len_a, len_b), region)
         turn_a = min(turn_a, curvature_along(bend, nbar, a3) * len_a)
         turn_b = min(turn_b, curvature_along(bend, nbar, b3) * len_b)
     # a convex link follows the object's curvature only where the object is concave
-    convex_a = _slope(xy @ axis, normals @ a3) < 0
-    convex_b = _slope(xy @ perp, normals @ b3) < 0
-    conform_a = _conforms(turn_a, len_a, tol, convex_a)
-    conform_b = len_b <= eps or _conforms(turn_b, len_b, tol, convex_b)
+    conform_a = _conforms(turn_a, len_a, tol, slope_a < 0)
+    conform_b = len_b <= eps or _conforms(turn_b, len_b, tol, slope_b < 0)
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
     if (
         conform_a
