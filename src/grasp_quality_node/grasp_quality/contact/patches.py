@@ -72,7 +72,7 @@ from grasp_quality.geometry.features import (
 )
 from grasp_quality.geometry.polygons import (
     clip_polygon,
-    clip_segment,
+    clip_segments,
     closest_on_triangles,
     convex_hull_2d,
     cross,
@@ -315,26 +315,14 @@ class _Context:
             region[i] >= 0 and (isinstance(it, ContactPatch) or len(facets[i]) > 1)
             for i, it in enumerate(items)
         ]
-        idx = [i for i in range(len(items)) if eligible[i]]
-        parent = {i: i for i in idx}
-
-        def find(i):
-            while parent[i] != i:
-                parent[i] = parent[parent[i]]
-                i = parent[i]
-            return i
-
-        adj = surf.facet_adjacency
-        reach = {i: set(adj[facets[i]].indices.tolist()) for i in idx}  # facets and neighbours
-        for a, i in enumerate(idx):
-            for j in idx[a + 1 :]:
-                if region[i] == region[j] and not reach[i].isdisjoint(facets[j].tolist()):
-                    parent[find(i)] = find(j)
-        groups = defaultdict(list)
-        for i in idx:
-            groups[find(i)].append(i)
+        idx = np.flatnonzero(eligible)
+        if not len(idx):
+            return
+        # one group: same region, facets the same or adjacent (transitively)
+        label = _linked_groups([facets[i] for i in idx], np.asarray(region)[idx], surf)
+        groups = [idx[label == g].tolist() for g in np.unique(label)]
         remove = set()
-        for members in groups.values():
+        for members in groups:
             P = np.vstack([pts[i] for i in members])
             tris = np.unique(np.concatenate([touched[i] for i in members]))
             has_drop = any(not isinstance(items[i], ContactPatch) for i in members)
@@ -390,6 +378,40 @@ class _Context:
         patches = sorted(kept, key=lambda p: (_TYPE_ORDER[p.type], tuple(np.round(p.position, 9))))
         drops.sort(key=lambda d: (d.reason, tuple(np.round(d.position, 9))))
         return patches, drops
+
+
+def _linked_groups(facets, region, surf: SmoothSurface) -> np.ndarray:
+    """(n,) a group label per finding (the smallest index in its group): findings with facet
+    arrays `facets` (n arrays) are linked when they share a region (`region` (n,)) and a facet
+    of one is a facet of the other or adjacent to it (`surf.facet_adjacency`, the diagonal
+    set); groups are the linked findings' connected components."""
+    n = len(facets)
+    adj = surf.facet_adjacency
+    mine = np.concatenate(facets).astype(np.int64)
+    owner = np.repeat(np.arange(n), [len(f) for f in facets])
+    start = adj.indptr[mine]
+    count = adj.indptr[mine + 1] - start
+    reached = adj.indices[
+        np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())
+    ]
+    reacher = np.repeat(owner, count)
+    order = np.argsort(mine, kind="stable")
+    by_facet, toucher = mine[order], owner[order]
+    lo = np.searchsorted(by_facet, reached, "left")
+    hits = np.searchsorted(by_facet, reached, "right") - lo
+    a = np.repeat(reacher, hits)
+    b = toucher[np.repeat(lo - np.cumsum(hits) + hits, hits) + np.arange(hits.sum())]
+    same = region[a] == region[b]
+    a, b = a[same], b[same]
+    label = np.arange(n)
+    while True:  # each label falls to the smallest index it is linked to; then jumps
+        new = label.copy()
+        np.minimum.at(new, a, label[b])
+        np.minimum.at(new, b, label[a])
+        new = new[new]
+        if np.array_equal(new, label):
+            return label
+        label = new
 
 
 def _link_nearest(shapes, pose):
@@ -569,17 +591,14 @@ def _link_edge_on_face(ctx, L, obj, tris, m, dm, D):
     d0, d1 = D[f.edges[:, 0]], D[f.edges[:, 1]]
     par &= (np.minimum(d0, d1) <= ctx.tol) & (np.maximum(d0, d1) >= -ctx.tol)
     groups = defaultdict(list)
-    for e, j in zip(*np.nonzero(par)):
+    e, j = np.nonzero(par)
+    if len(e):
         t = tris[j]
-        sn, so = _slab(m[j], dm[j], ctx.tol)
-        span = clip_segment(
-            L.E0[e],
-            L.E1[e],
-            np.vstack([sn, obj.tri_side_normal[t]]),
-            np.r_[so, obj.tri_side_offset[t]],
-        )
-        if span is not None:
-            groups[(e, obj.tri_facet[t])].append(span)
+        normals = np.concatenate([m[j, None], -m[j, None], obj.tri_side_normal[t]], axis=1)
+        offsets = np.column_stack([dm[j] + ctx.tol, ctx.tol - dm[j], obj.tri_side_offset[t]])
+        t0, t1, ok = clip_segments(L.E0[e], L.E1[e], normals, offsets)
+        for k in np.flatnonzero(ok):
+            groups[(int(e[k]), int(obj.tri_facet[t[k]]))].append((float(t0[k]), float(t1[k])))
     for (e, facet), spans in sorted(groups.items()):
         n, d = obj.facet_normal[facet], obj.facet_offset[facet]
         gap = ctx.eps / L.El[e]
@@ -612,16 +631,18 @@ def _object_edge_on_face(ctx, L, obj, o_edges):
     par &= ~np.any(obj.facet_normal[obj.edge_facets[o_edges]] @ L.nF.T <= -_COS, axis=1)
     s0, s1 = P0 @ L.nF.T - L.dF, P1 @ L.nF.T - L.dF
     par &= (np.minimum(s0, s1) <= ctx.tol) & (np.maximum(s0, s1) >= -ctx.tol)
-    for k, i in zip(*np.nonzero(par)):
-        sn, so = _slab(L.nF[i], L.dF[i], ctx.tol)
-        span = clip_segment(P0[k], P1[k], np.vstack([sn, L.side_n[i]]), np.r_[so, L.side_off[i]])
-        if span is None:
-            continue
-        ends = P0[k] + np.outer(span, P1[k] - P0[k])
+    k, i = np.nonzero(par)
+    if not len(k):
+        return
+    normals = np.concatenate([L.nF[i, None], -L.nF[i, None], L.side_n[i]], axis=1)
+    offsets = np.column_stack([L.dF[i] + ctx.tol, ctx.tol - L.dF[i], L.side_off[i]])
+    t0, t1, ok = clip_segments(P0[k], P1[k], normals, offsets)
+    for r in np.flatnonzero(ok):
+        ends = P0[k[r]] + np.outer([t0[r], t1[r]], P1[k[r]] - P0[k[r]])
         if np.linalg.norm(ends[1] - ends[0]) <= ctx.eps:
-            ctx.add(POINT, ends.mean(0, keepdims=True), L.nF[i])
+            ctx.add(POINT, ends.mean(0, keepdims=True), L.nF[i[r]])
         else:
-            ctx.add(LINE, ends, L.nF[i])
+            ctx.add(LINE, ends, L.nF[i[r]])
 
 
 def _leaving(vertices, corners, far, normals):

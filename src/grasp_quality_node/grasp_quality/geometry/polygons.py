@@ -68,24 +68,25 @@ def clip_polygon(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -
     return np.array(poly, dtype=float).reshape(-1, 3)
 
 
-def clip_segment(
+def clip_segments(
     p0: np.ndarray, p1: np.ndarray, normals: np.ndarray, offsets: np.ndarray
-) -> tuple[float, float] | None:
-    """Parameters (t0, t1), 0 <= t0 <= t1 <= 1, of segment p0 + t (p1 - p0) inside the
-    halfspaces, or None when no part of it is."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Parameters of each segment p0 + t (p1 - p0) inside its own halfspaces, many at once.
+
+    p0, p1 (n, 3); normals (n, k, 3), offsets (n, k): segment i is kept where
+    ``normals[i] @ p - offsets[i] <= 0`` (a zero row is no constraint: padding).
+    Returns (t0 (n,), t1 (n,), ok (n,)): 0 <= t0 <= t1 <= 1 where ok, i.e. where some part of
+    the segment is inside.
+    """
     d = p1 - p0
-    a = normals @ p0 - offsets  # a + t b <= 0
-    b = normals @ d
-    if np.any((np.abs(b) < 1e-300) & (a > 0.0)):
-        return None
-    t0, t1 = 0.0, 1.0
+    a = np.einsum("nkj,nj->nk", normals, p0) - offsets  # a + t b <= 0
+    b = np.einsum("nkj,nj->nk", normals, d)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = -a / b
-    if np.any(b > 0):
-        t1 = min(t1, float(np.min(t[b > 0])))
-    if np.any(b < 0):
-        t0 = max(t0, float(np.max(t[b < 0])))
-    return (t0, t1) if t0 <= t1 else None
+    t1 = np.min(np.where(b > 0, t, 1.0), axis=1, initial=1.0)
+    t0 = np.max(np.where(b < 0, t, 0.0), axis=1, initial=0.0)
+    ok = ~np.any((np.abs(b) < 1e-300) & (a > 0.0), axis=1) & (t0 <= t1)
+    return t0, t1, ok
 
 
 #: above this many points, Qhull picks the hull's candidates first
