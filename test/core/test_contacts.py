@@ -552,3 +552,69 @@ def test_bad_input_is_named(kwargs, match):
         find_patches(
             "finger", args["shapes"], args["pose"], CUBE, mu=args["mu"], tolerance=args["tolerance"]
         )
+
+
+def test_clip_segments_agree_with_points_along_each_segment():
+    """The vectorised clip: every sampled point of a segment is inside all its halfspaces
+    exactly when its parameter lies in [t0, t1] (zero rows are padding, no constraint)."""
+    from grasp_quality.geometry.polygons import clip_segments
+
+    rng = np.random.default_rng(3)
+    n, k = 200, 5
+    p0, p1 = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    normals = rng.normal(size=(n, k, 3))
+    normals[:, -1] = 0.0  # padding
+    offsets = rng.uniform(0.0, 1.5, size=(n, k))
+    offsets[:, -1] = 0.0
+    t0, t1, ok = clip_segments(p0, p1, normals, offsets)
+    t = np.linspace(0.0, 1.0, 2001)
+    for i in range(n):
+        pts = p0[i] + t[:, None] * (p1[i] - p0[i])
+        inside = np.all(pts @ normals[i].T - offsets[i] <= 1e-12, axis=1)
+        if not ok[i]:
+            assert not inside.any(), i
+            continue
+        assert 0.0 <= t0[i] <= t1[i] <= 1.0
+        within = (t >= t0[i] - 1e-9) & (t <= t1[i] + 1e-9)
+        assert np.array_equal(inside[~within], np.zeros((~within).sum(), bool)), i
+        assert inside[(t >= t0[i] + 1e-6) & (t <= t1[i] - 1e-6)].all(), i
+
+
+def test_smooth_findings_group_by_facet_adjacency_like_pairwise_union():
+    """The grouping of smooth findings (one vectorised pass) equals the pairwise rule: two
+    findings are linked when they share a region and a facet of one is a facet of the other or
+    adjacent to it; groups are the linked ones' connected components."""
+    from grasp_quality.contact.patches import _linked_groups
+    from grasp_quality.geometry.features import smooth_surface
+
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.03)
+    surf = smooth_surface(mesh, math.radians(30.0))
+    adj = surf.facet_adjacency.tocsr()
+    n_facets = adj.shape[0]
+    rng = np.random.default_rng(5)
+
+    def find(parent, i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    sizes = []
+    for trial in range(20):
+        n = int(rng.integers(1, 60))
+        # findings on facets near one seed (4 rings): chains, clusters and loners
+        near = np.array([int(rng.integers(0, n_facets))])
+        for _ in range(4):
+            near = np.unique(adj[near].indices)
+        facets = [np.unique(rng.choice(near, size=int(rng.integers(1, 3)))) for _ in range(n)]
+        region = rng.integers(0, 2, n)
+        parent = list(range(n))
+        for i in range(n):
+            reach = set(adj[facets[i]].indices.tolist())
+            for j in range(i + 1, n):
+                if region[i] == region[j] and not reach.isdisjoint(facets[j].tolist()):
+                    a, b = find(parent, i), find(parent, j)
+                    parent[max(a, b)] = min(a, b)
+        expected = np.array([find(parent, i) for i in range(n)])
+        assert np.array_equal(_linked_groups(facets, region, surf), expected), trial
+        sizes.append((np.bincount(expected).max(), len(np.unique(expected))))
+    assert max(s for s, _ in sizes) >= 5 and max(g for _, g in sizes) >= 3  # big and many
