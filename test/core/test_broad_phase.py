@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from grasp_quality.contact.closing import close_fingers
+from grasp_quality.contact.closing import BOUND_STEP_DISTANCE, close_fingers
 from grasp_quality.contact.collision import (
     PROXY_MIN_TRIANGLES,
     build_scene,
@@ -15,6 +15,7 @@ from grasp_quality.contact.collision import (
 )
 from grasp_quality.geometry.boxes import BoxIndex
 from grasp_quality.model import registry
+from grasp_quality.model.hand import link_poses
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -133,6 +134,18 @@ def test_closing_with_the_bounds_stops_in_the_band_with_fewer_queries(spread, z)
     for finger, closing in info_a.items():
         for link in closing.touching:
             assert 0.0 < closing.distances[link] <= tol, (finger, link)
+    # final distances: exact up to BOUND_STEP_DISTANCE, the (unqueried) bound beyond it
+    poses = {n: pose @ T for n, T in link_poses(hand, a).items()}
+    far = 0
+    for closing in info_a.values():
+        for link, d in closing.distances.items():
+            exact = link_distance(without, link, poses[link])
+            if d > BOUND_STEP_DISTANCE:
+                assert exact >= d - 1e-12, (link, exact, d)
+                far += 1
+            else:
+                assert d == pytest.approx(exact, abs=1e-12), link
+    assert far > 0
     # a revolute joint through the band: at most tol over the link's lever (>= 10 mm here)
     assert all(abs(a[j] - b[j]) <= tol / 0.01 for j in a), {j: a[j] - b[j] for j in a}
     assert with_proxy.proxy_queries > 0

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from grasp_quality.contact.closing import close_fingers
+from grasp_quality.contact.closing import BOUND_STEP_DISTANCE, close_fingers
 from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
 from grasp_quality.model.hand import full_joint_values, link_poses
 from grasp_quality.model.hand_loader import load_hand
@@ -54,7 +54,10 @@ def _check_closed(hand, scene, pose, values, info, tol=TOL):
             assert d > 0.0, f"{ln} intersects the object after closing"
             if ln in fi.touching:
                 assert d <= tol, f"{ln} touching but {d} from the object"
-            assert d == pytest.approx(fi.distances[ln], abs=1e-12)
+            if fi.distances[ln] > BOUND_STEP_DISTANCE:  # far on a fine mesh: a lower bound
+                assert d >= fi.distances[ln] - 1e-12
+            else:
+                assert d == pytest.approx(fi.distances[ln], abs=1e-12)
         if fi.status == "contact":
             assert fi.touching
         # every joint within its limits

@@ -26,8 +26,9 @@ On a fine mesh (one with half-space bounds, collision.py) a link whose bound exc
 `BOUND_STEP_DISTANCE` is not queried at all: it steps by its bound, a smaller step than its
 exact distance would allow (still conservative). That changes where in the tolerance band a
 finger stops, which the contact regions do not depend on (regions.py: a collapsed region sits at
-the link's nearest point of the surface, not at the band's middle). Typical cost: 10-20 samples
-per finger, 1-2 fcl distance queries per sample.
+the link's nearest point of the surface, not at the band's middle). Nor is one at the end: its
+reported final distance (`FingerClosing.distances`) is then its bound. Typical cost: 10-20
+samples per finger, 1-2 fcl distance queries per sample.
 
 Breakaway (Barrett): when the links before the coupled joint (the proximal link) touch first, the
 closing joint stops and the coupled joint (the first joint after the closing joint in the finger
@@ -87,7 +88,9 @@ class FingerClosing:
     touching: tuple[str, ...]  # links within tolerance of the object at the end
     breakaway: bool  # the coupled joint closed alone after the proximal stop
     coupled_joint: str | None  # the breakaway joint (None without breakaway)
-    distances: Mapping[str, float] = field(default_factory=dict)  # final, the finger's links
+    # final distance (m) of each of the finger's links: exact up to BOUND_STEP_DISTANCE, a
+    # lower bound above it (a far link on a fine mesh is not queried)
+    distances: Mapping[str, float] = field(default_factory=dict)
     samples: int = 0  # configurations evaluated (each: one distance per link)
 
     @property
@@ -284,18 +287,26 @@ class _Sweep:
             best = min(best, step_of(ln))
         return vals, best
 
-    def exact(self, t: float) -> dict[str, float]:
-        """Exact distances of every link at t (queries only the ones not known there)."""
+    def final(self, t: float) -> dict[str, float]:
+        """Every link's distance at t: exact, except that a link whose half-space bound there
+        exceeds BOUND_STEP_DISTANCE keeps that bound (it touches nothing; on a fine mesh an
+        exact query costs milliseconds). Queries only what is not known at t."""
         out, P = {}, None
         for ln in self.links:
             t1, d1, known = self.last.get(ln, (None, None, False))
-            if t1 == t and known:
+            if t1 == t and (known or d1 > BOUND_STEP_DISTANCE):
                 out[ln] = d1
-            else:
-                if P is None:
-                    P = self._poses(t)
-                out[ln] = link_distance(self.scene, ln, P[ln])
-                self.last[ln] = (t, out[ln], True)
+                continue
+            if P is None:
+                P = self._poses(t)
+            if self.proxy:
+                b = link_lower_bound(self.scene, ln, P[ln])
+                if b > BOUND_STEP_DISTANCE:
+                    out[ln] = b
+                    self.last[ln] = (t, b, False)
+                    continue
+            out[ln] = link_distance(self.scene, ln, P[ln])
+            self.last[ln] = (t, out[ln], True)
         return out
 
 
@@ -307,7 +318,7 @@ def _search(sw: _Sweep, t_end: float, tolerance: float, overshoot: float, sign: 
         return (max(t, t_end) if sign > 0 else min(t, t_end)), {}, LIMIT
     D, step = sw.sample(t, tolerance, overshoot)
     t, status = _advance(sw, t, D, step, t_end, tolerance, overshoot, sign)
-    return t, sw.exact(t), status
+    return t, sw.final(t), status
 
 
 def _advance(sw, t, D, step, t_end, tolerance, overshoot, sign=1.0):
