@@ -615,6 +615,6 @@ def test_smooth_findings_group_by_facet_adjacency_like_pairwise_union():
                     a, b = find(parent, i), find(parent, j)
                     parent[max(a, b)] = min(a, b)
         expected = np.array([find(parent, i) for i in range(n)])
-        assert np.array_equal(_linked_groups(facets, region, surf), expected), trial
+        assert np.array_equal(_linked_groups(facets, region, adj), expected), trial
         sizes.append((np.bincount(expected).max(), len(np.unique(expected))))
     assert max(s for s, _ in sizes) >= 5 and max(g for _, g in sizes) >= 3  # big and many

@@ -241,3 +241,46 @@ def test_unknown_material_is_rejected_with_a_table(tmp_path):
     assert load_object(y).material == "unobtainium"  # no table: not checked
     with pytest.raises(GraspInputError, match="thing.yaml.*unobtainium"):
         load_object(y, friction_table=load_friction_table(MATERIALS))
+
+
+def _spheres(*parts):
+    """Closed icospheres concatenated without a union: (radius, centre x, inward?) each."""
+    meshes = []
+    for radius, x, inward in parts:
+        m = trimesh.creation.icosphere(subdivisions=3, radius=radius)
+        m.apply_translation([x, 0.0, 0.0])
+        if inward:
+            m.invert()
+        meshes.append(m)
+    return trimesh.util.concatenate(meshes)
+
+
+@pytest.mark.parametrize(
+    "parts, match",
+    [
+        (((0.02, 0.0, False), (0.012, 0.015, False)), "body 1 of 2 overlaps body 2"),
+        (((0.02, 0.0, False), (0.01, 0.0, False)), "body 2 of 2 lies inside body 1"),
+    ],
+)
+def test_overlapping_closed_bodies_are_refused(parts, match):
+    """Two closed surfaces concatenated, not joined: the volume and centre of mass would count
+    the overlap twice (a sphere in a sphere: 1.13 x the volume), so refused with the repair."""
+    from grasp_quality.model.objects import object_from_mesh
+
+    m = _spheres(*parts)
+    with pytest.raises(GraspInputError, match=match + r".*boolean union"):
+        object_from_mesh("two", m.vertices, m.faces, "wood", 0.1)
+
+
+def test_disjoint_bodies_and_a_cavity_are_one_rigid_object():
+    """Bodies apart (one object in pieces) sum their volumes; an inward-wound inner shell is a
+    cavity and subtracts."""
+    from grasp_quality.model.objects import object_from_mesh
+
+    apart = _spheres((0.02, 0.0, False), (0.01, 0.05, False))
+    hollow = _spheres((0.02, 0.0, False), (0.01, 0.0, True))
+    one, inner = (trimesh.creation.icosphere(subdivisions=3, radius=r).volume for r in (0.02, 0.01))
+    a = object_from_mesh("apart", apart.vertices, apart.faces, "wood", 0.1)
+    h = object_from_mesh("hollow", hollow.vertices, hollow.faces, "wood", 0.1)
+    assert a.mesh.volume == pytest.approx(one + inner, rel=1e-9)
+    assert h.mesh.volume == pytest.approx(one - inner, rel=1e-9)

@@ -255,6 +255,38 @@ def test_pads_on_a_cylinder_are_two_lines_at_every_tessellation(engine, prefix, 
         assert e == pytest.approx(ref, rel=0.05), eps
 
 
+@pytest.mark.parametrize(
+    "prefix, sections", [("cyl", CYLINDER_SECTIONS), ("mug", ANNULUS_SECTIONS)]
+)
+def test_barrett_on_a_rim_is_one_point_per_finger_at_every_tessellation(engine, prefix, sections):
+    """The Barrett hand's distal links on the top rim of an upright cylinder (and of the
+    mug-like annulus): a convex link on a convex curved crease touches it at one point, not at
+    every rim vertex within the tolerance band (40+ POINTs at 5,000 sections before): one POINT
+    per distal link on the rim, the same hull volume within 5 %."""
+    volume, where = {}, {}
+    for s in sections:
+        oid = f"{prefix}{s}"
+        ev = engine.evaluate("barrett", oid, (0, 0, -0.0398), (0, 0, 0, 1), {"spread": 1.047})
+        assert ev.status == OK, ev.message
+        _bounded(ev)
+        links = sorted(p.link for p in ev.patches)
+        assert links == ["f1_distal", "f2_distal", "f3_distal"], (oid, ev.message)
+        for p in ev.patches:
+            assert p.type == "point", (oid, p.link, p.type)
+            (v,) = p.vertices
+            assert v[2] == pytest.approx(0.025, abs=1e-6)  # on the top face's edge
+            # on the rim polygon: inside the circle by at most the chord's sagitta
+            sagitta = 0.02 * (1 - math.cos(math.pi / s))
+            assert 0.02 - sagitta - 1e-6 <= np.hypot(v[0], v[1]) <= 0.02 + 1e-6, (oid, v)
+            where.setdefault(p.link, []).append(v)
+        volume[s] = ev.quality.volume
+    ref = volume[sections[-1]]
+    for v in volume.values():
+        assert v == pytest.approx(ref, rel=0.05), volume
+    for link, vs in where.items():  # the same place on the rim, within a coarse chord
+        assert np.ptp(np.array(vs), axis=0).max() <= 2 * math.pi * 0.02 / sections[0], link
+
+
 @pytest.mark.parametrize("x", [0.0, 0.012])
 def test_pads_on_a_capsule_side_are_two_lines_at_every_tessellation(engine, x):
     """Flat pads across the straight side of a capsule (smoothly joined to its caps) touch it

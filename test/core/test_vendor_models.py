@@ -156,3 +156,40 @@ def test_a_package_uri_cannot_leave_its_package(tmp_path, monkeypatch):
     urdf, prof = _copy_hand(tmp_path / "elsewhere", text)
     with pytest.raises(GraspInputError, match="link 'hand'.*is outside .*gripper_description"):
         load_hand(urdf, prof)
+
+
+def _package_copy(tmp_path, monkeypatch) -> Path:
+    """The vendor package copied onto ROS_PACKAGE_PATH (no model root): its meshes dir."""
+    monkeypatch.delenv("GRASP_QUALITY_MODEL_PATH", raising=False)
+    shutil.copytree(PKG, tmp_path / "ws" / "src" / "vendor_gripper_description")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "ws" / "src"))
+    return tmp_path / "ws" / "src" / "vendor_gripper_description" / "meshes"
+
+
+def test_a_collada_mesh_in_millimetres_is_read_in_metres(tmp_path, monkeypatch):
+    """COLLADA's <unit meter="0.001"/> is applied (as RViz and Gazebo do): the finger drawn in
+    millimetres is the same finger as the one drawn in metres."""
+    urdf, prof = _copy_hand(tmp_path / "elsewhere")
+    meshes = _package_copy(tmp_path, monkeypatch)
+    before = load_hand(urdf, prof).links["left_finger"].shapes[0].mesh.bounds
+    mm = trimesh.load(meshes / "finger_left.dae", force="mesh")
+    mm.apply_scale(1000.0)
+    text = trimesh.exchange.dae.export_collada(mm).decode()
+    text = text.replace("<asset>", '<asset><unit meter="0.001" name="millimeter"/>', 1)
+    assert '<unit meter="0.001"' in text
+    (meshes / "finger_left.dae").write_text(text)
+    after = load_hand(urdf, prof).links["left_finger"].shapes[0].mesh.bounds
+    assert np.allclose(after, before, rtol=0, atol=1e-9), (after, before)
+
+
+def test_nan_in_a_hand_mesh_is_named_not_dropped(tmp_path, monkeypatch):
+    """A NaN vertex in a collision mesh: an error naming the file, not a finger whose triangles
+    trimesh's processing dropped (an open finger that evaluates as if nothing happened)."""
+    urdf, prof = _copy_hand(tmp_path / "elsewhere")
+    meshes = _package_copy(tmp_path, monkeypatch)
+    lines = (meshes / "finger_right.obj").read_text().splitlines()
+    first = next(i for i, ln in enumerate(lines) if ln.startswith("v "))
+    lines[first] = "v nan 0 0"
+    (meshes / "finger_right.obj").write_text("\n".join(lines) + "\n")
+    with pytest.raises(GraspInputError, match=r"finger_right\.obj.*1 vertices with NaN"):
+        load_hand(urdf, prof)

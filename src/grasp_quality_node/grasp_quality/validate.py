@@ -139,6 +139,14 @@ def as_finite_array(name: str, value: ArrayLike, shape: tuple[int | None, ...]) 
     return a
 
 
+def finite_vertices(vertices: np.ndarray, where: str) -> None:
+    """GraspInputError starting with `where` when a mesh's vertices (n, 3) hold NaN or infinite
+    coordinates (trimesh's processing would silently drop their triangles and open the mesh)."""
+    bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
+    if bad:
+        raise GraspInputError(f"{where}: {bad} vertices with NaN or infinite coordinates")
+
+
 def vector(value: ArrayLike, n: int, name: str) -> np.ndarray:
     """`value` as an (n,) finite float array; GraspInputError naming `name` otherwise."""
     try:

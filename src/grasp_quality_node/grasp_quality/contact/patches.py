@@ -34,6 +34,11 @@ thin facet of a faceted cylinder stands for a line (the paper's remark on the fa
 A sphere shape always touches in a POINT at the object's closest point, normal from the sphere
 centre to it (one per local minimum: a sphere in a concave corner touches each face).
 
+On a tessellated curved surface the findings of one smooth region become one region
+(`regions.py`); on a curved convex crease (a fine cylinder's or mug's rim: a chain of sharp edges
+between the same two smooth regions) the patches of one link become one POINT where the link
+touches it (`_Context._creases`).
+
 Assumptions: link meshes are convex (boxes, prisms, convex hulls; a non-convex link mesh is
 replaced by its convex hull). The object mesh is closed, outward-wound, with shared vertices, and
 may be non-convex: the work is per object triangle and facet, never on its convex hull.
@@ -73,7 +78,9 @@ from grasp_quality.geometry.features import (
 from grasp_quality.geometry.polygons import (
     clip_polygon,
     clip_segments,
+    closest_on_segments,
     closest_on_triangles,
+    closest_on_triangles_many,
     convex_hull_2d,
     cross,
     distance_to_patch,
@@ -105,6 +112,9 @@ SAME_NORMAL_ANGLE = math.radians(10.0)
 
 _COS, _SIN = math.cos(PARALLEL_ANGLE), math.sin(PARALLEL_ANGLE)
 _COS_SAME = math.cos(SAME_NORMAL_ANGLE)
+#: patches on a convex curved crease (a rim) are one POINT when they span at most this many
+#: times its tolerance band (`_crease_point`)
+CREASE_BAND = 1.5
 _TYPE_ORDER = {POINT: 0, LINE: 1, PLANE: 2}
 
 
@@ -315,14 +325,13 @@ class _Context:
             region[i] >= 0 and (isinstance(it, ContactPatch) or len(facets[i]) > 1)
             for i, it in enumerate(items)
         ]
-        idx = np.flatnonzero(eligible)
-        if not len(idx):
-            return
-        # one group: same region, facets the same or adjacent (transitively)
-        label = _linked_groups([facets[i] for i in idx], np.asarray(region)[idx], surf)
-        groups = [idx[label == g].tolist() for g in np.unique(label)]
         remove = set()
-        for members in groups:
+        idx = np.flatnonzero(eligible)
+        # one group: same region, facets the same or adjacent (transitively)
+        label = _linked_groups(
+            [facets[i] for i in idx], np.asarray(region, dtype=np.int64)[idx], surf.facet_adjacency
+        )
+        for members in (idx[label == g].tolist() for g in np.unique(label)):
             P = np.vstack([pts[i] for i in members])
             tris = np.unique(np.concatenate([touched[i] for i in members]))
             has_drop = any(not isinstance(items[i], ContactPatch) for i in members)
@@ -344,9 +353,85 @@ class _Context:
             )
             remove.update(id(items[i]) for i in members)
             self.add(PatchType(kind), verts, normals.mean(0), P, normals)
+        on_crease = [
+            i for i, it in enumerate(items) if region[i] < 0 and isinstance(it, ContactPatch)
+        ]
+        if on_crease and nearest is not None:
+            remove |= self._creases(
+                obj, surf, [items[i] for i in on_crease], [pts[i] for i in on_crease], nearest
+            )
         if remove:
             self.patches = [p for p in self.patches if id(p) not in remove]
             self.drops = [d for d in self.drops if id(d) not in remove]
+
+    def _creases(self, obj, surf, items, pts, nearest):
+        """Patches on one curved convex crease of the object become one POINT; returns the ids
+        of the patches replaced.
+
+        A crease is a chain of sharp edges between the same two smooth regions (a cylinder's or
+        a mug's rim at any number of sections). A convex link on a crease that bends away from
+        it (its curvature towards the inside of the contact normal) touches it at one point,
+        but the feature pairs give a point or a line at every mesh vertex or edge within the
+        tolerance band. Patches whose points all lie within eps of crease edges of one region
+        pair, joined through shared crease vertices, with normals within SAME_NORMAL_ANGLE, are
+        one contact when the crease turns there by more than FLAT_TURNING (over the patches'
+        edges and their neighbours along the crease): a POINT at the patches' points nearest to
+        the link (their mean, moved onto the nearest of their crease edges), with their mean
+        normal. A straight crease (a box's edge) and a concave one keep the patches as found.
+        """
+        n_regions = int(surf.facet_region.max(initial=0)) + 1
+        fr = surf.facet_region
+        every = np.vstack(pts)
+        near = obj.edge_index.overlapping(every.min(0) - self.eps, every.max(0) + self.eps)
+        if not len(near):
+            return set()
+        ra, rb = fr[obj.edge_facets[near, 0]], fr[obj.edge_facets[near, 1]]
+        crease = ra != rb
+        near = near[crease]
+        pair_of = (np.minimum(ra, rb) * n_regions + np.maximum(ra, rb))[crease]
+        if not len(near):
+            return set()
+        A, B = obj.vertices[obj.edges[near, 0]], obj.vertices[obj.edges[near, 1]]
+        on = np.zeros((len(every), len(near)), bool)  # point within eps of crease edge
+        for s0 in range(0, len(every), 256):
+            chunk = every[s0 : s0 + 256]
+            q = closest_on_segments(chunk, A, B)  # (points, edges, 3)
+            on[s0 : s0 + 256] = np.linalg.norm(q - chunk[:, None, :], axis=2) <= self.eps
+        starts = np.cumsum([0] + [len(p) for p in pts[:-1]])
+        all_on = np.logical_and.reduceat(on.any(axis=1), starts)
+        item_edges = np.logical_or.reduceat(on, starts, axis=0)
+        keep, vsets, pairs, edges = [], [], [], []
+        for k in np.flatnonzero(all_on):  # every point on a crease edge
+            hit = np.flatnonzero(item_edges[k])
+            if np.any(pair_of[hit] != pair_of[hit[0]]):
+                continue  # on a corner of two creases
+            keep.append(int(k))
+            edges.append(near[hit])
+            vsets.append(np.unique(obj.edges[near[hit]]))
+            pairs.append(int(pair_of[hit[0]]))
+        if not keep:
+            return set()
+        label = _linked_groups(vsets, np.asarray(pairs, dtype=np.int64), None)
+        removed = set()
+        for g in np.unique(label):
+            members = np.flatnonzero(label == g)
+            for cluster in _normal_clusters([items[keep[m]].normal for m in members]):
+                group = [keep[m] for m in members[cluster]]
+                if len(group) == 1 and items[group[0]].type == POINT:
+                    continue
+                own = np.unique(np.concatenate([edges[m] for m in members[cluster]]))
+                normal = unit(np.sum([items[i].normal for i in group], axis=0))
+                P = np.unique(np.vstack([pts[i] for i in group]), axis=0)
+                if not _crease_point(obj, own, fr, normal, P, self.tol):
+                    continue
+                gap = np.linalg.norm(nearest(P) - P, axis=1)
+                c = P[gap <= gap.min() + self.eps].mean(0)
+                a, b = obj.vertices[obj.edges[own, 0]], obj.vertices[obj.edges[own, 1]]
+                on_edges = closest_on_segments(c, a, b)
+                c = on_edges[np.argmin(np.linalg.norm(on_edges - c, axis=1))]
+                removed.update(id(items[i]) for i in group)
+                self.add(POINT, c[None], normal, P)
+        return removed
 
     def results(self):
         """Sorted patches and drops. A POINT that a higher-dimensional patch (or another POINT)
@@ -380,20 +465,23 @@ class _Context:
         return patches, drops
 
 
-def _linked_groups(facets, region, surf: SmoothSurface) -> np.ndarray:
-    """(n,) a group label per finding (the smallest index in its group): findings with facet
-    arrays `facets` (n arrays) are linked when they share a region (`region` (n,)) and a facet
-    of one is a facet of the other or adjacent to it (`surf.facet_adjacency`, the diagonal
-    set); groups are the linked findings' connected components."""
-    n = len(facets)
-    adj = surf.facet_adjacency
-    mine = np.concatenate(facets).astype(np.int64)
-    owner = np.repeat(np.arange(n), [len(f) for f in facets])
-    start = adj.indptr[mine]
-    count = adj.indptr[mine + 1] - start
-    reached = adj.indices[
-        np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())
-    ]
+def _linked_groups(sets, region, adjacency) -> np.ndarray:
+    """(n,) a group label per finding (the smallest index in its group): findings with integer
+    arrays `sets` (n arrays: facets, or vertices) are linked when they share a `region` (n,)
+    and an element of one is an element of the other or adjacent to it (`adjacency`, a CSR
+    matrix with the diagonal set, e.g. `SmoothSurface.facet_adjacency`; None: only the same
+    element); groups are the linked findings' connected components."""
+    n = len(sets)
+    mine = np.concatenate([np.asarray(f, dtype=np.int64) for f in sets] + [np.zeros(0, np.int64)])
+    owner = np.repeat(np.arange(n), [len(f) for f in sets])
+    if adjacency is None:
+        reached, count = mine, np.ones(len(mine), dtype=np.int64)
+    else:
+        start = adjacency.indptr[mine]
+        count = adjacency.indptr[mine + 1] - start
+        reached = adjacency.indices[
+            np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())
+        ]
     reacher = np.repeat(owner, count)
     order = np.argsort(mine, kind="stable")
     by_facet, toucher = mine[order], owner[order]
@@ -414,9 +502,67 @@ def _linked_groups(facets, region, surf: SmoothSurface) -> np.ndarray:
         label = new
 
 
+def _normal_clusters(normals) -> list[np.ndarray]:
+    """Indices of `normals` (unit, n) in clusters: each joins the first cluster whose first
+    normal is within SAME_NORMAL_ANGLE of its own, else starts one."""
+    heads, clusters = [], []
+    for i, n in enumerate(normals):
+        for h, c in zip(heads, clusters):
+            if float(np.dot(h, n)) >= _COS_SAME:
+                c.append(i)
+                break
+        else:
+            heads.append(np.asarray(n))
+            clusters.append([i])
+    return [np.array(c) for c in clusters]
+
+
+def _crease_point(obj: MeshFeatures, own, region, normal, points, tol: float) -> bool:
+    """Whether patches at `points` (k, 3) on the crease through sharp edges `own` (of one
+    region pair; `region` the facets' smooth regions) are one point contact with `normal`: the
+    crease bends towards the inside of `normal` (into the object: convex as seen from the link)
+    with a curvature whose tolerance band, 2 sqrt(2 tol / kappa), holds the points' extent along
+    it (CREASE_BAND times: a coarse rim's chords), and turns over that extent by more than
+    FLAT_TURNING. The curvature at a crease vertex is its turning over the shorter of its two
+    crease edges (median over the vertices of `own`); a straight crease (a box's edge, a
+    capsule's straight side between its curved ends: its points reach farther than that band)
+    keeps its patches."""
+    verts = np.unique(obj.edges[own])
+    lo, hi = obj.vertices[verts].min(0), obj.vertices[verts].max(0)
+    span = float(np.max(np.linalg.norm(np.diff(obj.vertices[obj.edges[own]], axis=1), axis=2)))
+    cand = obj.edge_index.overlapping(lo - span, hi + span)
+    pair = np.sort(region[obj.edge_facets[own[0]]])
+    cand = cand[np.all(np.sort(region[obj.edge_facets[cand]], axis=1) == pair, axis=1)]
+    ce = obj.edges[cand]
+    kappa, bend = [], np.zeros(3)
+    for v in verts:
+        at = np.flatnonzero((ce == v).any(axis=1))
+        if len(at) != 2:
+            continue  # the crease ends here, or branches
+        u, w = (int(e[0] if e[1] == v else e[1]) for e in ce[at])
+        a = obj.vertices[v] - obj.vertices[u]
+        b = obj.vertices[w] - obj.vertices[v]
+        la, lb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+        if la <= 0 or lb <= 0:
+            continue
+        turn = b / lb - a / la  # towards the centre of curvature
+        angle = math.acos(max(-1.0, min(1.0, float(a @ b) / (la * lb))))
+        kappa.append(angle / min(la, lb))
+        bend += turn
+    if not kappa or float(np.median(kappa)) <= 0 or float(bend @ normal) <= 0:
+        return False  # straight here, or concave
+    k = float(np.median(kappa))
+    axis = obj.vertices[obj.edges[own, 1]] - obj.vertices[obj.edges[own, 0]]
+    axis = unit(np.sum(axis * np.sign(axis @ axis[0])[:, None], axis=0))
+    extent = float(np.ptp(points @ axis))
+    if k * extent <= FLAT_TURNING:
+        return False  # flat over the points' extent: the patches as found
+    return extent <= CREASE_BAND * 2.0 * math.sqrt(2.0 * tol / k)
+
+
 def _link_nearest(shapes, pose):
-    """The function p (3,) -> the link's closest point (3,) to p, object frame (its convex
-    shapes placed at `pose`; placed on the first call)."""
+    """The function p (3,) or (n, 3) -> the link's closest point(s) (same shape) to p, object
+    frame (its convex shapes placed at `pose`; placed on the first call)."""
     parts = []
 
     def place():
@@ -431,18 +577,22 @@ def _link_nearest(shapes, pose):
     def nearest(p):
         if not parts:
             place()
-        best, bd = None, math.inf
+        pts = np.asarray(p, dtype=float).reshape(-1, 3)
+        best = np.zeros_like(pts)
+        bd = np.full(len(pts), math.inf)
         for kind, g, r in parts:
             if kind == "s":
-                d = np.linalg.norm(p - g)
-                q = g + r * (p - g) / d if d > 0 else g
+                v = pts - g
+                d = np.linalg.norm(v, axis=1)
+                q = np.where(d[:, None] > 0, g + r * v / np.where(d > 0, d, 1.0)[:, None], g)
             else:
-                qs = closest_on_triangles(p, g[:, 0], g[:, 1], g[:, 2])
-                q = qs[np.argmin(np.linalg.norm(qs - p, axis=1))]
-            dq = float(np.linalg.norm(q - p))
-            if dq < bd:
-                best, bd = q, dq
-        return best
+                qs = closest_on_triangles_many(pts, g[:, 0], g[:, 1], g[:, 2])  # (n, T, 3)
+                k = np.argmin(np.linalg.norm(qs - pts[:, None, :], axis=2), axis=1)
+                q = qs[np.arange(len(pts)), k]
+            dq = np.linalg.norm(q - pts, axis=1)
+            better = dq < bd
+            best[better], bd[better] = q[better], dq[better]
+        return best.reshape(np.shape(p))
 
     return nearest
 

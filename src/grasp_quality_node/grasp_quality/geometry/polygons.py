@@ -250,3 +250,25 @@ def distance_to_patch(p: np.ndarray, vertices: np.ndarray, normal: np.ndarray) -
         inside = np.all(side >= 0, axis=1) | np.all(side <= 0, axis=1)
         d = np.where(inside, np.minimum(d, np.abs((p - v[0]) @ normal)), d)
     return d
+
+
+def winding_numbers(points: np.ndarray, tri: np.ndarray, chunk: int = 16) -> np.ndarray:
+    """(n,) generalised winding numbers of points (n, 3) about the closed triangle surface
+    `tri` (T, 3, 3): the triangles' signed solid angles summed over 4 pi (Van Oosterom and
+    Strackee 1983). 1 inside an outward-wound closed surface, 0 outside, -1 inside an inward-
+    wound one, 1/2 on it. Cost O(n T), `chunk` points at a time."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    out = np.zeros(len(points))
+    for s in range(0, len(points), chunk):
+        r = tri[None, :, :, :] - points[s : s + chunk, None, None, :]  # (c, T, 3, 3)
+        a, b, c = r[..., 0, :], r[..., 1, :], r[..., 2, :]
+        la, lb, lc = (np.linalg.norm(x, axis=-1) for x in (a, b, c))
+        num = np.einsum("ctk,ctk->ct", a, np.cross(b, c))
+        den = (
+            la * lb * lc
+            + np.einsum("ctk,ctk->ct", a, b) * lc
+            + np.einsum("ctk,ctk->ct", a, c) * lb
+            + np.einsum("ctk,ctk->ct", b, c) * la
+        )
+        out[s : s + chunk] = 2.0 * np.arctan2(num, den).sum(axis=1) / (4.0 * np.pi)
+    return out

@@ -29,6 +29,7 @@ from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_OBJECT_TRIANGLES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.features import MeshFeatures, mesh_features, smooth_surface
+from grasp_quality.geometry.polygons import winding_numbers
 from grasp_quality.model.locations import confined
 from grasp_quality.model.shapes import load_mesh
 from grasp_quality.model.yaml_files import load_yaml
@@ -125,9 +126,7 @@ def checked_mesh(
         raise GraspInputError(f"{where}: vertices must be (n, 3), got shape {vertices.shape}")
     if faces.ndim != 2 or faces.shape[1] != 3 or not len(faces):
         raise GraspInputError(f"{where}: holds no triangles (faces shape {faces.shape})")
-    if not np.all(np.isfinite(vertices)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(vertices), axis=1)))
-        raise GraspInputError(f"{where}: {bad} vertices with NaN or infinite coordinates")
+    validate.finite_vertices(vertices, where)
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise GraspInputError(
             f"{where}: a triangle names vertex {int(faces.max())} of {len(vertices)} vertices"
@@ -158,6 +157,7 @@ def checked_mesh(
             f"{where} encloses volume {mesh.volume:g} m^3 "
             f"(faces wound inward, or flat); outward winding is needed"
         )
+    _overlapping_bodies(mesh, where)
     extent = float(np.max(mesh.extents))
     if extent > MAX_EXTENT_M:
         raise GraspInputError(
@@ -165,6 +165,42 @@ def checked_mesh(
             f"in metres (set 'scale: 0.001' for millimetres)"
         )
     return mesh
+
+
+#: points of each body tested against the others (`_overlapping_bodies`)
+OVERLAP_SAMPLES = 64
+
+
+def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
+    """GraspInputError when one closed body of the mesh reaches into another outward-wound one
+    (overlapping solids, or a solid inside a solid, concatenated without a union, as some CAD
+    and scan exports do): the volume and centre of mass would count the overlap twice. Tested
+    on up to OVERLAP_SAMPLES vertices and triangle centroids of each body (winding numbers
+    about the other). Disjoint bodies (one rigid object in pieces) and cavities (an inward-wound
+    shell inside) are fine."""
+    if mesh.body_count <= 1:
+        return
+    bodies = mesh.split(only_watertight=False)
+    lo = np.array([b.bounds[0] for b in bodies])
+    hi = np.array([b.bounds[1] for b in bodies])
+    for i, bi in enumerate(bodies):
+        if not bi.volume > 0:
+            continue  # a cavity's shell
+        pts = np.vstack([bi.vertices, bi.triangles_center])
+        pts = pts[np.linspace(0, len(pts) - 1, min(OVERLAP_SAMPLES, len(pts))).astype(int)]
+        for j, bj in enumerate(bodies):
+            if i == j or not bj.volume > 0 or np.any(lo[i] > hi[j]) or np.any(hi[i] < lo[j]):
+                continue
+            inside = winding_numbers(pts, bj.triangles) > 0.75
+            if inside.any():
+                what = "lies inside" if inside.all() else "overlaps"
+                raise GraspInputError(
+                    f"{where}: body {i + 1} of {len(bodies)} {what} body {j + 1} (closed surfaces "
+                    "concatenated, not joined): the volume and centre of mass would count "
+                    "the overlap twice. Join them into one closed surface (a boolean union: "
+                    "trimesh.boolean.union, or MeshLab's Filters > Remeshing > Boolean Union), or "
+                    "wind an inner shell inward if it is a cavity"
+                )
 
 
 def _finish(oid, mesh, material, mass, density, source) -> GraspObject:

@@ -15,6 +15,7 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike
 
+from grasp_quality import validate
 from grasp_quality.errors import GraspInputError
 
 MESH, SPHERE = "mesh", "sphere"
@@ -119,18 +120,38 @@ def shape_to_mesh(shape: Shape, sphere_subdivisions: int = 2) -> trimesh.Trimesh
 
 
 def load_mesh(path: str | Path, where: str, *, process: bool) -> trimesh.Trimesh:
-    """Read a mesh file (any format trimesh reads) as one Trimesh with at least one triangle.
+    """Read a mesh file (any format trimesh reads) as one Trimesh with at least one triangle, in
+    metres.
 
     where : what the mesh is, for error messages (file and element); process : trimesh's vertex
-    merging on load. Raises GraspInputError naming `where` and the file.
+    merging after the checks. A file that declares its length unit (COLLADA's ``<unit
+    meter="0.001"/>``, 3MF) is converted to metres (as RViz and Gazebo read it); a file without
+    one (STL, OBJ, PLY) is taken as metres. Raises GraspInputError naming `where` and the file:
+    unreadable, no triangles, NaN or infinite vertices (never dropped silently), an unknown unit.
     """
     path = Path(path)
     if not path.is_file():
         raise GraspInputError(f"{where}: mesh file {path} does not exist")
     try:
-        mesh = trimesh.load(str(path), force="mesh", process=process)
+        mesh = trimesh.load(str(path), force="mesh", process=False)
     except Exception as e:  # any reader failure is bad input
         raise GraspInputError(f"{where}: cannot read mesh file {path}: {e}") from e
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise GraspInputError(f"{where}: mesh file {path} holds no triangles")
+    validate.finite_vertices(np.asarray(mesh.vertices), f"{where}: mesh file {path}")
+    units = mesh.units
+    if units and str(units).strip().lower() not in ("m", "meter", "meters", "metre", "metres"):
+        try:
+            factor = float(trimesh.units.unit_conversion(str(units), "meters"))
+        except (ValueError, KeyError, TypeError):  # trimesh: unknown or malformed unit
+            raise GraspInputError(
+                f"{where}: mesh file {path} declares the unit {units!r}, not a length unit "
+                "trimesh knows"
+            ) from None
+        if not (np.isfinite(factor) and factor > 0):
+            raise GraspInputError(f"{where}: mesh file {path} declares the unit {units!r}")
+        mesh.apply_scale(factor)
+        mesh.units = "meters"
+    if process:
+        mesh.process()
     return mesh
