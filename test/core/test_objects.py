@@ -258,8 +258,8 @@ def _spheres(*parts):
 @pytest.mark.parametrize(
     "parts, match",
     [
-        (((0.02, 0.0, False), (0.012, 0.015, False)), "body 1 of 2 overlaps body 2"),
-        (((0.02, 0.0, False), (0.01, 0.0, False)), "body 2 of 2 lies inside body 1"),
+        (((0.02, 0.0, False), (0.012, 0.015, False)), "body 1 of 2 overlaps another"),
+        (((0.02, 0.0, False), (0.01, 0.0, False)), "body 2 of 2 overlaps another"),
     ],
 )
 def test_overlapping_closed_bodies_are_refused(parts, match):
@@ -284,3 +284,39 @@ def test_disjoint_bodies_and_a_cavity_are_one_rigid_object():
     h = object_from_mesh("hollow", hollow.vertices, hollow.faces, "wood", 0.1)
     assert a.mesh.volume == pytest.approx(one + inner, rel=1e-9)
     assert h.mesh.volume == pytest.approx(one - inner, rel=1e-9)
+
+
+def _boxes(*parts):
+    """Closed boxes concatenated without a union: (extents, centre) each."""
+    meshes = []
+    for extents, centre in parts:
+        b = trimesh.creation.box(extents)
+        b.apply_translation(centre)
+        meshes.append(b)
+    return trimesh.util.concatenate(meshes)
+
+
+def test_bodies_touching_face_to_face_and_a_ball_in_a_cavity_are_accepted():
+    """A box standing on a plate (touching faces, no shared vertices) is one object; so is a
+    rattle (a shell, its inward cavity, a ball inside the cavity)."""
+    from grasp_quality.model.objects import object_from_mesh
+
+    stacked = _boxes(((0.06, 0.06, 0.02), (0, 0, 0)), ((0.02, 0.02, 0.02), (0, 0, 0.02)))
+    o = object_from_mesh("stacked", stacked.vertices, stacked.faces, "wood", 0.1)
+    assert o.mesh.volume == pytest.approx(0.06 * 0.06 * 0.02 + 0.02**3, rel=1e-9)
+    rattle = _spheres((0.02, 0.0, False), (0.015, 0.0, True), (0.005, 0.0, False))
+    r = object_from_mesh("rattle", rattle.vertices, rattle.faces, "wood", 0.1)
+    vol = [
+        trimesh.creation.icosphere(subdivisions=3, radius=x).volume for x in (0.02, 0.015, 0.005)
+    ]
+    assert r.mesh.volume == pytest.approx(vol[0] - vol[1] + vol[2], rel=1e-9)
+
+
+def test_crossing_bars_are_refused():
+    """Two bars crossing like a plus sign: no corner of either lies inside the other, but their
+    surfaces do (sampled), and the volume would be 5 % too large."""
+    from grasp_quality.model.objects import object_from_mesh
+
+    cross = _boxes(((0.1, 0.01, 0.01), (0, 0, 0)), ((0.01, 0.1, 0.01), (0, 0, 0)))
+    with pytest.raises(GraspInputError, match="overlaps another closed body"):
+        object_from_mesh("cross", cross.vertices, cross.faces, "wood", 0.1)

@@ -287,6 +287,29 @@ def test_barrett_on_a_rim_is_one_point_per_finger_at_every_tessellation(engine, 
         assert np.ptp(np.array(vs), axis=0).max() <= 2 * math.pi * 0.02 / sections[0], link
 
 
+@pytest.mark.parametrize("sections", [32, 5000])
+def test_two_shapes_of_one_link_on_a_rim_stay_two_points(sections):
+    """Two spheres of one link touching a cylinder's rim 5 mm apart are two contacts: the crease
+    pass must not join them into one POINT between them, where the link is not (a coarse rim
+    edge holds both)."""
+    from grasp_quality.model.shapes import sphere_shape
+
+    cyl = trimesh.creation.cylinder(radius=0.02, height=0.05, sections=sections)
+    shapes = []
+    for side in (1, -1):
+        phi = side * 0.0025 / 0.02
+        r = 0.003
+        c = (0.02 + r / math.sqrt(2)) * np.array([math.cos(phi), math.sin(phi), 0.0])
+        c[2] = 0.025 + r / math.sqrt(2)
+        _, d, _ = trimesh.proximity.closest_point(cyl, c[None])
+        origin = np.eye(4)
+        origin[:3, 3] = c
+        shapes.append(sphere_shape(float(d[0]) - 5e-5, origin))  # 0.05 mm off the rim
+    patches, _ = find_patches("link", shapes, np.eye(4), cyl, mu=0.5)
+    assert [p.type for p in patches] == ["point", "point"], [p.vertices for p in patches]
+    assert sorted(np.sign(p.vertices[0][1]) for p in patches) == [-1.0, 1.0]
+
+
 @pytest.mark.parametrize("x", [0.0, 0.012])
 def test_pads_on_a_capsule_side_are_two_lines_at_every_tessellation(engine, x):
     """Flat pads across the straight side of a capsule (smoothly joined to its caps) touch it

@@ -43,6 +43,7 @@ import numpy as np
 import trimesh
 
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
+from grasp_quality.geometry.polygons import winding_numbers
 from grasp_quality.model.hand import Hand
 from grasp_quality.model.shapes import SPHERE, Shape
 
@@ -78,27 +79,6 @@ def _fcl_geometry(shape: Shape):
         faces = np.hstack([np.full((len(f), 1), 3), f]).astype(np.int64).ravel()
         return fcl.Convex(v, len(f), faces)
     return _bvh(v, f)
-
-
-def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Generalised winding number of a closed triangle soup (F, 3, 3) at points (k, 3):
-    about 1 inside, 0 outside (Jacobson et al. 2013, Van Oosterom-Strackee solid angles)."""
-    pts = np.atleast_2d(np.asarray(points, dtype=float))
-    out = np.empty(len(pts))
-    for i, p in enumerate(pts):
-        a = triangles[:, 0] - p
-        b = triangles[:, 1] - p
-        c = triangles[:, 2] - p
-        la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
-        det = np.einsum("ij,ij->i", a, np.cross(b, c))
-        den = (
-            la * lb * lc
-            + np.einsum("ij,ij->i", a, b) * lc
-            + np.einsum("ij,ij->i", b, c) * la
-            + np.einsum("ij,ij->i", c, a) * lb
-        )
-        out[i] = np.sum(2.0 * np.arctan2(det, den)) / (4.0 * np.pi)
-    return out
 
 
 @dataclass(eq=False)
@@ -269,7 +249,7 @@ def link_distance(
 
 
 def _inside_object(scene: CollisionScene, points: np.ndarray) -> np.ndarray:
-    return winding_numbers(scene.object_triangles, points) > 0.5
+    return winding_numbers(points, scene.object_triangles) > 0.5
 
 
 def _penetration_depth(scene: CollisionScene, e: _ShapeObj) -> float:
@@ -328,7 +308,7 @@ def penetrating_links(
                 if (
                     np.all(p >= e.bounds[0])
                     and np.all(p <= e.bounds[1])
-                    and winding_numbers(e.triangles, p[None, :])[0] > 0.5
+                    and winding_numbers(p[None, :], e.triangles)[0] > 0.5
                 ):
                     hit = True
                     break

@@ -374,10 +374,12 @@ class _Context:
         but the feature pairs give a point or a line at every mesh vertex or edge within the
         tolerance band. Patches whose points all lie within eps of crease edges of one region
         pair, joined through shared crease vertices, with normals within SAME_NORMAL_ANGLE, are
-        one contact when the crease turns there by more than FLAT_TURNING (over the patches'
-        edges and their neighbours along the crease): a POINT at the patches' points nearest to
-        the link (their mean, moved onto the nearest of their crease edges), with their mean
-        normal. A straight crease (a box's edge) and a concave one keep the patches as found.
+        one contact when the crease turns there by more than FLAT_TURNING (`_crease_point`):
+        a POINT at the patches' points nearest to the link (their mean, moved onto the nearest
+        of their crease edges), with their mean normal, if the link is within tol of it (else
+        they are separate contacts: two shapes of the link, a rim with a dent). Patches are
+        joined through a crease edge that points of both lie on. A straight crease (a box's
+        edge) and a concave one keep the patches as found.
         """
         n_regions = int(surf.facet_region.max(initial=0)) + 1
         fr = surf.facet_region
@@ -400,18 +402,18 @@ class _Context:
         starts = np.cumsum([0] + [len(p) for p in pts[:-1]])
         all_on = np.logical_and.reduceat(on.any(axis=1), starts)
         item_edges = np.logical_or.reduceat(on, starts, axis=0)
-        keep, vsets, pairs, edges = [], [], [], []
+        keep, pairs, edges = [], [], []
         for k in np.flatnonzero(all_on):  # every point on a crease edge
             hit = np.flatnonzero(item_edges[k])
             if np.any(pair_of[hit] != pair_of[hit[0]]):
                 continue  # on a corner of two creases
             keep.append(int(k))
             edges.append(near[hit])
-            vsets.append(np.unique(obj.edges[near[hit]]))
             pairs.append(int(pair_of[hit[0]]))
         if not keep:
             return set()
-        label = _linked_groups(vsets, np.asarray(pairs, dtype=np.int64), None)
+        # joined through a crease edge that points of both lie on
+        label = _linked_groups(edges, np.asarray(pairs, dtype=np.int64), None)
         removed = set()
         for g in np.unique(label):
             members = np.flatnonzero(label == g)
@@ -429,6 +431,8 @@ class _Context:
                 a, b = obj.vertices[obj.edges[own, 0]], obj.vertices[obj.edges[own, 1]]
                 on_edges = closest_on_segments(c, a, b)
                 c = on_edges[np.argmin(np.linalg.norm(on_edges - c, axis=1))]
+                if np.linalg.norm(nearest(c) - c) > self.tol:
+                    continue  # the link is not there: separate contacts (two shapes, a dent)
                 removed.update(id(items[i]) for i in group)
                 self.add(POINT, c[None], normal, P)
         return removed
@@ -521,12 +525,12 @@ def _crease_point(obj: MeshFeatures, own, region, normal, points, tol: float) ->
     """Whether patches at `points` (k, 3) on the crease through sharp edges `own` (of one
     region pair; `region` the facets' smooth regions) are one point contact with `normal`: the
     crease bends towards the inside of `normal` (into the object: convex as seen from the link)
-    with a curvature whose tolerance band, 2 sqrt(2 tol / kappa), holds the points' extent along
-    it (CREASE_BAND times: a coarse rim's chords), and turns over that extent by more than
-    FLAT_TURNING. The curvature at a crease vertex is its turning over the shorter of its two
-    crease edges (median over the vertices of `own`); a straight crease (a box's edge, a
-    capsule's straight side between its curved ends: its points reach farther than that band)
-    keeps its patches."""
+    at every crease vertex of `own`, with a curvature whose tolerance band,
+    2 sqrt(2 tol / kappa), holds the points' extent along it (CREASE_BAND times: a coarse rim's
+    chords), and turns over that extent by more than FLAT_TURNING. The curvature at a crease
+    vertex is its turning over the shorter of its two crease edges (median over the vertices of
+    `own`); a straight crease (a box's edge, a capsule's straight side between its curved ends:
+    its points reach farther than that band) keeps its patches."""
     verts = np.unique(obj.edges[own])
     lo, hi = obj.vertices[verts].min(0), obj.vertices[verts].max(0)
     span = float(np.max(np.linalg.norm(np.diff(obj.vertices[obj.edges[own]], axis=1), axis=2)))
@@ -534,7 +538,7 @@ def _crease_point(obj: MeshFeatures, own, region, normal, points, tol: float) ->
     pair = np.sort(region[obj.edge_facets[own[0]]])
     cand = cand[np.all(np.sort(region[obj.edge_facets[cand]], axis=1) == pair, axis=1)]
     ce = obj.edges[cand]
-    kappa, bend = [], np.zeros(3)
+    kappa = []
     for v in verts:
         at = np.flatnonzero((ce == v).any(axis=1))
         if len(at) != 2:
@@ -547,10 +551,11 @@ def _crease_point(obj: MeshFeatures, own, region, normal, points, tol: float) ->
             continue
         turn = b / lb - a / la  # towards the centre of curvature
         angle = math.acos(max(-1.0, min(1.0, float(a @ b) / (la * lb))))
+        if angle > 0 and float(turn @ normal) <= 0:
+            return False  # concave here (a dent, the inside of a rim)
         kappa.append(angle / min(la, lb))
-        bend += turn
-    if not kappa or float(np.median(kappa)) <= 0 or float(bend @ normal) <= 0:
-        return False  # straight here, or concave
+    if not kappa or float(np.median(kappa)) <= 0:
+        return False  # straight here
     k = float(np.median(kappa))
     axis = obj.vertices[obj.edges[own, 1]] - obj.vertices[obj.edges[own, 0]]
     axis = unit(np.sum(axis * np.sign(axis @ axis[0])[:, None], axis=0))

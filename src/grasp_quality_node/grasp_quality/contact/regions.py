@@ -232,6 +232,9 @@ def region_of(
     conform_a = _conforms(turn_a, len_a, tol, slope_a < 0)
     conform_b = len_b <= eps or _conforms(turn_b, len_b, tol, slope_b < 0)
     mid_a, mid_b = 0.5 * (along[0] + along[1]), 0.5 * (across[0] + across[1])
+    short = MIN_LINE_TOLERANCES * tol
+    if len_a <= short and len_b <= short:  # within the band both ways: a point
+        conform_a = conform_b = False
     if (
         conform_a
         and conform_b
@@ -240,7 +243,6 @@ def region_of(
         poly = xy[hull][simplify_polygon(xy[hull], max_vertices)]
         return "plane", *query.project_many(c + poly @ basis, region)
     fit_ok = nearest is not None and region >= 0
-    short = MIN_LINE_TOLERANCES * tol
     if conform_a and not (fit_ok and len_a <= short):
         ends = np.array([t * axis + mid_b * perp for t in along])
         return "line", *query.project_many(c + ends @ basis, region)
@@ -333,18 +335,19 @@ def _hull(xy: np.ndarray, eps: float) -> np.ndarray:
         except QhullError:
             hull = None
         if hull is not None:
-            changed = True
-            while changed and len(hull) > 2:
-                changed = False
-                for k in range(len(hull)):
-                    a, b, c = xy[hull[k - 1]], xy[hull[k]], xy[hull[(k + 1) % len(hull)]]
-                    ac = c - a
-                    n = float(np.hypot(*ac))
-                    off = abs(ac[0] * (b - a)[1] - ac[1] * (b - a)[0]) / n if n > 0 else 0.0
-                    if float(np.hypot(*(b - a))) <= eps or off <= eps:
-                        hull.pop(k)
-                        changed = True
-                        break
+            # drop, one at a time and first in order, a vertex within eps of its predecessor
+            # or of the line through its neighbours
+            while len(hull) > 2:
+                v = xy[hull]
+                a, c = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
+                ac, ab = c - a, v - a
+                n = np.hypot(ac[:, 0], ac[:, 1])
+                cross = np.abs(ac[:, 0] * ab[:, 1] - ac[:, 1] * ab[:, 0])
+                off = np.divide(cross, n, out=np.zeros_like(n), where=n > 0)
+                bad = np.flatnonzero((np.hypot(ab[:, 0], ab[:, 1]) <= eps) | (off <= eps))
+                if not len(bad):
+                    break
+                hull.pop(int(bad[0]))
             if len(hull) >= 3:
                 return np.array(hull)
     if len(xy) == 0:

@@ -167,40 +167,53 @@ def checked_mesh(
     return mesh
 
 
-#: points of each body tested against the others (`_overlapping_bodies`)
-OVERLAP_SAMPLES = 64
+#: points sampled on each body's surface, moved just inside it, to find overlaps
+#: (`_overlapping_bodies`), and the most point-triangle pairs spent on them
+OVERLAP_SAMPLES = 256
+OVERLAP_BUDGET = 2_000_000
 
 
 def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
-    """GraspInputError when one closed body of the mesh reaches into another outward-wound one
-    (overlapping solids, or a solid inside a solid, concatenated without a union, as some CAD
-    and scan exports do): the volume and centre of mass would count the overlap twice. Tested
-    on up to OVERLAP_SAMPLES vertices and triangle centroids of each body (winding numbers
-    about the other). Disjoint bodies (one rigid object in pieces) and cavities (an inward-wound
-    shell inside) are fine."""
+    """GraspInputError when closed bodies of the mesh overlap (solids concatenated without a
+    union, as some CAD and scan exports do, a solid inside a solid): the volume and centre of
+    mass would count the overlap twice. Points sampled on each outward-wound body, moved just
+    inside it, must lie inside no other solid: the sum of the other bodies' winding numbers
+    there (a cavity's inward shell counts -1, so a ball inside a cavity is fine) is 0. Bodies
+    touching face to face, apart, or hollow are fine. A mesh whose check would take more than
+    OVERLAP_BUDGET point-triangle pairs (many bodies inside large ones) is not checked."""
     if mesh.body_count <= 1:
         return
     bodies = mesh.split(only_watertight=False)
     lo = np.array([b.bounds[0] for b in bodies])
     hi = np.array([b.bounds[1] for b in bodies])
+    step = 1e-6 * float(np.max(mesh.extents))
+    samples, work = [], 0
     for i, bi in enumerate(bodies):
         if not bi.volume > 0:
             continue  # a cavity's shell
-        pts = np.vstack([bi.vertices, bi.triangles_center])
-        pts = pts[np.linspace(0, len(pts) - 1, min(OVERLAP_SAMPLES, len(pts))).astype(int)]
+        pts, face = trimesh.sample.sample_surface(bi, OVERLAP_SAMPLES, seed=i)
+        pts = np.asarray(pts) - step * bi.face_normals[face]
+        near = []
         for j, bj in enumerate(bodies):
-            if i == j or not bj.volume > 0 or np.any(lo[i] > hi[j]) or np.any(hi[i] < lo[j]):
-                continue
-            inside = winding_numbers(pts, bj.triangles) > 0.75
-            if inside.any():
-                what = "lies inside" if inside.all() else "overlaps"
-                raise GraspInputError(
-                    f"{where}: body {i + 1} of {len(bodies)} {what} body {j + 1} (closed surfaces "
-                    "concatenated, not joined): the volume and centre of mass would count "
-                    "the overlap twice. Join them into one closed surface (a boolean union: "
-                    "trimesh.boolean.union, or MeshLab's Filters > Remeshing > Boolean Union), or "
-                    "wind an inner shell inward if it is a cavity"
-                )
+            inbox = np.all((pts >= lo[j]) & (pts <= hi[j]), axis=1)
+            if j != i and inbox.any():
+                near.append((j, inbox))
+                work += int(inbox.sum()) * len(bj.faces)
+        samples.append((i, pts, near))
+    if work > OVERLAP_BUDGET:
+        return
+    for i, pts, near in samples:
+        total = np.zeros(len(pts))
+        for j, inbox in near:
+            total[inbox] += winding_numbers(pts[inbox], bodies[j].triangles)
+        if np.any(total > 0.5):
+            raise GraspInputError(
+                f"{where}: body {i + 1} of {len(bodies)} overlaps another closed body (closed "
+                "surfaces concatenated, not joined): the volume and centre of mass would count "
+                "the overlap twice. Join them into one closed surface (a boolean union: "
+                "trimesh.boolean.union, or MeshLab's Filters > Remeshing > Boolean Union), or "
+                "wind an inner shell inward if it is a cavity"
+            )
 
 
 def _finish(oid, mesh, material, mass, density, source) -> GraspObject:
