@@ -249,14 +249,11 @@ def region_of(
     if conform_b and len_b > eps and not (fit_ok and len_b <= short):
         ends = np.array([mid_a * axis + t * perp for t in across])
         return "line", *query.project_many(c + ends @ basis, region)
-    centre = (mid_a * axis + mid_b * perp)[None]
-    if fit_ok:
-        fit = _osculating_point(
-            query, c + centre[0] @ basis, max(len_a, len_b), region, nearest, tol
-        )
+    if fit_ok:  # `middle`: the band's middle (its closest point is known from _bending)
+        fit = _osculating_point(query, middle, max(len_a, len_b), region, nearest, tol)
         if fit is not None:
             return "point", fit[0][None], fit[1][None]
-    return "point", *query.project_many(c + centre @ basis, region)
+    return "point", *query.project_many(middle[None], region)
 
 
 def _osculating_point(query, middle, extent, region, nearest, tol):
