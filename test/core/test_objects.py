@@ -260,6 +260,8 @@ def _spheres(*parts):
     [
         (((0.02, 0.0, False), (0.012, 0.015, False)), "body 1 of 2 overlaps another"),
         (((0.02, 0.0, False), (0.01, 0.0, False)), "body 2 of 2 overlaps another"),
+        # equal icospheres 20 mm apart share vertices: one "body" to trimesh's body_count
+        (((0.02, 0.0, False), (0.02, 0.02, False)), "body 1 of 2 overlaps another"),
     ],
 )
 def test_overlapping_closed_bodies_are_refused(parts, match):

@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import trimesh
 import yaml
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_OBJECT_TRIANGLES
@@ -181,7 +183,15 @@ def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
     there (a cavity's inward shell counts -1, so a ball inside a cavity is fine) is 0. Bodies
     touching face to face, apart, or hollow are fine. A mesh whose check would take more than
     OVERLAP_BUDGET point-triangle pairs (many bodies inside large ones) is not checked."""
-    if mesh.body_count <= 1:
+    # bodies by shared edges (trimesh's body_count joins bodies that touch at a vertex)
+    _, comps = connected_components(
+        coo_matrix(
+            (np.ones(len(mesh.face_adjacency)), tuple(np.asarray(mesh.face_adjacency).T)),
+            shape=(len(mesh.faces), len(mesh.faces)),
+        ),
+        directed=False,
+    )
+    if comps.max(initial=0) == 0:
         return
     bodies = mesh.split(only_watertight=False)
     lo = np.array([b.bounds[0] for b in bodies])
