@@ -114,6 +114,15 @@ class SurfaceQuery:
         """Answer `closest` for every point of (n, 3) at once."""
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         todo = [p for p in pts if (p.tobytes(), region) not in self._memo]
+        if region >= 0:  # a point whose closest triangle is in the region: the same answer
+            rest = []
+            for p in todo:
+                hit = self._memo.get((p.tobytes(), -1))
+                if hit is not None and self.surf.tri_region[hit[1]] == region:
+                    self._memo[(p.tobytes(), region)] = hit
+                else:
+                    rest.append(p)
+            todo = rest
         if not todo:
             return
         pool = self._pool(region)
