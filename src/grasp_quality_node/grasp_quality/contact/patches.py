@@ -373,13 +373,13 @@ class _Context:
         it (its curvature towards the inside of the contact normal) touches it at one point,
         but the feature pairs give a point or a line at every mesh vertex or edge within the
         tolerance band. Patches whose points all lie within eps of crease edges of one region
-        pair, joined through shared crease vertices, with normals within SAME_NORMAL_ANGLE, are
-        one contact when the crease turns there by more than FLAT_TURNING (`_crease_point`):
-        a POINT at the patches' points nearest to the link (their mean, moved onto the nearest
-        of their crease edges), with their mean normal, if the link is within tol of it (else
-        they are separate contacts: two shapes of the link, a rim with a dent). Patches are
-        joined through a crease edge that points of both lie on. A straight crease (a box's
-        edge) and a concave one keep the patches as found.
+        pair, joined through a crease edge that points of both lie on, with normals within
+        SAME_NORMAL_ANGLE, are one contact when the crease turns there by more than
+        FLAT_TURNING (`_crease_point`): a POINT at the patches' points nearest to the link
+        (their mean, moved onto the nearest of their crease edges), with their mean normal, if
+        the link is within tol of it (else they are separate contacts: two shapes of the link,
+        a rim with a dent). A straight crease (a box's edge) and a concave one keep the patches
+        as found.
         """
         n_regions = int(surf.facet_region.max(initial=0)) + 1
         fr = surf.facet_region
