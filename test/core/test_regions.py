@@ -287,6 +287,22 @@ def test_barrett_on_a_rim_is_one_point_per_finger_at_every_tessellation(engine, 
         assert np.ptp(np.array(vs), axis=0).max() <= 2 * math.pi * 0.02 / sections[0], link
 
 
+def test_pads_on_a_fine_cylinder_cap_are_bounded_planes(engine):
+    """The jaw squeezing a 1,024-section cylinder across its flat ends (hand turned 90 deg about
+    x): each pad's overlap with the cap is a polygon whose arc has hundreds of vertices; the
+    PLANE keeps at most MAX_REGION_VERTICES of them (5,408 wrenches and minutes in Qhull
+    before), inside the true outline."""
+    q = (math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4))
+    ev = engine.evaluate("jaw", "cyl1024", (0.0, 0.03, 0.0), q)
+    assert ev.status == OK, ev.message
+    _bounded(ev)
+    assert [p.type for p in ev.patches] == ["plane", "plane"], ev.message
+    for p in ev.patches:
+        assert np.allclose(np.abs(p.vertices[:, 2]), 0.025, atol=1e-9)  # on the caps
+        assert np.all(np.hypot(p.vertices[:, 0], p.vertices[:, 1]) <= 0.02 + 1e-9)
+    assert ev.quality.force_closure
+
+
 @pytest.mark.parametrize("sections", [32, 5000])
 def test_two_shapes_of_one_link_on_a_rim_stay_two_points(sections):
     """Two spheres of one link touching a cylinder's rim 5 mm apart are two contacts: the crease

@@ -61,6 +61,7 @@ from grasp_quality.contact.regions import (
     MIN_LINE_TOLERANCES,
     SurfaceQuery,
     region_of,
+    simplify_polygon,
 )
 from grasp_quality.defaults import (
     DEFAULT_CONE_EDGES,
@@ -205,6 +206,7 @@ def find_patches(
     ctx = _Context(
         link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance), float(narrow_width)
     )
+    ctx.max_vertices = max_region_vertices
     for i, shape in enumerate(shapes):
         frame = pose @ np.asarray(shape.origin, dtype=float)
         if shape.kind == SPHERE:
@@ -232,6 +234,7 @@ class _Context:
     def __init__(self, link, mu, tol, eps, narrow):
         self.link, self.mu, self.tol, self.eps, self.narrow = link, mu, tol, eps, narrow
         self.patches, self.drops, self.support = [], [], {}
+        self.max_vertices = MAX_REGION_VERTICES  # a PLANE's outline (find_patches sets it)
 
     def add(self, kind, vertices, normal, support=None, normals=None):
         """A patch; `support` (k, 3): the region it stands for, if not its vertices; `normals`
@@ -272,6 +275,9 @@ class _Context:
             perp = np.array([-axis[1], axis[0]])
             ends = [t * axis + mid * perp for t in along]
             return self.add(LINE, points[0] + np.array(ends) @ basis, normal, points[hull])
+        if len(hull) > self.max_vertices:  # a fine mesh's curved outline (a cap's arc)
+            keep = hull[simplify_polygon(xy[hull], self.max_vertices)]
+            return self.add(PLANE, points[keep], normal, points[hull])
         return self.add(PLANE, points[hull], normal)
 
     def drop(self, position, reason, support=None):

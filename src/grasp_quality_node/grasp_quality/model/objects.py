@@ -173,6 +173,8 @@ def checked_mesh(
 #: (`_overlapping_bodies`), and the most point-triangle pairs spent on them
 OVERLAP_SAMPLES = 256
 OVERLAP_BUDGET = 2_000_000
+#: meshes of more bodies than this are not checked
+OVERLAP_MAX_BODIES = 500
 
 
 def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
@@ -181,8 +183,10 @@ def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
     mass would count the overlap twice. Points sampled on each outward-wound body, moved just
     inside it, must lie inside no other solid: the sum of the other bodies' winding numbers
     there (a cavity's inward shell counts -1, so a ball inside a cavity is fine) is 0. Bodies
-    touching face to face, apart, or hollow are fine. A mesh whose check would take more than
-    OVERLAP_BUDGET point-triangle pairs (many bodies inside large ones) is not checked."""
+    touching face to face, apart, or hollow are fine. Only bodies whose boxes overlap with
+    volume are tested; a mesh of more than OVERLAP_MAX_BODIES bodies, or whose check would take
+    more than OVERLAP_BUDGET point-triangle pairs (many bodies inside large ones), is not
+    checked."""
     # bodies by shared edges (trimesh's body_count joins bodies that touch at a vertex)
     _, comps = connected_components(
         coo_matrix(
@@ -191,27 +195,32 @@ def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
         ),
         directed=False,
     )
-    if comps.max(initial=0) == 0:
+    count = int(comps.max(initial=0)) + 1
+    if count == 1 or count > OVERLAP_MAX_BODIES:
         return
     bodies = mesh.split(only_watertight=False)
     lo = np.array([b.bounds[0] for b in bodies])
     hi = np.array([b.bounds[1] for b in bodies])
+    outward = np.array([b.volume > 0 for b in bodies])
+    faces = np.array([len(b.faces) for b in bodies])
+    # pairs (tester i outward, other j) whose boxes overlap with volume (touching boxes cannot)
+    pairs = np.all(lo[:, None] < hi[None], axis=2) & np.all(hi[:, None] > lo[None], axis=2)
+    np.fill_diagonal(pairs, False)
+    pairs &= outward[:, None]
+    if OVERLAP_SAMPLES * int((pairs * faces[None, :]).sum()) > OVERLAP_BUDGET:
+        return
     step = 1e-6 * float(np.max(mesh.extents))
-    samples, work = [], 0
-    for i, bi in enumerate(bodies):
-        if not bi.volume > 0:
-            continue  # a cavity's shell
-        pts, face = trimesh.sample.sample_surface(bi, OVERLAP_SAMPLES, seed=i)
+    samples = []
+    for i in np.flatnonzero(pairs.any(axis=1)):
+        bi = bodies[i]
+        pts, face = trimesh.sample.sample_surface(bi, OVERLAP_SAMPLES, seed=int(i))
         pts = np.asarray(pts) - step * bi.face_normals[face]
         near = []
-        for j, bj in enumerate(bodies):
+        for j in np.flatnonzero(pairs[i]):
             inbox = np.all((pts >= lo[j]) & (pts <= hi[j]), axis=1)
-            if j != i and inbox.any():
+            if inbox.any():
                 near.append((j, inbox))
-                work += int(inbox.sum()) * len(bj.faces)
         samples.append((i, pts, near))
-    if work > OVERLAP_BUDGET:
-        return
     for i, pts, near in samples:
         total = np.zeros(len(pts))
         for j, inbox in near:
