@@ -204,9 +204,13 @@ def find_patches(
     max_region_vertices = validate.region_vertices(max_region_vertices)
     obj = mesh_features(object_mesh)
     ctx = _Context(
-        link_name, float(mu), float(tolerance), EPS_FRACTION * float(tolerance), float(narrow_width)
+        link_name,
+        float(mu),
+        float(tolerance),
+        EPS_FRACTION * float(tolerance),
+        float(narrow_width),
+        max_region_vertices,
     )
-    ctx.max_vertices = max_region_vertices
     for i, shape in enumerate(shapes):
         frame = pose @ np.asarray(shape.origin, dtype=float)
         if shape.kind == SPHERE:
@@ -219,22 +223,17 @@ def find_patches(
                 "(expected 'mesh' with a mesh, or 'sphere')"
             )
     if smooth_angle > 0:
-        ctx.smooth(
-            obj,
-            smooth_surface(object_mesh, smooth_angle),
-            max_region_vertices,
-            _link_nearest(shapes, pose),
-        )
+        ctx.smooth(obj, smooth_surface(object_mesh, smooth_angle), _link_nearest(shapes, pose))
     return ctx.results()
 
 
 class _Context:
     """Collects the patches and drops of one link."""
 
-    def __init__(self, link, mu, tol, eps, narrow):
+    def __init__(self, link, mu, tol, eps, narrow, max_vertices):
         self.link, self.mu, self.tol, self.eps, self.narrow = link, mu, tol, eps, narrow
+        self.max_vertices = max_vertices  # most outline vertices of a PLANE
         self.patches, self.drops, self.support = [], [], {}
-        self.max_vertices = MAX_REGION_VERTICES  # a PLANE's outline (find_patches sets it)
 
     def add(self, kind, vertices, normal, support=None, normals=None):
         """A patch; `support` (k, 3): the region it stands for, if not its vertices; `normals`
@@ -299,7 +298,7 @@ class _Context:
                 near[np.flatnonzero(ok)[d <= reach]] = True
         return near
 
-    def smooth(self, obj: MeshFeatures, surf: SmoothSurface, max_vertices: int, nearest=None):
+    def smooth(self, obj: MeshFeatures, surf: SmoothSurface, nearest=None):
         """Findings on one smooth part of the object become one region (see `regions.py`)."""
         items = list(self.patches) + list(self.drops)
         if not items or surf.angle <= 0:
@@ -353,7 +352,7 @@ class _Context:
                 self.eps,
                 self.narrow,
                 NARROW_ASPECT,
-                max_vertices,
+                self.max_vertices,
                 region[members[0]],
                 nearest,
             )
@@ -684,8 +683,10 @@ class _Placed:
 
 
 def _slab(n, d, tol):
-    """The halfspaces -tol <= p . n - d <= tol."""
-    return np.array([n, -n]), np.array([d + tol, -d + tol])
+    """The halfspaces -tol <= p . n - d <= tol: normals (..., 2, 3) and offsets (..., 2) for
+    normals n (..., 3) and offsets d (...)."""
+    n, d = np.asarray(n, dtype=float), np.asarray(d, dtype=float)
+    return np.stack([n, -n], axis=-2), np.stack([d + tol, tol - d], axis=-1)
 
 
 def _padded(values, index):
@@ -755,8 +756,9 @@ def _link_edge_on_face(ctx, L, obj, tris, m, dm, D):
     e, j = np.nonzero(par)
     if len(e):
         t = tris[j]
-        normals = np.concatenate([m[j, None], -m[j, None], obj.tri_side_normal[t]], axis=1)
-        offsets = np.column_stack([dm[j] + ctx.tol, ctx.tol - dm[j], obj.tri_side_offset[t]])
+        sn, so = _slab(m[j], dm[j], ctx.tol)
+        normals = np.concatenate([sn, obj.tri_side_normal[t]], axis=1)
+        offsets = np.concatenate([so, obj.tri_side_offset[t]], axis=1)
         t0, t1, ok = clip_segments(L.E0[e], L.E1[e], normals, offsets)
         for k in np.flatnonzero(ok):
             groups[(int(e[k]), int(obj.tri_facet[t[k]]))].append((float(t0[k]), float(t1[k])))
@@ -795,8 +797,9 @@ def _object_edge_on_face(ctx, L, obj, o_edges):
     k, i = np.nonzero(par)
     if not len(k):
         return
-    normals = np.concatenate([L.nF[i, None], -L.nF[i, None], L.side_n[i]], axis=1)
-    offsets = np.column_stack([L.dF[i] + ctx.tol, ctx.tol - L.dF[i], L.side_off[i]])
+    sn, so = _slab(L.nF[i], L.dF[i], ctx.tol)
+    normals = np.concatenate([sn, L.side_n[i]], axis=1)
+    offsets = np.concatenate([so, L.side_off[i]], axis=1)
     t0, t1, ok = clip_segments(P0[k], P1[k], normals, offsets)
     for r in np.flatnonzero(ok):
         ends = P0[k[r]] + np.outer([t0[r], t1[r]], P1[k[r]] - P0[k[r]])

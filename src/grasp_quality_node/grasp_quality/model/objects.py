@@ -24,8 +24,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import trimesh
 import yaml
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from grasp_quality import validate
 from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_OBJECT_TRIANGLES
@@ -187,18 +185,14 @@ def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
     volume are tested; a mesh of more than OVERLAP_MAX_BODIES bodies, or whose check would take
     more than OVERLAP_BUDGET point-triangle pairs (many bodies inside large ones), is not
     checked."""
-    # bodies by shared edges (trimesh's body_count joins bodies that touch at a vertex)
-    _, comps = connected_components(
-        coo_matrix(
-            (np.ones(len(mesh.face_adjacency)), tuple(np.asarray(mesh.face_adjacency).T)),
-            shape=(len(mesh.faces), len(mesh.faces)),
-        ),
-        directed=False,
+    # bodies by shared edges (trimesh's body_count joins bodies that touch at a vertex): the
+    # components mesh.split would find, counted before any submesh is made
+    components = trimesh.graph.connected_components(
+        mesh.face_adjacency, nodes=np.arange(len(mesh.faces))
     )
-    count = int(comps.max(initial=0)) + 1
-    if count == 1 or count > OVERLAP_MAX_BODIES:
+    if not 1 < len(components) <= OVERLAP_MAX_BODIES:
         return
-    bodies = mesh.split(only_watertight=False)
+    bodies = mesh.submesh(components, only_watertight=False)
     lo = np.array([b.bounds[0] for b in bodies])
     hi = np.array([b.bounds[1] for b in bodies])
     outward = np.array([b.volume > 0 for b in bodies])
