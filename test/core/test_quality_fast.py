@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, cKDTree
 
 import grasp_quality.wrench_space.quality as quality
 from grasp_quality import GraspInputError, evaluate_contacts, evaluate_wrenches
@@ -44,8 +44,21 @@ def assert_same(w):
         # equations on request
         s = np.max(np.linalg.norm(w, axis=1))
         assert np.max(w @ fast.equations[:, :6].T + fast.equations[:, 6]) <= 1e-9 * s
-        np.testing.assert_array_equal(fast.hull_equations(), exact.equations)
+        assert_same_halfspaces(fast.hull_equations(), exact.equations, s)
     return exact, fast
+
+
+def assert_same_halfspaces(a, b, s, rtol=1e-9):
+    """Two Qhull listings of one hull: every plane of each is a plane of the other (normal and
+    offset within ``rtol``, offsets in units of ``s``). Not row for row: Qhull's merging of
+    near-coplanar facets, and so how many simplices a merged facet is listed as, can differ
+    between two runs on the same wrenches (seen in CI: 18,572 against 18,580 rows), and a
+    facet through nearly coplanar wrenches can tilt by ~1e-11 (moves of one ulp do that here).
+    The fast method's own, perturbed, equations are ~1 away by this measure."""
+    scale = np.array([1.0] * 6 + [1.0 / s])
+    ta, tb = cKDTree(a * scale), cKDTree(b * scale)
+    assert np.max(tb.query(a * scale)[0]) <= rtol
+    assert np.max(ta.query(b * scale)[0]) <= rtol
 
 
 def sphere_points(rng, n):

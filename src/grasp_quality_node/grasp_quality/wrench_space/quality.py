@@ -125,7 +125,10 @@ class QualityResult:
         """(F, 7) halfspaces of the exact hull (as ``equations``), or None without a hull.
 
         ``equations`` itself when the exact method built them; else Qhull with QHULL_OPTIONS on
-        ``wrenches``, computed on the first call and kept.
+        ``wrenches``, computed on the first call and kept. The same planes as the exact
+        method's ``equations`` on these wrenches, not always row for row: how Qhull merges
+        near-coplanar facets (so how many simplices a merged facet is listed as) can differ
+        between two runs.
         """
         if self.method == "exact" or self.equations is None:
             return self.equations
