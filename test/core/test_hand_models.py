@@ -407,3 +407,86 @@ def test_profile_colours_set_links_and_are_checked(tmp_path):
     prof.write_text(text.replace("breakaway: false", "breakaway: false\n    color: [1, 1, 9]"))
     with pytest.raises(GraspInputError, match="finger 'jaw': color"):
         load_hand(urdf, prof)
+
+
+@pytest.mark.parametrize(
+    "old, new, names",
+    [
+        ('<origin xyz="0 0.04 0.02"/>', '<origin xyz="0 nan 0.02"/>', ["joint 'slide'", "origin"]),
+        ('<origin xyz="0 0.04 0.02"/>', '<origin xyz="0 0.04 0.02" rpy="inf 0 0"/>', ["origin"]),
+        (
+            '<geometry><box size="0.01 0.01 0.04"/>',
+            '<origin xyz="0 nan 0"/><geometry><box size="0.01 0.01 0.04"/>',
+            ["link 'finger'", "origin"],
+        ),
+        ('<box size="0.01 0.01 0.04"/>', '<box size="0.01 nan 0.04"/>', ["link 'finger'", "box"]),
+        ('<box size="0.01 0.01 0.04"/>', '<box size="0.01 inf 0.04"/>', ["box"]),
+        ('<box size="0.01 0.01 0.04"/>', '<sphere radius="inf"/>', ["sphere"]),
+        ('<box size="0.01 0.01 0.04"/>', '<cylinder radius="0.01" length="nan"/>', ["cylinder"]),
+    ],
+)
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # yourdfpy's sin(inf) while parsing
+def test_non_finite_numbers_in_the_urdf_are_refused_at_load(tmp_path, old, new, names):
+    """NaN or infinite origins and sizes: an error naming the file and element at load, not a
+    silently open finger (fcl given a NaN transform) or a numpy error at the first evaluation."""
+    urdf, prof = _write(tmp_path)
+    text = urdf.read_text()
+    assert old in text
+    urdf.write_text(text.replace(old, new, 1))
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(urdf) in str(e.value)
+    for name in names:
+        assert name in str(e.value)
+
+
+@pytest.mark.parametrize("scale", ["0 0 0", "1 0 1", "1 nan 1", "1 inf 1"])
+def test_a_zero_or_non_finite_mesh_scale_is_refused(tmp_path, scale):
+    (tmp_path / "f.stl").write_bytes(
+        trimesh.creation.box((0.01, 0.01, 0.04)).export(file_type="stl")
+    )
+    urdf, prof = _write(tmp_path, geometry=f'<mesh filename="f.stl" scale="{scale}"/>')
+    with pytest.raises(
+        GraspInputError, match="link 'finger'.*mesh scale must be finite and non-zero"
+    ):
+        load_hand(urdf, prof)
+
+
+def test_a_mirroring_mesh_scale_loads_as_a_closed_mesh(tmp_path):
+    """scale with a negative component (a left finger mirrored from the right one's mesh)."""
+    (tmp_path / "f.stl").write_bytes(
+        trimesh.creation.box((0.01, 0.01, 0.04)).export(file_type="stl")
+    )
+    urdf, prof = _write(tmp_path, geometry='<mesh filename="f.stl" scale="1 -1 1"/>')
+    mesh = load_hand(urdf, prof).links["finger"].shapes[0].mesh
+    assert mesh.is_watertight and mesh.volume == pytest.approx(0.01 * 0.01 * 0.04)
+
+
+@pytest.mark.parametrize(
+    "old, new, key",
+    [
+        ("base_link: base", "base_link: [base]", "base_link"),
+        ("palm_link: base", "palm_link: {a: 1}", "palm_link"),
+        ("- name: jaw", "- name: [a, b]", "fingers[0].name"),
+        ("joints: [slide]", "joints: [[slide]]", "joints"),
+        ("closing_joint: slide", "closing_joint: {x: 1}", "closing_joint"),
+    ],
+)
+def test_profile_names_of_the_wrong_type_are_named(tmp_path, old, new, key):
+    """A list or mapping where the profile wants a name: an error naming the key, not a
+    TypeError from a set lookup, nor the list taken as the string "['a', 'b']"."""
+    urdf, prof = _write(tmp_path)
+    assert old in prof.read_text()
+    prof.write_text(prof.read_text().replace(old, new, 1))
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    assert str(prof) in str(e.value) and key in str(e.value) and "not a name" in str(e.value)
+
+
+def test_a_yaml_syntax_error_in_the_profile_is_one_line(tmp_path):
+    urdf, prof = _write(tmp_path)
+    prof.write_text(prof.read_text().replace("materials: {", "materials: {[x]: 1, "))
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    msg = str(e.value)
+    assert "\n" not in msg and "unhashable key" in msg and "line 9" in msg, msg

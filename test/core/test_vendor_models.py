@@ -193,3 +193,79 @@ def test_nan_in_a_hand_mesh_is_named_not_dropped(tmp_path, monkeypatch):
     (meshes / "finger_right.obj").write_text("\n".join(lines) + "\n")
     with pytest.raises(GraspInputError, match=r"finger_right\.obj.*1 vertices with NaN"):
         load_hand(urdf, prof)
+
+
+CHAIN_URDF = """<?xml version="1.0"?>
+<robot name="{name}">
+  <link name="hand"><collision><origin xyz="0 0 -0.01"/>
+    <geometry><box size="0.04 0.16 0.02"/></geometry></collision></link>
+  <link name="mount"/>
+  <link name="left_finger"><collision><origin xyz="0 0.005 0.03"/>
+    <geometry><box size="0.02 0.01 0.05"/></geometry></collision></link>
+  <link name="left_aux"/>
+  <link name="right_finger"><collision><origin xyz="0 -0.005 0.03"/>
+    <geometry><box size="0.02 0.01 0.05"/></geometry></collision></link>
+  <joint name="mount_joint" type="fixed"><parent link="hand"/><child link="mount"/></joint>
+  <joint name="A" type="prismatic"><parent link="mount"/><child link="left_finger"/>
+    <axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>
+  <joint name="B" type="prismatic"><parent link="left_finger"/><child link="left_aux"/>
+    <axis xyz="1 0 0"/>{limit_b}<mimic joint="A" multiplier="1"/></joint>
+  <joint name="C" type="prismatic"><parent link="hand"/><child link="right_finger"/>
+    <axis xyz="0 -1 0"/>{limit_c}<mimic joint="{lead_c}" multiplier="1"/></joint>
+</robot>
+"""
+CHAIN_PROFILE = """id: {name}
+base_link: hand
+fingers:
+  - {{name: g, joints: [A], closing_joint: A, closes_toward: lower}}
+default_material: rubber
+materials: {{hand: metal}}
+"""
+LIMIT = '<limit lower="0" upper="0.04" effort="1" velocity="1"/>'
+
+
+@pytest.mark.parametrize(
+    "name, lead_c, limit_b, limit_c",
+    [
+        ("direct", "A", LIMIT, LIMIT),
+        ("chain", "B", LIMIT, LIMIT),  # C mimics B mimics A, C first in the tree
+        ("chain_nolimits", "B", '<limit effort="1" velocity="1"/>', ""),
+    ],
+)
+def test_a_mimic_of_a_mimic_moves_while_closing(models, name, lead_c, limit_b, limit_c):
+    """The right finger follows A through B whatever the joints' order in the tree: the block
+    8 mm off centre, the right finger touches first and closing stops there (before, with C
+    earlier in the tree than B, C stood still during the sweep: the left finger closed on to
+    the block, and C then jumped 16 mm into it). A mimic joint's limits may be left out (URDF
+    makes lower and upper optional): its leader's limits through the coupling."""
+    d = models / "hands" / f"mimic_{name}"
+    d.mkdir(parents=True)
+    hid = f"mimic_{name}"
+    (d / f"{hid}.urdf").write_text(
+        CHAIN_URDF.format(name=hid, lead_c=lead_c, limit_b=limit_b, limit_c=limit_c)
+    )
+    (d / "grasp_profile.yaml").write_text(CHAIN_PROFILE.format(name=hid))
+    hand = registry.load_hand_by_id(hid)
+    assert (hand.joints["C"].lower, hand.joints["C"].upper) == (0.0, 0.04)
+    engine = Engine(tolerance=TOL)
+    pose = ((0.0, 0.008, -0.03), (0, 0, 0, 1))
+    ev = engine.evaluate(hid, "block30", *pose)
+    assert ev.status == OK, ev.message
+    # the block spans y in [-0.023, 0.007] in the hand frame: the right face at y = -q
+    assert 0.023 <= ev.joints["A"] <= 0.023 + TOL
+    assert ev.joints["C"] == pytest.approx(ev.joints["A"])
+    assert {p.link for p in ev.patches} == {"right_finger"}
+    again = engine.evaluate(hid, "block30", *pose, ev.joints, close=False)
+    assert again.status == OK and again.colliding_links == ()
+
+
+def test_a_mimic_without_limits_of_a_continuous_joint_is_refused(tmp_path):
+    text = CHAIN_URDF.format(name="m", lead_c="A", limit_b=LIMIT, limit_c="")
+    text = text.replace('<joint name="A" type="prismatic">', '<joint name="A" type="continuous">')
+    text = text.replace(
+        '<axis xyz="0 1 0"/><limit lower="0" upper="0.04"', '<axis xyz="0 0 1"/><limit'
+    )
+    (tmp_path / "m.urdf").write_text(text)
+    (tmp_path / "grasp_profile.yaml").write_text(CHAIN_PROFILE.format(name="m"))
+    with pytest.raises(GraspInputError, match="joint 'C'.*needs <limit lower= upper=>.*'A'"):
+        load_hand(tmp_path / "m.urdf", tmp_path / "grasp_profile.yaml")

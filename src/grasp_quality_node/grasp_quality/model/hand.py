@@ -199,9 +199,18 @@ class Hand:
         return _subtree(self.joints, self.joints[joint_name].child)
 
     def followers(self, joint_name: str) -> tuple[str, ...]:
-        """Mimic joints whose value depends (transitively) on `joint_name`, in joint order."""
+        """Mimic joints whose value depends (transitively) on `joint_name`: each after the
+        joint it mimics (a chain C mimics B mimics A gives B before C wherever the joints sit
+        in the tree), otherwise in joint order."""
         follow = _followers(self.joints, joint_name)
-        return tuple(n for n in self.movable_joints if n in follow)
+        placed, order = {joint_name}, []
+        pending = [n for n in self.movable_joints if n in follow]
+        while pending:  # no cycles: the loader refuses them
+            ready = [n for n in pending if self.joints[n].mimic[0] in placed]
+            order += ready
+            placed.update(ready)
+            pending = [n for n in pending if n not in placed]
+        return tuple(order)
 
     @cached_property
     def finger_of_joint(self) -> Mapping[str, Finger]:

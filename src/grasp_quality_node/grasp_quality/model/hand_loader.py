@@ -259,6 +259,7 @@ def _read_profile(profile_path: Path) -> dict:
 def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
     """The URDF's joints: types, links, axes, limits and mimic couplings, checked."""
     joints: dict[str, Joint] = {}
+    unlimited: list[str] = []  # mimic joints without lower= and upper=
     for yj in robot.joints:
         where = f"{urdf_path}: joint '{yj.name}'"
         if yj.name in joints:
@@ -279,7 +280,15 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                 raise GraspInputError(f"{where}: <axis> must be a non-zero vector")
             axis = axis / nrm
         lim = yj.limit
-        if yj.type in ("revolute", "prismatic"):
+        if (
+            yj.type in ("revolute", "prismatic")
+            and yj.mimic is not None
+            and (lim is None or (lim.lower is None and lim.upper is None))
+        ):
+            # a follower's limits are its leader's through the coupling (set below)
+            lower, upper = -math.inf, math.inf
+            unlimited.append(yj.name)
+        elif yj.type in ("revolute", "prismatic"):
             if lim is None or lim.upper is None:
                 raise GraspInputError(f"{where}: a {yj.type} joint needs <limit lower= upper=>")
             lower = 0.0 if lim.lower is None else float(lim.lower)  # URDF: lower defaults to 0
@@ -298,8 +307,14 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                 raise GraspInputError(f"{where}: <mimic> without joint=")
             mult = 1.0 if yj.mimic.multiplier is None else float(yj.mimic.multiplier)
             off = 0.0 if yj.mimic.offset is None else float(yj.mimic.offset)
+            if not (math.isfinite(mult) and math.isfinite(off)):
+                raise GraspInputError(
+                    f"{where}: <mimic multiplier={mult} offset={off}> must be finite"
+                )
             mimic = (str(yj.mimic.joint), mult, off)
         origin = np.eye(4) if yj.origin is None else np.asarray(yj.origin, dtype=float)
+        if not np.all(np.isfinite(origin)):
+            raise GraspInputError(f"{where}: <origin> has NaN or infinite xyz or rpy")
         origin = origin.copy()
         origin.setflags(write=False)
         axis.setflags(write=False)
@@ -320,6 +335,18 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                     raise GraspInputError(f"{urdf_path}: joint '{j.name}': mimic cycle")
                 seen.add(cur.name)
                 cur = joints[cur.mimic[0]]
+    while unlimited:  # leaders first (no cycles: checked above)
+        for name in [n for n in unlimited if joints[n].mimic[0] not in unlimited]:
+            j = joints[name]
+            lead, mult, off = j.mimic
+            ends = sorted(mult * v + off for v in (joints[lead].lower, joints[lead].upper))
+            if not all(math.isfinite(e) for e in ends):  # a continuous leader
+                raise GraspInputError(
+                    f"{urdf_path}: joint '{name}': a {j.type} joint needs <limit lower= upper=> "
+                    f"(its leader '{lead}' has no finite limits to follow)"
+                )
+            joints[name] = replace(j, lower=float(ends[0]), upper=float(ends[1]))
+            unlimited.remove(name)
     child_of = {}
     for j in joints.values():
         if j.child in child_of:
@@ -340,9 +367,17 @@ def _profile_link(
         if required:
             raise GraspInputError(f"{profile_path}: missing '{key}'")
         return None
+    ln = _profile_name(ln, f"{profile_path}: {key}")
     if ln not in ylinks:
         raise GraspInputError(f"{profile_path}: {key} '{ln}' is not a link of {urdf_path}")
     return str(ln)
+
+
+def _profile_name(value: object, where: str) -> str:
+    """A name field of the grasp profile (a link, joint or finger name): a non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise GraspInputError(f"{where}: {validate.excerpt(value)} is not a name (a string)")
+    return value
 
 
 def _read_links(
@@ -390,7 +425,7 @@ def _read_fingers(
     for k, fd in enumerate(fsrc):
         if not isinstance(fd, dict):
             raise GraspInputError(f"{profile_path}: fingers[{k}] must be a mapping")
-        fname = str(fd.get("name", f"finger{k}"))
+        fname = _profile_name(fd.get("name", f"finger{k}"), f"{profile_path}: fingers[{k}].name")
         where = f"{profile_path}: finger '{fname}'"
         if fname in names_seen:
             raise GraspInputError(f"{where}: name used twice")
@@ -398,7 +433,7 @@ def _read_fingers(
         fj = fd.get("joints")
         if not isinstance(fj, list) or not fj:
             raise GraspInputError(f"{where}: 'joints' must be a non-empty list")
-        fj = [str(x) for x in fj]
+        fj = [_profile_name(x, f"{where}: joints") for x in fj]
         for jn in fj:
             if jn not in joints:
                 raise GraspInputError(f"{where}: joint '{jn}' is not a joint of {urdf_path}")
@@ -410,7 +445,7 @@ def _read_fingers(
         cj = fd.get("closing_joint")
         if cj is None:
             raise GraspInputError(f"{where}: missing 'closing_joint'")
-        cj = str(cj)
+        cj = _profile_name(cj, f"{where}: closing_joint")
         if cj not in fj:
             raise GraspInputError(
                 f"{where}: closing_joint '{cj}' is not in its joints [{', '.join(fj)}]"

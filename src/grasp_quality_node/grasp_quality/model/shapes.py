@@ -8,6 +8,7 @@ spheres stay analytic (`kind='sphere'`, centred on the shape frame origin).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,13 +38,15 @@ class Shape:
         origin = np.asarray(self.origin, dtype=float)
         if origin.shape != (4, 4):
             raise ValueError("Shape.origin must be a 4x4 homogeneous transform")
+        if not np.all(np.isfinite(origin)):
+            raise ValueError("origin must be a finite 4x4 transform (NaN or infinite xyz or rpy)")
         origin = origin.copy()
         origin.setflags(write=False)
         object.__setattr__(self, "origin", origin)
         if self.kind == MESH and self.mesh is None:
             raise ValueError("a mesh Shape needs a mesh")
-        if self.kind == SPHERE and not (self.radius > 0):
-            raise ValueError("a sphere Shape needs a positive radius")
+        if self.kind == SPHERE and not (0 < self.radius < math.inf):
+            raise ValueError(f"a sphere Shape needs a positive, finite radius, got {self.radius}")
 
     def points_in_link(self) -> np.ndarray:
         """(k, 3) points in the link frame whose hull, grown by `pad`, bounds the shape."""
@@ -73,8 +76,8 @@ def _origin(origin) -> np.ndarray:
 def box_shape(extents: ArrayLike, origin: ArrayLike | None = None) -> Shape:
     """A box of full side lengths `extents` (x, y, z), centred on the shape frame."""
     ext = np.asarray(extents, dtype=float).reshape(3)
-    if np.any(ext <= 0):
-        raise ValueError(f"box extents must be positive, got {ext.tolist()}")
+    if not np.all((ext > 0) & np.isfinite(ext)):
+        raise ValueError(f"box extents must be positive and finite, got {ext.tolist()}")
     return Shape(MESH, _origin(origin), trimesh.creation.box(extents=ext))
 
 
@@ -85,8 +88,10 @@ def cylinder_shape(
     sections: int = CYLINDER_SECTIONS,
 ) -> Shape:
     """A cylinder along the shape frame's z axis, centred on the origin (URDF convention)."""
-    if not (radius > 0 and length > 0):
-        raise ValueError(f"cylinder radius and length must be positive, got {radius}, {length}")
+    if not (0 < radius < math.inf and 0 < length < math.inf):
+        raise ValueError(
+            f"cylinder radius and length must be positive and finite, got {radius}, {length}"
+        )
     return Shape(
         MESH,
         _origin(origin),
@@ -106,6 +111,8 @@ def mesh_shape(
     m = mesh.copy()
     if scale is not None:
         s = np.broadcast_to(np.asarray(scale, dtype=float), (3,))
+        if not np.all(np.isfinite(s) & (s != 0)):
+            raise ValueError(f"mesh scale must be finite and non-zero, got {s.tolist()}")
         m.apply_transform(np.diag([s[0], s[1], s[2], 1.0]))
     return Shape(MESH, _origin(origin), m)
 

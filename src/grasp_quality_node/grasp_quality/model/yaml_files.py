@@ -95,6 +95,12 @@ def _mapping_unique(loader, node, deep=False):
     seen = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                "while constructing a mapping", None, "found unhashable key", key_node.start_mark
+            ) from None
         if key in seen:
             raise yaml.constructor.ConstructorError(
                 None, None, f"key {key!r:.80} repeated in one mapping", key_node.start_mark
@@ -143,8 +149,16 @@ def parse_yaml(
     loader = (_UniqueKeyLoader if unique_keys else _BoundedLoader)(text)
     try:
         return loader.get_single_data()
+    except yaml.MarkedYAMLError as e:  # PyYAML's message spans lines (with a snippet)
+        raise yaml.YAMLError(_one_line(e)) from None
     finally:
         loader.dispose()
+
+
+def _one_line(e: yaml.MarkedYAMLError) -> str:
+    """A PyYAML parse error as one line: what went wrong (and while doing what), and where."""
+    parts = [p for p in (e.context, e.problem) if p]
+    return ": ".join(parts or ["invalid YAML"]) + _where(e.problem_mark or e.context_mark)
 
 
 def load_yaml(
