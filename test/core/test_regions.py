@@ -4,6 +4,7 @@ types, the same force-closure verdict and epsilon within 5 %, with a small bound
 vertices per region. Shapes from trimesh.creation, written as object files into tmp_path and
 evaluated through the Engine (real meshes, real FCL, real Qhull)."""
 
+import itertools
 import math
 import os
 from pathlib import Path
@@ -14,7 +15,7 @@ import trimesh
 
 from grasp_quality.contact.patches import find_patches
 from grasp_quality.contact.regions import simplify_polygon
-from grasp_quality.defaults import MAX_REGION_VERTICES
+from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_REGION_VERTICES
 from grasp_quality.engine import OK, Engine
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.features import curvature_along, mesh_features, smooth_surface
@@ -33,6 +34,7 @@ CYLINDER_SECTIONS = (32, 256, 1024, 5000)  # 128 .. 20,000 triangles
 ANNULUS_SECTIONS = (32, 128, 1024, 5000)  # 256 .. 40,000 triangles
 BOX_SUBDIVISIONS = (0, 2, 4, 6)  # 12 .. 49,152 triangles
 CAPSULE_COUNTS = (8, 16, 32, 64, 128)  # 128 .. 32,256 triangles
+ROUNDED_BOX_COUNTS = (16, 24, 48, 96)  # 1,020 .. 36,000 triangles
 
 
 def _sphere(kind, n, radius):
@@ -55,6 +57,15 @@ def _capsule(count):
     m.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [0, 1, 0]))
     assert m.is_watertight
     return m
+
+
+def _rounded_box(count):
+    """A 26 x 50 x 50 mm box with 5 mm fillets (the hull of UV spheres at its corners): flat
+    faces of 16 x 40 mm joined to their fillets tangentially, one smooth region."""
+    sphere = trimesh.creation.uv_sphere(radius=0.005, count=[count, count]).vertices
+    half = np.array([0.013, 0.025, 0.025]) - 0.005
+    corners = [np.array(c) * half for c in itertools.product((-1, 1), repeat=3)]
+    return trimesh.convex.convex_hull(np.vstack([sphere + c for c in corners]))
 
 
 def _box(k):
@@ -81,6 +92,8 @@ def engine(tmp_path_factory):
         meshes[f"box{k}"] = _box(k)
     for c in CAPSULE_COUNTS:
         meshes[f"cap{c}"] = _capsule(c)
+    for c in ROUNDED_BOX_COUNTS:
+        meshes[f"rbox{c}"] = _rounded_box(c)
     for name, mesh in meshes.items():
         d = root / "objects" / name
         d.mkdir(parents=True)
@@ -385,6 +398,53 @@ def test_pads_on_a_box_are_its_faces_at_every_tessellation(engine):
         for a, b in zip(ev.patches, first.patches):
             assert np.allclose(np.sort(a.vertices, 0), np.sort(b.vertices, 0), atol=1e-9)
     assert _triangles(engine, f"box{BOX_SUBDIVISIONS[-1]}") > 20000
+
+
+def test_pads_on_a_filleted_box_are_its_flat_faces_at_every_tessellation(engine):
+    """A CAD part's flat face between tangent fillets is one smooth region with them; the pads
+    laid on it touch the flat face (a PLANE), not a curved region that collapses to a POINT
+    (which gave rank 5, not force closure, from 236 triangles up). The tolerance band on the
+    fillets at the face's edge is part of that contact, not a contact of its own."""
+    first = None
+    for c in ROUNDED_BOX_COUNTS:
+        oid = f"rbox{c}"
+        mesh = registry.load_object_by_id(oid).mesh
+        surf = smooth_surface(mesh, DEFAULT_SMOOTH_ANGLE)
+        flat = np.flatnonzero(surf.facet_flat)
+        pads = flat[np.abs(mesh_features(mesh).facet_normal[flat, 1]) > 1 - 1e-9]
+        assert len(pads) == 2  # the faces the pads lie on are flat faces
+        if c > 16:  # the fillets join them smoothly: one region with curved facets
+            assert not surf.facet_flat[surf.facet_region == surf.facet_region[pads[0]]].all()
+        ev = _jaw(engine, oid)
+        _bounded(ev)
+        assert [p.type for p in ev.patches] == ["plane", "plane"], oid
+        for p in ev.patches:
+            assert abs(p.normal[1]) == pytest.approx(1.0, abs=1e-9)  # the faces' own normals
+            assert np.ptp(p.vertices[:, 0]) == pytest.approx(0.016, abs=1e-6)  # the flat face
+        assert ev.quality.force_closure
+        first = first or ev
+        assert ev.quality.epsilon == pytest.approx(first.quality.epsilon, rel=0.05)
+    assert _triangles(engine, f"rbox{ROUNDED_BOX_COUNTS[-1]}") > 10000
+
+
+def test_a_coarse_curved_facet_is_not_a_flat_face():
+    """Flat faces are facets FLAT_FACE_RATIO times wider than their smooth neighbours: none on
+    spheres, cylinders, capsules or a torus, whose facets are about as wide as the next ones."""
+    meshes = [
+        trimesh.creation.icosphere(subdivisions=1, radius=0.03),
+        trimesh.creation.uv_sphere(radius=1.0, count=[16, 16]),
+        trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24),
+        _capsule(16),
+        trimesh.creation.torus(0.028, 0.012, major_sections=48, minor_sections=24),
+    ]
+    for m in meshes:
+        surf = smooth_surface(m, DEFAULT_SMOOTH_ANGLE)
+        assert not surf.facet_flat.any()
+    surf = smooth_surface(_rounded_box(16), DEFAULT_SMOOTH_ANGLE)
+    f = mesh_features(_rounded_box(16))
+    flat = np.flatnonzero(surf.facet_flat)
+    assert len(flat) == 6  # the box's six faces
+    assert np.allclose(np.abs(f.facet_normal[flat]).max(axis=1), 1.0)
 
 
 def test_smooth_angle_zero_gives_the_facets_back(engine):

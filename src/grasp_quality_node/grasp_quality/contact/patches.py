@@ -315,10 +315,16 @@ class _Context:
         query.batch(np.vstack(pts + [np.reshape(it.position, (1, 3)) for it in items]))
         # a finding's smooth region is the one at its middle (a line across a cylinder's side
         # may end on the sharp rim); its facets are the ones its points touch in that region
-        facets, region, touched = [], [], []
+        facets, region, touched, on_flat = [], [], [], []
         for it, p in zip(items, pts):
             core = np.reshape(it.position, (1, 3))
-            r = np.unique(surf.tri_region[query.touched(core[0], self.eps)])
+            at = query.touched(core[0], self.eps)
+            r = np.unique(surf.tri_region[at])
+            on_flat.append(
+                isinstance(it, ContactPatch)
+                and len(at) > 0
+                and bool(surf.facet_flat[obj.tri_facet[at]].all())
+            )
             tris = np.unique(np.concatenate([query.touched(x, self.eps) for x in p]))
             if len(r) == 1:
                 tris = tris[surf.tri_region[tris] == r[0]]
@@ -337,6 +343,28 @@ class _Context:
             [facets[i] for i in idx], np.asarray(region, dtype=np.int64)[idx], surf.facet_adjacency
         )
         for members in (idx[label == g].tolist() for g in np.unique(label)):
+            flat = [i for i in members if on_flat[i]]
+            if flat and len(flat) < len(members):
+                # a flat face (between tangent fillets) and its neighbours: the face's patches
+                # as found; the rest is the tolerance band on the fillets at the face's edge,
+                # part of the face contact when the face part is the wider (a pad laid on the
+                # face), else a region of its own (a pad tilted on to the fillet)
+                face = [items[i] for i in flat]
+                # findings within the face's patches (their corners, on the face's border) are
+                # part of them
+                rest = [i for i in members if not on_flat[i]]
+                inside = {i for i in rest if self._near(pts[i], face).all()}
+                remove.update(id(items[i]) for i in inside)
+                rest = [i for i in rest if i not in inside]
+                if not rest:
+                    continue
+                normal = unit(np.sum([it.normal for it in face], axis=0))
+                wide = _narrow_width(np.vstack([pts[i] for i in flat]), normal, self.eps)
+                band = _narrow_width(np.vstack([pts[i] for i in rest]), normal, self.eps)
+                if wide > 2.0 * band:
+                    remove.update(id(items[i]) for i in rest)
+                    continue
+                members = rest
             P = np.vstack([pts[i] for i in members])
             tris = np.unique(np.concatenate([touched[i] for i in members]))
             has_drop = any(not isinstance(items[i], ContactPatch) for i in members)
@@ -472,6 +500,13 @@ class _Context:
         patches = sorted(kept, key=lambda p: (_TYPE_ORDER[p.type], tuple(np.round(p.position, 9))))
         drops.sort(key=lambda d: (d.reason, tuple(np.round(d.position, 9))))
         return patches, drops
+
+
+def _narrow_width(points: np.ndarray, normal: np.ndarray, eps: float) -> float:
+    """Least width (m) of points (n, 3) projected on the plane with `normal` (3,)."""
+    xy = points @ plane_basis(normal).T
+    hull = convex_hull_2d(xy, eps)
+    return float(width_and_axis(xy[hull])[0]) if len(hull) >= 3 else 0.0
 
 
 def _linked_groups(sets, region, adjacency) -> np.ndarray:

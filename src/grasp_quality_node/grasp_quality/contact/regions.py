@@ -17,7 +17,9 @@ module turns the findings of one link that lie on one smooth part of the object 
    normals all lie within `FLAT_TURNING` of their mean (the smooth surface is one plane there)
    is flat: its patches are kept exactly as found (so a flat face, at any
    tessellation, gives the polygon of the feature pairs, and the polyhedral handset is
-   unchanged).
+   unchanged). A flat face between tangent fillets (`SmoothSurface.facet_flat`: its corners
+   keep its own normal) keeps its patches as found, with the fillets' findings next to it
+   (`patches.py`).
 4. A curved group is one region. Its points are projected on the tangent plane of its mean normal;
    their convex hull gives the outline, with a long axis and a width. Along each of the two axes
    the surfaces conform when the normal turns over the region's extent by at most

@@ -30,6 +30,10 @@ from grasp_quality.geometry.polygons import convex_hull_2d, plane_basis, unit
 
 #: adjacent triangles closer than this (rad) to coplanar are one facet
 COPLANAR_ANGLE = 1e-3
+#: a facet at least this many times wider (2 area / perimeter) than every facet next to it in
+#: its smooth region is a flat face (a CAD face between tangent fillets), not a coarse sample
+#: of a curved surface (whose facets are about as wide as their neighbours)
+FLAT_FACE_RATIO = 4.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -295,7 +299,9 @@ class SmoothSurface:
 
     tri_region (T,) region index of each triangle; facet_region (F,) of each facet;
     corner_normal (T, 3, 3) outward unit normal at each triangle corner (crease-aware: the
-    angle-weighted mean over the region's triangles at that vertex); facet_adjacency (F, F)
+    angle-weighted mean over the region's triangles at that vertex; a flat face's own normal);
+    facet_flat (F,) bool, the flat faces: facets FLAT_FACE_RATIO times wider than every facet
+    next to them in their region (a CAD face between tangent fillets); facet_adjacency (F, F)
     sparse bool, facets sharing an edge (the diagonal set). The bent edges inside regions, for
     `bending`: bend_a, bend_b (E, 3) their ends (m), bend_angle (E,) their signed dihedral angle
     (rad, > 0 convex), bend_region (E,) their region, bend_index the `BoxIndex` of their boxes.
@@ -305,6 +311,7 @@ class SmoothSurface:
     tri_region: np.ndarray
     facet_region: np.ndarray
     corner_normal: np.ndarray
+    facet_flat: np.ndarray
     facet_adjacency: object
     bend_a: np.ndarray
     bend_b: np.ndarray
@@ -411,6 +418,31 @@ def area_in_ball(tri: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarr
     return np.where(ok, np.abs(area.sum(axis=1)), 0.0)
 
 
+def _flat_faces(mesh, f: MeshFeatures, adj, ok, smooth, fa, fb) -> np.ndarray:
+    """(F,) bool: facets at least FLAT_FACE_RATIO times wider (2 area / perimeter) than each
+    facet they meet across a smooth edge (`adj` (A, 2) adjacent triangles, `ok` their rows of
+    mesh.face_adjacency, `smooth` (A,) whether their edge is smooth, `fa`, `fb` their facets)."""
+    n_facets = len(f.facet_normal)
+    area = np.zeros(n_facets)
+    tri_area = 0.5 * np.linalg.norm(
+        np.cross(f.tri[:, 1] - f.tri[:, 0], f.tri[:, 2] - f.tri[:, 0]), axis=1
+    )
+    np.add.at(area, f.tri_facet, tri_area)
+    edge_v = np.asarray(mesh.face_adjacency_edges, dtype=np.int64).reshape(-1, 2)[ok]
+    verts = np.asarray(mesh.vertices, dtype=float)
+    length = np.linalg.norm(verts[edge_v[:, 0]] - verts[edge_v[:, 1]], axis=1)
+    border = fa != fb
+    perimeter = np.zeros(n_facets)
+    np.add.at(perimeter, fa[border], length[border])
+    np.add.at(perimeter, fb[border], length[border])
+    width = np.divide(2.0 * area, perimeter, out=np.zeros(n_facets), where=perimeter > 0)
+    pair = border & smooth
+    widest = np.zeros(n_facets)  # the widest facet across a smooth edge
+    np.maximum.at(widest, fa[pair], width[fb[pair]])
+    np.maximum.at(widest, fb[pair], width[fa[pair]])
+    return (widest > 0) & (width >= FLAT_FACE_RATIO * widest)
+
+
 def smooth_surface(mesh: trimesh.Trimesh, angle: float) -> SmoothSurface:
     """The (cached) smooth regions of `mesh` at dihedral angle `angle` (rad); see the module
     docstring."""
@@ -449,6 +481,10 @@ def _smooth(mesh: trimesh.Trimesh, f: MeshFeatures, angle: float) -> SmoothSurfa
     np.add.at(acc, inv, (weight[:, :, None] * f.tri_normal[:, None, :]).reshape(-1, 3))
     corner = unit(acc)[inv].reshape(n_tri, 3, 3)
     fa, fb = f.tri_facet[adj[:, 0]], f.tri_facet[adj[:, 1]]
+    facet_flat = _flat_faces(mesh, f, adj, ok, smooth, fa, fb)
+    # a flat face keeps its own normal at its corners: the smooth normal is constant on it
+    on_flat = facet_flat[f.tri_facet]
+    corner[on_flat] = f.facet_normal[f.tri_facet[on_flat]][:, None, :]
     diag = np.arange(n_facets)
     facet_adj = coo_matrix(
         (np.ones(2 * len(fa) + n_facets, bool), (np.r_[fa, fb, diag], np.r_[fb, fa, diag])),
@@ -463,13 +499,14 @@ def _smooth(mesh: trimesh.Trimesh, f: MeshFeatures, angle: float) -> SmoothSurfa
     bend_a, bend_b = verts[edge_v[bent, 0]], verts[edge_v[bent, 1]]
     bend_angle = np.where(convex_edge[bent], angles[bent], -angles[bent])
     bend_region = region[adj[bent, 0]]
-    for a in (region, facet_region, corner, bend_a, bend_b, bend_angle, bend_region):
+    for a in (region, facet_region, corner, facet_flat, bend_a, bend_b, bend_angle, bend_region):
         a.setflags(write=False)
     return SmoothSurface(
         angle,
         region,
         facet_region,
         corner,
+        facet_flat,
         facet_adj,
         bend_a,
         bend_b,
