@@ -29,6 +29,8 @@ USER_MODELS = Path(__file__).resolve().parents[1] / "data" / "models"
 SPHERE_MESHES = {
     **{f"ico{s}": ("icosphere", s) for s in (2, 3, 4, 5)},  # 320, 1280, 5120, 20480 triangles
     "uv": ("uv_sphere", 90),  # 31,680 triangles
+    "split": ("split", 3),  # 1,880: ico3 with 300 edges split in place (the same polyhedron)
+    "jitter": ("jitter", 4),  # 5,120: ico4, vertices moved by up to 0.05 % of the radius
 }
 CYLINDER_SECTIONS = (32, 256, 1024, 5000)  # 128 .. 20,000 triangles
 ANNULUS_SECTIONS = (32, 128, 1024, 5000)  # 256 .. 40,000 triangles
@@ -37,9 +39,37 @@ CAPSULE_COUNTS = (8, 16, 32, 64, 128)  # 128 .. 32,256 triangles
 ROUNDED_BOX_COUNTS = (16, 24, 48, 96)  # 1,020 .. 36,000 triangles
 
 
+def _split_edges(mesh, count, seed=0):
+    """`mesh` with `count` random edges split at their midpoints (not moved on to the surface):
+    the same polyhedron, irregularly triangulated (T-junction free: both faces split)."""
+    rng = np.random.default_rng(seed)
+    V = [tuple(v) for v in mesh.vertices]
+    F = [list(f) for f in mesh.faces]
+    for _ in range(count):
+        fi = int(rng.integers(len(F)))
+        a, b, c = F[fi]
+        nb = next(j for j, f in enumerate(F) if j != fi and a in f and b in f)
+        k = len(V)
+        V.append(tuple((np.array(V[a]) + np.array(V[b])) / 2))
+        d = next(x for x in F[nb] if x not in (a, b))
+        F[fi] = [a, k, c]
+        F.append([k, b, c])
+        F[nb] = [b, k, d]
+        F.append([k, a, d])
+    out = trimesh.Trimesh(np.array(V), np.array(F), process=False)
+    assert out.is_watertight and out.is_winding_consistent
+    return out
+
+
 def _sphere(kind, n, radius):
     if kind == "icosphere":
         return trimesh.creation.icosphere(subdivisions=n, radius=radius)
+    if kind == "split":
+        return _split_edges(trimesh.creation.icosphere(subdivisions=n, radius=radius), 300)
+    if kind == "jitter":
+        m = trimesh.creation.icosphere(subdivisions=n, radius=radius)
+        move = np.random.default_rng(1).uniform(-5e-4, 5e-4, m.vertices.shape) * radius
+        return trimesh.Trimesh(m.vertices + move, m.faces, process=False)
     # built at unit radius then scaled: trimesh merges a small UV sphere's pole vertices
     # into an open mesh
     m = trimesh.creation.uv_sphere(radius=1.0, count=[n, n])
@@ -157,6 +187,41 @@ def test_barrett_on_a_sphere_same_verdict_and_epsilon(engine):
     ref = results["uv"]
     for name, eps in results.items():
         assert eps == pytest.approx(ref, rel=0.05), (name, results)
+
+
+def test_barrett_on_an_ellipsoid_same_verdict_and_epsilon(tmp_path, monkeypatch):
+    """An ellipsoid of 40, 30 and 35 mm semi-axes (not a sphere anywhere: the contacts go on the
+    osculating quadric, not on a sphere or the band's middle), Barrett turned 90 degrees:
+    force closure and epsilon within 5 % of the finest mesh's at 1,280 to 20,480 triangles,
+    irregular triangulations included (before: 0.021 to 0.030 on meshes of 13k to 21k)."""
+    meshes = {f"ell{k}": trimesh.creation.icosphere(subdivisions=k) for k in (3, 4, 5)}
+    meshes["ell_split"] = _split_edges(trimesh.creation.icosphere(subdivisions=3), 600, seed=2)
+    for name, m in meshes.items():
+        m.apply_scale((0.04, 0.03, 0.035))
+        d = tmp_path / "objects" / name
+        d.mkdir(parents=True)
+        m.export(d / f"{name}.stl")
+        (d / f"{name}.yaml").write_text(f"mesh: {name}.stl\nmaterial: wood\nmass: 0.1\n")
+    monkeypatch.setenv(
+        "GRASP_QUALITY_MODEL_PATH", os.pathsep.join([str(USER_MODELS), str(tmp_path)])
+    )
+    registry.clear_caches()
+    engine = Engine()
+    turn = (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))
+    eps = {}
+    for name in meshes:
+        bottom = float(registry.load_object_by_id(name).mesh.bounds[0][2])
+        ev = engine.evaluate(
+            "barrett", name, (0.0, 0.0, bottom - 0.02 - 0.0128), turn, {"spread": 1.047}
+        )
+        assert ev.status == OK, ev.message
+        _bounded(ev)
+        assert [p.type for p in ev.patches] == ["point"] * 3, name
+        assert ev.quality.force_closure, (name, ev.message)
+        eps[name] = ev.quality.epsilon
+    registry.clear_caches()
+    for e in eps.values():
+        assert e == pytest.approx(eps["ell5"], rel=0.05), eps
 
 
 def _barrett_on(engine, oid, **kw):

@@ -47,15 +47,16 @@ module turns the findings of one link that lie on one smooth part of the object 
    sagitta of more than tol (a coarse polyhedron's facet only seems to let it). Where the
    link is known (`nearest`), a region that collapses to a POINT is not placed at the band's
    middle (clipped by the link's own edge, that moves with where in (0, tol] the finger
-   stopped) but at the link's nearest point of the sphere osculating the surface about the
-   region (centre and radius least-squares from the corners and corner normals in a ball about
-   it, v = c + R n), with that sphere's radial normal; only where the surface is a sphere
-   there (`_osculating_point`'s checks: the corners' rms miss at most FIT_RESIDUAL of R, the
-   point within the mesh's sagitta plus 2 tol of the mesh, its normal within FIT_NORMAL_ANGLE
-   of the smooth normal). Elsewhere (a cylinder's or capsule's side, a concave or saddle
-   surface) and for a LINE's ends, the middle of the band stays.
+   stopped) but where the link touches the surface osculating the object about the region:
+   the sphere least-squares from the corners and corner normals in a ball about it
+   (v = c + R n) where the corners miss it by at most SPHERE_RESIDUAL of R, else the quadric
+   height over the tangent plane where it is doubly convex (an irregular mesh of a sphere, an
+   ellipsoid), with its normal (`_osculating_point`: the point within the mesh's sagitta plus
+   2 tol of the mesh, its normal within FIT_NORMAL_ANGLE of the smooth normal). Elsewhere (a
+   cylinder's or capsule's side, a concave or saddle surface) and for a LINE's ends, the
+   middle of the band stays.
 5. Every vertex of a region lies on the object surface (a collapsed POINT on the fitted
-   osculating sphere, within the mesh's sagitta plus 2 tol of it) and carries its own surface
+   osculating surface, within the mesh's sagitta plus 2 tol of it) and carries its own surface
    normal (`ContactPatch.normals`): a curved region keeps its spread of normals.
 """
 
@@ -85,9 +86,14 @@ CONFORM_SAGITTA = 2.0
 #: patches.py takes it from here)
 MIN_LINE_TOLERANCES = 2.0
 #: the osculating sphere of a collapsed region is trusted when its corners' rms miss is at
-#: most this fraction of its radius, and its normal at the contact within this angle (rad) of
-#: the smooth surface's (else the band's middle is kept: a cylinder's side, a capsule's)
+#: most SPHERE_RESIDUAL of its radius; else the osculating quadric when its corners' rms miss
+#: is at most FIT_RESIDUAL of the fit's ball radius and its smaller principal curvature at
+#: least FIT_MIN_CURVATURE_RATIO of the larger (doubly convex: else the band's middle is kept,
+#: as on a cylinder's or capsule's side); either only when its normal at the contact is within
+#: FIT_NORMAL_ANGLE (rad) of the smooth surface's
+SPHERE_RESIDUAL = 0.01
 FIT_RESIDUAL = 0.01
+FIT_MIN_CURVATURE_RATIO = 0.1
 FIT_NORMAL_ANGLE = math.radians(5.0)
 
 
@@ -268,14 +274,24 @@ def region_of(
 
 
 def _osculating_point(query, middle, extent, region, nearest, tol):
-    """(point (3,), inward normal (3,)) of the link's nearest point on the sphere osculating the
-    smooth surface about `middle`: centre and radius least-squares from the corner positions and
-    normals of the region's triangles in a ball about it (v = c + R n for v on a sphere). None
-    (the caller keeps the band's middle) when the surface is not a sphere there: the fit is
-    degenerate or concave, its corners miss it by more than FIT_RESIDUAL of its radius (a
-    cylinder's side, a capsule's), the point leaves the ball, lies farther from the mesh than
-    the mesh's sagitta plus 2 tol, or its normal is more than FIT_NORMAL_ANGLE from the smooth
-    surface's normal there."""
+    """(point (3,), inward normal (3,)) where the link touches the surface osculating the smooth
+    surface about `middle`, or None (the caller keeps the band's middle).
+
+    The surface is fitted to the corners (positions and corner normals) of the region's
+    triangles in a ball about the mesh point q nearest to `middle`, reaching one mesh edge past
+    the region. First a sphere (least squares, v = c + R n), kept when the corners miss it by at
+    most SPHERE_RESIDUAL of R (rms): the point is the sphere's towards the link's closest point
+    to its centre, with the radial normal. Else (an irregular or anisotropic mesh, an
+    ellipsoid) the quadric z = h(x, y) over the tangent plane at q (positions, and normals as
+    slopes times the ball's radius), kept when its positions miss by at most FIT_RESIDUAL of
+    the ball's radius (rms) and its principal curvatures are both convex, the smaller at least
+    FIT_MIN_CURVATURE_RATIO of the larger (not a cylinder's or capsule's side, whose straight
+    direction leaves the point along it to the band, nor a saddle or a concave surface): the
+    point is on the ray from the centre of mean curvature through the link's closest point to
+    it, where it meets the quadric (on a sphere the same point), with the quadric's normal.
+    None also when the point leaves the ball, lies farther from the mesh than the mesh's
+    sagitta plus 2 tol (the quadric's: over the shortest side of the triangle at q), or its
+    normal is more than FIT_NORMAL_ANGLE from the smooth surface's normal there."""
     q, k, _, _ = query.closest(middle, region)
     obj, surf = query.obj, query.surf
     t = obj.tri[k]
@@ -287,6 +303,28 @@ def _osculating_point(query, middle, extent, region, nearest, tol):
         return None
     V = obj.tri[near].reshape(-1, 3)
     N = surf.corner_normal[near].reshape(-1, 3)
+    found = _sphere_fit(V, N, nearest)
+    chord = edge
+    if found is None:
+        found = _quadric_fit(V, N, q, -query.project_many(q[None], region)[1][0], radius, nearest)
+        # a long thin triangle (a cylinder's or capsule's side) bulges across its short side
+        chord = float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)))
+    if found is None:
+        return None
+    point, out, curvature = found
+    if np.linalg.norm(point - q) > radius:
+        return None
+    on_mesh, normal = query.project_many(point[None], region)
+    if np.linalg.norm(on_mesh[0] - point) > 2.0 * tol + chord**2 * curvature / 8.0:
+        return None
+    if float(-out @ normal[0]) < math.cos(FIT_NORMAL_ANGLE):
+        return None
+    return point, -out
+
+
+def _sphere_fit(V, N, nearest):
+    """(point, outward normal, curvature 1/R) of `_osculating_point`'s sphere through corners
+    V (k, 3) with outward normals N (k, 3), or None (not a sphere there)."""
     A = np.zeros((3 * len(V), 4))
     for j in range(3):
         A[j::3, j] = 1.0
@@ -296,22 +334,66 @@ def _osculating_point(query, middle, extent, region, nearest, tol):
     if not (math.isfinite(R) and R > 0):  # convex only (v = c + R n, outward n)
         return None
     residual = V - centre - R * N
-    if math.sqrt(float(np.mean(np.sum(residual**2, axis=1)))) > FIT_RESIDUAL * R:
+    if math.sqrt(float(np.mean(np.sum(residual**2, axis=1)))) > SPHERE_RESIDUAL * R:
         return None
-    link = nearest(centre)
-    d = link - centre
+    d = nearest(centre) - centre
     if not np.linalg.norm(d) > 0:
         return None
     out = unit(d)
-    point = centre + R * out
-    if np.linalg.norm(point - q) > radius:
+    return centre + R * out, out, 1.0 / R
+
+
+def _quadric_fit(V, N, q, n0, radius, nearest):
+    """(point, outward normal, larger principal curvature) of `_osculating_point`'s quadric over
+    the tangent plane at q (3,) with outward normal n0 (3,), from corners V (k, 3) and outward
+    normals N (k, 3) in a ball of `radius` (m), or None."""
+    frame = np.vstack([plane_basis(n0), n0])  # rows u, v, n
+    X = (V - q) @ frame.T
+    M = N @ frame.T
+    up = M[:, 2] > 0.5  # corners whose normal is within 60 deg of the tangent plane's
+    X, M = X[up], M[up]
+    if len(X) < 6:
         return None
-    on_mesh, normal = query.project_many(point[None], region)
-    if np.linalg.norm(on_mesh[0] - point) > 2.0 * tol + edge**2 / (8.0 * R):
+    x, y, z = X.T
+    one, zero = np.ones_like(x), np.zeros_like(x)
+    rows = np.column_stack([x * x, x * y, y * y, x, y, one])
+    A = np.vstack(
+        [
+            rows,
+            radius * np.column_stack([2 * x, y, zero, one, zero, zero]),
+            radius * np.column_stack([zero, x, 2 * y, zero, one, zero]),
+        ]
+    )
+    b = np.concatenate([z, -radius * M[:, 0] / M[:, 2], -radius * M[:, 1] / M[:, 2]])
+    theta, _, rank, _ = np.linalg.lstsq(A, b, rcond=None)
+    if rank < 6:
         return None
-    if float(-out @ normal[0]) < math.cos(FIT_NORMAL_ANGLE):
+    if math.sqrt(float(np.mean((rows @ theta - z) ** 2))) > FIT_RESIDUAL * radius:
         return None
-    return point, -out
+    ca, cb, cc, cd, ce, cf = theta
+    # principal curvatures (outward normal +z: a convex surface has h concave)
+    k2, k1 = np.linalg.eigvalsh(-np.array([[2 * ca, cb], [cb, 2 * cc]]))
+    if not (k1 > 0 and k2 >= FIT_MIN_CURVATURE_RATIO * k1):
+        return None
+    mean_radius = 2.0 / (k1 + k2)
+    pivot = np.array([0.0, 0.0, cf]) - unit(np.array([-cd, -ce, 1.0])) * mean_radius
+    d = unit((nearest(q + pivot @ frame) - q) @ frame.T - pivot)
+    if not d.any():
+        return None
+    # pivot + t d on z = h(x, y): a quadratic in t
+    px, py, pz = pivot
+    dx, dy, dz = d
+    qa = -(ca * dx * dx + cb * dx * dy + cc * dy * dy)
+    qb = dz - (2 * ca * px * dx + cb * (px * dy + py * dx) + 2 * cc * py * dy + cd * dx + ce * dy)
+    qc = pz - (ca * px * px + cb * px * py + cc * py * py + cd * px + ce * py + cf)
+    roots = np.roots([qa, qb, qc]) if abs(qa) > 0 else np.array([-qc / qb]) if qb else []
+    roots = np.real(np.asarray(roots)[np.isreal(roots)])
+    if not len(roots):
+        return None
+    local = pivot + float(roots[np.argmin(np.abs(roots - mean_radius))]) * d
+    hx = 2 * ca * local[0] + cb * local[1] + cd
+    hy = cb * local[0] + 2 * cc * local[1] + ce
+    return q + local @ frame, unit(np.array([-hx, -hy, 1.0])) @ frame, float(k1)
 
 
 def _bending(query: SurfaceQuery, c: np.ndarray, extent: float, region: int) -> np.ndarray:
