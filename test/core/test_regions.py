@@ -32,7 +32,7 @@ SPHERE_MESHES = {
     "split": ("split", 3),  # 1,880: ico3 with 300 edges split in place (the same polyhedron)
     "jitter": ("jitter", 4),  # 5,120: ico4, vertices moved by up to 0.05 % of the radius
 }
-CYLINDER_SECTIONS = (32, 256, 1024, 5000)  # 128 .. 20,000 triangles
+CYLINDER_SECTIONS = (32, 256, 1024, 8000)  # 128 .. 32,000 triangles
 ANNULUS_SECTIONS = (32, 128, 1024, 5000)  # 256 .. 40,000 triangles
 BOX_SUBDIVISIONS = (0, 2, 4, 6)  # 12 .. 49,152 triangles
 CAPSULE_COUNTS = (8, 16, 32, 64, 128)  # 128 .. 32,256 triangles
@@ -189,15 +189,9 @@ def test_barrett_on_a_sphere_same_verdict_and_epsilon(engine):
         assert eps == pytest.approx(ref, rel=0.05), (name, results)
 
 
-def test_barrett_on_an_ellipsoid_same_verdict_and_epsilon(tmp_path, monkeypatch):
-    """An ellipsoid of 40, 30 and 35 mm semi-axes (not a sphere anywhere: the contacts go on the
-    osculating quadric, not on a sphere or the band's middle), Barrett turned 90 degrees:
-    force closure and epsilon within 5 % of the finest mesh's at 1,280 to 20,480 triangles,
-    irregular triangulations included (before: 0.021 to 0.030 on meshes of 13k to 21k)."""
-    meshes = {f"ell{k}": trimesh.creation.icosphere(subdivisions=k) for k in (3, 4, 5)}
-    meshes["ell_split"] = _split_edges(trimesh.creation.icosphere(subdivisions=3), 600, seed=2)
+def _engine_for(tmp_path, monkeypatch, meshes):
+    """An Engine that finds `meshes` ({id: mesh}, metres, wood) as installed objects."""
     for name, m in meshes.items():
-        m.apply_scale((0.04, 0.03, 0.035))
         d = tmp_path / "objects" / name
         d.mkdir(parents=True)
         m.export(d / f"{name}.stl")
@@ -206,7 +200,61 @@ def test_barrett_on_an_ellipsoid_same_verdict_and_epsilon(tmp_path, monkeypatch)
         "GRASP_QUALITY_MODEL_PATH", os.pathsep.join([str(USER_MODELS), str(tmp_path)])
     )
     registry.clear_caches()
-    engine = Engine()
+    return Engine()
+
+
+def test_barrett_on_a_fine_cone_rim_is_one_point_per_finger(tmp_path, monkeypatch):
+    """Barrett from above on a cone's base rim (the hand turned over): one POINT per fingertip
+    at 256 to 8,000 sections. At 8,000 each of f1 and f2 got two POINTs 0.01 mm apart, one with
+    the flat base's normal (a patch on the base, kept as found) and one from the crease pass:
+    a POINT of the link within tol of a crease POINT is part of it."""
+    meshes = {
+        f"cone{s}": trimesh.creation.cone(0.025, 0.05, sections=s).apply_translation((0, 0, -0.025))
+        for s in (256, 8000)
+    }
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
+    volumes = []
+    for name in meshes:
+        ev = engine.evaluate(
+            "barrett", name, (0.0, 0.0, 0.025 + 0.004 + 0.0128), (1, 0, 0, 0), {"spread": 1.047}
+        )
+        assert ev.status == OK, ev.message
+        assert sorted(p.link for p in ev.patches) == ["f1_distal", "f2_distal", "f3_distal"]
+        assert all(p.type == "point" for p in ev.patches)
+        volumes.append(ev.quality.volume)
+    registry.clear_caches()
+    assert volumes[1] == pytest.approx(volumes[0], rel=0.02)
+
+
+def test_facets_of_a_very_fine_cylinder_are_planar():
+    """Adjacent triangles within COPLANAR_ANGLE are one facet, but a chain of them turns: the
+    side of a cylinder or cone of more than 6,283 sections was one "facet" (its normals
+    spanning 180 deg, no sharp edge at the rim's sections)."""
+    from grasp_quality.geometry.features import COPLANAR_ANGLE
+
+    for mesh, facets in (
+        (trimesh.creation.cylinder(radius=0.02, height=0.05, sections=8000), None),
+        (trimesh.creation.box((0.01, 0.02, 0.03)).subdivide().subdivide(), 6),
+    ):
+        f = mesh_features(mesh)
+        cos = np.einsum("ij,ij->i", f.tri_normal, f.facet_normal[f.tri_facet])
+        assert np.min(cos) >= math.cos(COPLANAR_ANGLE)
+        if facets is not None:  # a subdivided box still has its six faces
+            assert len(f.facet_normal) == facets
+        else:  # the side's facets each span at most COPLANAR_ANGLE, the caps one each
+            assert len(f.facet_normal) > 2 * math.pi / COPLANAR_ANGLE / 2
+
+
+def test_barrett_on_an_ellipsoid_same_verdict_and_epsilon(tmp_path, monkeypatch):
+    """An ellipsoid of 40, 30 and 35 mm semi-axes (not a sphere anywhere: the contacts go on the
+    osculating quadric, not on a sphere or the band's middle), Barrett turned 90 degrees:
+    force closure and epsilon within 5 % of the finest mesh's at 1,280 to 20,480 triangles,
+    irregular triangulations included (before: 0.021 to 0.030 on meshes of 13k to 21k)."""
+    meshes = {f"ell{k}": trimesh.creation.icosphere(subdivisions=k) for k in (3, 4, 5)}
+    meshes["ell_split"] = _split_edges(trimesh.creation.icosphere(subdivisions=3), 600, seed=2)
+    for m in meshes.values():
+        m.apply_scale((0.04, 0.03, 0.035))
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
     turn = (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))
     eps = {}
     for name in meshes:

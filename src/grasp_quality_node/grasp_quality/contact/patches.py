@@ -447,9 +447,10 @@ class _Context:
             return set()
         # joined through a crease edge that points of both lie on
         label = _linked_groups(edges, np.asarray(pairs, dtype=np.int64), None)
-        removed = set()
+        removed, made = set(), set()
         for g in np.unique(label):
             members = np.flatnonzero(label == g)
+            found = []  # (point, patches) of each normal cluster's crease POINT
             for cluster in _normal_clusters([items[keep[m]].normal for m in members]):
                 group = [keep[m] for m in members[cluster]]
                 if len(group) == 1 and items[group[0]].type == POINT:
@@ -466,8 +467,29 @@ class _Context:
                 c = on_edges[np.argmin(np.linalg.norm(on_edges - c, axis=1))]
                 if np.linalg.norm(nearest(c) - c) > self.tol:
                     continue  # the link is not there: separate contacts (two shapes, a dent)
-                removed.update(id(items[i]) for i in group)
+                found.append((c, group))
+            # clusters whose POINTs are within tol of each other are one contact, and so is a
+            # POINT of the link found on either side within tol of it (a fine rim's patches
+            # with the flat side's normal and with the curved side's): one POINT, the mean
+            # normal of all their patches
+            while found:
+                c, group = found.pop(0)
+                same = [f for f in found if np.linalg.norm(f[0] - c) <= self.tol]
+                found = [f for f in found if np.linalg.norm(f[0] - c) > self.tol]
+                group = [items[i] for i in group + [i for _, gr in same for i in gr]]
+                taken = {id(it) for it in group} | removed | made
+                group += [
+                    p
+                    for p in self.patches
+                    if p.type == POINT
+                    and id(p) not in taken
+                    and np.linalg.norm(p.vertices[0] - c) <= self.tol
+                ]
+                normal = unit(np.sum([it.normal for it in group], axis=0))
+                P = np.unique(np.vstack([self.support[id(it)] for it in group]), axis=0)
+                removed.update(id(it) for it in group)
                 self.add(POINT, c[None], normal, P)
+                made.add(id(self.patches[-1]))
         return removed
 
     def results(self):

@@ -86,6 +86,47 @@ class MeshFeatures:
     facet_side_offset: np.ndarray
 
 
+def _split_turning_facets(facet, normal, area, flat_pairs, good) -> np.ndarray:
+    """Facet labels (n_faces,) with every facet plane within COPLANAR_ANGLE: a chain of
+    triangles each within COPLANAR_ANGLE of the next turns by more over its length (the side
+    of a cylinder or cone of more than 2 pi / COPLANAR_ANGLE = 6,283 sections was one facet),
+    so a facet whose triangles leave its mean normal by more is grown again from seeds, a
+    triangle joining a neighbour's facet only within COPLANAR_ANGLE of the seed's normal."""
+    n_labels = int(facet.max(initial=-1)) + 1
+    mean = np.zeros((n_labels, 3))
+    np.add.at(mean, facet[good], normal[good] * area[good, None])
+    mean = unit(mean)
+    cos_limit = np.cos(COPLANAR_ANGLE)
+    bad = good & (np.einsum("ij,ij->i", normal, mean[facet]) < cos_limit)
+    if not bad.any():
+        return facet
+    turning = np.isin(facet, np.unique(facet[bad])) & good
+    pairs = flat_pairs[turning[flat_pairs[:, 0]] & turning[flat_pairs[:, 1]]]
+    neighbours: dict[int, list[int]] = {}
+    for a, b in pairs.tolist():
+        neighbours.setdefault(a, []).append(b)
+        neighbours.setdefault(b, []).append(a)
+    out = facet.copy()
+    done = ~turning
+    label = n_labels
+    for seed in np.flatnonzero(turning).tolist():
+        if done[seed]:
+            continue
+        done[seed] = True
+        out[seed] = label
+        n0 = normal[seed]
+        stack = [seed]
+        while stack:
+            t = stack.pop()
+            for u in neighbours.get(t, ()):
+                if not done[u] and float(normal[u] @ n0) >= cos_limit:
+                    done[u] = True
+                    out[u] = label
+                    stack.append(u)
+        label += 1
+    return out
+
+
 def mesh_features(mesh: trimesh.Trimesh, convex: bool = False) -> MeshFeatures:
     """The (cached) features of `mesh`; with `convex`, of its convex hull unless it is convex
     already, with the facet polygons."""
@@ -111,6 +152,7 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
         (np.ones(int(flat.sum())), (adj[flat, 0], adj[flat, 1])), shape=(n_faces, n_faces)
     )
     _, facet = connected_components(graph, directed=False)
+    facet = _split_turning_facets(facet, normal, area, adj[flat], good)
     # renumber facets over the non-degenerate triangles only
     used, facet = np.unique(facet[good], return_inverse=True)
     remap = -np.ones(n_faces, dtype=np.int64)
