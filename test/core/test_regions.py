@@ -92,7 +92,8 @@ def _capsule(count):
 def _rounded_box(count):
     """A 26 x 50 x 50 mm box with 5 mm fillets (the hull of UV spheres at its corners): flat
     faces of 16 x 40 mm joined to their fillets tangentially, one smooth region."""
-    sphere = trimesh.creation.uv_sphere(radius=0.005, count=[count, count]).vertices
+    # at unit radius, then scaled: trimesh merges a small UV sphere's pole rings
+    sphere = 0.005 * trimesh.creation.uv_sphere(radius=1.0, count=[count, count]).vertices
     half = np.array([0.013, 0.025, 0.025]) - 0.005
     corners = [np.array(c) * half for c in itertools.product((-1, 1), repeat=3)]
     return trimesh.convex.convex_hull(np.vstack([sphere + c for c in corners]))
