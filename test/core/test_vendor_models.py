@@ -269,3 +269,39 @@ def test_a_mimic_without_limits_of_a_continuous_joint_is_refused(tmp_path):
     (tmp_path / "grasp_profile.yaml").write_text(CHAIN_PROFILE.format(name="m"))
     with pytest.raises(GraspInputError, match="joint 'C'.*needs <limit lower= upper=>.*'A'"):
         load_hand(tmp_path / "m.urdf", tmp_path / "grasp_profile.yaml")
+
+
+def test_a_urdf_rooted_above_the_hand_loads_the_hand_below_base_link(models):
+    """A vendor's URDF rooted above the hand (a world link, an arm's flange with its own
+    geometry, fixed joints down to the hand): the hand is base_link and what hangs below it,
+    the rest is not part of it (it was refused: "links ... are not below it")."""
+    text = (HAND_DIR / "vendor_gripper.urdf").read_text()
+    above = (
+        '<link name="world"/>\n'
+        '  <link name="flange"><collision><geometry><box size="0.2 0.2 0.01"/></geometry>'
+        "</collision></link>\n"
+        '  <joint name="world_joint" type="fixed"><parent link="world"/><child link="flange"/>'
+        "</joint>\n"
+        '  <joint name="flange_joint" type="fixed"><parent link="flange"/><child link="hand"/>'
+        '<origin xyz="0 0 0.1"/></joint>\n'
+        '  <link name="hand">'
+    )
+    d = models / "hands" / "rooted_gripper"
+    shutil.copytree(HAND_DIR, d)
+    (d / "vendor_gripper.urdf").unlink()
+    (d / "rooted_gripper.urdf").write_text(text.replace('<link name="hand">', above, 1))
+    prof = (
+        (d / "grasp_profile.yaml").read_text().replace("id: vendor_gripper", "id: rooted_gripper")
+    )
+    (d / "grasp_profile.yaml").write_text(prof)
+    registry.clear_caches()
+    hand = registry.load_hand_by_id("rooted_gripper")
+    assert set(hand.links) == {"hand", "left_finger", "right_finger"}
+    assert set(hand.joints) == {"finger_joint1", "finger_joint2"}
+    engine = Engine(tolerance=TOL)
+    pose = ((0.0, -0.005, -0.02), (0, 0, 0, 1))
+    rooted = engine.evaluate("rooted_gripper", "block30", *pose)
+    plain = engine.evaluate("vendor_gripper", "block30", *pose)
+    assert rooted.status == plain.status == OK
+    assert rooted.joints == pytest.approx(plain.joints)
+    assert rooted.quality.epsilon == pytest.approx(plain.quality.epsilon)

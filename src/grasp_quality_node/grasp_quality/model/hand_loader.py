@@ -197,12 +197,21 @@ def load_hand(
         _profile_link(prof, "palm_link", ylinks, profile_path, urdf_path, required=False)
         or base_link
     )
+    # the hand is base_link and what hangs below it: links above or beside it (a world link,
+    # an arm's, a mount's; a vendor's URDF rooted above the hand) are not part of the hand
     below = set(_subtree(joints, base_link))
-    outside = [ln for ln in ylinks if ln not in below]
-    if outside:
+    if len(below) < len(ylinks):
+        ylinks = {ln: yl for ln, yl in ylinks.items() if ln in below}
+        joints = {n: j for n, j in joints.items() if j.parent in below and j.child in below}
+        for j in joints.values():
+            if j.mimic is not None and j.mimic[0] not in joints:
+                raise GraspInputError(
+                    f"{urdf_path}: joint '{j.name}' mimics '{j.mimic[0]}', which is not below "
+                    f"the profile's base_link '{base_link}'"
+                )
+    if palm_link not in below:
         raise GraspInputError(
-            f"{profile_path}: base_link '{base_link}': links "
-            f"{', '.join(outside)} of {urdf_path} are not below it"
+            f"{profile_path}: palm_link '{palm_link}' is not below base_link '{base_link}'"
         )
     links = _read_links(ylinks, prof, _known_materials(friction_table), profile_path, urdf_path)
     fingers = _read_fingers(prof, joints, profile_path, urdf_path)
