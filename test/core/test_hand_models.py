@@ -490,3 +490,17 @@ def test_a_yaml_syntax_error_in_the_profile_is_one_line(tmp_path):
         load_hand(urdf, prof)
     msg = str(e.value)
     assert "\n" not in msg and "unhashable key" in msg and "line 9" in msg, msg
+
+
+def test_a_mesh_in_a_format_trimesh_cannot_read_is_named(tmp_path):
+    (tmp_path / "finger.step").write_text("ISO-10303-21;\n")
+    urdf, prof = _write(tmp_path, geometry='<mesh filename="finger.step"/>')
+    with pytest.raises(GraspInputError, match=r"format 'step' is not one trimesh reads \(.*stl"):
+        load_hand(urdf, prof)
+
+
+def test_a_urdf_without_a_robot_name_says_which_attribute(tmp_path):
+    urdf, prof = _write(tmp_path)
+    urdf.write_text(urdf.read_text().replace('<robot name="mini">', "<robot>"))
+    with pytest.raises(GraspInputError, match="lacks its required attribute 'name'"):
+        load_hand(urdf, prof)

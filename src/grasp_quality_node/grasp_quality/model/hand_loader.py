@@ -249,6 +249,11 @@ def _read_urdf(urdf_path: Path):
             build_collision_scene_graph=False,
             load_collision_meshes=False,
         )
+    except KeyError as e:  # yourdfpy reads a required attribute that is not there
+        raise GraspInputError(
+            f"{urdf_path}: cannot parse URDF: an element lacks its required attribute {e} "
+            "(e.g. <robot name=...>, <link name=...>)"
+        ) from e
     except Exception as e:  # lxml / yourdfpy parse errors
         raise GraspInputError(f"{urdf_path}: cannot parse URDF: {e}") from e
     return model.robot

@@ -23,6 +23,8 @@ MESH, SPHERE = "mesh", "sphere"
 
 #: facets of the cylinder meshes built from URDF cylinders
 CYLINDER_SECTIONS = 24
+#: the mesh formats named in an error about an unreadable one (trimesh reads more)
+MESH_FORMATS = ("stl", "obj", "dae", "ply", "off", "glb", "gltf", "3mf")
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +141,13 @@ def load_mesh(path: str | Path, where: str, *, process: bool) -> trimesh.Trimesh
     path = Path(path)
     if not path.is_file():
         raise GraspInputError(f"{where}: mesh file {path} does not exist")
+    suffix = path.suffix.lower().lstrip(".")
+    readable = trimesh.available_formats()
+    if suffix not in readable:
+        raise GraspInputError(
+            f"{where}: mesh file {path}: format {suffix or '(no extension)'!r} is not one "
+            f"trimesh reads ({', '.join(sorted(f for f in readable if f in MESH_FORMATS))}, ...)"
+        )
     try:
         mesh = trimesh.load(str(path), force="mesh", process=False)
     except Exception as e:  # any reader failure is bad input
