@@ -551,6 +551,10 @@ def test_a_coarse_curved_facet_is_not_a_flat_face():
         _capsule(16),
         trimesh.creation.torus(0.028, 0.012, major_sections=48, minor_sections=24),
     ]
+    for seed in range(10):  # a lone triangle among a noisy UV sphere's slivers is no face
+        uv = trimesh.creation.uv_sphere(radius=0.03, count=[32, 32])
+        noise = np.random.default_rng(seed).normal(0.0, 2e-4, uv.vertices.shape)
+        meshes.append(trimesh.Trimesh(uv.vertices + noise, uv.faces))
     for m in meshes:
         surf = smooth_surface(m, DEFAULT_SMOOTH_ANGLE)
         assert not surf.facet_flat.any()

@@ -391,13 +391,18 @@ class _Context:
         ]
         if on_crease and nearest is not None:
             remove |= self._creases(
-                obj, surf, [items[i] for i in on_crease], [pts[i] for i in on_crease], nearest
+                obj,
+                surf,
+                [items[i] for i in on_crease],
+                [pts[i] for i in on_crease],
+                nearest,
+                remove,
             )
         if remove:
             self.patches = [p for p in self.patches if id(p) not in remove]
             self.drops = [d for d in self.drops if id(d) not in remove]
 
-    def _creases(self, obj, surf, items, pts, nearest):
+    def _creases(self, obj, surf, items, pts, nearest, replaced=frozenset()):
         """Patches on one curved convex crease of the object become one POINT; returns the ids
         of the patches replaced.
 
@@ -411,8 +416,10 @@ class _Context:
         FLAT_TURNING (`_crease_point`): a POINT at the patches' points nearest to the link
         (their mean, moved onto the nearest of their crease edges), with their mean normal, if
         the link is within tol of it (else they are separate contacts: two shapes of the link,
-        a rim with a dent). A straight crease (a box's edge) and a concave one keep the patches
-        as found.
+        a rim with a dent). Such POINTs within tol of each other, and any other POINT of the
+        link within tol with a normal on the same side (not among `replaced`, the ids of
+        patches the smooth regions already replaced), are one POINT with their mean normal. A
+        straight crease (a box's edge) and a concave one keep the patches as found.
         """
         n_regions = int(surf.facet_region.max(initial=0)) + 1
         fr = surf.facet_region
@@ -467,23 +474,26 @@ class _Context:
                 c = on_edges[np.argmin(np.linalg.norm(on_edges - c, axis=1))]
                 if np.linalg.norm(nearest(c) - c) > self.tol:
                     continue  # the link is not there: separate contacts (two shapes, a dent)
-                found.append((c, group))
+                found.append((c, group, normal))
             # clusters whose POINTs are within tol of each other are one contact, and so is a
             # POINT of the link found on either side within tol of it (a fine rim's patches
             # with the flat side's normal and with the curved side's): one POINT, the mean
             # normal of all their patches
             while found:
-                c, group = found.pop(0)
-                same = [f for f in found if np.linalg.norm(f[0] - c) <= self.tol]
-                found = [f for f in found if np.linalg.norm(f[0] - c) > self.tol]
-                group = [items[i] for i in group + [i for _, gr in same for i in gr]]
-                taken = {id(it) for it in group} | removed | made
+                c, group, _ = found.pop(0)
+                n0 = unit(np.sum([items[i].normal for i in group], axis=0))
+
+                def joins(point, normal, c=c, n0=n0):  # the same place, the same side
+                    return np.linalg.norm(point - c) <= self.tol and float(normal @ n0) > 0.0
+
+                same = [f for f in found if joins(f[0], f[2])]
+                found = [f for f in found if not joins(f[0], f[2])]
+                group = [items[i] for i in group + [i for _, gr, _ in same for i in gr]]
+                taken = {id(it) for it in group} | removed | made | set(replaced)
                 group += [
                     p
                     for p in self.patches
-                    if p.type == POINT
-                    and id(p) not in taken
-                    and np.linalg.norm(p.vertices[0] - c) <= self.tol
+                    if p.type == POINT and id(p) not in taken and joins(p.vertices[0], p.normal)
                 ]
                 normal = unit(np.sum([it.normal for it in group], axis=0))
                 P = np.unique(np.vstack([self.support[id(it)] for it in group]), axis=0)

@@ -47,7 +47,9 @@ module turns the findings of one link that lie on one smooth part of the object 
    sagitta of more than tol (a coarse polyhedron's facet only seems to let it). Where the
    link is known (`nearest`), a region that collapses to a POINT is not placed at the band's
    middle (clipped by the link's own edge, that moves with where in (0, tol] the finger
-   stopped) but where the link touches the surface osculating the object about the region:
+   stopped) but where the link touches the surface osculating the object about the region
+   (exactly on a sphere; on an anisotropic surface along the ray from its centre of mean
+   curvature, a fraction of a millimetre from the true touching point):
    the sphere least-squares from the corners and corner normals in a ball about it
    (v = c + R n) where the corners miss it by at most SPHERE_RESIDUAL of R, else the quadric
    height over the tangent plane where it is doubly convex (an irregular mesh of a sphere, an

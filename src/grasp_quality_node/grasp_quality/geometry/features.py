@@ -30,9 +30,10 @@ from grasp_quality.geometry.polygons import convex_hull_2d, plane_basis, unit
 
 #: adjacent triangles closer than this (rad) to coplanar are one facet
 COPLANAR_ANGLE = 1e-3
-#: a facet at least this many times wider (2 area / perimeter) than every facet next to it in
-#: its smooth region is a flat face (a CAD face between tangent fillets), not a coarse sample
-#: of a curved surface (whose facets are about as wide as their neighbours)
+#: a facet of two triangles or more at least this many times wider (2 area / perimeter) than
+#: every facet next to it in its smooth region is a flat face (a CAD face between tangent
+#: fillets), not a coarse sample of a curved surface (whose facets are about as wide as their
+#: neighbours)
 FLAT_FACE_RATIO = 4.0
 
 
@@ -87,11 +88,12 @@ class MeshFeatures:
 
 
 def _split_turning_facets(facet, normal, area, flat_pairs, good) -> np.ndarray:
-    """Facet labels (n_faces,) with every facet plane within COPLANAR_ANGLE: a chain of
-    triangles each within COPLANAR_ANGLE of the next turns by more over its length (the side
-    of a cylinder or cone of more than 2 pi / COPLANAR_ANGLE = 6,283 sections was one facet),
-    so a facet whose triangles leave its mean normal by more is grown again from seeds, a
-    triangle joining a neighbour's facet only within COPLANAR_ANGLE of the seed's normal."""
+    """Facet labels (n_faces,) with no facet turning: a chain of triangles each within
+    COPLANAR_ANGLE of the next turns by more over its length (the side of a cylinder or cone of
+    more than 2 pi / COPLANAR_ANGLE = 6,283 sections was one facet), so a facet whose triangles
+    leave its mean normal by more is grown again from seeds, a triangle joining a neighbour's
+    facet only within COPLANAR_ANGLE of the seed's normal (so within 2 COPLANAR_ANGLE of the
+    facet's mean)."""
     n_labels = int(facet.max(initial=-1)) + 1
     mean = np.zeros((n_labels, 3))
     np.add.at(mean, facet[good], normal[good] * area[good, None])
@@ -482,7 +484,10 @@ def _flat_faces(mesh, f: MeshFeatures, adj, ok, smooth, fa, fb) -> np.ndarray:
     widest = np.zeros(n_facets)  # the widest facet across a smooth edge
     np.maximum.at(widest, fa[pair], width[fb[pair]])
     np.maximum.at(widest, fb[pair], width[fa[pair]])
-    return (widest > 0) & (width >= FLAT_FACE_RATIO * widest)
+    # two coplanar triangles at least: a lone triangle among slivers (a noisy UV sphere's near
+    # its poles, a scan's) is not a face
+    count = np.bincount(f.tri_facet, minlength=n_facets)
+    return (widest > 0) & (width >= FLAT_FACE_RATIO * widest) & (count >= 2)
 
 
 def smooth_surface(mesh: trimesh.Trimesh, angle: float) -> SmoothSurface:

@@ -23,6 +23,8 @@ MESH, SPHERE = "mesh", "sphere"
 
 #: facets of the cylinder meshes built from URDF cylinders
 CYLINDER_SECTIONS = 24
+#: a mesh scale component of smaller magnitude (or larger than its inverse) is refused
+MIN_MESH_SCALE = 1e-6
 #: the mesh formats named in an error about an unreadable one (trimesh reads more)
 MESH_FORMATS = ("stl", "obj", "dae", "ply", "off", "glb", "gltf", "3mf")
 
@@ -113,8 +115,11 @@ def mesh_shape(
     m = mesh.copy()
     if scale is not None:
         s = np.broadcast_to(np.asarray(scale, dtype=float), (3,))
-        if not np.all(np.isfinite(s) & (s != 0)):
-            raise ValueError(f"mesh scale must be finite and non-zero, got {s.tolist()}")
+        if not np.all((np.abs(s) >= MIN_MESH_SCALE) & (np.abs(s) <= 1.0 / MIN_MESH_SCALE)):
+            raise ValueError(
+                f"mesh scale must be finite and non-zero (each |component| in "
+                f"[{MIN_MESH_SCALE:g}, {1.0 / MIN_MESH_SCALE:g}]), got {s.tolist()}"
+            )
         m.apply_transform(np.diag([s[0], s[1], s[2], 1.0]))
     return Shape(MESH, _origin(origin), m)
 
