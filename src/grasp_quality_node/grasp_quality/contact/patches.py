@@ -344,7 +344,9 @@ class _Context:
         )
         for members in (idx[label == g].tolist() for g in np.unique(label)):
             flat = [i for i in members if on_flat[i]]
-            if flat and len(flat) < len(members):
+            if flat and len(flat) == len(members):
+                continue  # a flat face's patches (their corners may touch its fillets)
+            if flat:
                 # a flat face (between tangent fillets) and its neighbours: the face's patches
                 # as found; the rest is the tolerance band on the fillets at the face's edge,
                 # part of the face contact when the face part is the wider (a pad laid on the
