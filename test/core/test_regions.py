@@ -541,6 +541,35 @@ def test_pads_on_a_filleted_box_are_its_flat_faces_at_every_tessellation(engine)
     assert _triangles(engine, f"rbox{ROUNDED_BOX_COUNTS[-1]}") > 10000
 
 
+def _edge_filleted_box(segments):
+    """A 40 x 40 x 50 mm box whose four edges along x only are rounded (5 mm, `segments` flat
+    steps per 90 degrees): its y faces are 30 mm tall between two fillets."""
+    half, r = np.array([0.02, 0.02, 0.025]), 0.005
+    points = []
+    for s in itertools.product((-1, 1), repeat=3):
+        for a in np.linspace(0.0, math.pi / 2, segments + 1):
+            p = np.array(s) * (half - r + r * np.array([0.0, math.cos(a), math.sin(a)]))
+            p[0] = s[0] * half[0]
+            points.append(p)
+    return trimesh.convex.convex_hull(np.array(points))
+
+
+def test_pads_overhanging_two_fillets_get_only_the_face(tmp_path, monkeypatch):
+    """The jaw's 40 mm pads on a 30 mm face between two fillets: the tolerance band on each
+    fillet is part of the face's contact. Both bands together spanned the face, so they were
+    taken for a region of their own: a LINE inside each PLANE, four contacts for two."""
+    meshes = {f"xbox{n}": _edge_filleted_box(n) for n in (4, 16, 32)}
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
+    eps = []
+    for name in meshes:
+        ev = _jaw(engine, name)
+        assert [p.type for p in ev.patches] == ["plane", "plane"], (name, ev.patches)
+        assert ev.quality.force_closure
+        eps.append(ev.quality.epsilon)
+    registry.clear_caches()
+    assert max(eps) == pytest.approx(min(eps), rel=0.01)
+
+
 def test_a_coarse_curved_facet_is_not_a_flat_face():
     """Flat faces are facets FLAT_FACE_RATIO times wider than their smooth neighbours: none on
     spheres, cylinders, capsules or a torus, whose facets are about as wide as the next ones."""

@@ -342,31 +342,43 @@ class _Context:
         label = _linked_groups(
             [facets[i] for i in idx], np.asarray(region, dtype=np.int64)[idx], surf.facet_adjacency
         )
+        work = []  # the groups left to make regions of
         for members in (idx[label == g].tolist() for g in np.unique(label)):
             flat = [i for i in members if on_flat[i]]
             if flat and len(flat) == len(members):
                 continue  # a flat face's patches (their corners may touch its fillets)
-            if flat:
-                # a flat face (between tangent fillets) and its neighbours: the face's patches
-                # as found; the rest is the tolerance band on the fillets at the face's edge,
-                # part of the face contact when the face part is the wider (a pad laid on the
-                # face), else a region of its own (a pad tilted on to the fillet)
-                face = [items[i] for i in flat]
-                # findings within the face's patches (their corners, on the face's border) are
-                # part of them
-                rest = [i for i in members if not on_flat[i]]
-                inside = {i for i in rest if self._near(pts[i], face).all()}
-                remove.update(id(items[i]) for i in inside)
-                rest = [i for i in rest if i not in inside]
-                if not rest:
-                    continue
-                normal = unit(np.sum([it.normal for it in face], axis=0))
-                wide = _narrow_width(np.vstack([pts[i] for i in flat]), normal, self.eps)
-                band = _narrow_width(np.vstack([pts[i] for i in rest]), normal, self.eps)
+            if not flat:
+                work.append(members)
+                continue
+            # a flat face (between tangent fillets) and its neighbours: the face's patches as
+            # found; the rest, each connected part on its own (a pad overhanging two opposite
+            # fillets), is the tolerance band on a fillet at the face's edge, part of the face
+            # contact when the face part is the wider (a pad laid on the face), else a region
+            # of its own (a pad tilted on to the fillet)
+            face = [items[i] for i in flat]
+            # findings within the face's patches (their corners, on the face's border) are
+            # part of them
+            rest = [i for i in members if not on_flat[i]]
+            inside = {i for i in rest if self._near(pts[i], face).all()}
+            remove.update(id(items[i]) for i in inside)
+            rest = [i for i in rest if i not in inside]
+            if not rest:
+                continue
+            normal = unit(np.sum([it.normal for it in face], axis=0))
+            wide = _narrow_width(np.vstack([pts[i] for i in flat]), normal, self.eps)
+            part_of = _linked_groups(
+                [facets[i] for i in rest],
+                np.asarray([region[i] for i in rest], dtype=np.int64),
+                surf.facet_adjacency,
+            )
+            for g2 in np.unique(part_of):
+                part = [rest[k] for k in np.flatnonzero(part_of == g2)]
+                band = _narrow_width(np.vstack([pts[i] for i in part]), normal, self.eps)
                 if wide > 2.0 * band:
-                    remove.update(id(items[i]) for i in rest)
-                    continue
-                members = rest
+                    remove.update(id(items[i]) for i in part)
+                else:
+                    work.append(part)
+        for members in work:
             P = np.vstack([pts[i] for i in members])
             tris = np.unique(np.concatenate([touched[i] for i in members]))
             has_drop = any(not isinstance(items[i], ContactPatch) for i in members)
