@@ -471,7 +471,7 @@ class _Context:
         removed, made = set(), set()
         for g in np.unique(label):
             members = np.flatnonzero(label == g)
-            found = []  # (point, patches) of each normal cluster's crease POINT
+            found = []  # (point, patch indices, normal) of each normal cluster's crease POINT
             for cluster in _normal_clusters([items[keep[m]].normal for m in members]):
                 group = [keep[m] for m in members[cluster]]
                 if len(group) == 1 and items[group[0]].type == POINT:

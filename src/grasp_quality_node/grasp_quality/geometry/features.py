@@ -344,8 +344,9 @@ class SmoothSurface:
     tri_region (T,) region index of each triangle; facet_region (F,) of each facet;
     corner_normal (T, 3, 3) outward unit normal at each triangle corner (crease-aware: the
     angle-weighted mean over the region's triangles at that vertex; a flat face's own normal);
-    facet_flat (F,) bool, the flat faces: facets FLAT_FACE_RATIO times wider than every facet
-    next to them in their region (a CAD face between tangent fillets); facet_adjacency (F, F)
+    facet_flat (F,) bool, the flat faces: facets of two triangles or more, FLAT_FACE_RATIO
+    times wider than every facet next to them in their region (a CAD face between tangent
+    fillets); facet_adjacency (F, F)
     sparse bool, facets sharing an edge (the diagonal set). The bent edges inside regions, for
     `bending`: bend_a, bend_b (E, 3) their ends (m), bend_angle (E,) their signed dihedral angle
     (rad, > 0 convex), bend_region (E,) their region, bend_index the `BoxIndex` of their boxes.
@@ -463,8 +464,9 @@ def area_in_ball(tri: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarr
 
 
 def _flat_faces(mesh, f: MeshFeatures, adj, ok, smooth, fa, fb) -> np.ndarray:
-    """(F,) bool: facets at least FLAT_FACE_RATIO times wider (2 area / perimeter) than each
-    facet they meet across a smooth edge (`adj` (A, 2) adjacent triangles, `ok` their rows of
+    """(F,) bool: facets of two triangles or more at least FLAT_FACE_RATIO times wider
+    (2 area / perimeter) than each facet they meet across a smooth edge (`adj` (A, 2) adjacent
+    triangles, `ok` their rows of
     mesh.face_adjacency, `smooth` (A,) whether their edge is smooth, `fa`, `fb` their facets)."""
     n_facets = len(f.facet_normal)
     area = np.zeros(n_facets)
