@@ -297,7 +297,8 @@ def _osculating_point(query, middle, extent, region, nearest, tol):
     q, k, _, _ = query.closest(middle, region)
     obj, surf = query.obj, query.surf
     t = obj.tri[k]
-    edge = float(np.max(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)))
+    sides = np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)
+    edge = float(np.max(sides))
     radius = 0.5 * extent + edge
     near = obj.tri_index.overlapping(q - radius, q + radius)
     near = near[surf.tri_region[near] == region]
@@ -310,7 +311,7 @@ def _osculating_point(query, middle, extent, region, nearest, tol):
     if found is None:
         found = _quadric_fit(V, N, q, -query.project_many(q[None], region)[1][0], radius, nearest)
         # a long thin triangle (a cylinder's or capsule's side) bulges across its short side
-        chord = float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)))
+        chord = float(np.min(sides))
     if found is None:
         return None
     point, out, curvature = found
@@ -388,8 +389,8 @@ def _quadric_fit(V, N, q, n0, radius, nearest):
     qa = -(ca * dx * dx + cb * dx * dy + cc * dy * dy)
     qb = dz - (2 * ca * px * dx + cb * (px * dy + py * dx) + 2 * cc * py * dy + cd * dx + ce * dy)
     qc = pz - (ca * px * px + cb * px * py + cc * py * py + cd * px + ce * py + cf)
-    roots = np.roots([qa, qb, qc]) if abs(qa) > 0 else np.array([-qc / qb]) if qb else []
-    roots = np.real(np.asarray(roots)[np.isreal(roots)])
+    roots = np.roots([qa, qb, qc])  # leading zeros dropped: a line's root, or none
+    roots = np.real(roots[np.isreal(roots)])
     if not len(roots):
         return None
     local = pivot + float(roots[np.argmin(np.abs(roots - mean_radius))]) * d

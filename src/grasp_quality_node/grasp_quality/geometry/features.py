@@ -470,10 +470,7 @@ def _flat_faces(mesh, f: MeshFeatures, adj, ok, smooth, fa, fb) -> np.ndarray:
     mesh.face_adjacency, `smooth` (A,) whether their edge is smooth, `fa`, `fb` their facets)."""
     n_facets = len(f.facet_normal)
     area = np.zeros(n_facets)
-    tri_area = 0.5 * np.linalg.norm(
-        np.cross(f.tri[:, 1] - f.tri[:, 0], f.tri[:, 2] - f.tri[:, 0]), axis=1
-    )
-    np.add.at(area, f.tri_facet, tri_area)
+    np.add.at(area, f.tri_facet, np.asarray(mesh.area_faces, dtype=float)[f.tri_source])
     edge_v = np.asarray(mesh.face_adjacency_edges, dtype=np.int64).reshape(-1, 2)[ok]
     verts = np.asarray(mesh.vertices, dtype=float)
     length = np.linalg.norm(verts[edge_v[:, 0]] - verts[edge_v[:, 1]], axis=1)
