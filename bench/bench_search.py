@@ -18,7 +18,10 @@ cores (`cpu_floor`): with 2 servers the search node's CPU (pre-check, records, b
 the 2 cores with them, which bounds both the ratio and the speed-up from below the targets
 when that CPU is a large part of the servers'. The 2 cores are shared by the two
 servers, the search node, DDS and this client (and, on the project machine, other engineers'
-work: the load average is printed), so the speed-up has a ceiling below 2: it is measured too.
+work: the load average is printed), so the speed-up has a ceiling below 2: it is measured too,
+twice: a pure Python loop, and the engine's own work (Engine.evaluate of the large grid's
+points in 2 processes at once, no ROS), which also feels what the two processes share besides
+the cores (caches, memory bandwidth).
 
     bash tools/in_env.sh python bench/bench_search.py [--repeats 3]
 
@@ -219,23 +222,67 @@ def cpu_floor(servers: int, node_cpu: float, servers_cpu: float) -> float:
     return max(servers_cpu / servers, (node_cpu + servers_cpu) / min(CORES, servers + 1))
 
 
-def parallelism():
-    """Throughput of 2 CPU-bound processes at once relative to 1 (2.0 on 2 idle cores)."""
-    spin = (
-        "import time\nt = time.perf_counter()\ns = 0\nfor i in range(3 * 10**6): s += i\n"
+def parallelism(code: str | None = None):
+    """Throughput of 2 CPU-bound processes at once relative to 1 (2.0 on 2 idle cores).
+
+    code : the work of each process (Python source that prints its seconds; default a pure
+    Python loop). Each process prints "ready" after its set-up and starts when told, so only
+    the work itself runs side by side."""
+    code = code or (
+        "import sys, time\nprint('ready', flush=True)\nsys.stdin.readline()\n"
+        "t = time.perf_counter()\ns = 0\nfor i in range(3 * 10**6): s += i\n"
         "print(time.perf_counter() - t)"
     )
 
     def run(n):
         procs = [
-            subprocess.Popen([sys.executable, "-c", spin], stdout=subprocess.PIPE, text=True)
+            subprocess.Popen(
+                [sys.executable, "-c", code],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
             for _ in range(n)
         ]
-        return [float(p.communicate()[0]) for p in procs]
+        for p in procs:
+            if p.stdout.readline().strip() != "ready":
+                raise nodes.RunError("parallelism check: a process failed to start")
+        for p in procs:
+            p.stdin.write("go\n")
+            p.stdin.flush()
+        return max(float(p.communicate()[0]) for p in procs)
 
-    one = statistics.median(run(1) + run(1))
-    two = statistics.median(run(2) + run(2))
+    one = statistics.median([run(1), run(1)])
+    two = statistics.median([run(2), run(2)])
     return 2 * one / two
+
+
+#: each process evaluates the large grid's collision-free points in process (Engine.evaluate)
+ENGINE_WORK = f"""
+import sys, time
+sys.path.insert(0, {str(ROOT / "bench")!r})
+from bench_search import GRIDS
+from grasp_quality.engine import Engine
+from grasp_quality.experiments import paper
+from grasp_quality.experiments.grid import grid_from_params
+p = paper.search_params(GRIDS["large"])
+grid = grid_from_params(p)
+joints = dict(zip(p["joint_names"], (float(v) for v in p["joint_positions"])))
+e = Engine()
+e.load(p["hand"], p["object"])
+points = [grid[i] for i in range(len(grid))]
+points = [
+    g for g in points if not e.precheck(p["hand"], p["object"], g.position, g.quaternion, joints)
+]
+for g in points[:5]:
+    e.evaluate(p["hand"], p["object"], g.position, g.quaternion, joints)
+print("ready", flush=True)
+sys.stdin.readline()
+t = time.perf_counter()
+for g in points:
+    e.evaluate(p["hand"], p["object"], g.position, g.quaternion, joints)
+print(time.perf_counter() - t)
+"""
 
 
 def main(argv=None):
@@ -257,10 +304,13 @@ def main(argv=None):
         rclpy.try_shutdown()
         shutil.rmtree(scratch, ignore_errors=True)
     ceiling = parallelism()
+    engine_ceiling = parallelism(ENGINE_WORK)
     print(
         f"  machine check: 2 CPU-bound processes at once give {ceiling:.2f} x the throughput "
-        f"of one (2.00 on two idle cores): the ceiling of the 2-server speed-up now; load "
-        f"average at the end {os.getloadavg()[0]:.2f}"
+        f"of one (2.00 on two idle cores): the ceiling of the 2-server speed-up now; the "
+        f"engine's own work (Engine.evaluate of the large grid's points, no ROS) in 2 "
+        f"processes at once: {engine_ceiling:.2f} x one; load average at the end "
+        f"{os.getloadavg()[0]:.2f}"
     )
     status = 0
     for grid in GRIDS:

@@ -111,3 +111,16 @@ def test_installed_ids_are_refused_and_the_oldest_registration_dropped():
     registry.register_object(box("b2_rt", (0.04, 0.04, 0.04)))
     assert registry.registered_object_ids()[-1] == "b2_rt"
     assert registry.load_object_by_id("b2_rt").volume == pytest.approx(0.04**3)
+
+
+def test_an_unknown_id_lists_the_registered_objects_too():
+    """A misspelt runtime id: the error names the registered ids (not only the installed ones
+    and the model roots), and says so when none are registered."""
+    with pytest.raises(GraspInputError, match=r"none registered \(register_object\)") as exc:
+        Engine().load("barrett", "lblock_rt")
+    assert str(exc.value).startswith("unknown object id 'lblock_rt'")
+    registry.register_object(box("lblock_rt"))
+    registry.register_object(box("cube_rt"))
+    with pytest.raises(GraspInputError, match="registered at runtime: lblock_rt, cube_rt") as exc:
+        Engine().load("barrett", "lblok_rt")
+    assert str(exc.value).startswith("unknown object id 'lblok_rt'; known objects: ")

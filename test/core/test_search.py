@@ -142,6 +142,15 @@ def test_grid_from_params_is_make_grid_of_the_dotted_names_and_caps():
         grid_from_params(params, max_points=2)
     with pytest.raises(GraspInputError, match="base_orientation"):
         grid_from_params({"base_position": (0, 0, 0)})
+    # a grid beyond every cap names the caller's cap (a goal's), not only the largest grid's
+    huge = {**BASE, **_axis(["y", "z"], [0.0, 0.0], [2.1, 0.9], [0.001, 0.001])}
+    with pytest.raises(GraspInputError, match=r"1893001 points \(2101 x 901\).*cap of 10000"):
+        grid_from_params(huge, max_points=10000)
+    with pytest.raises(GraspInputError, match="cap of 1000000 points"):
+        grid_from_params(huge)
+    long_axis = {**BASE, **_axis(["z"], [0.0], [2000.0], [0.001])}
+    with pytest.raises(GraspInputError, match="'z': 2000001 values .* cap of 10000 points"):
+        grid_from_params(long_axis, max_points=10000)
 
 
 # --------------------------------------------------------------- the shipped search vs the models

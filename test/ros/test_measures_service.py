@@ -100,6 +100,64 @@ def test_topic_path_publishes_the_measure_parameters(ros, launch_node, barrett_g
     assert text and "gravity_resistance" in text[0].text
 
 
+def test_measure_parameters_change_at_runtime_and_bad_values_are_refused(
+    ros, launch_node, barrett_grasp
+):
+    """gravity_direction set while the node runs (a double array, as `ros2 param set` sends
+    it) is used by the next input; values the topic path could not use are refused with the
+    reason, and the node keeps evaluating with the values it had."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    from test.ros.test_analyzer import Stream
+
+    proc = launch_node(
+        "grasp_analyzer",
+        namespace="/measures_runtime",
+        params_file="config/analyzer.yaml",
+        params={"measures": ["epsilon_l1"]},
+    )
+    stream = Stream(ros, proc, barrett_grasp)
+    setter = ros.wait_for_service(
+        SetParameters, proc.name_of("grasp_analyzer/set_parameters"), proc=proc
+    )
+
+    def set_param(name, value):
+        if isinstance(value, str):
+            v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        elif isinstance(value[0], str):
+            v = ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=value)
+        else:
+            v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
+        request = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+        return ros.call(setter, request).results[0]
+
+    with_gravity = ["epsilon_l1", "gravity_resistance"]
+    refused = set_param("measures", with_gravity)  # no gravity_direction yet
+    assert not refused.successful and "gravity_direction" in refused.reason, refused.reason
+    assert set_param("gravity_direction", [0.0, 0.0, -1.0]).successful
+    assert set_param("measures", with_gravity).successful
+    stream.send(barrett_grasp)
+    assert ros.spin_until(lambda: stream.quality and len(stream.quality[-1].measures) == 2, 10)
+    q = stream.quality[-1]
+    assert [m.name for m in q.measures] == with_gravity and q.measures[1].value > 0
+    for name, value, words in (
+        ("gravity_direction", [0.0, 0.0], "gravity_direction"),
+        ("gravity_direction", [0.0, float("nan"), -1.0], "gravity_direction"),
+        ("gravity_direction", [0.0, 0.0, 0.0], "gravity_direction"),
+        ("contact_model", "squishy", "contact_model"),
+        ("measures", ["epsilon_l1", "no_such_measure"], "no_such_measure"),
+    ):
+        result = set_param(name, value)
+        assert not result.successful and words in result.reason, (name, value, result.reason)
+    before = len(stream.quality)
+    stream.send(barrett_grasp)  # a new stamp: evaluated again, with the settings it had
+    stream.wait(before + 1)
+    assert [m.name for m in stream.quality[-1].measures] == with_gravity
+    assert stream.quality[-1].measures[1].value > 0
+    assert "internal error" not in proc.output() and "not evaluated" not in proc.output()
+
+
 def test_search_records_carry_the_measures(analyzer, launch_node, tmp_path):
     from test.ros.test_search import SEARCH_YAML, read_bag
 

@@ -438,3 +438,24 @@ def test_the_search_parameters_defaults_are_the_search_configs():
     config = read_config({k: v for k, v in params.items() if k not in shared})
     for name in shared:
         assert getattr(config, name) == SEARCH_DEFAULTS[name], name
+
+
+@pytest.mark.parametrize("name", ["grasp_search", "grasp_search_server", "grasp_analyzer"])
+def test_help_prints_the_usage_and_parameters_and_runs_nothing(name, tmp_path):
+    """`NODE --help` (as `ros2 run ... --help`) prints what the node does and its parameters,
+    exits 0, and starts nothing: grasp_search writes no bag."""
+    import subprocess
+
+    from grasp_quality.installed import executable
+
+    done = subprocess.run(
+        [str(executable(name)), "--help"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    assert f"The `{name}` node" in done.stdout and "Parameters" in done.stdout, done.stdout
+    assert "contact_tolerance" in done.stdout
+    assert not any(tmp_path.iterdir())  # no bag, nothing written

@@ -152,6 +152,8 @@ PARAMETERS = {
     ),
     **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance, model_paths
 }
+#: the topic path's measure parameters (checked together, at start of use and when changed)
+MEASURE_PARAMETERS = ("measures", "contact_model", "gravity_direction")
 
 
 class GraspAnalyzer(Node):
@@ -231,11 +233,14 @@ class GraspAnalyzer(Node):
         same check as at start); otherwise the change is rejected with the reason and the
         parameters keep their values."""
         new = {p.name: p.value for p in parameters}
+        problem = None
         if "object_frame" in new:
             problem = self._object_frame_problem(new["object_frame"])
-            if problem:
-                self.get_logger().warning(f"parameter change rejected: {problem}")
-                return SetParametersResult(successful=False, reason=problem)
+        if problem is None and any(n in new for n in MEASURE_PARAMETERS):
+            problem = self._measure_problem(new)
+        if problem:
+            self.get_logger().warning(f"parameter change rejected: {problem}")
+            return SetParametersResult(successful=False, reason=problem)
         if "hand" not in new and "object" not in new:
             return SetParametersResult(successful=True)
         hand = new.get("hand", self.param("hand"))
@@ -421,20 +426,38 @@ class GraspAnalyzer(Node):
     def _topic_measured(self, inputs):
         """(evaluation, measures) of the topic path's inputs with the measure parameters
         (measures, contact_model, gravity_direction); GraspInputError naming the parameter."""
-        from grasp_quality import validate
+        request, model = self._measure_settings({n: self.param(n) for n in MEASURE_PARAMETERS})
+        measured = convert.measured_call(inputs, self.engine, request, model)
+        return measured.evaluation, measured.measures
+
+    @staticmethod
+    def _measure_settings(values):
+        """(MeasureRequest, contact model) of the measure parameters' `values` {name: value as
+        params.get gives it}; GraspInputError naming the parameters."""
         from grasp_quality.wrench_space.measures import measure_request
 
         try:
             request = measure_request(
-                self.param("measures"), gravity_direction=self.param("gravity_direction")
+                values["measures"], gravity_direction=values["gravity_direction"]
             )
-            model = validate.contact_model(self.param("contact_model"))
+            return request, validate.contact_model(values["contact_model"])
         except GraspInputError as exc:
             raise GraspInputError(
                 f"parameters measures/contact_model/gravity_direction: {exc}"
             ) from None
-        measured = convert.measured_call(inputs, self.engine, request, model)
-        return measured.evaluation, measured.measures
+
+    def _measure_problem(self, new):
+        """Why the measure parameters with the changes `new` {name: raw value} cannot be used
+        (the topic path would refuse every input), or None."""
+        try:
+            values = {
+                n: params.coerce(PARAMETERS, n, new[n]) if n in new else self.param(n)
+                for n in MEASURE_PARAMETERS
+            }
+            self._measure_settings(values)
+        except (GraspInputError, ConfigError) as exc:
+            return str(exc)
+        return None
 
     def _not_evaluated(self, text, frame, stamp):
         """The latest input is bad or in collision: warn (once) and delete the markers of the
@@ -578,6 +601,10 @@ def use_bounded_dds_memory(environ: MutableMapping[str, str] = os.environ) -> Pa
 
 
 def main(args: list[str] | None = None) -> int:
+    text = params.help_text(args, __doc__, PARAMETERS)
+    if text is not None:
+        print(text)
+        return 0
     profile = use_bounded_dds_memory()
     rclpy.init(args=args)
     node = None

@@ -20,8 +20,10 @@ contact tolerance, extra model roots).
 
 from __future__ import annotations
 
+import array
 import os
-from collections.abc import Iterable, Mapping
+import sys
+from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from rcl_interfaces.msg import (
@@ -160,6 +162,13 @@ def get(node: Node, table: Mapping[str, tuple], name: str) -> object:
         value = node.get_parameter(name).value
     except ParameterUninitializedException:
         return []
+    return coerce(table, name, value)
+
+
+def coerce(table: Mapping[str, tuple], name: str, value: object) -> object:
+    """`value` of parameter `name` of `table` as `get` gives it: floats (and float lists) as
+    floats, lists as lists. A double array set at runtime arrives as an array.array. ConfigError
+    for a value of the wrong type."""
     default = table[name][0]
     if default == DOUBLE_ARRAY:
         return [float(v) for v in value]
@@ -168,7 +177,8 @@ def get(node: Node, table: Mapping[str, tuple], name: str) -> object:
             raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
         return float(value)
     if _is_float_list(default):
-        if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
+        sequence = isinstance(value, (list, tuple, array.array))
+        if not sequence or not all(_is_number(v) for v in value):
             raise ConfigError(f"parameter {name}: expected numbers, got {value!r}")
         return [float(v) for v in value]
     return list(value) if isinstance(default, list) else value
@@ -265,3 +275,21 @@ def service_qos() -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.VOLATILE,
     )
+
+
+def help_text(argv: Sequence[str] | None, doc: str, table: Mapping[str, tuple]) -> str | None:
+    """The node's --help text when `argv` (sys.argv by default) asks for it before any
+    --ros-args (-h, --help), else None: the module docstring `doc` up to its first blank line
+    after the usage, and every parameter of `table` with its default and description."""
+    args = list(sys.argv if argv is None else argv)[1:]
+    if "--ros-args" in args:
+        args = args[: args.index("--ros-args")]
+    if not any(a in ("-h", "--help") for a in args):
+        return None
+    paragraphs = doc.strip().split("\n\n")
+    lines = ["\n\n".join(paragraphs[:2]), "", "Parameters (-p name:=value, or --params-file):"]
+    for name, entry in table.items():
+        default, read_only, text = entry[:3]
+        shown = "(unset)" if default is None or default == DOUBLE_ARRAY else repr(default)
+        lines.append(f"  {name} = {shown}{' (read-only)' if read_only else ''}: {text}")
+    return "\n".join(lines)

@@ -323,6 +323,11 @@ def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     if "--recover" in argv:
         return recover(argv[argv.index("--recover") + 1 :])
+    text = params.help_text(argv, __doc__, PARAMETERS)
+    if text is not None:
+        print(text)
+        print("\n  grasp_search --recover BAG_DIR [OUT_DIR]: rebuild the bag of a killed search")
+        return 0
 
     rclpy.init(args=args)
     node = None

@@ -251,6 +251,10 @@ class GraspSearchServer(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
+    text = params.help_text(args, __doc__, PARAMETERS)
+    if text is not None:
+        print(text)
+        return 0
     rclpy.init(args=args)
     node = None
     code = 0

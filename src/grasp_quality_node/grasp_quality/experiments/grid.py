@@ -76,7 +76,7 @@ class GridPoint:
 
 
 def axis_values(
-    start: float, stop: float, step: float, name: str = "coordinate"
+    start: float, stop: float, step: float, name: str = "coordinate", max_points: int = MAX_POINTS
 ) -> tuple[float, ...]:
     """start, start + step, ... <= stop (inclusive within STEP_SLACK of a step), as floats.
 
@@ -98,10 +98,11 @@ def axis_values(
             return (round(start, 12),)
         raise GraspInputError(f"grid coordinate '{name}': step {step} must be positive")
     count = int(math.floor((stop - start) / step + STEP_SLACK)) + 1
-    if count > MAX_POINTS:
+    cap = min(int(max_points), MAX_POINTS)
+    if count > cap:
         raise GraspInputError(
             f"grid coordinate '{name}': {count} values (range "
-            f"[{start}, {stop}], step {step}) exceed {MAX_POINTS}"
+            f"[{start}, {stop}], step {step}) exceed the cap of {cap} points"
         )
     return tuple(round(start + i * step, 12) + 0.0 for i in range(count))
 
@@ -188,6 +189,7 @@ def make_grid(
     step: Sequence[float] = (),
     *,
     frame: str = "object",
+    max_points: int = MAX_POINTS,
 ) -> PoseGrid:
     """A PoseGrid from a base pose and parallel lists (as ROS parameters come):
 
@@ -215,11 +217,15 @@ def make_grid(
             )
         if name in (a.name for a in axes):
             raise GraspInputError(f"grid coordinate '{name}' given twice")
-        values = axis_values(lo, hi, st, name)
+        values = axis_values(lo, hi, st, name, max_points)
         axes.append(GridAxis(name, float(lo), float(hi), float(st), values))
     grid = PoseGrid(position, quaternion, frame, tuple(axes))
-    if len(grid) > MAX_POINTS:
-        raise GraspInputError(f"grid of {len(grid)} points ({grid.shape}) exceeds {MAX_POINTS}")
+    cap = min(int(max_points), MAX_POINTS)
+    if len(grid) > cap:
+        raise GraspInputError(
+            f"grid of {len(grid)} points ({' x '.join(map(str, grid.shape))}) exceeds the "
+            f"cap of {cap} points"
+        )
     return grid
 
 
@@ -257,12 +263,8 @@ def grid_from_params(params: Mapping, *, max_points: int | None = None) -> PoseG
         params.get("grid.maximum", ()),
         params.get("grid.step", ()),
         frame=params.get("grid.frame", "object"),
+        max_points=MAX_POINTS if max_points is None else max_points,
     )
-    if max_points is not None and len(grid) > max_points:
-        raise GraspInputError(
-            f"grid of {len(grid)} points ({' x '.join(map(str, grid.shape))}) exceeds the "
-            f"cap of {max_points} points"
-        )
     return grid
 
 

@@ -89,7 +89,12 @@ def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObj
                 f"the friction table {mats}"
             )
         return registered
-    path = object_path(object_id)
+    try:
+        path = object_path(object_id)
+    except GraspInputError as exc:
+        ids = registered_object_ids()
+        runtime = f"registered at runtime: {', '.join(ids)}" if ids else "none registered"
+        raise GraspInputError(f"{exc}; {runtime} (register_object)") from None
     mats = Path(materials) if materials else materials_path()
     return _load_object_cached(object_id, path, mats, _stamp(path, mats))
 
