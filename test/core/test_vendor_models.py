@@ -4,6 +4,7 @@ through the model roots, the ament index and ROS_PACKAGE_PATH; a gripper closed 
 inside the object, checked with the engine's own collision check)."""
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -60,7 +61,16 @@ def test_off_centre_object_no_finger_ends_inside(models, offset):
     q = ev.joints["finger_joint1"]
     assert abs(offset) + HALF <= q <= abs(offset) + HALF + TOL
     near = "left_finger" if offset > 0 else "right_finger"
+    far = "right_finger" if offset > 0 else "left_finger"
     assert {p.link for p in ev.patches} == {near}
+    # not force closure, and the message says why: the coupled finger stopped short, by the
+    # offset twice over (the block's far face is 2 |offset| from the open finger's face)
+    assert not ev.quality.force_closure
+    gap = re.search(
+        rf"link {far} \(joint finger_joint\d\) ended (?:at least )?([\d.]+) mm", ev.message
+    )
+    assert gap and f"stopped when {near} touched" in ev.message, ev.message
+    assert float(gap.group(1)) == pytest.approx(2e3 * abs(offset), abs=TOL * 1e3 + 0.05)
     # the engine's own collision check on the returned joints: nothing penetrates
     again = engine.evaluate(
         "vendor_gripper", "block30", (0.0, -offset, -0.02), (0, 0, 0, 1), ev.joints, close=False
@@ -73,6 +83,22 @@ def test_centred_object_both_fingers_touch(models):
     assert ev.status == OK
     assert {p.link for p in ev.patches} == {"left_finger", "right_finger"}
     assert ev.quality.force_closure  # two rubber pads squeezing a wooden block
+    assert "coupled" not in ev.message
+
+
+def test_coupled_gaps_name_only_parts_of_their_own():
+    """A Barrett finger's distal joint mimics its closing joint but sits inside its subtree: no
+    coupled part of its own, so a finger whose proximal link stopped it reports no gap."""
+    from grasp_quality.contact.closing import close_fingers, coupled_gaps
+    from grasp_quality.model.configuration import make_configuration
+    from grasp_quality.model.hand import full_joint_values
+
+    engine = Engine()
+    hand, obj = engine.load("barrett", "phone")
+    config = make_configuration(hand, (0.02805, 0, 0), (0.5, -0.5, -0.5, 0.5), {"spread": 0.0})
+    _, info = close_fingers(hand, obj.mesh, config.pose, full_joint_values(hand, config.joints))
+    assert all(fc.touching for fc in info.values())
+    assert coupled_gaps(hand, info, engine.tolerance) == ()
 
 
 def _copy_hand(dst: Path, urdf_text: str | None = None) -> tuple[Path, Path]:

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from grasp_quality import validate
-from grasp_quality.contact.closing import close_fingers
+from grasp_quality.contact.closing import close_fingers, coupled_gaps
 from grasp_quality.contact.collision import build_scene, link_distance, penetrating_links
 from grasp_quality.contact.patches import ContactPatch, DroppedContact, find_patches
 from grasp_quality.defaults import (
@@ -252,9 +252,13 @@ class Engine:
                 timings=timings,
                 **common,
             )
+        gaps = ()
         if close:
-            q, _ = close_fingers(hand, obj.mesh, config.pose, q, scene, tolerance=self.tolerance)
+            q, closing = close_fingers(
+                hand, obj.mesh, config.pose, q, scene, tolerance=self.tolerance
+            )
             poses = _in_object(config.pose, link_poses(hand, q))
+            gaps = coupled_gaps(hand, closing, self.tolerance)
         t = _lap(timings, "closing", t)
 
         patches, dropped = [], []
@@ -297,6 +301,8 @@ class Engine:
             quality = evaluate_wrenches(groups.reshape(-1, 6))
         _lap(timings, "quality", t)
         message = summary_line(quality, patches)
+        if gaps and not quality.force_closure:
+            message += "; " + "; ".join(g.describe() for g in gaps)
         return GraspEvaluation(
             status=OK,
             message=message,

@@ -98,6 +98,68 @@ class FingerClosing:
         return self.status == LIMIT
 
 
+@dataclass(frozen=True)
+class CoupledGap:
+    """A coupled part of a finger left short of the object: the closing stopped when links of
+    another part touched (a mimic-coupled jaw stops with its first contact, so a jaw off centre
+    leaves the other one open). finger : the finger; touching : the links that stopped it;
+    joint : the joint whose own links (its subtree) touch nothing; link : the nearest of them;
+    distance : its final distance, m (a lower bound above BOUND_STEP_DISTANCE)."""
+
+    finger: str
+    touching: tuple[str, ...]
+    joint: str
+    link: str
+    distance: float
+
+    def describe(self) -> str:
+        """One clause for a message: what stopped, and how far the coupled part ended."""
+        far = "at least " if self.distance > BOUND_STEP_DISTANCE else ""
+        return (
+            f"finger '{self.finger}' stopped when {', '.join(self.touching)} touched; coupled "
+            f"link {self.link} (joint {self.joint}) ended {far}{self.distance * 1e3:.3g} mm from "
+            f"the object"
+        )
+
+
+def coupled_gaps(
+    hand: Hand, info: Mapping[str, FingerClosing], tolerance: float
+) -> tuple[CoupledGap, ...]:
+    """The coupled parts that did not reach the object, per finger of `info` (close_fingers)
+    whose closing stopped at a contact: the closing joint and each joint that mimics it move
+    their own subtrees; a part whose subtree is in no other's (a jaw, not a distal link inside
+    its finger) and none of whose links is within `tolerance` is left short, when another
+    part touches."""
+    out = []
+    for f in hand.fingers:
+        fc = info.get(f.name)
+        if fc is None or fc.status != CONTACT or not fc.touching:
+            continue
+        mine = set(f.links)
+        parts = {
+            j: [ln for ln in hand.subtree_links(j) if ln in mine and hand.links[ln].shapes]
+            for j in (f.closing_joint, *hand.followers(f.closing_joint))
+        }
+        roots = [
+            j
+            for j, links in parts.items()
+            if links and not any(k != j and set(links) < set(other) for k, other in parts.items())
+        ]
+        seen: list[set] = []
+        for j in roots:
+            links = set(parts[j])
+            if links in seen:  # two joints moving the same links: one part
+                continue
+            seen.append(links)
+            if any(ln in fc.touching for ln in links):
+                continue
+            near = min(parts[j], key=lambda ln: fc.distances.get(ln, math.inf))
+            d = fc.distances.get(near, math.inf)
+            if math.isfinite(d) and d > tolerance:
+                out.append(CoupledGap(f.name, fc.touching, j, near, float(d)))
+    return tuple(out)
+
+
 # ---------------------------------------------------------------------------------------------
 # geometry helpers
 
