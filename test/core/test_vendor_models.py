@@ -66,9 +66,7 @@ def test_off_centre_object_no_finger_ends_inside(models, offset):
     # not force closure, and the message says why: the coupled finger stopped short, by the
     # offset twice over (the block's far face is 2 |offset| from the open finger's face)
     assert not ev.quality.force_closure
-    gap = re.search(
-        rf"link {far} \(joint finger_joint\d\) ended (?:at least )?([\d.]+) mm", ev.message
-    )
+    gap = re.search(rf"link {far} \(joint finger_joint\d\) ended ([\d.]+) mm", ev.message)
     assert gap and f"stopped when {near} touched" in ev.message, ev.message
     assert float(gap.group(1)) == pytest.approx(2e3 * abs(offset), abs=TOL * 1e3 + 0.05)
     # the engine's own collision check on the returned joints: nothing penetrates
@@ -88,17 +86,104 @@ def test_centred_object_both_fingers_touch(models):
 
 def test_coupled_gaps_name_only_parts_of_their_own():
     """A Barrett finger's distal joint mimics its closing joint but sits inside its subtree: no
-    coupled part of its own, so a finger whose proximal link stopped it reports no gap."""
-    from grasp_quality.contact.closing import close_fingers, coupled_gaps
-    from grasp_quality.model.configuration import make_configuration
-    from grasp_quality.model.hand import full_joint_values
+    coupled part of its own, so a finger stopped by its proximal link alone reports no gap."""
+    from grasp_quality.contact.closing import CONTACT, FingerClosing, coupled_gaps
 
-    engine = Engine()
-    hand, obj = engine.load("barrett", "phone")
-    config = make_configuration(hand, (0.02805, 0, 0), (0.5, -0.5, -0.5, 0.5), {"spread": 0.0})
-    _, info = close_fingers(hand, obj.mesh, config.pose, full_joint_values(hand, config.joints))
-    assert all(fc.touching for fc in info.values())
-    assert coupled_gaps(hand, info, engine.tolerance) == ()
+    hand = registry.load_hand_by_id("barrett")
+    f = hand.fingers[0]
+    prox, dist = (ln for ln in f.links if hand.links[ln].shapes)
+    info = {f.name: FingerClosing(f.name, CONTACT, f.closing_joint, 1.0, (prox,), False, None)}
+    far = {prox: 0.0, dist: 0.005}
+    assert coupled_gaps(hand, info, lambda ln: far.get(ln, 1.0), TOL) == ()
+
+
+GUIDED = """<?xml version="1.0"?><robot name="{name}">
+<link name="hand"><collision><origin xyz="0 0 -0.01"/><geometry><box size="0.04 0.16 0.02"/>
+</geometry></collision></link>
+<link name="left_pad">{pad_left}</link><link name="right_pad">{pad_right}</link>{extra_links}
+{joints}
+</robot>"""
+PAD = (
+    '<collision><origin xyz="0 {y} 0.03"/><geometry><box size="0.02 0.01 0.05"/></geometry>'
+    "</collision>"
+)
+
+
+def _slide(name, parent, child, axis, y, mimic=None):
+    m = f'<mimic joint="{mimic}" multiplier="1"/>' if mimic else ""
+    return (
+        f'<joint name="{name}" type="prismatic"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 {y} 0"/><axis xyz="0 {axis} 0"/>'
+        f'<limit lower="0" upper="0.04" effort="1" velocity="1"/>{m}</joint>'
+    )
+
+
+@pytest.fixture
+def guided(models):
+    """Two prismatic jaws on a 10 mm ball's sides: 'guided' has a guide link beside the left
+    jaw on its own mimic joint (a 4-bar's inner knuckle, never touching); 'crossed' has the
+    right jaw in another finger, on a carriage that mimics the left jaw's joint."""
+    o = models / "objects" / "ball10"
+    o.mkdir(parents=True)
+    trimesh.creation.icosphere(4, radius=0.01).export(o / "ball10.stl")
+    (o / "ball10.yaml").write_text("mesh: ball10.stl\nmaterial: wood\nmass: 0.02\n")
+    guide = (
+        '<link name="guide"><collision><origin xyz="0 0.005 0"/><geometry>'
+        '<box size="0.02 0.01 0.004"/></geometry></collision></link>'
+    )
+    hands = {
+        "guided": (
+            guide,
+            _slide("jA", "hand", "left_pad", -1, 0.04)
+            + _slide("jG", "hand", "guide", -1, 0.05, "jA")
+            + _slide("jR", "hand", "right_pad", 1, -0.04, "jA"),
+            "  - {name: g, joints: [jA], closing_joint: jA}\n",
+        ),
+        "crossed": (
+            '<link name="carriage"/>',
+            _slide("jA", "hand", "left_pad", -1, 0.04)
+            + _slide("jF", "hand", "carriage", 1, -0.04, "jA")
+            + _slide("jB", "carriage", "right_pad", 1, 0.0),
+            "  - {name: a, joints: [jA], closing_joint: jA}\n"
+            "  - {name: b, joints: [jF, jB], closing_joint: jB}\n",
+        ),
+    }
+    for name, (links, joints, fingers) in hands.items():
+        d = models / "hands" / name
+        d.mkdir(parents=True)
+        pads = {"pad_left": PAD.format(y=0.005), "pad_right": PAD.format(y=-0.005)}
+        (d / f"{name}.urdf").write_text(
+            GUIDED.format(name=name, extra_links=links, joints=joints, **pads)
+        )
+        (d / "grasp_profile.yaml").write_text(
+            f"id: {name}\nbase_link: hand\nfingers:\n{fingers}default_material: rubber\n"
+        )
+    registry.clear_caches()
+    return models
+
+
+@pytest.mark.parametrize(("hand", "offset"), [("guided", 0.0), ("crossed", 0.01)])
+def test_no_gap_when_the_jaws_both_touch(guided, hand, offset):
+    """Both jaws end on the ball: no coupled gap in the message, although a guide link never
+    touches ('guided') and the right jaw's finger closes after the left's ('crossed': the left
+    finger's own closing left it 20 mm short, before the second finger closed)."""
+    ev = Engine(tolerance=TOL).evaluate(hand, "ball10", (0.0, -offset, -0.03), (0, 0, 0, 1))
+    assert {p.link for p in ev.patches} == {"left_pad", "right_pad"}, ev.message
+    assert "coupled" not in ev.message, ev.message
+
+
+def test_a_jaw_touching_when_open_names_the_other(models):
+    """The block against the left jaw at its open value (closing BLOCKED at once): the right
+    jaw stays open, 50 mm away, and the message says so."""
+    off = 0.04 - HALF + TOL / 2  # the block's near face on the open left jaw (y = 0.04)
+    ev = Engine(tolerance=TOL).evaluate("vendor_gripper", "block30", (0, -off, -0.02), (0, 0, 0, 1))
+    assert not ev.quality.force_closure
+    gap = re.search(
+        r"coupled link right_finger \(joint finger_joint2\) ended ([\d.]+) mm", ev.message
+    )
+    assert gap and float(gap.group(1)) == pytest.approx(1e3 * (0.04 + off - HALF), abs=0.1), (
+        ev.message
+    )
 
 
 def _copy_hand(dst: Path, urdf_text: str | None = None) -> tuple[Path, Path]:

@@ -103,12 +103,15 @@ def test_topic_path_publishes_the_measure_parameters(ros, launch_node, barrett_g
 def test_measure_parameters_change_at_runtime_and_bad_values_are_refused(
     ros, launch_node, barrett_grasp
 ):
-    """gravity_direction set while the node runs (a double array, as `ros2 param set` sends
-    it) is used by the next input; values the topic path could not use are refused with the
-    reason, and the node keeps evaluating with the values it had."""
+    """The measure parameters change one at a time, in any order: each must be a usable value
+    (refused with the reason otherwise, at most MAX_MESSAGE_LENGTH characters, and the node
+    keeps its values); while they do not fit together (gravity_resistance before its
+    direction) each input is refused with one warning naming them. gravity_direction comes as
+    a double array (as `ros2 param set` sends it)."""
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
 
+    from grasp_quality.defaults import MAX_MESSAGE_LENGTH
     from test.ros.test_analyzer import Stream
 
     proc = launch_node(
@@ -133,10 +136,10 @@ def test_measure_parameters_change_at_runtime_and_bad_values_are_refused(
         return ros.call(setter, request).results[0]
 
     with_gravity = ["epsilon_l1", "gravity_resistance"]
-    refused = set_param("measures", with_gravity)  # no gravity_direction yet
-    assert not refused.successful and "gravity_direction" in refused.reason, refused.reason
+    assert set_param("measures", with_gravity).successful  # a usable value on its own
+    stream.send(barrett_grasp)  # but no direction yet: the input is refused, naming it
+    assert ros.spin_until(lambda: "needs a non-zero direction" in proc.output(), 10)
     assert set_param("gravity_direction", [0.0, 0.0, -1.0]).successful
-    assert set_param("measures", with_gravity).successful
     stream.send(barrett_grasp)
     assert ros.spin_until(lambda: stream.quality and len(stream.quality[-1].measures) == 2, 10)
     q = stream.quality[-1]
@@ -144,18 +147,31 @@ def test_measure_parameters_change_at_runtime_and_bad_values_are_refused(
     for name, value, words in (
         ("gravity_direction", [0.0, 0.0], "gravity_direction"),
         ("gravity_direction", [0.0, float("nan"), -1.0], "gravity_direction"),
-        ("gravity_direction", [0.0, 0.0, 0.0], "gravity_direction"),
+        ("gravity_direction", "x" * 5000, "gravity_direction"),
         ("contact_model", "squishy", "contact_model"),
         ("measures", ["epsilon_l1", "no_such_measure"], "no_such_measure"),
     ):
         result = set_param(name, value)
         assert not result.successful and words in result.reason, (name, value, result.reason)
+        assert len(result.reason) <= MAX_MESSAGE_LENGTH
     before = len(stream.quality)
     stream.send(barrett_grasp)  # a new stamp: evaluated again, with the settings it had
     stream.wait(before + 1)
     assert [m.name for m in stream.quality[-1].measures] == with_gravity
     assert stream.quality[-1].measures[1].value > 0
-    assert "internal error" not in proc.output() and "not evaluated" not in proc.output()
+    assert "internal error" not in proc.output() and "Traceback" not in proc.output()
+
+
+def test_measure_parameters_that_do_not_fit_together_stop_the_start(launch_node):
+    proc = launch_node(
+        "grasp_analyzer",
+        namespace="/measures_start",
+        params={"measures": ["gravity_resistance"]},
+    )
+    assert proc.wait(20) == 1
+    out = proc.output()
+    assert "gravity_direction" in out and "needs a non-zero direction" in out, out
+    assert "Traceback" not in out
 
 
 def test_search_records_carry_the_measures(analyzer, launch_node, tmp_path):

@@ -440,16 +440,25 @@ def test_the_search_parameters_defaults_are_the_search_configs():
         assert getattr(config, name) == SEARCH_DEFAULTS[name], name
 
 
-@pytest.mark.parametrize("name", ["grasp_search", "grasp_search_server", "grasp_analyzer"])
-def test_help_prints_the_usage_and_parameters_and_runs_nothing(name, tmp_path):
-    """`NODE --help` (as `ros2 run ... --help`) prints what the node does and its parameters,
-    exits 0, and starts nothing: grasp_search writes no bag."""
+@pytest.mark.parametrize(
+    ("name", "args"),
+    [
+        ("grasp_search", ["--help"]),
+        ("grasp_search_server", ["-h"]),
+        ("grasp_analyzer", ["--help"]),
+        ("grasp_search", ["--ros-args", "--log-level", "warn", "--", "--help"]),
+    ],
+)
+def test_help_prints_the_usage_and_parameters_and_runs_nothing(name, args, tmp_path):
+    """`NODE --help` (as `ros2 run ... --help`; also after the `--` that ends ROS arguments)
+    prints what the node does and its parameters, exits 0, and starts nothing: grasp_search
+    writes no bag."""
     import subprocess
 
     from grasp_quality.installed import executable
 
     done = subprocess.run(
-        [str(executable(name)), "--help"],
+        [str(executable(name)), *args],
         cwd=tmp_path,
         capture_output=True,
         text=True,

@@ -252,13 +252,12 @@ class Engine:
                 timings=timings,
                 **common,
             )
-        gaps = ()
+        closing = None
         if close:
             q, closing = close_fingers(
                 hand, obj.mesh, config.pose, q, scene, tolerance=self.tolerance
             )
             poses = _in_object(config.pose, link_poses(hand, q))
-            gaps = coupled_gaps(hand, closing, self.tolerance)
         t = _lap(timings, "closing", t)
 
         patches, dropped = [], []
@@ -301,8 +300,14 @@ class Engine:
             quality = evaluate_wrenches(groups.reshape(-1, 6))
         _lap(timings, "quality", t)
         message = summary_line(quality, patches)
-        if gaps and not quality.force_closure:
-            message += "; " + "; ".join(g.describe() for g in gaps)
+        if closing is not None and not quality.force_closure:  # a coupled jaw left open?
+            gaps = coupled_gaps(
+                hand,
+                closing,
+                lambda ln: link_distance(scene, ln, poses[ln]),
+                self.tolerance,
+            )
+            message += "".join(f"; {g.describe()}" for g in gaps)
         return GraspEvaluation(
             status=OK,
             message=message,

@@ -44,10 +44,14 @@ apply). Requests name installed models by id only (grasp_quality.model.registry 
 else), never a path.
 
 Parameters (PARAMETERS below, config/analyzer.yaml) are read at start; ``hand``, ``object``,
-``object_frame``, ``close_fingers`` and ``ignore_unknown_joints`` may change at runtime (ros2 param
+``object_frame``, ``close_fingers``, ``ignore_unknown_joints`` and the topic path's
+``measures``, ``contact_model`` and ``gravity_direction`` may change at runtime (ros2 param
 set, or a SetParameters call). A new ``hand`` or ``object`` is loaded before it is accepted: an
 unknown id is rejected with the reason and the parameter keeps its value. ``object_frame`` must be
-1 to MAX_FRAME_ID_LENGTH characters, at start and at runtime.
+1 to MAX_FRAME_ID_LENGTH characters, at start and at runtime. A measure parameter must be a
+usable value on its own when it changes; the three together must fit at start (a
+``gravity_resistance`` needs a direction), and while a change in steps leaves them apart each
+input is refused with a warning naming them.
 
 Every message that quotes input (ids, joint names, frame ids) quotes at most a short, marked
 excerpt (grasp_quality.validate.excerpt), and every warning and error answer is at most
@@ -218,6 +222,10 @@ class GraspAnalyzer(Node):
         problem = self._object_frame_problem(self.param("object_frame"))
         if problem:
             raise ConfigError(problem)
+        try:
+            self._measure_settings({n: self.param(n) for n in MEASURE_PARAMETERS})
+        except GraspInputError as exc:
+            raise ConfigError(str(exc)) from None
         return params.make_engine(
             hand=self.param("hand"),
             object_id=self.param("object"),
@@ -230,8 +238,9 @@ class GraspAnalyzer(Node):
 
     def _check_parameters(self, parameters):
         """Before a runtime change is applied: a new hand or object must load (engine.load, the
-        same check as at start); otherwise the change is rejected with the reason and the
-        parameters keep their values."""
+        same check as at start), an object_frame and each measure parameter must be usable;
+        otherwise the change is rejected with the reason (at most MAX_MESSAGE_LENGTH
+        characters) and the parameters keep their values."""
         new = {p.name: p.value for p in parameters}
         problem = None
         if "object_frame" in new:
@@ -239,6 +248,7 @@ class GraspAnalyzer(Node):
         if problem is None and any(n in new for n in MEASURE_PARAMETERS):
             problem = self._measure_problem(new)
         if problem:
+            problem = validate.clamp(problem, MAX_MESSAGE_LENGTH)
             self.get_logger().warning(f"parameter change rejected: {problem}")
             return SetParametersResult(successful=False, reason=problem)
         if "hand" not in new and "object" not in new:
@@ -446,15 +456,26 @@ class GraspAnalyzer(Node):
                 f"parameters measures/contact_model/gravity_direction: {exc}"
             ) from None
 
-    def _measure_problem(self, new):
-        """Why the measure parameters with the changes `new` {name: raw value} cannot be used
-        (the topic path would refuse every input), or None."""
+    @staticmethod
+    def _measure_problem(new):
+        """Why one of the measure parameters changed in `new` {name: raw value} is no value
+        the topic path can use (an unknown measure or contact model, a gravity_direction that
+        is not 3 finite numbers), or None. Each is checked alone: their combination (a
+        gravity_resistance needs a direction) is checked at start and with every input, so
+        that they can be changed one at a time, in any order."""
+        from grasp_quality.wrench_space.measures import measure_names, measure_request
+
         try:
-            values = {
-                n: params.coerce(PARAMETERS, n, new[n]) if n in new else self.param(n)
-                for n in MEASURE_PARAMETERS
-            }
-            self._measure_settings(values)
+            for name in MEASURE_PARAMETERS:
+                if name not in new:
+                    continue
+                value = params.coerce(PARAMETERS, name, new[name])
+                if name == "measures":
+                    measure_names(value)
+                elif name == "contact_model":
+                    validate.contact_model(value)
+                else:
+                    measure_request((), gravity_direction=value)
         except (GraspInputError, ConfigError) as exc:
             return str(exc)
         return None

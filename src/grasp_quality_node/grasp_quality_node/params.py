@@ -174,12 +174,12 @@ def coerce(table: Mapping[str, tuple], name: str, value: object) -> object:
         return [float(v) for v in value]
     if _is_float(default):
         if not _is_number(value):
-            raise ConfigError(f"parameter {name}: expected a number, got {value!r}")
+            raise ConfigError(f"parameter {name}: expected a number, got {validate.excerpt(value)}")
         return float(value)
     if _is_float_list(default):
         sequence = isinstance(value, (list, tuple, array.array))
         if not sequence or not all(_is_number(v) for v in value):
-            raise ConfigError(f"parameter {name}: expected numbers, got {value!r}")
+            raise ConfigError(f"parameter {name}: expected numbers, got {validate.excerpt(value)}")
         return [float(v) for v in value]
     return list(value) if isinstance(default, list) else value
 
@@ -277,14 +277,27 @@ def service_qos() -> QoSProfile:
     )
 
 
+def user_args(argv: Sequence[str] | None) -> list[str]:
+    """The arguments of `argv` (sys.argv by default; the program name, if any, may stay) that
+    are not ROS's: those before --ros-args, and those after the `--` that ends a --ros-args
+    section."""
+    out, ros = [], False
+    for a in list(sys.argv if argv is None else argv):
+        if a == "--ros-args":
+            ros = True
+        elif ros and a == "--":
+            ros = False
+        elif not ros:
+            out.append(a)
+    return out
+
+
 def help_text(argv: Sequence[str] | None, doc: str, table: Mapping[str, tuple]) -> str | None:
-    """The node's --help text when `argv` (sys.argv by default) asks for it before any
-    --ros-args (-h, --help), else None: the module docstring `doc` up to its first blank line
-    after the usage, and every parameter of `table` with its default and description."""
-    args = list(sys.argv if argv is None else argv)[1:]
-    if "--ros-args" in args:
-        args = args[: args.index("--ros-args")]
-    if not any(a in ("-h", "--help") for a in args):
+    """The node's --help text when `argv` (sys.argv by default) asks for it outside its ROS
+    arguments (-h, --help; `user_args`), else None: the module docstring `doc`'s first two
+    paragraphs (what the node is, how it is run) and every parameter of `table` with its
+    default and description."""
+    if not any(a in ("-h", "--help") for a in user_args(argv)):
         return None
     paragraphs = doc.strip().split("\n\n")
     lines = ["\n\n".join(paragraphs[:2]), "", "Parameters (-p name:=value, or --params-file):"]

@@ -47,7 +47,7 @@ travel). The bound holds over the whole sweep, so it is computed once per finger
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,10 +101,10 @@ class FingerClosing:
 @dataclass(frozen=True)
 class CoupledGap:
     """A coupled part of a finger left short of the object: the closing stopped when links of
-    another part touched (a mimic-coupled jaw stops with its first contact, so a jaw off centre
-    leaves the other one open). finger : the finger; touching : the links that stopped it;
+    one other part touched (a mimic-coupled jaw stops with its first contact, so a jaw off
+    centre leaves the other one open). finger : the finger; touching : the links that touch;
     joint : the joint whose own links (its subtree) touch nothing; link : the nearest of them;
-    distance : its final distance, m (a lower bound above BOUND_STEP_DISTANCE)."""
+    distance : its final distance, m."""
 
     finger: str
     touching: tuple[str, ...]
@@ -114,49 +114,54 @@ class CoupledGap:
 
     def describe(self) -> str:
         """One clause for a message: what stopped, and how far the coupled part ended."""
-        far = "at least " if self.distance > BOUND_STEP_DISTANCE else ""
         return (
             f"finger '{self.finger}' stopped when {', '.join(self.touching)} touched; coupled "
-            f"link {self.link} (joint {self.joint}) ended {far}{self.distance * 1e3:.3g} mm from "
-            f"the object"
+            f"link {self.link} (joint {self.joint}) ended {self.distance * 1e3:.3g} mm from the "
+            f"object"
         )
 
 
 def coupled_gaps(
-    hand: Hand, info: Mapping[str, FingerClosing], tolerance: float
+    hand: Hand,
+    info: Mapping[str, FingerClosing],
+    distance: Callable[[str], float],
+    tolerance: float,
 ) -> tuple[CoupledGap, ...]:
-    """The coupled parts that did not reach the object, per finger of `info` (close_fingers)
-    whose closing stopped at a contact: the closing joint and each joint that mimics it move
-    their own subtrees; a part whose subtree is in no other's (a jaw, not a distal link inside
-    its finger) and none of whose links is within `tolerance` is left short, when another
-    part touches."""
+    """The coupled part left short of the object, per finger of `info` (close_fingers) whose
+    closing stopped at a contact (CONTACT or BLOCKED).
+
+    The closing joint and each joint that mimics it move their own subtrees; a part is such a
+    subtree inside no other's (a jaw; not a distal link inside its finger), with geometry.
+    `distance(link)` is a link's distance to the object at the final joints of every finger
+    (m, exact; not `FingerClosing.distances`, which are a finger's before the next fingers
+    closed, and lower bounds for far links on fine meshes). When exactly one part touches
+    (within `tolerance`), the nearest other part is left short; when two or more touch, the
+    closing did its work (a part that never touches, a guide link, is no gap)."""
     out = []
     for f in hand.fingers:
         fc = info.get(f.name)
-        if fc is None or fc.status != CONTACT or not fc.touching:
+        if fc is None or fc.status not in (CONTACT, BLOCKED):
             continue
         mine = set(f.links)
         parts = {
-            j: [ln for ln in hand.subtree_links(j) if ln in mine and hand.links[ln].shapes]
+            j: tuple(ln for ln in hand.subtree_links(j) if ln in mine and hand.links[ln].shapes)
             for j in (f.closing_joint, *hand.followers(f.closing_joint))
         }
-        roots = [
-            j
-            for j, links in parts.items()
-            if links and not any(k != j and set(links) < set(other) for k, other in parts.items())
-        ]
-        seen: list[set] = []
-        for j in roots:
-            links = set(parts[j])
-            if links in seen:  # two joints moving the same links: one part
-                continue
-            seen.append(links)
-            if any(ln in fc.touching for ln in links):
-                continue
-            near = min(parts[j], key=lambda ln: fc.distances.get(ln, math.inf))
-            d = fc.distances.get(near, math.inf)
-            if math.isfinite(d) and d > tolerance:
-                out.append(CoupledGap(f.name, fc.touching, j, near, float(d)))
+        roots: dict[frozenset, str] = {}  # links -> the first joint moving them as a part
+        for j, links in parts.items():
+            if links and not any(set(links) < set(other) for other in parts.values()):
+                roots.setdefault(frozenset(links), j)
+        if len(roots) < 2:
+            continue
+        d = {ln: distance(ln) for links in roots for ln in links}
+        touching = [links for links in roots if any(d[ln] <= tolerance for ln in links)]
+        if len(touching) != 1:
+            continue
+        rest = [(min(d[ln] for ln in links), links) for links in roots if links not in touching]
+        gap, links = min(rest, key=lambda r: r[0])
+        near = min(links, key=lambda ln: d[ln])
+        touched = tuple(ln for ln in f.links if ln in touching[0] and d[ln] <= tolerance)
+        out.append(CoupledGap(f.name, touched, roots[links], near, float(gap)))
     return tuple(out)
 
 

@@ -75,6 +75,16 @@ class GridPoint:
         return T
 
 
+def _cap(max_points: int) -> int:
+    """The points a grid may have: the caller's cap, never above MAX_POINTS."""
+    return min(int(max_points), MAX_POINTS)
+
+
+def cap_text(cap: int) -> str:
+    """How a message names a cap on points (grids, a search's evaluations)."""
+    return f"the cap of {cap} points"
+
+
 def axis_values(
     start: float, stop: float, step: float, name: str = "coordinate", max_points: int = MAX_POINTS
 ) -> tuple[float, ...]:
@@ -98,11 +108,11 @@ def axis_values(
             return (round(start, 12),)
         raise GraspInputError(f"grid coordinate '{name}': step {step} must be positive")
     count = int(math.floor((stop - start) / step + STEP_SLACK)) + 1
-    cap = min(int(max_points), MAX_POINTS)
+    cap = _cap(max_points)
     if count > cap:
         raise GraspInputError(
             f"grid coordinate '{name}': {count} values (range "
-            f"[{start}, {stop}], step {step}) exceed the cap of {cap} points"
+            f"[{start}, {stop}], step {step}) exceed {cap_text(cap)}"
         )
     return tuple(round(start + i * step, 12) + 0.0 for i in range(count))
 
@@ -220,11 +230,11 @@ def make_grid(
         values = axis_values(lo, hi, st, name, max_points)
         axes.append(GridAxis(name, float(lo), float(hi), float(st), values))
     grid = PoseGrid(position, quaternion, frame, tuple(axes))
-    cap = min(int(max_points), MAX_POINTS)
+    cap = _cap(max_points)
     if len(grid) > cap:
         raise GraspInputError(
-            f"grid of {len(grid)} points ({' x '.join(map(str, grid.shape))}) exceeds the "
-            f"cap of {cap} points"
+            f"grid of {len(grid)} points ({' x '.join(map(str, grid.shape))}) exceeds "
+            f"{cap_text(cap)}"
         )
     return grid
 
@@ -275,6 +285,7 @@ __all__ = [
     "GridPoint",
     "PoseGrid",
     "axis_values",
+    "cap_text",
     "make_grid",
     "grid_from_params",
     "GRID_PARAMETERS",

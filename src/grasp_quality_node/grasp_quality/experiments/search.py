@@ -69,7 +69,7 @@ from grasp_quality.defaults import (
 from grasp_quality.errors import GraspInputError
 from grasp_quality.experiments import planner
 from grasp_quality.experiments.dispatch import Attempt, Dispatcher
-from grasp_quality.experiments.grid import PoseGrid, grid_from_params
+from grasp_quality.experiments.grid import PoseGrid, cap_text, grid_from_params
 from grasp_quality.experiments.tally import SearchTally
 from grasp_quality.model.configuration import joints_from_lists
 from grasp_quality.status import ContactModel, RecordStatus, SearchStrategy
@@ -183,7 +183,7 @@ def read_config(params: Mapping, *, max_points: int | None = None) -> SearchConf
     if strategy == SearchStrategy.OPTIMIZE:
         if max_points is not None and evaluations > max_points:
             raise GraspInputError(
-                f"parameter evaluations: {evaluations} exceeds the cap of {max_points} points"
+                f"parameter evaluations: {evaluations} exceeds {cap_text(max_points)}"
             )
         space = planner.space_from_params(p, joints)
         # the base pose alone: the optimiser's points are its own, not a grid's

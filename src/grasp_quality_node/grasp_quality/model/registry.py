@@ -34,6 +34,7 @@ from grasp_quality.model.locations import (
 )
 from grasp_quality.model.materials import load_friction_table
 from grasp_quality.model.objects import GraspObject, load_object
+from grasp_quality.validate import is_model_id
 
 __all__ = [
     "MATERIALS_ENV",
@@ -92,6 +93,8 @@ def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObj
     try:
         path = object_path(object_id)
     except GraspInputError as exc:
+        if not is_model_id(object_id):
+            raise  # an invalid id: no id can be registered under it either
         ids = registered_object_ids()
         runtime = f"registered at runtime: {', '.join(ids)}" if ids else "none registered"
         raise GraspInputError(f"{exc}; {runtime} (register_object)") from None

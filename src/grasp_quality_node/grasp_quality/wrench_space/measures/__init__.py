@@ -74,13 +74,15 @@ def measure_request(
     friction_sigma: float = 0.0,
     seed: int = 0,
 ) -> MeasureRequest:
-    """A validated MeasureRequest. A zero / None gravity direction or an empty task set is
-    "not given"; a measure that needs a missing input, samples 0 for a robust measure, samples
-    above MAX_ROBUST_SAMPLES or a negative sigma raise GraspInputError naming the field."""
+    """A validated MeasureRequest. A zero / None gravity direction (3 numbers) or an empty task
+    set is "not given"; a measure that needs a missing input, samples 0 for a robust measure,
+    samples above MAX_ROBUST_SAMPLES or a negative sigma raise GraspInputError naming the
+    field."""
     names = measure_names(names)
     g = None
-    if gravity_direction is not None and np.any(np.asarray(gravity_direction, dtype=float)):
-        g = validate.direction(gravity_direction, "gravity_direction")
+    if gravity_direction is not None:
+        v = validate.vector(gravity_direction, 3, "gravity_direction")
+        g = validate.direction(v, "gravity_direction") if np.any(v) else None
     t = None
     if task_wrenches is not None and len(task_wrenches):
         t = validate.task_wrenches(task_wrenches)
