@@ -31,12 +31,17 @@
   <exec_depend>python-fcl-pip</exec_depend>       <!-- fcl (python-fcl) -->
   <exec_depend>python3-yourdfpy-pip</exec_depend> <!-- yourdfpy -->
   <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags -->
+  <exec_depend>python3-collada</exec_depend>      <!-- collada (pycollada: trimesh reads .dae) -->
+  <exec_depend>launch_ros</exec_depend>           <!-- launch/*.launch.xml -->
+  <exec_depend>launch_xml</exec_depend>
   <!-- mcap (the stream reader of bags.read_unfinished_mcap, grasp_search recover): no rosdep
        key exists (only mcap-ros2-support); install it with pip: pip install mcap==1.6.0
        (requirements-core.txt pins it) -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <!-- the lint tests (test/test_lint.py) also need ruff and import-linter at the versions
+       requirements-core.txt pins (formatting changes between ruff versions): pip, no key -->
 
   <export>
     <build_type>ament_python</build_type>

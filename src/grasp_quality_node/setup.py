@@ -6,10 +6,12 @@ from glob import glob
 from setuptools import find_packages, setup
 
 PACKAGE = "grasp_quality_node"
-HERE = os.path.dirname(os.path.abspath(__file__))
 # The repository's config/ (materials table, node parameters, experiment presets) is installed
-# into this package's share directory so that nodes find it through the ament index.
-CONFIG = os.path.relpath(os.path.join(HERE, "..", "..", "config"), HERE)
+# into this package's share directory so that nodes find it through the ament index. It is
+# reached through the package's own `config` symlink (to ../../config): a path leaving the
+# package would make `colcon build --symlink-install` put its links outside build/ (into the
+# workspace's own config/, replacing a user's file there).
+CONFIG = "config"
 
 setup(
     name=PACKAGE,

@@ -295,9 +295,16 @@ def _node_matches(key, fqn):
 
 
 def entry_point_module(pkg, exe):
-    """The module of console script `exe` of `pkg` (from its installed entry_points.txt)."""
+    """The module of console script `exe` of `pkg` (from its installed entry_points.txt; after
+    `colcon build --symlink-install` the egg-info is in the build directory its .egg-link
+    names)."""
     prefix = package_prefix(pkg)
-    for info in (prefix / "lib").glob("python3*/site-packages/*.egg-info/entry_points.txt"):
+    site = sorted((prefix / "lib").glob("python3*/site-packages"))
+    infos = [i for d in site for i in d.glob("*.egg-info/entry_points.txt")]
+    for link in (link for d in site for link in d.glob("*.egg-link")):
+        target = pathlib.Path(link.read_text().splitlines()[0].strip())
+        infos += sorted(target.glob("*.egg-info/entry_points.txt"))
+    for info in infos:
         parser = configparser.ConfigParser()
         parser.read(info)
         if parser.has_option("console_scripts", exe):
