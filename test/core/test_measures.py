@@ -319,3 +319,60 @@ def test_singular_values_against_numpy():
     m = compute(measure_request(["min_singular_value", "isotropy"]), None, q, 1.0)
     assert m["min_singular_value"].value == pytest.approx(s[-1])
     assert m["isotropy"].value == pytest.approx(s[-1] / s[0])
+
+
+TETRAHEDRON = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]) / np.sqrt(3)
+
+
+@pytest.mark.parametrize("mu", [1e-3, 1e-6, 1e-7])
+def test_linf_refinement_is_exact_relative_to_epsilon_at_low_friction(mu):
+    """The refinement stops at LINF_EPSILON_RTOL of epsilon itself, not of the space's scale
+    (the sum of |w| over contacts): at mu 1e-7 an absolute stop gave epsilon 5 % low. Against
+    the hull of the exact Minkowski sum of the same cones."""
+    groups = groups_of(TETRAHEDRON, -TETRAHEDRON, np.full(4, mu), edges=4)
+    exact = -ConvexHull(minkowski_vertices(groups, None)).equations[:, 6].max()
+    w = groups.reshape(-1, 6)
+    lower, upper, _, converged = linf_epsilon(groups, epsilon_start(groups, w))
+    assert converged and lower <= upper
+    assert lower == pytest.approx(exact, rel=1e-8) and upper == pytest.approx(exact, rel=1e-8)
+
+
+def test_linf_force_closure_is_the_l1_verdict():
+    """Force closure is one property of both spaces: a grasp that the L1 evaluation finds force
+    closure (with its tolerance, 1e-9 of the largest wrench) is force closure in L-infinity too,
+    with epsilon_linf >= epsilon_l1 (the L1 space lies inside). At mu 1e-8 the L-infinity
+    space's own, wider tolerance (1e-9 of the sum of |w|) said 'not force closure'."""
+    for mu in (1e-8, 0.5):
+        p, n = TETRAHEDRON, -TETRAHEDRON
+        l1 = evaluate_contacts(p, n, mu, torque_origin=(0, 0, 0), max_radius=1.0)
+        assert l1.force_closure
+        groups = groups_of(p, n, np.full(4, mu))
+        out = compute(measure_request(["epsilon_linf"]), groups, l1, 1.0)
+        assert out["epsilon_linf"].value >= l1.epsilon * (1 - 1e-9), (mu, out["epsilon_linf"])
+        assert linf_quality(groups, volume=False).epsilon > 0  # the same rule decided here
+
+
+def test_gravity_and_task_reach_is_the_exact_hulls():
+    """gravity_resistance and task_scale read the exact hull's planes (`hull_equations`), not
+    the fast method's moved copy's (up to 3e-8 off relative on a 4-contact grasp): the default
+    method and method="exact" agree to rounding, in many directions."""
+    from grasp_quality.wrench_space.measures.gravity import gravity_resistance
+    from grasp_quality.wrench_space.measures.task import task_scale
+
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(40):
+        p, n, mu = random_grasp(rng, int(rng.integers(3, 6)), float(rng.uniform(0.2, 1.0)))
+        m = int(rng.integers(4, 13))
+        fast = evaluate_contacts(p, n, mu, max_radius=1.0, cone_edges=m)
+        exact = evaluate_contacts(p, n, mu, max_radius=1.0, cone_edges=m, method="exact")
+        if not exact.force_closure or fast.method != "fast":
+            continue
+        checked += 1
+        for g in rng.normal(size=(20, 3)):
+            assert gravity_resistance(fast, g) == pytest.approx(
+                gravity_resistance(exact, g), rel=1e-12
+            )
+        task = rng.normal(size=(3, 6))
+        assert task_scale(fast, task, 1.0) == pytest.approx(task_scale(exact, task, 1.0), rel=1e-12)
+    assert checked >= 5

@@ -131,7 +131,9 @@ def compute(
             put(name, l1.volume, l1.reason if l1.volume == 0 else "")
         elif kind == "linf":
             if linf is None:
-                linf = linf_quality(groups, volume="volume_linf" in request.names)
+                linf = linf_quality(
+                    groups, volume="volume_linf" in request.names, force_closure=l1.force_closure
+                )
             put(name, linf.epsilon if name == "epsilon_linf" else linf.volume, linf.note)
         elif name == "gravity_resistance":
             put(name, gravity_resistance(l1, request.gravity_direction))

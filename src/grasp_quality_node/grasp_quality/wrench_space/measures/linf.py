@@ -62,6 +62,10 @@ from grasp_quality.defaults import (
 from grasp_quality.validate import as_finite_array
 from grasp_quality.wrench_space.quality import FORCE_CLOSURE_TOL, RANK_RTOL
 
+#: epsilon_linf refinement: bounds closer than this fraction of the space's scale (the largest
+#: sum of |w| over the contacts) count as equal whatever epsilon is (Qhull's rounding, with room)
+LINF_ROUNDING = 1e-14
+
 #: Facets whose support is queried per refinement round: the nearest ones below the upper bound,
 #: skipping a facet whose normal is within ROUND_MAX_COS (cosine) of one already picked (the
 #: support points of near-parallel facets are mostly the same region's; measured on the
@@ -183,8 +187,10 @@ def linf_epsilon(
         pick = _diverse(hull.equations[:, :6], order[d[order] < upper][:ROUND_SCAN], batch, max_cos)
         h, points = support(groups, hull.equations[pick, :6])
         upper = min(upper, float(h.min()) if len(h) else upper)
-        converged = upper - lower <= LINF_EPSILON_RTOL * scale
-        beyond = h - d[pick] > LINF_EPSILON_RTOL * scale
+        # relative to epsilon itself, above the hull's rounding (LINF_ROUNDING of the scale)
+        tol = max(LINF_EPSILON_RTOL * max(lower, 0.0), LINF_ROUNDING * scale)
+        converged = upper - lower <= tol
+        beyond = h - d[pick] > tol
         if converged or rounds >= LINF_MAX_ROUNDS or not beyond.any():  # (nothing to add: stop)
             return lower, upper, rounds, converged
         pts = np.vstack([pts, np.unique(points[beyond], axis=0)])
@@ -320,10 +326,29 @@ def linf_volume_estimate(
     return lower * r, se / r if r > 0 else float("nan"), lower
 
 
-def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
+def _closure(given: bool | None, w: np.ndarray, tol: float, hull: ConvexHull | None = None):
+    """Force closure: `given` (the L1 verdict), else the origin more than `tol` inside the hull
+    of the edge wrenches `w` (k, 6)."""
+    if given is not None:
+        return bool(given)
+    try:
+        hull = hull if hull is not None else _hull(w)
+    except QhullError:
+        return False
+    return -float(hull.equations[:, 6].max()) > tol
+
+
+def linf_quality(
+    groups: ArrayLike, volume: bool = True, force_closure: bool | None = None
+) -> LinfResult:
     """epsilon and volume of the L-infinity wrench space of (n, g, 6) wrench groups. With
     `volume` False a volume that would be estimated is not (0.0, and the note says so): the
-    estimate's linear programs cost more than epsilon on small grasps."""
+    estimate's linear programs cost more than epsilon on small grasps.
+
+    Force closure is one property of both spaces (the origin strictly inside the hull of the
+    edge wrenches; the L1 space lies inside this one, so epsilon_linf >= epsilon_l1):
+    `force_closure` is the L1 evaluation's verdict, and None decides it here by the same rule
+    (FORCE_CLOSURE_TOL times the largest edge wrench norm)."""
     groups = as_finite_array("wrench groups", groups, (None, None, 6))
     n, g, _ = groups.shape
     w = groups.reshape(-1, 6)
@@ -333,7 +358,7 @@ def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
     rank = int(np.count_nonzero(sv > RANK_RTOL * sv[0])) if sv[0] > 0 else 0
     if rank < 6:
         return LinfResult(0.0, 0.0, True, f"wrench matrix has rank {rank} < 6: flat space")
-    tol = FORCE_CLOSURE_TOL * float(np.abs(groups).sum(axis=(0, 1)).max())
+    tol = FORCE_CLOSURE_TOL * float(np.sqrt(np.einsum("ij,ij->i", w, w).max()))
     vertices = minkowski_vertices(groups)
     if vertices is not None:
         try:
@@ -341,7 +366,8 @@ def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
         except QhullError as exc:
             return LinfResult(0.0, 0.0, True, f"Qhull failed: {str(exc).splitlines()[0]}")
         margin = -float(hull.equations[:, 6].max())
-        eps = margin if margin > tol else 0.0
+        closure = _closure(force_closure, w, tol)
+        eps = max(margin, 0.0) if closure else 0.0
         vol = float(hull.volume)
         note = f"exact Minkowski sum ({len(vertices)} vertices)"
         return LinfResult(eps, vol, True, note, 0.0, vol)
@@ -349,7 +375,7 @@ def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
         start = _hull(w)
     except QhullError:
         start = None
-    margin = -float(start.equations[:, 6].max()) if start is not None else 0.0
+    closure = start is not None and _closure(force_closure, w, tol, start)
     if volume:
         volume, rel, vol_lower = linf_volume_estimate(groups)
         vol_note = (
@@ -358,7 +384,7 @@ def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
         )
     else:
         volume, rel, vol_lower, vol_note = 0.0, 0.0, 0.0, "volume not asked"
-    if margin <= tol:
+    if not closure:
         return LinfResult(0.0, volume, False, "not force closure; " + vol_note, rel, vol_lower)
     lower, upper, rounds, converged = linf_epsilon(groups, epsilon_start(groups, w[start.vertices]))
     how = (
@@ -366,7 +392,7 @@ def linf_quality(groups: ArrayLike, volume: bool = True) -> LinfResult:
         if converged
         else f"epsilon between {lower:.6g} and {upper:.6g} after {rounds} rounds (lower given)"
     )
-    return LinfResult(lower, volume, False, how + "; " + vol_note, rel, vol_lower)
+    return LinfResult(max(lower, 0.0), volume, False, how + "; " + vol_note, rel, vol_lower)
 
 
 __all__ = [

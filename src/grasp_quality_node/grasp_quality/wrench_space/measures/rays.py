@@ -47,8 +47,11 @@ def reach_lp(wrenches: np.ndarray, direction: np.ndarray) -> float:
 
 def reach(quality: QualityResult, direction: np.ndarray) -> float:
     """reach(direction) of the L1 space of a `QualityResult` (wrench_space.quality): from its
-    hull when force closure (the origin is inside), by the linear program otherwise."""
+    exact hull when force closure (the origin is inside; `hull_equations`: the fast method's
+    own planes are its moved copy's, up to 1e-8 off relative on small grasps), by the linear
+    program otherwise."""
     d = np.asarray(direction, dtype=float)
-    if quality.force_closure and quality.equations is not None:
-        return reach_from_equations(quality.equations, d)
+    equations = quality.hull_equations() if quality.force_closure else None
+    if equations is not None:
+        return reach_from_equations(equations, d)
     return reach_lp(np.asarray(quality.wrenches, dtype=float), d)
