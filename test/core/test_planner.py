@@ -332,3 +332,25 @@ def test_unknown_objective_is_refused_naming_it(jaw_and_box):
     )
     with pytest.raises(GraspInputError, match="objective"):
         evaluate_in_process(s, jaw_and_box, "jaw", "box", objective="beauty")
+
+
+def test_check_space_names_joints_the_hand_lacks_or_bounds_outside_its_limits():
+    """The searches check a goal's space against the hand they load (planner.check_space):
+    the ROS front ends built it without the hand, and spent the budget on points the pre-check
+    then refused."""
+    from grasp_quality.engine import Engine
+    from grasp_quality.errors import GraspInputError
+    from grasp_quality.experiments.planner import check_space, make_space
+
+    hand, _ = Engine().load("barrett", "phone")
+    base = ((0.02805, 0, 0), (0.5, -0.5, -0.5, 0.5))
+    ok = make_space(*base, ["y", "spread"], [-0.01, 0.0], [0.01, 1.0])
+    assert check_space(ok, hand) is ok
+    for coords, lo, hi, words in (
+        (["spread"], [-1.0], [5.0], "leave the joint's limits"),
+        (["w"], [0.0], [1.0], "neither a pose coordinate .* nor a settable joint"),
+        (["f1_proximal"], [0.0], [1.0], "settable joint"),
+    ):
+        space = make_space(*base, coords, lo, hi)  # no hand: not checked here
+        with pytest.raises(GraspInputError, match=words):
+            check_space(space, hand)

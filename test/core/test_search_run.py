@@ -105,6 +105,35 @@ def test_tally_counts_best_and_summary():
     assert "INTERRUPTED: 6 of 9 points settled" in interrupted and "servers" not in interrupted
 
 
+def test_the_best_grasp_is_the_objectives():
+    """With objective volume the best grasp is the force-closure point of largest volume (the
+    result, the best_grasp topic and the summary reported the highest epsilon instead)."""
+    grid = small_config().grid
+    t = SearchTally(len(grid), ["a"], started=0.0, objective="volume")
+    assert t.add(0, RecordStatus.EVALUATED, force_closure=True, epsilon=0.3, volume=1.0, score=1.0)
+    assert t.add(1, RecordStatus.EVALUATED, force_closure=True, epsilon=0.1, volume=2.0, score=2.0)
+    assert not t.add(
+        2, RecordStatus.EVALUATED, force_closure=True, epsilon=0.4, volume=0.5, score=0.5
+    )
+    assert not t.add(3, RecordStatus.EVALUATED, force_closure=False, volume=9.0, score=9.0)
+    assert t.best.index == 1 and t.best.score == 2.0
+    assert "best volume 2: best epsilon 0.1000, volume 2.0000 at grid point 1" in t.summary(
+        "title", grid, now=1.0
+    )
+
+
+def test_a_run_ranks_its_points_by_its_objective(engine):
+    config = small_config(objective="volume")
+    records = []
+    run = SearchRun(config, ["local"], engine, on_record=records.append)
+    run_in_process(run, engine, config)
+    closed = [r for r in records if r.outcome.force_closure]
+    assert len(closed) >= 2
+    assert run.tally.best.index == max(closed, key=lambda r: r.outcome.volume).index
+    best = [r for r in records if r.best]
+    assert best and best[-1].index == run.tally.best.index
+
+
 def run_in_process(run, engine, config, answer_limit=None):
     """Drive `run` as the ROS driver does, with the Engine as the one server 'local'."""
     now, answered, records = 0.0, 0, []

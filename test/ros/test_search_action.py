@@ -144,6 +144,29 @@ def test_cancel_mid_search_leaves_a_complete_bag(ros, server, tmp_path):
             {"minimum": [-1.0, -1.0], "maximum": [1.0, 1.0], "step": [0.001, 0.001]},
             ["exceeds", str(MAX_GOAL_GRID_POINTS)],
         ),
+        # the optimiser's space against the hand, before any point is spent on it
+        (
+            {
+                "strategy": "optimize",
+                "coordinates": ["spread"],
+                "minimum": [-1.0],
+                "maximum": [5.0],
+                "step": [0.1],
+                "evaluations": 10,
+            },
+            ["optimize", "spread", "limits"],
+        ),
+        (
+            {
+                "strategy": "optimize",
+                "coordinates": ["w"],
+                "minimum": [0.0],
+                "maximum": [1.0],
+                "step": [0.1],
+                "evaluations": 10,
+            },
+            ["'w'", "settable joint"],
+        ),
     ],
 )
 def test_bad_goals_are_refused_with_a_reason(ros, server, over, words):

@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState
 from grasp_quality.defaults import DEFAULT_OBJECT, PROGRESS_PERIOD
 from grasp_quality.engine import Engine
 from grasp_quality.errors import GraspInputError
+from grasp_quality.experiments import planner
 from grasp_quality.experiments.search import (
     COLLISION,
     ERROR,
@@ -109,17 +110,21 @@ def make_clients(node: Node, services: Sequence[str]) -> dict:
 def local_models(
     engine: Engine, config: SearchConfig, warn: Callable[[str], None] = lambda text: None
 ) -> SearchConfig:
-    """Load the search's hand and object into the pre-check's `engine`. An object that is not
-    installed here (registered at runtime on the servers with register_object) cannot be
+    """Load the search's hand and object into the pre-check's `engine`, and check the
+    optimiser's space against the hand (planner.check_space: ConfigError naming optimize.*, so
+    no budget goes to joints the hand lacks or values outside their limits). An object that is
+    not installed here (registered at runtime on the servers with register_object) cannot be
     pre-checked here: the pre-check is left to the servers (the config returned has precheck
     false, and `warn` says so). GraspInputError for an unknown hand, or a broken model."""
     try:
-        engine.load(config.hand, config.object)
+        hand, _ = engine.load(config.hand, config.object)
+        _check_space(config, hand)
         return config
     except GraspInputError:
         if config.object in registry.object_ids():
             raise  # installed here, so the hand (or a model file) is at fault
-        engine.load(config.hand, DEFAULT_OBJECT)  # the hand must be known: raises otherwise
+        hand, _ = engine.load(config.hand, DEFAULT_OBJECT)  # the hand must be known: raises
+        _check_space(config, hand)
     if not config.precheck:
         return config
     warn(
@@ -127,6 +132,15 @@ def local_models(
         f"local pre-check, the servers check every point for collision"
     )
     return dataclasses.replace(config, precheck=False)
+
+
+def _check_space(config: SearchConfig, hand) -> None:
+    if config.space is None:
+        return
+    try:
+        planner.check_space(config.space, hand)
+    except GraspInputError as exc:
+        raise ConfigError(f"parameters optimize.*: {exc}") from None
 
 
 def open_bag(path: str | pathlib.Path, qos: dict | None = None) -> bags.BagWriter:

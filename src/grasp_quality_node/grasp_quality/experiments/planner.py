@@ -160,6 +160,14 @@ def score_of(measures: Mapping[str, float] | object, objective: str = DEFAULT_OB
     return float(getattr(value, "value", value))
 
 
+def objective_value(outcome: object, objective: str) -> float:
+    """The value of `objective` (an OBJECTIVES field or a measure name) in an evaluated
+    search Outcome (epsilon, volume, measures); KeyError when a measure is missing."""
+    if objective in OBJECTIVES:
+        return float(getattr(outcome, objective))
+    return measure_value(outcome.measures, objective)
+
+
 def measure_value(measures: Mapping[str, object] | Sequence[object], name: str) -> float:
     """The value of measure `name` in `measures` (a mapping name -> value or MeasureValue, or a
     sequence of items with `name` and `value`); KeyError when it is missing."""
@@ -299,23 +307,10 @@ def make_space(
             raise GraspInputError(f"optimize coordinate '{name}': bounds must be finite")
         if b < a:
             raise GraspInputError(f"optimize coordinate '{name}': maximum {b} is below minimum {a}")
-        if name not in POSE_COORDINATES and hand is not None:
-            if name not in hand.settable_joints:
-                raise GraspInputError(
-                    f"optimize coordinate {name!r} is neither a pose coordinate "
-                    f"({', '.join(POSE_COORDINATES)}) nor a settable joint of hand "
-                    f"'{hand.id}' ({', '.join(hand.settable_joints) or 'none'})"
-                )
-            j = hand.joints[name]
-            if a < j.lower - 1e-9 or b > j.upper + 1e-9:
-                raise GraspInputError(
-                    f"optimize coordinate '{name}': bounds [{a:g}, {b:g}] leave the joint's "
-                    f"limits [{j.lower:g}, {j.upper:g}]"
-                )
         lo.append(a)
         hi.append(b)
     fixed = {str(k): float(v) for k, v in (joints or {}).items()}
-    return SearchSpace(
+    space = SearchSpace(
         position,
         quaternion,
         frame,
@@ -324,6 +319,32 @@ def make_space(
         np.array(hi),
         MappingProxyType(fixed),
     )
+    if hand is not None:
+        check_space(space, hand)
+    return space
+
+
+def check_space(space: SearchSpace, hand: object) -> SearchSpace:
+    """`space` when every coordinate it varies that is not a pose coordinate is a settable
+    joint of `hand` (a grasp_quality.model.hand.Hand) with its bounds within the joint's
+    limits; GraspInputError naming the coordinate otherwise (the searches check a goal's space
+    against the hand they load, before any point is proposed)."""
+    for name, a, b in zip(space.coordinates, space.minimum, space.maximum):
+        if name in POSE_COORDINATES:
+            continue
+        if name not in hand.settable_joints:
+            raise GraspInputError(
+                f"optimize coordinate {name!r} is neither a pose coordinate "
+                f"({', '.join(POSE_COORDINATES)}) nor a settable joint of hand "
+                f"'{hand.id}' ({', '.join(hand.settable_joints) or 'none'})"
+            )
+        j = hand.joints[name]
+        if a < j.lower - 1e-9 or b > j.upper + 1e-9:
+            raise GraspInputError(
+                f"optimize coordinate '{name}': bounds [{a:g}, {b:g}] leave the joint's "
+                f"limits [{j.lower:g}, {j.upper:g}]"
+            )
+    return space
 
 
 # ---------------------------------------------------------------------------- strategies
@@ -676,11 +697,7 @@ class RunStrategy:
         status = str(outcome.status)
         score = None
         if status == RecordStatus.EVALUATED:
-            score = (
-                float(getattr(outcome, self.objective))
-                if self.objective in OBJECTIVES
-                else measure_value(outcome.measures, self.objective)
-            )
+            score = objective_value(outcome, self.objective)
         self.inner.tell([Outcome(int(index), status, score)])
 
     @property

@@ -386,7 +386,9 @@ class SearchRun:
         self.servers = list(servers)
         self.on_record, self.on_forget, self.log = on_record, on_forget, on_log
         self.clock = clock
-        self.tally = SearchTally(self.total, self.servers, started=clock())
+        self.tally = SearchTally(
+            self.total, self.servers, started=clock(), objective=config.objective
+        )
         self.dispatcher = Dispatcher(
             [],
             self.servers,
@@ -622,6 +624,12 @@ class SearchRun:
                 self._record(index, Outcome(ERROR, message=why))
 
     def _record(self, index, outcome, *, server="", answer=None, latency=None, now=None):
+        score = None
+        if outcome.status == EVALUATED and outcome.force_closure:
+            try:
+                score = planner.objective_value(outcome, self.config.objective)
+            except KeyError:  # the answer lacks the measure: ranked by epsilon
+                score = None
         best = self.tally.add(
             index,
             outcome.status,
@@ -631,6 +639,7 @@ class SearchRun:
             server=server,
             latency=latency,
             now=now,
+            score=score,
         )
         if outcome.status == ERROR:
             self.log("warning", f"grid point {index}: {outcome.message}")

@@ -1,8 +1,9 @@
 """The running tally of a grasp search and its summary text (no ROS here).
 
 `SearchTally` counts the settled grid points by `RecordStatus`, the force-closure ones, keeps the
-best grasp (highest epsilon, ties by volume), the request round trips and the answers per
-server, and writes the summary that `grasp_search` prints and the action server logs::
+best grasp (the highest `objective` among the force-closure points, ties by epsilon, then
+volume; epsilon by default, the paper's), the request round trips and the answers per server,
+and writes the summary that `grasp_search` prints and the action server logs::
 
     tally = SearchTally(total=len(grid), servers=["/evaluate_grasp"])
     tally.add(index, RecordStatus.EVALUATED, force_closure=True, epsilon=0.2, volume=0.01,
@@ -22,11 +23,13 @@ from grasp_quality.status import RecordStatus
 
 @dataclass(frozen=True)
 class Best:
-    """The best grasp so far: its grid index, epsilon and volume (the paper's measures)."""
+    """The best grasp so far: its grid index, epsilon and volume (the paper's measures), and
+    the value of the search's objective there (epsilon itself by default)."""
 
     index: int
     epsilon: float
     volume: float
+    score: float = float("nan")
 
 
 class SearchTally:
@@ -36,8 +39,16 @@ class SearchTally:
     servers (answers are counted per name). Times are `time.monotonic()` seconds.
     """
 
-    def __init__(self, total: int, servers: Sequence[str] = (), *, started: float | None = None):
+    def __init__(
+        self,
+        total: int,
+        servers: Sequence[str] = (),
+        *,
+        started: float | None = None,
+        objective: str = "epsilon",
+    ):
         self.total = int(total)
+        self.objective = str(objective)
         self.counts = {status: 0 for status in RecordStatus}
         self.force_closure = 0
         self.best: Best | None = None
@@ -69,10 +80,12 @@ class SearchTally:
         server: str = "",
         latency: float | None = None,
         now: float | None = None,
+        score: float | None = None,
     ) -> bool:
         """Count one settled grid point. A server's answer gives `server`, its round trip
-        `latency` (s) and the time `now` it arrived. True when it is the new best grasp
-        (evaluated, force closure, (epsilon, volume) above the best so far)."""
+        `latency` (s) and the time `now` it arrived, and `score` the objective's value there
+        (None: epsilon). True when it is the new best grasp (evaluated, force closure,
+        (score, epsilon, volume) above the best so far)."""
         status = RecordStatus(status)
         self.counts[status] += 1
         if server:
@@ -84,8 +97,10 @@ class SearchTally:
         if status != RecordStatus.EVALUATED or not force_closure:
             return False
         self.force_closure += 1
-        if self.best is None or (epsilon, volume) > (self.best.epsilon, self.best.volume):
-            self.best = Best(int(index), float(epsilon), float(volume))
+        score = float(epsilon if score is None else score)
+        b = self.best
+        if b is None or (score, epsilon, volume) > (b.score, b.epsilon, b.volume):
+            self.best = Best(int(index), float(epsilon), float(volume), score)
             return True
         return False
 
@@ -128,8 +143,9 @@ class SearchTally:
             point = grid[b.index]
             values = ", ".join(f"{k}={v:+.4f}" for k, v in zip(point.coordinates, point.values))
             p, q = point.position, point.quaternion
+            by = "" if self.objective == "epsilon" else f"best {self.objective} {b.score:.4g}: "
             lines.append(
-                f"  force closure {self.force_closure}; best epsilon {b.epsilon:.4f}, volume "
+                f"  force closure {self.force_closure}; {by}best epsilon {b.epsilon:.4f}, volume "
                 f"{b.volume:.4f} at grid point {b.index} ({values}): position "
                 f"[{p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}] m, orientation "
                 f"[{q[0]:.4f}, {q[1]:.4f}, {q[2]:.4f}, {q[3]:.4f}]"
