@@ -333,8 +333,10 @@ class RosClient:
     def wait_for_action(self, client, proc, probe, timeout=60.0):
         """Wait until action `client`'s server (process `proc`) answers goals: it is ready,
         and a `probe` goal (one the server refuses at once) gets its response and result; the
-        probe is sent again every 5 s without a response (the response to a goal sent just
-        after discovery can be lost, as a service's can: grasp_quality_node.clients)."""
+        probe is sent again every 5 s without a response, and its result asked again every
+        5 s without one (the response to a goal or a result request sent just after discovery
+        can be lost, as a service's can: grasp_quality_node.clients; the server keeps a
+        goal's result, so asking again is safe)."""
         ok = self.spin_until(lambda: client.server_is_ready() or not proc.alive, timeout)
         assert ok and proc.alive, proc.output()
         self.settle()
@@ -344,8 +346,11 @@ class RosClient:
             if self.spin_until(future.done, 5.0):
                 handle = future.result()
                 if handle is not None and handle.accepted:
-                    result = handle.get_result_async()
-                    assert self.spin_until(result.done, 30.0), proc.output()
+                    while True:
+                        result = handle.get_result_async()
+                        if self.spin_until(result.done, 5.0):
+                            break
+                        assert time.monotonic() < deadline, proc.output()
                 return
         raise AssertionError(f"the action server never answered a goal:\n{proc.output()}")
 
