@@ -354,3 +354,12 @@ def test_check_space_names_joints_the_hand_lacks_or_bounds_outside_its_limits():
         space = make_space(*base, coords, lo, hi)  # no hand: not checked here
         with pytest.raises(GraspInputError, match=words):
             check_space(space, hand)
+
+
+def test_an_optimize_search_without_coordinates_names_both_parameters():
+    from grasp_quality.errors import GraspInputError
+    from grasp_quality.experiments.planner import space_from_params
+
+    params = {"base_position": [0.02805, 0, 0], "base_orientation": [0.5, -0.5, -0.5, 0.5]}
+    with pytest.raises(GraspInputError, match="optimize.coordinates and grid.coordinates"):
+        space_from_params(params)

@@ -659,6 +659,11 @@ def space_from_params(params: Mapping, joints: Mapping[str, float] | None = None
         if key not in params:
             raise GraspInputError(f"optimize parameters: '{key}' missing")
     prefix = "optimize" if list(params.get("optimize.coordinates", ()) or ()) else "grid"
+    if not list(params.get("grid.coordinates", ()) or ()) and prefix == "grid":
+        raise GraspInputError(
+            "parameters optimize.coordinates and grid.coordinates: optimize: no coordinates to "
+            "vary (give optimize.coordinates, or a grid's)"
+        )
     try:
         return make_space(
             params["base_position"],
