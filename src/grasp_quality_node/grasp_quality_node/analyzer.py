@@ -156,7 +156,7 @@ PARAMETERS = {
     ),
     **params.ENGINE_PARAMETERS,  # materials_file, contact_tolerance, model_paths
 }
-#: the topic path's measure parameters (checked together, at start of use and when changed)
+#: the topic path's measure parameters (each checked when it changes; together at start, per input)
 MEASURE_PARAMETERS = ("measures", "contact_model", "gravity_direction")
 
 
