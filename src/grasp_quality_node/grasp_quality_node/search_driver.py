@@ -116,16 +116,16 @@ def local_models(
     not installed here (registered at runtime on the servers with register_object) cannot be
     pre-checked here: the pre-check is left to the servers (the config returned has precheck
     false, and `warn` says so). GraspInputError for an unknown hand, or a broken model."""
+    local = True
     try:
         hand, _ = engine.load(config.hand, config.object)
-        _check_space(config, hand)
-        return config
     except GraspInputError:
         if config.object in registry.object_ids():
             raise  # installed here, so the hand (or a model file) is at fault
         hand, _ = engine.load(config.hand, DEFAULT_OBJECT)  # the hand must be known: raises
-        _check_space(config, hand)
-    if not config.precheck:
+        local = False
+    _check_space(config, hand)
+    if local or not config.precheck:
         return config
     warn(
         f"object '{config.object}' is not installed here (registered on the servers?): no "

@@ -629,7 +629,7 @@ class SearchRun:
             try:
                 score = planner.objective_value(outcome, self.config.objective)
             except KeyError:  # the answer lacks the measure: ranked by epsilon
-                score = None
+                pass
         best = self.tally.add(
             index,
             outcome.status,
