@@ -8,6 +8,7 @@ open them.
 
 import array
 import functools
+import importlib
 import pathlib
 import re
 import struct
@@ -112,14 +113,32 @@ class _View:
 @functools.cache
 def _plan(cls: type) -> tuple:
     """(name, nested) of the fields of rclpy message class `cls` that may need converting:
-    messages and sequences of them (nested True), primitive sequences and arrays (False)."""
+    messages and sequences of them whose type holds such a field somewhere (nested True; a
+    Contact's points and vectors are passed over), primitive sequences and arrays (False)."""
     plan = []
     for name, kind in cls._fields_and_field_types.items():
-        if "/" in kind:
-            plan.append((name, True))
-        elif kind.startswith("sequence<") or kind.endswith("]"):
+        element = kind
+        if kind.startswith("sequence<"):  # sequence<pkg/Name> or sequence<double, 3>
+            element = kind[len("sequence<") : -1].split(",")[0]
+        element = element.split("[")[0]  # pkg/Name[3], double[36]
+        if "/" in element:
+            nested = _message_class(element)
+            if nested is None or _plan(nested):
+                plan.append((name, True))
+        elif element != kind:
             plan.append((name, False))
     return tuple(plan)
+
+
+@functools.cache
+def _message_class(name: str) -> type | None:
+    """The rclpy class of message type 'pkg/Name', None when it cannot be imported (its fields
+    are then walked, as any nested message's may need converting)."""
+    package, _, message = name.partition("/")
+    try:
+        return getattr(importlib.import_module(f"{package}.msg"), message)
+    except (ImportError, AttributeError):
+        return None
 
 
 def _as_rosbags(msg):

@@ -82,13 +82,17 @@ class SearchTopics:
         self.records = node.create_publisher(SearchRecord, RECORDS_TOPIC, RECORDS_QOS)
         self.progress = node.create_publisher(SearchProgress, PROGRESS_TOPIC, LATCHED)
         self.best = node.create_publisher(SearchRecord, BEST_TOPIC, LATCHED)
+        # resolved names, read once: rclpy's Publisher.topic_name asks the C handle each time
+        self.records_name = self.records.topic_name
+        self.progress_name = self.progress.topic_name
+        self.best_name = self.best.topic_name
 
     def qos(self) -> dict:
         """topic name -> offered QoS profile (for the bag's connections)."""
         return {
-            self.records.topic_name: RECORDS_QOS,
-            self.progress.topic_name: LATCHED,
-            self.best.topic_name: LATCHED,
+            self.records_name: RECORDS_QOS,
+            self.progress_name: LATCHED,
+            self.best_name: LATCHED,
         }
 
 
@@ -371,10 +375,10 @@ class SearchDriver:
             rec.quality = response.quality
         if settled.best:
             self.best_record = rec
-            self._write(self.topics.best.topic_name, rec, stamp.nanoseconds)
+            self._write(self.topics.best_name, rec, stamp.nanoseconds)
             self.topics.best.publish(rec)
         # on disk first: whatever a subscriber has seen survives a crash of this node
-        self._write(self.topics.records.topic_name, rec, stamp.nanoseconds)
+        self._write(self.topics.records_name, rec, stamp.nanoseconds)
         if self.topics.records.get_subscription_count():  # volatile: unheard when unmatched
             self.topics.records.publish(rec)
         self._progress_stale = True
@@ -413,7 +417,7 @@ class SearchDriver:
         self._progress_stale = False
         msg = self.progress()
         self._write(
-            self.topics.progress.topic_name,
+            self.topics.progress_name,
             msg,
             rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds,
         )
