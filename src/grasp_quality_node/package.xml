@@ -34,7 +34,7 @@
   <exec_depend>python3-collada</exec_depend>      <!-- collada (pycollada: trimesh reads .dae) -->
   <exec_depend>launch_ros</exec_depend>           <!-- launch/*.launch.xml -->
   <exec_depend>launch_xml</exec_depend>
-  <!-- ruamel.yaml.clib: optional, rosbags' YAML (the bag's metadata.yaml) 4 to 8 x faster with
+  <!-- ruamel.yaml.clib: optional, rosbags' YAML (the bag's metadata.yaml) about 3 x faster with
        it; python3-ruamel.yaml brings it on Debian and Ubuntu, pip installs it with
        pip install ruamel.yaml.clib==0.2.15 (requirements-core.txt pins it) -->
   <!-- mcap (the stream reader of bags.read_unfinished_mcap, grasp_search recover): no rosdep
