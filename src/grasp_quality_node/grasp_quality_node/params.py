@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import array
 import os
-import sys
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
@@ -39,6 +38,7 @@ from rclpy.exceptions import (
 )
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 
 from grasp_quality import validate
 from grasp_quality.defaults import (
@@ -277,27 +277,17 @@ def service_qos() -> QoSProfile:
     )
 
 
-def user_args(argv: Sequence[str] | None) -> list[str]:
-    """The arguments of `argv` (sys.argv by default; the program name, if any, may stay) that
-    are not ROS's: those before --ros-args, and those after the `--` that ends a --ros-args
-    section."""
-    out, ros = [], False
-    for a in list(sys.argv if argv is None else argv):
-        if a == "--ros-args":
-            ros = True
-        elif ros and a == "--":
-            ros = False
-        elif not ros:
-            out.append(a)
-    return out
-
-
 def help_text(argv: Sequence[str] | None, doc: str, table: Mapping[str, tuple]) -> str | None:
     """The node's --help text when `argv` (sys.argv by default) asks for it outside its ROS
-    arguments (-h, --help; `user_args`), else None: the module docstring `doc`'s first two
+    arguments (-h, --help; rclpy's remove_ros_args decides which those are: before --ros-args,
+    or after the `--` that ends them), else None: the module docstring `doc`'s first two
     paragraphs (what the node is, how it is run) and every parameter of `table` with its
-    default and description."""
-    if not any(a in ("-h", "--help") for a in user_args(argv)):
+    default and description. Malformed ROS arguments give None: rclpy.init reports them."""
+    try:
+        own = remove_ros_args(None if argv is None else list(argv))
+    except RuntimeError:  # rclpy's RCLInvalidROSArgsError
+        return None
+    if not any(a in ("-h", "--help") for a in own):
         return None
     paragraphs = doc.strip().split("\n\n")
     lines = ["\n\n".join(paragraphs[:2]), "", "Parameters (-p name:=value, or --params-file):"]

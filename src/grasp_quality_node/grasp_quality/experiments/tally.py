@@ -18,6 +18,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from grasp_quality.defaults import DEFAULT_OBJECTIVE
 from grasp_quality.status import RecordStatus
 
 
@@ -29,7 +30,7 @@ class Best:
     index: int
     epsilon: float
     volume: float
-    score: float = float("nan")
+    score: float
 
 
 class SearchTally:
@@ -45,7 +46,7 @@ class SearchTally:
         servers: Sequence[str] = (),
         *,
         started: float | None = None,
-        objective: str = "epsilon",
+        objective: str = DEFAULT_OBJECTIVE,
     ):
         self.total = int(total)
         self.objective = str(objective)
@@ -143,7 +144,8 @@ class SearchTally:
             point = grid[b.index]
             values = ", ".join(f"{k}={v:+.4f}" for k, v in zip(point.coordinates, point.values))
             p, q = point.position, point.quaternion
-            by = "" if self.objective == "epsilon" else f"best {self.objective} {b.score:.4g}: "
+            by = f"best {self.objective} {b.score:.4g}: "
+            by = "" if self.objective == DEFAULT_OBJECTIVE else by
             lines.append(
                 f"  force closure {self.force_closure}; {by}best epsilon {b.epsilon:.4f}, volume "
                 f"{b.volume:.4f} at grid point {b.index} ({values}): position "
