@@ -81,6 +81,43 @@ def test_half_space_bounds_are_lower_bounds_and_exact_near(hand_id, mesh):
 
 
 @pytest.mark.parametrize("hand_id", ["barrett", "dlr"])
+@pytest.mark.parametrize("fine", [False, True])
+def test_batched_bounds_are_each_shapes_bound(hand_id, fine):
+    """HalfSpaces.separations of all link shapes at once (the pre-check's) equals
+    HalfSpaces.separation shape by shape (meshes and the DLR hand's spheres), against the
+    handset's box and a fine sphere's 134 half-spaces, the hand at random poses."""
+    hand = registry.load_hand_by_id(hand_id)
+    mesh = (
+        trimesh.creation.icosphere(subdivisions=5, radius=0.035)
+        if fine
+        else registry.load_object_by_id("phone").mesh
+    )
+    scene = build_scene(hand, mesh)
+    spaces = scene.proxy if fine else scene.box
+    assert spaces is not None and (scene.proxy is not None) == fine
+    batch = scene.batch
+    assert len(batch.links) == sum(len(v) for v in scene.links.values())
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        base = np.eye(4)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        base[:3, :3] = q * np.sign(np.linalg.det(q))
+        base[:3, 3] = rng.normal(size=3) * 0.06
+        poses = {n: base @ T for n, T in link_poses(hand, {}).items()}
+        frames = np.stack([poses[n] for n in batch.links]) @ batch.origins
+        got = spaces.separations(batch, frames)
+        want = []
+        for name, entries in scene.links.items():
+            for e in entries:
+                T = poses[name] @ e.shape.origin
+                if e.shape.kind == "sphere":
+                    want.append(spaces.separation(T[:3, 3][None], float(e.shape.radius)))
+                else:
+                    want.append(spaces.separation(e.points @ T[:3, :3].T + T[:3, 3]))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("hand_id", ["barrett", "dlr"])
 def test_the_pre_check_on_a_coarse_object_skips_only_shapes_apart_from_its_box(hand_id):
     """The handset (12 triangles: no half-space proxy) and a hand at poses around, inside and
     enclosing it: the pre-check that skips shapes outside the object's AABB gives the verdicts
@@ -97,7 +134,6 @@ def test_the_pre_check_on_a_coarse_object_skips_only_shapes_apart_from_its_box(h
     links = [n for n in hand.links if hand.links[n].shapes]
     size = float(np.max(mesh.extents))
     hits = skipped = 0
-    apart = collision._apart
     for i in range(400):
         T = np.eye(4)
         q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -108,7 +144,8 @@ def test_the_pre_check_on_a_coarse_object_skips_only_shapes_apart_from_its_box(h
         assert got == penetrating_links(exact_scene, poses), (poses, got)
         hits += bool(got)
         (link,) = poses
-        skipped += any(apart(scene, e, T @ e.shape.origin) for e in scene.links[link])
+        first, n = scene.batch.first[link], len(scene.links[link])
+        skipped += bool(collision._all_apart(scene, poses)[first : first + n].any())
     assert hits > 20 and skipped > 50, (hits, skipped)
 
 

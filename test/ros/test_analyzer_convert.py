@@ -14,7 +14,7 @@ from grasp_quality.defaults import MAX_CONE_EDGES
 from grasp_quality.errors import GraspInputError
 from grasp_quality.status import PatchType
 from grasp_quality.wrench_space.quality import evaluate_contacts
-from grasp_quality_msgs.msg import Contact, GraspQuality, GraspRequest
+from grasp_quality_msgs.msg import Contact, GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp
 from grasp_quality_node import convert, markers
 
@@ -227,26 +227,6 @@ def test_topic_inputs_can_ignore_joints_the_hand_lacks():
         Pose(), js, "barrett", "phone", close=True, hand_model=hand, ignore_unknown=True
     )
     assert dropped.joints == {"spread": 0.1} and dropped.ignored == ("shoulder_pan", "elbow")
-
-
-def test_request_message_copies_the_request():
-    req = EvaluateGrasp.Request(hand="barrett", object="", as_given=True, cone_edges=4)
-    req.hand_pose.position.y = 0.015
-    req.joints.name, req.joints.position = ["spread"], [0.2]
-    rec = convert.request_msg(req)
-    assert isinstance(rec, GraspRequest)
-    assert (rec.hand, rec.object, rec.as_given, rec.cone_edges) == ("barrett", "", True, 4)
-    assert rec.hand_pose.position.y == 0.015 and list(rec.joints.name) == ["spread"]
-    req.hand_pose.position.y = 0.5  # a copy, not a view of the request
-    assert rec.hand_pose.position.y == 0.015
-    back = convert.evaluate_request(rec)
-    assert isinstance(back, EvaluateGrasp.Request)
-    assert (back.hand, back.as_given, back.cone_edges, back.hand_pose.position.y) == (
-        "barrett",
-        True,
-        4,
-        0.015,
-    )
 
 
 def test_pose_round_trip():

@@ -161,22 +161,30 @@ class Engine:
         """`precheck` of one hand on one object with the models looked up once: a function
         (position, quaternion, joints) -> links penetrating the object, as `precheck` gives,
         for the many points of one search (the model files are not located again per point;
-        a model changed on disk meanwhile is seen by the next `prechecker` or `precheck`)."""
+        a model changed on disk meanwhile is seen by the next `prechecker` or `precheck`).
+        The links' poses in the hand frame are kept for the last joint values: a grid of hand
+        poses at fixed joints computes the forward kinematics once."""
         with self._lock:
             hand, _, scene = self._models(hand_id, object_id)
+        last = {}  # joint values (items) -> link poses in the base frame, one entry
 
         def check(position, quaternion, joints=None):
             with self._lock:
                 config = make_configuration(hand, position, quaternion, joints or {})
-                return self._colliding(
-                    hand, scene, config.pose, full_joint_values(hand, config.joints)
-                )[1]
+                q = full_joint_values(hand, config.joints)
+                key = tuple(q.items())
+                in_base = last.get(key)
+                if in_base is None:
+                    last.clear()
+                    in_base = last[key] = link_poses(hand, q)
+                return self._colliding(hand, scene, config.pose, q, in_base)[1]
 
         return check
 
-    def _colliding(self, hand, scene, pose, q):
-        """(link poses in the object frame, links penetrating the object) at joints q."""
-        poses = _in_object(pose, link_poses(hand, q))
+    def _colliding(self, hand, scene, pose, q, in_base=None):
+        """(link poses in the object frame, links penetrating the object) at joints q (their
+        link poses in the base frame `in_base` when known)."""
+        poses = _in_object(pose, link_poses(hand, q) if in_base is None else in_base)
         return poses, tuple(penetrating_links(scene, poses, tolerance=self.tolerance))
 
     def evaluate(

@@ -14,8 +14,6 @@ close=..., cone_edges=...)`):
 * `request_inputs(request)`: EvaluateGrasp.Request (or a GraspRequest message) -> GraspInputs,
   with the request's defaults applied ("" hand -> "barrett", "" object -> "phone",
   cone_edges 0 -> None, i.e. the engine's default).
-* `request_msg(request)`: EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (what the
-  search records beside each answer); `evaluate_request(record)` the other way.
 
 Core results -> messages:
 
@@ -26,13 +24,13 @@ Core results -> messages:
   request the core refused.
 * `joint_state_msg(joints, stamp)`: {name: value} -> sensor_msgs/JointState.
 * `pose_msg(matrix)`: (4, 4) homogeneous matrix -> geometry_msgs/Pose (the core's
-  matrix -> quaternion); `pose_from_arrays(position, quaternion)`: the inverse of `pose_arrays`.
+  matrix -> quaternion); `pose_from_arrays(position, quaternion)`: the inverse of `pose_arrays`
+  (`set_pose(pose, position, quaternion)` in place).
 * `point_msg(v)` / `vector_msg(v)`: a 3-vector -> geometry_msgs/Point / Vector3 (markers.py too).
 """
 
 from __future__ import annotations
 
-import array
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -136,11 +134,14 @@ def pose_arrays(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
 def pose_from_arrays(position: ArrayLike, quaternion: ArrayLike) -> Pose:
     """position (3,), quaternion (4,) (x, y, z, w) -> geometry_msgs/Pose, floats as given (the
     inverse of `pose_arrays`; no normalisation)."""
-    pose = Pose()
-    pose.position = point_msg(position)
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) = (
-        float(v) for v in quaternion
-    )
+    return set_pose(Pose(), position, quaternion)
+
+
+def set_pose(pose: Pose, position: ArrayLike, quaternion: ArrayLike) -> Pose:
+    """Set geometry_msgs/Pose `pose` in place (as `pose_from_arrays` builds one); returns it."""
+    p, o = pose.position, pose.orientation
+    p.x, p.y, p.z = float(position[0]), float(position[1]), float(position[2])
+    o.x, o.y, o.z, o.w = (float(v) for v in quaternion)
     return pose
 
 
@@ -228,55 +229,6 @@ def topic_inputs(
         close=close,
         ignored=tuple(ignored),
     )
-
-
-def copy_message(msg: object) -> object:
-    """A deep copy of an rclpy message (or a list of them), slot by slot: what copy.deepcopy
-    gives, several times faster (a search copies a request into every record it writes)."""
-    if isinstance(msg, list):
-        return [_copy_value(v) for v in msg]
-    out = type(msg)()
-    for name in msg.__slots__:
-        setattr(out, name, _copy_value(getattr(msg, name)))
-    return out
-
-
-def _copy_value(value):
-    if hasattr(value, "get_fields_and_field_types") or isinstance(value, list):
-        return copy_message(value)
-    if isinstance(value, array.array):
-        return array.array(value.typecode, value)
-    if isinstance(value, np.ndarray):
-        return value.copy()
-    return value  # str, int, float, bool: immutable
-
-
-def request_msg(request: EvaluateGrasp.Request) -> GraspRequest:
-    """EvaluateGrasp.Request -> grasp_quality_msgs/GraspRequest (fields copied as sent)."""
-    msg = GraspRequest(
-        hand=request.hand,
-        object=request.object,
-        hand_pose=copy_message(request.hand_pose),
-        joints=copy_message(request.joints),
-        as_given=request.as_given,
-        cone_edges=request.cone_edges,
-    )
-    return copy_measure_fields(request, msg)
-
-
-def evaluate_request(record: GraspRequest) -> EvaluateGrasp.Request:
-    """grasp_quality_msgs/GraspRequest -> EvaluateGrasp.Request (to send a recorded request)."""
-    from grasp_quality_msgs.srv import EvaluateGrasp
-
-    req = EvaluateGrasp.Request(
-        hand=record.hand,
-        object=record.object,
-        hand_pose=copy_message(record.hand_pose),
-        joints=copy_message(record.joints),
-        as_given=record.as_given,
-        cone_edges=record.cone_edges,
-    )
-    return copy_measure_fields(record, req)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -543,14 +495,3 @@ def add_measures(
     quality.contact_model = str(getattr(evaluation, "contact_model", "") or "hard")
     quality.measures = measure_msgs(measures)
     return quality
-
-
-def copy_measure_fields(src: object, dst: object) -> object:
-    """Copy the measure fields of an EvaluateGrasp.Request / GraspRequest onto another."""
-    dst.measures = list(src.measures)
-    dst.contact_model = src.contact_model
-    dst.gravity_direction = copy_message(src.gravity_direction)
-    dst.task_wrenches = copy_message(list(src.task_wrenches))
-    for name in ("samples", "translation_sigma", "rotation_sigma", "friction_sigma", "seed"):
-        setattr(dst, name, getattr(src, name))
-    return dst

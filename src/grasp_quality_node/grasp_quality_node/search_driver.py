@@ -32,7 +32,6 @@ import rclpy.time
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosbags.rosbag2 import WriterError
-from sensor_msgs.msg import JointState
 
 from grasp_quality.defaults import DEFAULT_OBJECT, PROGRESS_PERIOD
 from grasp_quality.engine import Engine
@@ -334,25 +333,27 @@ class SearchDriver:
 
     # ---- requests and records -----------------------------------------------------------
     def request(self, index: int) -> EvaluateGrasp.Request:
-        point = self.run.point(index)
-        req = EvaluateGrasp.Request(
-            hand=self.config.hand,
-            object=self.config.object,
-            as_given=not self.config.close_fingers,
-            cone_edges=int(self.config.cone_edges),
-        )
-        req.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
-        req.joints = JointState(
-            name=list(point.joints),
-            position=[float(v) for v in point.joints.values()],
-        )
-        convert.set_measure_fields(req, self.config.measures, self.config.contact_model)
-        return req
+        """The evaluate_grasp request of grid point `index`."""
+        return self._fill_request(EvaluateGrasp.Request(), index)
+
+    def _fill_request(self, msg, index: int):
+        """Set the request fields of `msg` for point `index` in place: an EvaluateGrasp.Request,
+        or a record's GraspRequest (the same fields; a record's request is thus the one sent,
+        built again from the same point and config rather than copied). Returns msg."""
+        point, c = self.run.point(index), self.config
+        msg.hand, msg.object = c.hand, c.object
+        msg.as_given = not c.close_fingers
+        msg.cone_edges = int(c.cone_edges)
+        convert.set_pose(msg.hand_pose, point.position, point.quaternion)
+        msg.joints.name = list(point.joints)
+        msg.joints.position = [float(v) for v in point.joints.values()]
+        convert.set_measure_fields(msg, c.measures, c.contact_model)
+        return msg
 
     def _record(self, settled: Settled) -> None:
         point = self.run.point(settled.index)
         stamp = self.node.get_clock().now()
-        request, response = settled.answer if settled.answer is not None else (None, None)
+        response = settled.answer[1] if settled.answer is not None else None
         o = settled.outcome
         rec = SearchRecord(
             index=settled.index,
@@ -367,10 +368,8 @@ class SearchDriver:
         convert.set_record_status(rec, o.status)
         rec.header.frame_id = self.config.object_frame
         rec.header.stamp = stamp.to_msg()
-        rec.hand_pose = convert.pose_from_arrays(point.position, point.quaternion)
-        rec.request = convert.request_msg(
-            request if request is not None else self.request(settled.index)
-        )
+        convert.set_pose(rec.hand_pose, point.position, point.quaternion)
+        self._fill_request(rec.request, settled.index)
         if response is not None and o.status == EVALUATED:
             rec.quality = response.quality
         if settled.best:

@@ -105,6 +105,7 @@ class CollisionScene:
     proxy: HalfSpaces | None = None  # half-space bounds of the object (fine meshes only)
     proxy_queries: int = 0  # lower bounds computed from them (statistics)
     box: HalfSpaces | None = None  # the object's AABB as the six axis half-spaces
+    batch: ShapeBatch | None = None  # the link shapes as one point set (the pre-check's bounds)
 
 
 def _directions(n: int) -> np.ndarray:
@@ -127,6 +128,54 @@ class HalfSpaces:
         """A lower bound (m, may be negative: no separation shown) of the distance from the
         object to the convex hull of points (n, 3) grown by `radius`."""
         return float(np.max((self.normals @ points.T).min(axis=1) - self.offsets)) - radius
+
+    def separations(self, batch: ShapeBatch, frames: np.ndarray) -> np.ndarray:
+        """`separation` of every shape of `batch` at once: (E,) for its shape frames `frames`
+        (E, 4, 4) in the object frame (a mesh shape's vertices, a sphere's centre less its
+        radius)."""
+        owner = batch.owner
+        world = np.einsum("pij,pj->pi", frames[owner, :3, :3], batch.points)
+        world += frames[owner, :3, 3]
+        lowest = np.minimum.reduceat(world @ self.normals.T, batch.starts, axis=0)
+        return (lowest - self.offsets).max(axis=1) - batch.radii
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeBatch:
+    """Every link shape of a scene as one point set, for the half-space bounds of all at once
+    (`HalfSpaces.separations`): E shapes in `CollisionScene.links` order, P points."""
+
+    links: tuple[str, ...]  # (E,) the link of each shape
+    first: dict[str, int]  # link -> index of its first shape
+    origins: np.ndarray  # (E, 4, 4) each shape's frame in its link's frame
+    points: np.ndarray  # (P, 3) shape-frame points: a mesh's vertices, a sphere's centre
+    owner: np.ndarray  # (P,) the shape of each point
+    starts: np.ndarray  # (E,) each shape's first point
+    radii: np.ndarray  # (E,) a sphere's radius, 0 for a mesh
+
+
+def shape_batch(links: Mapping[str, list]) -> ShapeBatch:
+    """The ShapeBatch of a scene's `links` (link -> its _ShapeObj entries)."""
+    names, first, origins, points, radii = [], {}, [], [], []
+    for name, entries in links.items():
+        first[name] = len(names)
+        for e in entries:
+            names.append(name)
+            origins.append(e.shape.origin)
+            sphere = e.shape.kind == SPHERE
+            points.append(np.zeros((1, 3)) if sphere else e.points)
+            radii.append(float(e.shape.radius) if sphere else 0.0)
+    counts = [len(p) for p in points]
+    arrays = (
+        np.array(origins, dtype=float).reshape(-1, 4, 4),
+        np.concatenate(points).astype(float) if points else np.zeros((0, 3)),
+        np.repeat(np.arange(len(counts)), counts),
+        np.cumsum([0] + counts[:-1]).astype(np.intp) if counts else np.zeros(0, np.intp),
+        np.array(radii, dtype=float),
+    )
+    for a in arrays:
+        a.setflags(write=False)
+    return ShapeBatch(tuple(names), first, *arrays)
 
 
 def half_spaces(vertices: np.ndarray, directions: int = PROXY_DIRECTIONS) -> HalfSpaces:
@@ -173,6 +222,7 @@ def build_scene(hand: Hand, object_mesh: trimesh.Trimesh) -> CollisionScene:
         links,
         proxy=half_spaces(verts) if len(faces) >= PROXY_MIN_TRIANGLES else None,
         box=half_spaces(verts, directions=0),
+        batch=shape_batch(links),
     )
 
 
@@ -185,16 +235,20 @@ def _bound(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> float:
     return scene.proxy.separation(e.points @ T[:3, :3].T + T[:3, 3])
 
 
-def _apart(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> bool:
-    """Whether shape `e` (its frame at T in the object frame) and the object's convex hull are
-    disjoint by the object's half-space bounds (its AABB; the finer bounds of a fine mesh): a
+def _all_apart(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray]):
+    """(E,) bool in `scene.batch` order, or None without bounds: whether each link shape and
+    the object's convex hull are disjoint by the object's half-space bounds (its AABB; the
+    finer bounds of a fine mesh), its link at `poses_in_object` (a link left out: False). A
     cheap, exact test that the shape neither touches, nor lies inside, nor contains it."""
     spaces = scene.proxy if scene.proxy is not None else scene.box
-    if spaces is None:  # none (a scene built by hand, or a test's exact reference)
-        return False
-    if e.shape.kind == SPHERE:
-        return spaces.separation(T[:3, 3][None], float(e.shape.radius)) > 0.0
-    return spaces.separation(e.points @ T[:3, :3].T + T[:3, 3]) > 0.0
+    if spaces is None or scene.batch is None:  # a scene built by hand, a test's reference
+        return None
+    batch = scene.batch
+    if not batch.links:
+        return np.zeros(0, dtype=bool)
+    missing = np.full((4, 4), np.nan)  # NaN separations compare False: not apart
+    frames = np.stack([poses_in_object.get(n, missing) for n in batch.links]) @ batch.origins
+    return spaces.separations(batch, frames) > 0.0
 
 
 def _shape_distance(scene: CollisionScene, e: _ShapeObj, T: np.ndarray, far: float | None):
@@ -277,15 +331,17 @@ def penetrating_links(
     """
     out = []
     obj_ref = np.asarray(scene.object_mesh.vertices[0], dtype=float)
+    apart = _all_apart(scene, poses_in_object)  # the usual case of a search grid's far links
     for name, entries in scene.links.items():
         pose = poses_in_object.get(name)
         if pose is None:
             continue
         hit = False
-        for e in entries:
-            T = pose @ e.shape.origin
-            if _apart(scene, e, T):  # the usual case of a search grid's far links
+        first = scene.batch.first[name] if apart is not None else 0
+        for k, e in enumerate(entries):
+            if apart is not None and apart[first + k]:
                 continue
+            T = pose @ e.shape.origin
             e.obj.setRotation(T[:3, :3])
             e.obj.setTranslation(T[:3, 3])
             # not apart: the half-space bound (the same separation) is <= 0, so exact at once
