@@ -200,7 +200,7 @@ class SearchDriver:
         self.bag = open_bag(self.bag_path, topics.qos())
         self.bag_messages = 0
         self.best_record: SearchRecord | None = None
-        self._futures: dict = {}  # attempt id -> (future, request)
+        self._futures: dict = {}  # attempt id -> future
         self._progress_at = -float("inf")  # time.monotonic() of the last progress published
         self._progress_stale = False  # records settled since that progress
         self.timer = None
@@ -270,15 +270,14 @@ class SearchDriver:
 
     def _send(self, attempts) -> None:
         for a in attempts:
-            req = self.request(a.index)
-            future = self.clients[a.server].call_async(req)
-            self._futures[a.id] = (future, req)
+            future = self.clients[a.server].call_async(self.request(a.index))
+            self._futures[a.id] = future
             future.add_done_callback(lambda f, aid=a.id: self._on_answer(aid, f))
 
     def _forget(self, attempt) -> None:
         """Drop a given-up attempt's future here and from its client's pending requests, so
         lost requests do not pile up; an answer that still comes is dropped by rclpy."""
-        future, _ = self._futures.pop(attempt.id, (None, None))
+        future = self._futures.pop(attempt.id, None)
         if future is not None:
             self.clients[attempt.server].remove_pending_request(future)
 
@@ -286,14 +285,12 @@ class SearchDriver:
         if self.run.finished:
             return
         attempt = self.run.dispatcher.attempt(attempt_id)
-        entry = self._futures.pop(attempt_id, None)
-        if entry is None:  # lost (and forgotten) before its answer was handled
+        if self._futures.pop(attempt_id, None) is None:  # lost (forgotten) before its answer
             self.node.get_logger().debug(
                 f"answer from {attempt.server} for grid point {attempt.index} dropped: "
                 "the request was given up"
             )
             return
-        _, req = entry
         now = time.monotonic()
         exc = future.exception() if not future.cancelled() else RuntimeError("cancelled")
         if exc is not None:
@@ -316,7 +313,7 @@ class SearchDriver:
         else:
             outcome = Outcome(ERROR, message=response.message)
         # recorded (on disk) first: what was answered is never lost; then the next point
-        if self.run.answered(attempt_id, now, outcome, (req, response)):
+        if self.run.answered(attempt_id, now, outcome, response):
             self._send(self.run.dispatch(now, self._ready()))
         if self.run.finished:
             self._end()
@@ -353,7 +350,7 @@ class SearchDriver:
     def _record(self, settled: Settled) -> None:
         point = self.run.point(settled.index)
         stamp = self.node.get_clock().now()
-        response = settled.answer[1] if settled.answer is not None else None
+        response = settled.answer  # the EvaluateGrasp response (None: pre-check, failure)
         o = settled.outcome
         rec = SearchRecord(
             index=settled.index,
