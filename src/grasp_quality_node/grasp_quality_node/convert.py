@@ -268,7 +268,7 @@ def contact_msg(patch: ContactPatch, cone_edges: int) -> Contact:
         raise GraspInputError(
             f"contact on {patch.link}: unknown patch type {patch.type!r}"
         ) from None
-    msg.vertices = [point_msg(v) for v in vertices]
+    msg.vertices = [Point(x=x, y=y, z=z) for x, y, z in vertices.tolist()]  # floats as given
     position = getattr(patch, "position", None)
     msg.position = point_msg(vertices.mean(axis=0) if position is None else position)
     msg.normal = vector_msg(normal)
@@ -278,7 +278,7 @@ def contact_msg(patch: ContactPatch, cone_edges: int) -> Contact:
     else:
         msg.edges_per_vertex = 1
         edges = np.repeat(normal[None] / np.linalg.norm(normal), len(vertices), axis=0)
-    msg.cone_edges = [vector_msg(e) for e in edges]
+    msg.cone_edges = [Vector3(x=x, y=y, z=z) for x, y, z in np.asarray(edges, float).tolist()]
     return msg
 
 
