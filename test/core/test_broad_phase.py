@@ -86,6 +86,9 @@ def test_batched_bounds_are_each_shapes_bound(hand_id, fine):
     """HalfSpaces.separations of all link shapes at once (the pre-check's) equals
     HalfSpaces.separation shape by shape (meshes and the DLR hand's spheres), against the
     handset's box and a fine sphere's 134 half-spaces, the hand at random poses."""
+    from grasp_quality.contact import collision
+    from grasp_quality.model.shapes import SPHERE
+
     hand = registry.load_hand_by_id(hand_id)
     mesh = (
         trimesh.creation.icosphere(subdivisions=5, radius=0.035)
@@ -110,11 +113,18 @@ def test_batched_bounds_are_each_shapes_bound(hand_id, fine):
         for name, entries in scene.links.items():
             for e in entries:
                 T = poses[name] @ e.shape.origin
-                if e.shape.kind == "sphere":
+                if e.shape.kind == SPHERE:
                     want.append(spaces.separation(T[:3, 3][None], float(e.shape.radius)))
                 else:
                     want.append(spaces.separation(e.points @ T[:3, :3].T + T[:3, 3]))
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        # the pre-check's own call: the same verdicts; a link left out is never apart
+        left_out = str(rng.choice(batch.links))
+        del poses[left_out]
+        apart = collision._all_apart(scene, poses)
+        expected = np.asarray(want) > 0.0
+        expected[[n == left_out for n in batch.links]] = False
+        np.testing.assert_array_equal(apart, expected)
 
 
 @pytest.mark.parametrize("hand_id", ["barrett", "dlr"])

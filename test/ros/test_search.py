@@ -143,7 +143,14 @@ def check_records(records, expected):
         if r.status == "evaluated":
             assert r.server and r.quality.status == "ok" and r.quality.contacts
             assert r.quality.epsilon >= 0.0 and r.quality.volume >= 0.0
-            assert r.quality.hand_pose.position.x == pytest.approx(r.hand_pose.position.x)
+            # the server evaluated the recorded request: its pose and its spread
+            q, sent = r.quality.hand_pose, r.request.hand_pose
+            for a, b in ((q.position, sent.position), (q.orientation, sent.orientation)):
+                fields = ("x", "y", "z", "w") if hasattr(a, "w") else ("x", "y", "z")
+                for f in fields:
+                    assert getattr(a, f) == pytest.approx(getattr(b, f), abs=1e-12), (r.index, f)
+            final = dict(zip(r.quality.joint_state.name, r.quality.joint_state.position))
+            assert final["spread"] == pytest.approx(r.request.joints.position[0], abs=1e-12)
         else:
             assert r.server == "" and "pre-check" in r.message and not r.quality.contacts
 

@@ -177,6 +177,8 @@ class Engine:
                 if in_base is None:
                     last.clear()
                     in_base = last[key] = link_poses(hand, q)
+                    for T in in_base.values():  # shared by the next points: read-only
+                        T.setflags(write=False)
                 return self._colliding(hand, scene, config.pose, q, in_base)[1]
 
         return check

@@ -433,10 +433,11 @@ def measure_request_of(request: EvaluateGrasp.Request | GraspRequest) -> Measure
 
 
 def set_measure_fields(
-    request: EvaluateGrasp.Request, measures: MeasureRequest, contact_model: str
-) -> EvaluateGrasp.Request:
-    """Set the measure fields of `request` from a validated MeasureRequest (the inverse of
-    `measure_request_of`; a search sends its configured measures with every point)."""
+    request: EvaluateGrasp.Request | GraspRequest, measures: MeasureRequest, contact_model: str
+) -> EvaluateGrasp.Request | GraspRequest:
+    """Set the measure fields of `request` (an EvaluateGrasp.Request or a GraspRequest: the
+    same fields) from a validated MeasureRequest (the inverse of `measure_request_of`; a search
+    sends its configured measures with every point and records them)."""
     request.measures = [str(n) for n in measures.names]
     request.contact_model = str(contact_model)
     g = measures.gravity_direction

@@ -49,7 +49,7 @@ from grasp_quality.experiments.search import (
 )
 from grasp_quality.model import registry
 from grasp_quality.status import Status
-from grasp_quality_msgs.msg import SearchProgress, SearchRecord
+from grasp_quality_msgs.msg import GraspRequest, SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
 
 from . import bags, convert, params
@@ -333,7 +333,9 @@ class SearchDriver:
         """The evaluate_grasp request of grid point `index`."""
         return self._fill_request(EvaluateGrasp.Request(), index)
 
-    def _fill_request(self, msg, index: int):
+    def _fill_request(
+        self, msg: EvaluateGrasp.Request | GraspRequest, index: int
+    ) -> EvaluateGrasp.Request | GraspRequest:
         """Set the request fields of `msg` for point `index` in place: an EvaluateGrasp.Request,
         or a record's GraspRequest (the same fields; a record's request is thus the one sent,
         built again from the same point and config rather than copied). Returns msg."""

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import fcl
 import numpy as np
@@ -130,9 +131,9 @@ class HalfSpaces:
         return float(np.max((self.normals @ points.T).min(axis=1) - self.offsets)) - radius
 
     def separations(self, batch: ShapeBatch, frames: np.ndarray) -> np.ndarray:
-        """`separation` of every shape of `batch` at once: (E,) for its shape frames `frames`
-        (E, 4, 4) in the object frame (a mesh shape's vertices, a sphere's centre less its
-        radius)."""
+        """`separation` of every shape of `batch` at once: (E,) lower bounds (m, may be
+        negative) for its shape frames `frames` (E, 4, 4) in the object frame (a mesh shape's
+        vertices, a sphere's centre less its radius; NaN for a NaN frame)."""
         owner = batch.owner
         world = np.einsum("pij,pj->pi", frames[owner, :3, :3], batch.points)
         world += frames[owner, :3, 3]
@@ -146,12 +147,12 @@ class ShapeBatch:
     (`HalfSpaces.separations`): E shapes in `CollisionScene.links` order, P points."""
 
     links: tuple[str, ...]  # (E,) the link of each shape
-    first: dict[str, int]  # link -> index of its first shape
-    origins: np.ndarray  # (E, 4, 4) each shape's frame in its link's frame
-    points: np.ndarray  # (P, 3) shape-frame points: a mesh's vertices, a sphere's centre
+    first: Mapping[str, int]  # link -> index of its first shape (read-only)
+    origins: np.ndarray  # (E, 4, 4) each shape's frame in its link's frame, metres
+    points: np.ndarray  # (P, 3) shape-frame points, metres: a mesh's vertices, a sphere's centre
     owner: np.ndarray  # (P,) the shape of each point
     starts: np.ndarray  # (E,) each shape's first point
-    radii: np.ndarray  # (E,) a sphere's radius, 0 for a mesh
+    radii: np.ndarray  # (E,) a sphere's radius, 0 for a mesh, metres
 
 
 def shape_batch(links: Mapping[str, list]) -> ShapeBatch:
@@ -163,7 +164,12 @@ def shape_batch(links: Mapping[str, list]) -> ShapeBatch:
             names.append(name)
             origins.append(e.shape.origin)
             sphere = e.shape.kind == SPHERE
-            points.append(np.zeros((1, 3)) if sphere else e.points)
+            if sphere:
+                points.append(np.zeros((1, 3)))
+            elif len(e.points):
+                points.append(e.points)
+            else:  # no vertices, no bound: a NaN point, never apart (fcl decides)
+                points.append(np.full((1, 3), np.nan))
             radii.append(float(e.shape.radius) if sphere else 0.0)
     counts = [len(p) for p in points]
     arrays = (
@@ -175,7 +181,7 @@ def shape_batch(links: Mapping[str, list]) -> ShapeBatch:
     )
     for a in arrays:
         a.setflags(write=False)
-    return ShapeBatch(tuple(names), first, *arrays)
+    return ShapeBatch(tuple(names), MappingProxyType(first), *arrays)
 
 
 def half_spaces(vertices: np.ndarray, directions: int = PROXY_DIRECTIONS) -> HalfSpaces:
@@ -235,7 +241,9 @@ def _bound(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> float:
     return scene.proxy.separation(e.points @ T[:3, :3].T + T[:3, 3])
 
 
-def _all_apart(scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray]):
+def _all_apart(
+    scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray]
+) -> np.ndarray | None:
     """(E,) bool in `scene.batch` order, or None without bounds: whether each link shape and
     the object's convex hull are disjoint by the object's half-space bounds (its AABB; the
     finer bounds of a fine mesh), its link at `poses_in_object` (a link left out: False). A
@@ -359,7 +367,6 @@ def penetrating_links(
                 hit = True
                 break
             if not e.solid:
-                T = pose @ e.shape.origin
                 p = T[:3, :3].T @ (obj_ref - T[:3, 3])
                 if (
                     np.all(p >= e.bounds[0])
