@@ -140,6 +140,23 @@ def test_ament_prefix_share_is_a_root(tmp_path, monkeypatch):
     assert roots.index(tmp_path / "share" / "hand_description") < roots.index(SOURCE_ROOT)
 
 
+def test_a_root_named_twice_or_through_a_symlink_is_searched_once(tmp_path, monkeypatch):
+    """model_roots drops a root named again (another spelling, a symlink to it), keeps the first
+    spelling and its order, and leaves out what is not a directory (a file, a missing path)."""
+    root = tmp_path / "models"
+    _user_object(root, "crate")
+    (tmp_path / "link").symlink_to(root, target_is_directory=True)
+    (tmp_path / "file").write_text("not a root")
+    spellings = [root, tmp_path / "link", tmp_path / "models" / ".." / "models", tmp_path / "file"]
+    spellings.append(tmp_path / "missing")
+    monkeypatch.setenv(registry.MODEL_PATH_ENV, os.pathsep.join(str(p) for p in spellings))
+    roots = registry.model_roots()
+    assert roots[0] == root and roots.count(root) == 1
+    assert not {tmp_path / "link", tmp_path / "file", tmp_path / "missing"} & set(roots)
+    assert len(roots) == len({r.resolve() for r in roots})  # no directory twice
+    assert "crate" in registry.object_ids()
+
+
 def test_user_object_with_unknown_material_is_rejected(tmp_path, monkeypatch):
     _user_object(tmp_path, "odd", material="unobtainium")
     monkeypatch.setenv(registry.MODEL_PATH_ENV, str(tmp_path))

@@ -34,6 +34,7 @@ share/grasp_quality_node/config/materials.yaml in AMENT_PREFIX_PATH, else
 from __future__ import annotations
 
 import os
+import stat
 from pathlib import Path
 
 from grasp_quality.errors import GraspInputError
@@ -52,28 +53,36 @@ SOURCE_MODEL_ROOT = _HERE.parents[3] / "hand_description"
 SOURCE_MATERIALS = _HERE.parents[4] / "config" / "materials.yaml"
 
 
+def _env_strings(name: str) -> list[str]:
+    return [p for p in os.environ.get(name, "").split(os.pathsep) if p.strip()]
+
+
 def _env_dirs(name: str) -> list[Path]:
-    value = os.environ.get(name, "")
-    return [Path(p) for p in value.split(os.pathsep) if p.strip()]
+    return [Path(p) for p in _env_strings(name)]
 
 
 def model_roots() -> tuple[Path, ...]:
     """The existing model roots, in search order (duplicates removed)."""
-    candidates = list(_env_dirs(MODEL_PATH_ENV))
+    # strings until a root is kept, one stat per candidate (symlinks followed): a directory is
+    # the same root by its device and inode. Every model lookup asks (each evaluation), so no
+    # realpath walk of every component and no Path per candidate.
+    candidates = _env_strings(MODEL_PATH_ENV)
     candidates += [
-        prefix / "share" / "hand_description" for prefix in _env_dirs("AMENT_PREFIX_PATH")
+        os.path.join(prefix, "share", "hand_description")
+        for prefix in _env_strings("AMENT_PREFIX_PATH")
     ]
-    candidates.append(SOURCE_MODEL_ROOT)
+    candidates.append(str(SOURCE_MODEL_ROOT))
     roots, seen = [], set()
     for c in candidates:
         try:
-            key = c.resolve()
-        except OSError:
+            st = os.stat(c)
+        except (OSError, ValueError):
             continue
-        if key in seen or not c.is_dir():
+        key = (st.st_dev, st.st_ino)
+        if key in seen or not stat.S_ISDIR(st.st_mode):
             continue
         seen.add(key)
-        roots.append(c)
+        roots.append(Path(c))
     return tuple(roots)
 
 
