@@ -278,7 +278,7 @@ def contact_msg(patch: ContactPatch, cone_edges: int) -> Contact:
     else:
         msg.edges_per_vertex = 1
         edges = np.repeat(normal[None] / np.linalg.norm(normal), len(vertices), axis=0)
-    msg.cone_edges = [Vector3(x=x, y=y, z=z) for x, y, z in np.asarray(edges, float).tolist()]
+    msg.cone_edges = [Vector3(x=x, y=y, z=z) for x, y, z in edges.tolist()]
     return msg
 
 

@@ -241,6 +241,11 @@ def _bound(scene: CollisionScene, e: _ShapeObj, T: np.ndarray) -> float:
     return scene.proxy.separation(e.points @ T[:3, :3].T + T[:3, 3])
 
 
+#: the frame of a link left out of the poses: its NaN separations compare False (not apart)
+_NO_POSE = np.full((4, 4), np.nan)
+_NO_POSE.setflags(write=False)
+
+
 def _all_apart(
     scene: CollisionScene, poses_in_object: Mapping[str, np.ndarray]
 ) -> np.ndarray | None:
@@ -254,8 +259,7 @@ def _all_apart(
     batch = scene.batch
     if not batch.links:
         return np.zeros(0, dtype=bool)
-    missing = np.full((4, 4), np.nan)  # NaN separations compare False: not apart
-    frames = np.stack([poses_in_object.get(n, missing) for n in batch.links]) @ batch.origins
+    frames = np.stack([poses_in_object.get(n, _NO_POSE) for n in batch.links]) @ batch.origins
     return spaces.separations(batch, frames) > 0.0
 
 

@@ -144,8 +144,9 @@ class SearchTally:
             point = grid[b.index]
             values = ", ".join(f"{k}={v:+.4f}" for k, v in zip(point.coordinates, point.values))
             p, q = point.position, point.quaternion
-            by = f"best {self.objective} {b.score:.4g}: "
-            by = "" if self.objective == DEFAULT_OBJECTIVE else by
+            by = ""  # the default objective is epsilon itself, given below
+            if self.objective != DEFAULT_OBJECTIVE:
+                by = f"best {self.objective} {b.score:.4g}: "
             lines.append(
                 f"  force closure {self.force_closure}; {by}best epsilon {b.epsilon:.4f}, volume "
                 f"{b.volume:.4f} at grid point {b.index} ({values}): position "
