@@ -38,9 +38,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "grasp_analyzer = grasp_quality_node.analyzer:main",
-            "grasp_search = grasp_quality_node.search_node:main",
-            "grasp_search_server = grasp_quality_node.search_server:main",
+            "grasp_analyzer = grasp_quality_node.startup:grasp_analyzer",
+            "grasp_search = grasp_quality_node.startup:grasp_search",
+            "grasp_search_server = grasp_quality_node.startup:grasp_search_server",
             "evaluate_grasp = grasp_quality_node.call:main",
         ],
     },

@@ -205,7 +205,7 @@ def test_object_frame_empty_or_oversized_is_refused_at_start(launch_node, value)
 def test_the_analyzer_uses_its_fast_dds_profile_unless_one_is_configured():
     from xml.etree import ElementTree
 
-    from grasp_quality_node.analyzer import use_bounded_dds_memory
+    from grasp_quality_node.startup import use_bounded_dds_memory
 
     env = {"AMENT_PREFIX_PATH": os.environ.get("AMENT_PREFIX_PATH", "")}
     profile = use_bounded_dds_memory(env)

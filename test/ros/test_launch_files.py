@@ -295,9 +295,10 @@ def _node_matches(key, fqn):
 
 
 def entry_point_module(pkg, exe):
-    """The module of console script `exe` of `pkg` (from its installed entry_points.txt; after
-    `colcon build --symlink-install` the egg-info is in the build directory its .egg-link
-    names)."""
+    """The node module of console script `exe` of `pkg` (from its installed entry_points.txt;
+    after `colcon build --symlink-install` the egg-info is in the build directory its .egg-link
+    names): the entry function's `node_module` when it has one (grasp_quality_node.startup's
+    entry points start the node's module after the DDS participant), else the entry's module."""
     prefix = package_prefix(pkg)
     site = sorted((prefix / "lib").glob("python3*/site-packages"))
     infos = [i for d in site for i in d.glob("*.egg-info/entry_points.txt")]
@@ -308,7 +309,9 @@ def entry_point_module(pkg, exe):
         parser = configparser.ConfigParser()
         parser.read(info)
         if parser.has_option("console_scripts", exe):
-            return parser.get("console_scripts", exe).split(":")[0].strip()
+            module, _, function = parser.get("console_scripts", exe).partition(":")
+            entry = getattr(importlib.import_module(module.strip()), function.strip(), None)
+            return getattr(entry, "node_module", module.strip())
     return None
 
 

@@ -65,11 +65,8 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import os
 import sys
 import traceback
-from collections.abc import MutableMapping
-from pathlib import Path
 
 import rclpy
 from geometry_msgs.msg import PoseStamped
@@ -100,7 +97,7 @@ from grasp_quality.wrench_space.slices import standard_slices
 from grasp_quality_msgs.msg import GraspQuality
 from grasp_quality_msgs.srv import EvaluateGrasp, RegisterObject
 
-from . import convert, markers, params
+from . import convert, markers, params, startup
 from .params import ConfigError
 
 NODE_NAME = "grasp_analyzer"
@@ -596,42 +593,17 @@ def release_freed_memory() -> None:
         trim(0)
 
 
-#: The Fast DDS profile of the node (config/fastdds.xml): received samples' memory is freed
-#: when they are released, instead of kept at the size of the largest sample ever received.
-DDS_PROFILE = "fastdds.xml"
-_DDS_ENV = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
-
-
-def use_bounded_dds_memory(environ: MutableMapping[str, str] = os.environ) -> Path | None:
-    """Before rclpy.init: with Fast DDS (the default RMW), use config/fastdds.xml (history
-    memory DYNAMIC), unless the user configured Fast DDS (a profiles file or
-    RMW_FASTRTPS_USE_QOS_FROM_XML set): theirs wins. Returns the profile used, or None."""
-    if not environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp").startswith("rmw_fastrtps"):
-        return None
-    if any(environ.get(k) for k in (*_DDS_ENV, "RMW_FASTRTPS_USE_QOS_FROM_XML")):
-        return None
-    prefixes = [p for p in environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    candidates = [Path(p, "share", "grasp_quality_node", "config", DDS_PROFILE) for p in prefixes]
-    candidates.append(Path(__file__).resolve().parents[3] / "config" / DDS_PROFILE)
-    for path in candidates:
-        if path.is_file():
-            environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
-            environ["RMW_FASTRTPS_USE_QOS_FROM_XML"] = "1"
-            return path
-    return None
-
-
 def main(args: list[str] | None = None) -> int:
     text = params.help_text(args, __doc__, PARAMETERS)
     if text is not None:
         print(text)
         return 0
-    profile = use_bounded_dds_memory()
-    rclpy.init(args=args)
+    profile = startup.init(args, bounded_memory=True)
     node = None
     code = 0
     try:
         node = GraspAnalyzer()
+        startup.release()
         if profile is not None:
             node.get_logger().info(f"Fast DDS profile {profile} (history memory DYNAMIC)")
         rclpy.spin(node)

@@ -71,7 +71,7 @@ from grasp_quality.experiments.search import (
     read_config,
 )
 
-from . import bags, params
+from . import bags, params, startup
 from .params import ConfigError
 from .search_driver import SearchDriver, SearchTopics, local_models, make_clients
 
@@ -329,13 +329,14 @@ def main(args: Sequence[str] | None = None) -> int:
         print("\n  grasp_search --recover BAG_DIR [OUT_DIR]: rebuild the bag of a killed search")
         return 0
 
-    rclpy.init(args=args)
+    startup.init(args)
     node = None
     code = 0
     interrupted = False
     bar = ProgressBar()
     try:
         node = GraspSearch(progress=bar)
+        startup.release()
         node.start()
         while rclpy.ok() and not node.finished:
             rclpy.spin_once(node, timeout_sec=0.1)

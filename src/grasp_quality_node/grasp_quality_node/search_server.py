@@ -52,7 +52,7 @@ from grasp_quality.experiments.search import SearchConfig, default_bag_path, rea
 from grasp_quality.status import RecordStatus
 from grasp_quality_msgs.action import SearchGrasps
 
-from . import params, search_node
+from . import params, search_node, startup
 from .params import ConfigError
 from .search_driver import SearchDriver, SearchTopics, local_models, make_clients
 
@@ -255,11 +255,12 @@ def main(args: Sequence[str] | None = None) -> int:
     if text is not None:
         print(text)
         return 0
-    rclpy.init(args=args)
+    startup.init(args)
     node = None
     code = 0
     try:
         node = GraspSearchServer()
+        startup.release()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

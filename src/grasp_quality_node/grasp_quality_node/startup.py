@@ -1,0 +1,140 @@
+"""Start-up of the node executables: the DDS participant is created before the core is imported.
+
+A node process spends about 1 s importing the core (trimesh, scipy, fcl) before it can create
+its node, and Fast DDS discovers the other participants of the domain in its own threads, not
+Python's. So the executables (`grasp_analyzer`, `grasp_search`, `grasp_search_server`: the
+console scripts point at the functions below) create their participant first, holding it with a
+hidden node, then import their module and run its `main`, which creates the real node and lets
+the hidden one go (`release`): the participant lives while any node of the process does.
+Measured on the project VM (2 cores), a client of a running analyzer, 8 starts each: created
+after the imports, its service was ready 0.05 to 2.9 s later (over 1 s in 5 of 8 starts); with
+the participant created before the imports, ready when they ended in 7 of 8 (the 8th 1.4 s).
+
+The hidden node takes no global ROS arguments (remappings, `__node`, parameter files are the
+real node's), has no rosout publisher and no parameter services. `--help` and
+`grasp_search --recover` need no ROS: they skip all of this.
+
+This module imports nothing of the core (checked by the import contracts in pyproject.toml).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+from collections.abc import Callable, MutableMapping, Sequence
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
+
+#: the hidden node that holds the participant during the imports (a leading underscore hides a
+#: node from `ros2 node list`)
+HOLD_NODE = "_grasp_quality_start"
+#: The Fast DDS profile of the analyzer (config/fastdds.xml): received samples' memory is freed
+#: when they are released, instead of kept at the size of the largest sample ever received.
+DDS_PROFILE = "fastdds.xml"
+_DDS_ENV = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
+_hold: Node | None = None
+_profile: Path | None = None
+
+
+def use_bounded_dds_memory(environ: MutableMapping[str, str] = os.environ) -> Path | None:
+    """Before rclpy.init: with Fast DDS (the default RMW), use config/fastdds.xml (history
+    memory DYNAMIC), unless the user configured Fast DDS (a profiles file or
+    RMW_FASTRTPS_USE_QOS_FROM_XML set): theirs wins. Returns the profile used, or None."""
+    if not environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp").startswith("rmw_fastrtps"):
+        return None
+    if any(environ.get(k) for k in (*_DDS_ENV, "RMW_FASTRTPS_USE_QOS_FROM_XML")):
+        return None
+    prefixes = [p for p in environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    candidates = [Path(p, "share", "grasp_quality_node", "config", DDS_PROFILE) for p in prefixes]
+    candidates.append(Path(__file__).resolve().parents[3] / "config" / DDS_PROFILE)
+    for path in candidates:
+        if path.is_file():
+            environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
+            environ["RMW_FASTRTPS_USE_QOS_FROM_XML"] = "1"
+            return path
+    return None
+
+
+def init(args: Sequence[str] | None = None, *, bounded_memory: bool = False) -> Path | None:
+    """rclpy.init for a node's `main`, unless `start` did it already. With `bounded_memory`,
+    the analyzer's Fast DDS profile first (use_bounded_dds_memory). Returns that profile (the
+    one `start` chose, when it ran), or None."""
+    global _profile
+    if _hold is None:
+        _profile = use_bounded_dds_memory() if bounded_memory else None
+        rclpy.init(args=args)
+    return _profile
+
+
+def release() -> None:
+    """Destroy the hidden node (once the real node exists, which keeps the participant)."""
+    global _hold
+    hold, _hold = _hold, None
+    if hold is not None:
+        hold.destroy_node()
+
+
+def start(
+    module: str,
+    args: Sequence[str] | None = None,
+    *,
+    bounded_memory: bool = False,
+    plain: Sequence[str] = (),
+) -> int:
+    """rclpy.init and the hidden node, then `module`'s main(args); its exit code.
+
+    Without ROS (straight to main) when `args` (sys.argv by default) ask for help outside the
+    ROS arguments or hold one of `plain`. A signal during the imports (rclpy's handlers shut the
+    context down) ends the process with 130 before any node exists.
+    """
+    global _hold
+    argv = list(sys.argv if args is None else args)
+    if not _needs_ros(argv, plain):
+        return importlib.import_module(module).main(args)
+    init(args, bounded_memory=bounded_memory)
+    _hold = Node(
+        HOLD_NODE,
+        use_global_arguments=False,
+        enable_rosout=False,
+        start_parameter_services=False,
+    )
+    try:
+        try:
+            main = importlib.import_module(module).main
+        except KeyboardInterrupt:
+            return 130
+        if not rclpy.ok():  # SIGTERM during the imports
+            return 130
+        return main(args)
+    finally:
+        release()
+        rclpy.try_shutdown()
+
+
+def _needs_ros(argv: list[str], plain: Sequence[str]) -> bool:
+    try:
+        own = remove_ros_args(argv)
+    except RuntimeError:  # malformed ROS arguments: rclpy.init reports them
+        return True
+    return not any(a in ("-h", "--help", *plain) for a in own)
+
+
+def _entry(module: str, **options) -> Callable[[Sequence[str] | None], int]:
+    """A console script's function: `start(module, args, **options)`; its `node_module` names
+    the node's module (where its PARAMETERS are)."""
+
+    def main(args: Sequence[str] | None = None) -> int:
+        return start(module, args, **options)
+
+    main.node_module = module
+    return main
+
+
+grasp_analyzer = _entry("grasp_quality_node.analyzer", bounded_memory=True)
+grasp_search = _entry("grasp_quality_node.search_node", plain=("--recover",))
+grasp_search_server = _entry("grasp_quality_node.search_server")

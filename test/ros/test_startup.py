@@ -1,0 +1,103 @@
+"""Start-up of the node executables (grasp_quality_node.startup): the DDS participant exists
+before the core is imported, held by a hidden node that goes once the real node exists; the
+start-up module itself imports nothing heavy; --help needs no ROS."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+from grasp_quality_msgs.srv import EvaluateGrasp
+from grasp_quality_node import startup
+
+HEAVY = ("grasp_quality.engine", "trimesh", "scipy", "fcl")
+
+
+def run_python(code: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ),
+        timeout=timeout,
+    )
+
+
+def test_the_startup_module_imports_nothing_heavy():
+    out = run_python(
+        f"""
+        import sys
+        import grasp_quality_node.startup
+        print(",".join(m for m in {HEAVY!r} if m in sys.modules))
+        """
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "", f"imported with the start-up module: {out.stdout.strip()}"
+
+
+def test_start_holds_the_participant_while_the_module_imports_then_main_releases_it():
+    # a stand-in node module: what its import and its main see of the context and the graph
+    out = run_python(
+        """
+        import sys, types
+        import rclpy
+        from rclpy.node import Node
+        from grasp_quality_node import startup
+
+        def names(node):
+            return sorted(n for n, _ in node.get_node_names_and_namespaces())
+
+        seen = {}
+        def main(args):
+            startup.init(args)                 # a no-op: start did it
+            node = Node("real")
+            seen["held"] = startup.HOLD_NODE in names(node)
+            startup.release()
+            seen["after"] = names(node)
+            node.destroy_node()
+            return 7
+
+        mod = types.ModuleType("stand_in_node")
+        mod.main = main
+        sys.modules["stand_in_node"] = mod
+        code = startup.start("stand_in_node", ["prog", "--ros-args", "-r", "__node:=renamed"])
+        print(code, seen["held"], seen["after"], rclpy.ok())
+        """
+    )
+    assert out.returncode == 0, out.stderr
+    code, held, after, ok = out.stdout.split(" ", 3)
+    assert code == "7" and held == "True"
+    # released: only the real node is left, renamed by the global __node remap (which the
+    # hidden node does not take); the context is shut down after main
+    assert startup.HOLD_NODE not in after and "renamed" in after and ok.strip() == "False"
+
+
+def test_help_runs_main_without_ros():
+    out = run_python(
+        """
+        import sys, types
+        import rclpy
+        from grasp_quality_node import startup
+        mod = types.ModuleType("stand_in_node")
+        mod.main = lambda args: 3 if not rclpy.ok() else 4
+        sys.modules["stand_in_node"] = mod
+        print(startup.start("stand_in_node", ["prog", "--help"]),
+              startup.start("stand_in_node", ["prog", "--recover", "x"], plain=("--recover",)))
+        """
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["3", "3"]
+
+
+def test_an_installed_node_leaves_no_hidden_node_behind(launch_node, ros):
+    proc = launch_node("grasp_analyzer", name="startup_probe", namespace="/startup_test")
+    ros.wait_for_service(EvaluateGrasp, proc.name_of("evaluate_grasp"), proc=proc)
+
+    def names():
+        return [n for n, _ in ros.node.get_node_names_and_namespaces()]
+
+    assert ros.spin_until(lambda: startup.HOLD_NODE not in names(), timeout=10), names()
+    assert names().count("startup_probe") == 1, names()
+    assert "Traceback" not in proc.output()
