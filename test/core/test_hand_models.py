@@ -504,3 +504,103 @@ def test_a_urdf_without_a_robot_name_says_which_attribute(tmp_path):
     urdf.write_text(urdf.read_text().replace('<robot name="mini">', "<robot>"))
     with pytest.raises(GraspInputError, match="lacks its required attribute 'name'"):
         load_hand(urdf, prof)
+
+
+# ------------------------------------------------------------------- vendor URDFs' own mistakes
+def _edited(tmp_path, old, new, **change):
+    urdf, prof = _write(tmp_path, **change)
+    text = urdf.read_text()
+    assert old in text
+    urdf.write_text(text.replace(old, new, 1))
+    return urdf, prof
+
+
+def test_a_joint_loop_through_the_base_is_refused_not_walked_forever(tmp_path):
+    """Every link has one parent, so no link is the child of two joints, but the joints form a
+    loop (base -> finger -> base): an error naming the joints (the tree walks never ended)."""
+    loop = '<joint name="back" type="fixed"><parent link="finger"/><child link="base"/></joint>'
+    urdf, prof = _edited(tmp_path, "</robot>", loop + "\n</robot>")
+    with pytest.raises(GraspInputError, match=r"'slide' <- 'back' form a loop|'back' <- 'slide'"):
+        load_hand(urdf, prof)
+
+
+@pytest.mark.parametrize(
+    "old, new, names",
+    [
+        (  # an unexpanded xacro file saved as .urdf
+            '<robot name="mini">',
+            '<robot name="mini" xmlns:xacro="http://www.ros.org/wiki/xacro">',
+            ["xacro file", "expand"],
+        ),
+        (  # an expression left over
+            'upper="0.03"',
+            'upper="${stroke/2}"',
+            ["line 8", "<limit upper='${stroke/2}'>", "joint 'slide'", "xacro expression"],
+        ),
+        ('<origin xyz="0 0.04 0.02"/>', '<origin xyz="0 0.04"/>', ["line 7", "joint 'slide'"]),
+        (
+            '<axis xyz="0 -1 0"/>',
+            '<axis xyz="0 -1 zero"/>',
+            ["<axis xyz='0 -1 zero'>", "3 numbers"],
+        ),
+        (
+            '<box size="0.01 0.01 0.04"/>',
+            '<box size="0.01 0.01"/>',
+            ["link 'finger'", "<box size='0.01 0.01'>", "needs 3 numbers"],
+        ),
+        ('effort="1"', 'effort="one"', ["<limit effort='one'>", "needs 1 number"]),
+    ],
+)
+def test_xacro_and_miscounted_numbers_name_the_line_and_element(tmp_path, old, new, names):
+    urdf, prof = _edited(tmp_path, old, new)
+    with pytest.raises(GraspInputError) as e:
+        load_hand(urdf, prof)
+    msg = str(e.value)
+    assert msg.startswith(str(urdf)), msg
+    for name in names:
+        assert name in msg, msg
+
+
+def test_a_hand_without_collision_geometry_is_named(tmp_path):
+    """A vendor URDF with <visual> only (Schunk's SVH ships so): every finger would close
+    through the object and every grasp would have no contacts, silently."""
+    urdf, prof = _write(tmp_path)
+    urdf.write_text(urdf.read_text().replace("collision>", "visual>"))
+    with pytest.raises(GraspInputError, match=r"no link below base_link 'base' has <collision>"):
+        load_hand(urdf, prof)
+    urdf.write_text(  # the palm has geometry, the jaw has none
+        GOOD_URDF.format(geometry="", child="finger").replace(
+            '<link name="finger"><collision><geometry></geometry></collision></link>',
+            '<link name="finger"/>',
+        )
+    )
+    with pytest.raises(GraspInputError, match=r"finger 'jaw': none of the links .* \(finger\)"):
+        load_hand(urdf, prof)
+
+
+@pytest.mark.parametrize(
+    "uri", ["file://{dir}/my%20meshes/f.stl", "file://localhost{dir}/my%20meshes/f.stl"]
+)
+def test_file_uris_are_decoded(tmp_path, uri):
+    (tmp_path / "my meshes").mkdir()
+    trimesh.creation.box((0.01, 0.01, 0.04)).export(tmp_path / "my meshes" / "f.stl")
+    geometry = f'<mesh filename="{uri.format(dir=tmp_path)}"/>'
+    hand = load_hand(*_write(tmp_path, geometry=geometry))
+    assert hand.links["finger"].shapes[0].mesh.extents == pytest.approx([0.01, 0.01, 0.04])
+
+
+def test_a_file_uri_of_another_host_is_refused(tmp_path):
+    urdf, prof = _write(tmp_path, geometry='<mesh filename="file://cad-server/meshes/f.stl"/>')
+    with pytest.raises(GraspInputError, match="names host 'cad-server'"):
+        load_hand(urdf, prof)
+
+
+def test_a_missing_path_outside_the_model_root_says_it_is_missing(tmp_path, monkeypatch):
+    """An exporting machine's absolute path (Kinova's URDFs name /Users/...): that it does not
+    exist here is the news, not only that it lies outside the root."""
+    monkeypatch.delenv("GRASP_QUALITY_ALLOW_EXTERNAL_MESHES", raising=False)
+    (tmp_path / "hand").mkdir()
+    geometry = '<mesh filename="/Users/cad/CubeSat Simulation/finger.STL"/>'
+    urdf, prof = _write(tmp_path / "hand", geometry=geometry)
+    with pytest.raises(GraspInputError, match="outside the model root .* and does not exist"):
+        load_hand(urdf, prof)

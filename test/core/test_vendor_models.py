@@ -109,8 +109,8 @@ PAD = (
 )
 
 
-def _slide(name, parent, child, axis, y, mimic=None):
-    m = f'<mimic joint="{mimic}" multiplier="1"/>' if mimic else ""
+def _slide(name, parent, child, axis, y, mimic=None, multiplier=1):
+    m = f'<mimic joint="{mimic}" multiplier="{multiplier}"/>' if mimic else ""
     return (
         f'<joint name="{name}" type="prismatic"><parent link="{parent}"/><child link="{child}"/>'
         f'<origin xyz="0 {y} 0"/><axis xyz="0 {axis} 0"/>'
@@ -137,6 +137,13 @@ def guided(models):
             _slide("jA", "hand", "left_pad", -1, 0.04)
             + _slide("jG", "hand", "guide", -1, 0.05, "jA")
             + _slide("jR", "hand", "right_pad", 1, -0.04, "jA"),
+            "  - {name: g, joints: [jA], closing_joint: jA}\n",
+        ),
+        # Robotiq's pattern: the follower declares limits [0, 0.04] but mimics with -1
+        "flipped": (
+            "",
+            _slide("jA", "hand", "left_pad", -1, 0.04)
+            + _slide("jR", "hand", "right_pad", -1, -0.04, "jA", multiplier=-1),
             "  - {name: g, joints: [jA], closing_joint: jA}\n",
         ),
         "crossed": (
@@ -170,6 +177,26 @@ def test_no_gap_when_the_jaws_both_touch(guided, hand, offset):
     ev = Engine(tolerance=TOL).evaluate(hand, "ball10", (0.0, -offset, -0.03), (0, 0, 0, 1))
     assert {p.link for p in ev.patches} == {"left_pad", "right_pad"}, ev.message
     assert "coupled" not in ev.message, ev.message
+
+
+def test_a_follower_declared_against_its_coupling_takes_the_values_it_gives(guided):
+    """Robotiq's URDFs declare a mimic follower's limits [0, x] with multiplier -1, so every
+    value the coupling gives it is <= 0: its limits take in what the coupling gives (and keep the
+    declared ones), so the closed joints the engine returns are valid input again, as a
+    joint_states of the real gripper listing every joint is."""
+    hand = registry.load_hand_by_id("flipped")
+    assert (hand.joints["jR"].lower, hand.joints["jR"].upper) == (-0.04, 0.04)
+    assert (hand.joints["jA"].lower, hand.joints["jA"].upper) == (0.0, 0.04)  # a leader: as is
+    engine = Engine(tolerance=TOL)
+    ev = engine.evaluate("flipped", "ball10", (0.0, 0.0, -0.03), (0, 0, 0, 1))
+    assert ev.status == OK and {p.link for p in ev.patches} == {"left_pad", "right_pad"}
+    assert ev.joints["jR"] == pytest.approx(-ev.joints["jA"]) and ev.joints["jR"] < 0
+    again = engine.evaluate(
+        "flipped", "ball10", (0.0, 0.0, -0.03), (0, 0, 0, 1), ev.joints, close=False
+    )
+    assert again.status == OK, again.message
+    assert again.colliding_links == ()  # the engine's own check: nothing inside the ball
+    assert {p.link for p in again.patches} == {"left_pad", "right_pad"}
 
 
 def test_a_jaw_touching_when_open_names_the_other(models):
@@ -416,3 +443,82 @@ def test_a_urdf_rooted_above_the_hand_loads_the_hand_below_base_link(models):
     assert rooted.status == plain.status == OK
     assert rooted.joints == pytest.approx(plain.joints)
     assert rooted.quality.epsilon == pytest.approx(plain.quality.epsilon)
+
+
+KEPT_URDF = """<?xml version="1.0"?><robot name="kept">
+<link name="hand"><collision><origin xyz="0 0 -0.01"/><geometry><box size="0.04 0.16 0.02"/>
+</geometry></collision></link>
+<link name="left_pad"><collision><origin xyz="0 0.005 0.03"/><geometry>
+<mesh filename="../meshes/pad.stl"/></geometry></collision></link>
+<link name="right_pad"><collision><origin xyz="0 -0.005 0.03"/><geometry>
+<mesh filename="../meshes/pad.stl"/></geometry></collision></link>
+{joints}
+</robot>"""
+
+
+@pytest.fixture
+def kept(models):
+    """A vendor package kept as shipped in the model root (its URDF under urdf/ with its own
+    file name, meshes by relative paths ../meshes/), and a hand directory holding only the
+    grasp profile."""
+    pkg = models / "kept_gripper_description"
+    (pkg / "urdf").mkdir(parents=True)
+    (pkg / "meshes").mkdir()
+    trimesh.creation.box((0.02, 0.01, 0.05)).export(pkg / "meshes" / "pad.stl")
+    joints = _slide("jA", "hand", "left_pad", -1, 0.04) + _slide(
+        "jR", "hand", "right_pad", 1, -0.04, "jA"
+    )
+    (pkg / "urdf" / "kept_gripper.urdf").write_text(KEPT_URDF.format(joints=joints))
+    d = models / "hands" / "kept"
+    d.mkdir(parents=True)
+    profile = "base_link: hand\nfingers:\n  - {name: g, joints: [jA], closing_joint: jA}\n"
+    profile += "default_material: rubber\n"
+    (d / "grasp_profile.yaml").write_text(
+        "urdf: ../../kept_gripper_description/urdf/kept_gripper.urdf\n" + profile
+    )
+    registry.clear_caches()
+    return d, profile
+
+
+def test_the_profile_names_a_vendor_urdf_kept_as_shipped(kept):
+    d, _ = kept
+    assert "kept" in registry.hand_ids()
+    hand = registry.load_hand_by_id("kept")
+    assert hand.urdf.name == "kept_gripper.urdf"
+    # the relative mesh paths resolve from the URDF's own directory
+    assert hand.links["left_pad"].shapes[0].mesh.extents == pytest.approx([0.02, 0.01, 0.05])
+    ev = Engine(tolerance=TOL).evaluate("kept", "block30", (0, 0, -0.02), (0, 0, 0, 1))
+    assert ev.status == OK and {p.link for p in ev.patches} == {"left_pad", "right_pad"}
+
+
+def test_a_hand_directory_without_its_urdf_says_what_it_holds(kept):
+    d, profile = kept
+    (d / "grasp_profile.yaml").write_text(profile)  # no urdf: key, no kept.urdf
+    shutil.copy(d.parents[1] / "kept_gripper_description/urdf/kept_gripper.urdf", d)
+    registry.clear_caches()
+    with pytest.raises(GraspInputError) as e:
+        registry.load_hand_by_id("kept")
+    msg = str(e.value)
+    assert "unknown hand id 'kept'" in msg and "its URDF kept.urdf does not exist" in msg, msg
+    assert "here: kept_gripper.urdf: name it kept.urdf or set `urdf:`" in msg, msg
+
+
+@pytest.mark.parametrize(
+    "value, match",
+    [
+        ("../../../../../../../etc/hostname", "outside the model root"),
+        ("[a.urdf]", "is not a path relative to the profile's directory"),
+        ("/abs/kept.urdf", "is not a path relative to the profile's directory"),
+    ],
+)
+def test_a_bad_profile_urdf_is_named(kept, value, match):
+    d, profile = kept
+    if value.startswith("../"):  # a file outside every root that exists
+        outside = d.parents[2] / "outside.urdf"
+        outside.write_text(KEPT_URDF)
+        value = os.path.relpath(outside, d)
+    (d / "grasp_profile.yaml").write_text(f"urdf: {value}\n" + profile)
+    (d / "kept.urdf").write_text(KEPT_URDF)  # a default beside it must not hide the problem
+    registry.clear_caches()
+    with pytest.raises(GraspInputError, match=match):
+        registry.load_hand_by_id("kept")

@@ -2,9 +2,13 @@
 
 The URDF gives links with collision geometry (box, cylinder, sphere, mesh), joints with origins,
 axes, limits and `<mimic joint= multiplier= offset=>` couplings (value = multiplier * leader +
-offset). The grasp profile names what a URDF cannot:
+offset; a follower's limits are its declared ones widened to the values its coupling gives
+over its leader's, or those alone when it declares none). The grasp profile names what a URDF
+cannot:
 
     id: myhand                 # optional; defaults to the profile's directory name
+    urdf: ../../myhand_description/urdf/myhand.urdf   # optional, relative to the profile's
+                               # directory (default: <id>.urdf beside it; inside the model root)
     base_link: palm            # the link whose pose in the object frame is the hand pose
     palm_link: palm            # the palm (a contact link like the others; informative)
     default_material: rubber   # optional; for links not listed under `materials`

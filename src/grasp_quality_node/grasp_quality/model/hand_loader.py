@@ -16,6 +16,7 @@ from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
+from urllib.parse import unquote, urlsplit
 
 import numpy as np
 
@@ -93,7 +94,13 @@ def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> tuple
     absolute or relative to the URDF's directory (package directory None). An unknown package
     is a GraspInputError naming it and every place searched."""
     if filename.startswith("file://"):
-        return Path(filename[len("file://") :]), None
+        parts = urlsplit(filename)
+        if parts.netloc not in ("", "localhost"):
+            raise GraspInputError(
+                f"{where or urdf_path}: mesh URI {filename!r} names host {parts.netloc!r}: "
+                "only local files (file:///path or file://localhost/path)"
+            )
+        return Path(unquote(parts.path)), None
     if filename.startswith("package://"):
         rest = filename[len("package://") :]
         pkg, _, rel = rest.partition("/")
@@ -184,8 +191,8 @@ def load_hand(
         raise GraspInputError(f"hand URDF {urdf_path} does not exist")
     if not profile_path.is_file():
         raise GraspInputError(f"grasp profile {profile_path} does not exist")
-    robot = _read_urdf(urdf_path)
     prof = _read_profile(profile_path)
+    robot = _read_urdf(urdf_path)
     ylinks = {}
     for yl in robot.links:
         if yl.name in ylinks:
@@ -215,6 +222,7 @@ def load_hand(
         )
     links = _read_links(ylinks, prof, _known_materials(friction_table), profile_path, urdf_path)
     fingers = _read_fingers(prof, joints, profile_path, urdf_path)
+    _check_touch(links, fingers, base_link, urdf_path)
     colors = _read_colors(prof, joints, fingers, (base_link, palm_link), ylinks, profile_path)
     links = {name: replace(link, color=colors[name]) for name, link in links.items()}
     hid = str(prof.get("id") or profile_path.resolve().parent.name)
@@ -230,6 +238,24 @@ def load_hand(
     )
 
 
+def _check_touch(links: dict[str, Link], fingers, base_link: str, urdf_path: Path) -> None:
+    """Every finger moves a link with collision geometry (else it closes through the object and
+    the grasp has no contacts, silently); a URDF with <visual> geometry only is named so."""
+    if not any(link.shapes for link in links.values()):
+        raise GraspInputError(
+            f"{urdf_path}: no link below base_link '{base_link}' has <collision> geometry "
+            "(only <visual>?): the hand cannot touch an object; add <collision> elements (the "
+            "visual meshes, or simpler shapes) to the finger links"
+        )
+    for f in fingers:
+        if not any(links[ln].shapes for ln in f.links):
+            raise GraspInputError(
+                f"{urdf_path}: finger '{f.name}': none of the links its closing joint "
+                f"'{f.closing_joint}' moves ({', '.join(f.links)}) has <collision> geometry: it "
+                "would close through the object"
+            )
+
+
 def _read_urdf(urdf_path: Path):
     """The yourdfpy robot of a well-formed URDF (yourdfpy recovers from malformed XML silently:
     lxml refuses it first); a file over MAX_MODEL_FILE_BYTES is refused unread."""
@@ -238,9 +264,10 @@ def _read_urdf(urdf_path: Path):
 
     try:
         check_size(urdf_path)
-        etree.parse(str(urdf_path))
+        tree = etree.parse(str(urdf_path))
     except Exception as e:
         raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
+    _check_urdf_text(tree, urdf_path)
     try:
         model = yourdfpy.URDF.load(
             str(urdf_path),
@@ -259,6 +286,76 @@ def _read_urdf(urdf_path: Path):
     return model.robot
 
 
+#: (element, attribute) -> the numbers it holds (URDF spec; `scale` may be one number for all
+#: three axes): checked before yourdfpy, which reports a wrong count as a numpy error
+URDF_NUMBERS = {
+    ("origin", "xyz"): (3,),
+    ("origin", "rpy"): (3,),
+    ("axis", "xyz"): (3,),
+    ("box", "size"): (3,),
+    ("mesh", "scale"): (1, 3),
+    ("sphere", "radius"): (1,),
+    ("cylinder", "radius"): (1,),
+    ("cylinder", "length"): (1,),
+    ("limit", "lower"): (1,),
+    ("limit", "upper"): (1,),
+    ("limit", "effort"): (1,),
+    ("limit", "velocity"): (1,),
+    ("mimic", "multiplier"): (1,),
+    ("mimic", "offset"): (1,),
+}
+
+
+def _check_urdf_text(tree, urdf_path: Path) -> None:
+    """Refuse, naming the line and element: an unexpanded xacro file (its namespace, or a
+    ``${...}`` / ``$(...)`` left in an attribute), and a number attribute of URDF_NUMBERS that
+    does not hold its count of numbers (NaN and infinity are numbers here: the readers refuse
+    them with their element's name)."""
+    root = tree.getroot()
+    xacro = [uri for uri in (root.nsmap or {}).values() if uri and "xacro" in uri]
+    if xacro:
+        raise GraspInputError(
+            f"{urdf_path}: a xacro file (namespace {xacro[0]}), not a URDF: expand the "
+            f"vendor's xacro first (`xacro <gripper>.urdf.xacro [arg:=value ...] > "
+            f"{urdf_path.name}`; its launch files show the arguments)"
+        )
+    for el in root.iter():
+        if not isinstance(el.tag, str):
+            continue  # comments, processing instructions
+        tag = el.tag.rsplit("}", 1)[-1]
+        for attr, value in el.attrib.items():
+            if "${" in value or "$(" in value:
+                raise GraspInputError(
+                    f"{urdf_path}: line {el.sourceline}: <{tag} {attr}={value!r}> in "
+                    f"{_element_owner(el)}: a xacro expression; expand the file with xacro first"
+                )
+            counts = URDF_NUMBERS.get((tag, attr))
+            if counts is None:
+                continue
+            words = value.split()
+            try:
+                [float(w) for w in words]
+            except ValueError:
+                words = None
+            if words is None or len(words) not in counts:
+                need = " or ".join(str(c) for c in counts)
+                raise GraspInputError(
+                    f"{urdf_path}: line {el.sourceline}: <{tag} {attr}={value!r}> in "
+                    f"{_element_owner(el)}: needs {need} number{'s' if counts[-1] > 1 else ''}"
+                )
+
+
+def _element_owner(el) -> str:
+    """'joint NAME' / 'link NAME' of the element's nearest joint or link, else the tag."""
+    node = el
+    while node is not None:
+        tag = node.tag.rsplit("}", 1)[-1] if isinstance(node.tag, str) else ""
+        if tag in ("joint", "link") and node.get("name"):
+            return f"{tag} '{node.get('name')}'"
+        node = node.getparent()
+    return f"<{el.tag}>"
+
+
 def _read_profile(profile_path: Path) -> dict:
     """The grasp profile as a mapping."""
     try:
@@ -267,6 +364,12 @@ def _read_profile(profile_path: Path) -> dict:
         raise GraspInputError(f"{profile_path}: cannot read grasp profile YAML: {e}") from e
     if not isinstance(prof, dict):
         raise GraspInputError(f"{profile_path}: the grasp profile must be a YAML mapping")
+    urdf = prof.get("urdf")
+    if urdf is not None and (not isinstance(urdf, str) or not urdf or os.path.isabs(urdf)):
+        raise GraspInputError(
+            f"{profile_path}: urdf: {validate.excerpt(urdf)} is not a path relative to the "
+            "profile's directory"
+        )
     return prof
 
 
@@ -349,18 +452,28 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                     raise GraspInputError(f"{urdf_path}: joint '{j.name}': mimic cycle")
                 seen.add(cur.name)
                 cur = joints[cur.mimic[0]]
-    while unlimited:  # leaders first (no cycles: checked above)
-        for name in [n for n in unlimited if joints[n].mimic[0] not in unlimited]:
+    # a follower's limits: the values its coupling gives over its leader's limits, and the
+    # declared ones too when it has them (vendor URDFs declare a follower's limits with the
+    # coupling's sign flipped or rounded; closing moves it by the coupling, and breakaway within
+    # the declared limits): leaders first (no cycles: checked above)
+    pending = [n for n, j in joints.items() if j.mimic is not None]
+    while pending:
+        for name in [n for n in pending if joints[n].mimic[0] not in pending]:
             j = joints[name]
             lead, mult, off = j.mimic
             ends = sorted(mult * v + off for v in (joints[lead].lower, joints[lead].upper))
-            if not all(math.isfinite(e) for e in ends):  # a continuous leader
-                raise GraspInputError(
-                    f"{urdf_path}: joint '{name}': a {j.type} joint needs <limit lower= upper=> "
-                    f"(its leader '{lead}' has no finite limits to follow)"
-                )
-            joints[name] = replace(j, lower=float(ends[0]), upper=float(ends[1]))
-            unlimited.remove(name)
+            finite = all(math.isfinite(e) for e in ends)
+            if name in unlimited:
+                if not finite:  # a continuous leader
+                    raise GraspInputError(
+                        f"{urdf_path}: joint '{name}': a {j.type} joint needs <limit lower= "
+                        f"upper=> (its leader '{lead}' has no finite limits to follow)"
+                    )
+                joints[name] = replace(j, lower=float(ends[0]), upper=float(ends[1]))
+            elif finite and j.type != "continuous":
+                lower, upper = min(j.lower, ends[0]), max(j.upper, ends[1])
+                joints[name] = replace(j, lower=float(lower), upper=float(upper))
+            pending.remove(name)
     child_of = {}
     for j in joints.values():
         if j.child in child_of:
@@ -369,7 +482,17 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                 f"('{child_of[j.child]}', '{j.name}')"
             )
         child_of[j.child] = j.name
-
+    for start in child_of:  # every link has at most one parent: a loop is a walk up that returns
+        walk, link = [], start
+        while link in child_of and child_of[link] not in walk:
+            walk.append(child_of[link])
+            link = joints[child_of[link]].parent
+        if link in child_of:
+            loop = walk[walk.index(child_of[link]) :]
+            raise GraspInputError(
+                f"{urdf_path}: the joints {' <- '.join(repr(n) for n in loop)} form a loop "
+                "(a URDF is a tree: every link but the root has one parent joint)"
+            )
     return joints
 
 

@@ -3,8 +3,10 @@ table, and the confinement of model files to their root.
 
 A model root holds
 
-    <root>/hands/<id>/<id>.urdf            the hand's URDF
-    <root>/hands/<id>/grasp_profile.yaml   its grasp profile (see hand.py)
+    <root>/hands/<id>/grasp_profile.yaml   a hand's grasp profile (see hand.py)
+    <root>/hands/<id>/<id>.urdf            its URDF, unless the profile's `urdf:` names one
+                                           (relative to the profile; a vendor's package kept
+                                           as shipped, inside the root)
     <root>/objects/<id>/<id>.yaml          an object (mesh file beside it, see objects.py)
 
 Roots, searched in this order (the first root holding an id wins, so a user's model overrides a
@@ -35,6 +37,7 @@ from __future__ import annotations
 
 import os
 import stat
+from functools import lru_cache
 from pathlib import Path
 
 from grasp_quality.errors import GraspInputError
@@ -87,9 +90,54 @@ def model_roots() -> tuple[Path, ...]:
 
 
 def _hand_files(root: Path, hid: str) -> tuple[Path, Path] | None:
+    urdf, profile = _hand_urdf(root / "hands" / hid, hid)
+    return (urdf, profile) if urdf is not None and urdf.is_file() else None
+
+
+def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path]:
+    """(the URDF of hand directory `d`, its profile): the profile's `urdf:` (relative to the
+    profile's directory), else `<id>.urdf` beside it; (None, profile) without a profile."""
+    profile = d / PROFILE_NAME
+    try:
+        st = os.stat(profile)
+    except OSError:
+        return None, profile
+    if not stat.S_ISREG(st.st_mode):
+        return None, profile
+    named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
+    return (d / named if named else d / f"{hid}.urdf"), profile
+
+
+@lru_cache(maxsize=256)
+def _profile_urdf(profile: str, _mtime_ns: int, _size: int) -> str | None:
+    """The profile's `urdf:` value (a relative path string), or None: read once per version
+    of the file (every evaluation locates its hand). A bad value is left to `hand_urdf_problem`
+    and the profile's own reader."""
+    import yaml  # local: yaml only when asked
+
+    from grasp_quality.model.yaml_files import load_yaml
+
+    try:
+        value = load_yaml(profile)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):  # the profile's reader names it
+        return None
+    urdf = value.get("urdf") if isinstance(value, dict) else None
+    return urdf if isinstance(urdf, str) and urdf and not os.path.isabs(urdf) else None
+
+
+def hand_urdf_problem(root: Path, hid: str) -> str | None:
+    """Why the directory hands/`hid` of `root` is no hand, or None (none there, or a hand)."""
     d = root / "hands" / hid
-    urdf, profile = d / f"{hid}.urdf", d / PROFILE_NAME
-    return (urdf, profile) if urdf.is_file() and profile.is_file() else None
+    if not d.is_dir():
+        return None
+    urdf, profile = _hand_urdf(d, hid)
+    if urdf is None:
+        return f"{d} has no {PROFILE_NAME}"
+    if urdf.is_file():
+        return None
+    found = sorted(p.name for p in d.glob("*.urdf"))
+    hint = f" (here: {', '.join(found)}: name it {hid}.urdf or set `urdf:` in the profile)"
+    return f"{d}: its URDF {urdf.name} does not exist{hint if found else ''}"
 
 
 def _object_file(root: Path, oid: str) -> Path | None:
@@ -136,9 +184,13 @@ def _check_id(kind: str, model_id, known: dict[str, Path]) -> Path:
         raise GraspInputError(f"{id_problem(kind, model_id)}; known {kind}s: {names}")
     if model_id not in known:
         roots = os.pathsep.join(str(r) for r in model_roots())
+        why = ""
+        if kind == "hand":
+            problems = [hand_urdf_problem(r, model_id) for r in model_roots()]
+            why = "".join(f"; {p}" for p in problems if p)
         raise GraspInputError(
             f"{unknown_id_text(kind, model_id)}; known {kind}s: {names} "
-            f"(searched {roots}; add roots with {MODEL_PATH_ENV})"
+            f"(searched {roots}; add roots with {MODEL_PATH_ENV}){why}"
         )
     return known[model_id]
 
@@ -157,8 +209,12 @@ def _find(kind: str, model_id):
 
 
 def hand_paths(hand_id: str) -> tuple[Path, Path]:
-    """(urdf, grasp profile) of the hand `hand_id`; GraspInputError for an unknown id."""
-    return _find("hand", hand_id)
+    """(urdf, grasp profile) of the hand `hand_id`; GraspInputError for an unknown id, or for
+    a URDF the profile names outside the model root (`confined`)."""
+    urdf, profile = _find("hand", hand_id)
+    if urdf.parent != profile.parent or urdf.name != f"{hand_id}.urdf":  # the profile's urdf:
+        confined(urdf, profile, f"{profile}: urdf")
+    return urdf, profile
 
 
 def object_path(object_id: str) -> Path:
@@ -203,9 +259,11 @@ def confined(
     except (OSError, RuntimeError) as exc:  # a symlink loop
         raise GraspInputError(f"{where}: cannot resolve {excerpt(str(path))}: {exc}") from None
     if not real.is_relative_to(root):
+        missing = "" if real.exists() else " and does not exist (a path of the exporting machine?)"
         raise GraspInputError(
-            f"{where}: {excerpt(str(path))} is outside the model root {root} (model files may "
-            f"name only files inside their root; set {EXTERNAL_MESHES_ENV}=1 to allow others)"
+            f"{where}: {excerpt(str(path))} is outside the model root {root}{missing} (model "
+            f"files may name only files inside their root; set {EXTERNAL_MESHES_ENV}=1 to "
+            "allow others)"
         )
     return path
 
