@@ -529,8 +529,9 @@ def test_a_joint_loop_through_the_base_is_refused_not_walked_forever(tmp_path):
     [
         (  # an unexpanded xacro file saved as .urdf
             '<robot name="mini">',
-            '<robot name="mini" xmlns:xacro="http://www.ros.org/wiki/xacro">',
-            ["xacro file", "expand"],
+            '<robot name="mini" xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+            '<xacro:property name="stroke" value="0.06"/>',
+            ["line 3", "<xacro:property>", "a xacro file", "expand"],
         ),
         (  # an expression left over
             'upper="0.03"',
@@ -559,6 +560,17 @@ def test_xacro_and_miscounted_numbers_name_the_line_and_element(tmp_path, old, n
     assert msg.startswith(str(urdf)), msg
     for name in names:
         assert name in msg, msg
+
+
+def test_xacro_output_keeps_its_namespace_and_loads(tmp_path):
+    """xacro's output keeps the root's xmlns:xacro (the Allegro hand's URDF has it): only xacro
+    elements or expressions make a file xacro."""
+    urdf, prof = _edited(
+        tmp_path,
+        '<robot name="mini">',
+        '<robot name="mini" xmlns:xacro="http://www.ros.org/wiki/xacro">',
+    )
+    assert load_hand(urdf, prof).closing_joints == ("slide",)
 
 
 def test_a_hand_without_collision_geometry_is_named(tmp_path):

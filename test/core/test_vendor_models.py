@@ -522,3 +522,104 @@ def test_a_bad_profile_urdf_is_named(kept, value, match):
     registry.clear_caches()
     with pytest.raises(GraspInputError, match=match):
         registry.load_hand_by_id("kept")
+
+
+TWO_LINK = """<?xml version="1.0"?><robot name="{name}">
+<link name="palm"><collision><origin xyz="0 0 -0.005"/><geometry><box size="0.04 0.1 0.01"/>
+</geometry></collision></link>
+<link name="proximal"><collision><origin xyz="0 0 0.025"/><geometry>
+<box size="0.01 0.01 0.05"/></geometry></collision></link>
+<link name="distal"><collision><origin xyz="0 0 0.02"/><geometry>
+<box size="0.01 0.01 0.04"/></geometry></collision></link>
+<joint name="j1" type="revolute"><parent link="palm"/><child link="proximal"/>
+<origin xyz="0 0.03 0"/><axis xyz="1 0 0"/><limit lower="0" upper="1.2" effort="1" velocity="1"/>
+</joint>
+<joint name="j2" type="revolute"><parent link="proximal"/><child link="distal"/>
+<origin xyz="0 0 0.05"/><axis xyz="1 0 0"/><limit lower="-0.2" upper="0.9" effort="1" velocity="1"/>
+</joint>
+</robot>"""
+
+
+@pytest.fixture
+def two_link(models):
+    """One finger of two revolute joints and no <mimic> (an Allegro finger's kind), bending
+    toward -y; the profile's `closes_with` (or none) per hand id."""
+    o = models / "objects" / "ball10"
+    o.mkdir(parents=True, exist_ok=True)
+    trimesh.creation.icosphere(4, radius=0.01).export(o / "ball10.stl")
+    (o / "ball10.yaml").write_text("mesh: ball10.stl\nmaterial: wood\nmass: 0.02\n")
+
+    def make(name, closes_with="", breakaway="false"):
+        d = models / "hands" / name
+        d.mkdir(parents=True)
+        (d / f"{name}.urdf").write_text(TWO_LINK.format(name=name))
+        extra = f", closes_with: {closes_with}" if closes_with else ""
+        (d / "grasp_profile.yaml").write_text(
+            "base_link: palm\nfingers:\n"
+            f"  - {{name: f, joints: [j1, j2], closing_joint: j1, breakaway: {breakaway}{extra}}}\n"
+            "default_material: rubber\n"
+        )
+        registry.clear_caches()
+        return name
+
+    return make
+
+
+def test_closes_with_moves_a_joint_the_urdf_does_not_couple(two_link):
+    """Without closes_with the distal joint stays where the caller set it (0) and the finger
+    closes as one stick; with {j2: 0.5} it follows at half the rate and stops at its own upper
+    limit (0.9) while j1 closes on to its limit (1.2 x 0.5 = 0.6 < 0.9; rate 2: 2.4 -> 0.9).
+    Far from the object nothing touches, so both run to their limits."""
+    far = (0.0, 0.5, 0.0)
+    engine = Engine(tolerance=TOL)
+    stick = engine.evaluate(two_link("stick"), "ball10", far, (0, 0, 0, 1))
+    assert stick.joints["j1"] == pytest.approx(1.2) and stick.joints["j2"] == 0.0
+    half = registry.load_hand_by_id(two_link("half", "{j2: 0.5}"))
+    assert half.settable_joints == () and half.joints["j2"].mimic == ("j1", 0.5, 0.0)
+    assert set(half.fingers[0].links) == {"proximal", "distal"}
+    ev = engine.evaluate("half", "ball10", far, (0, 0, 0, 1))
+    assert ev.joints["j1"] == pytest.approx(1.2) and ev.joints["j2"] == pytest.approx(0.6)
+    ev = engine.evaluate(two_link("double", "{j2: 2.0}"), "ball10", far, (0, 0, 0, 1))
+    assert ev.joints["j1"] == pytest.approx(1.2) and ev.joints["j2"] == pytest.approx(0.9)
+
+
+def test_closes_with_stops_when_the_following_link_touches(two_link):
+    """The finger stops when either link touches and nothing ends inside the ball (the engine's
+    own collision check on the returned joints): a ball in the distal link's path stops both
+    joints together; a ball beside the proximal link stops it, and with breakaway the distal
+    joint then closes on alone (to its limit: the ball is below its reach)."""
+    engine = Engine(tolerance=TOL)
+    # the hand pose is the palm's in the object frame: minus the ball's place in the palm frame
+    distal_path, proximal_path = (0.0, 0.0, -0.06), (0.0, -0.005, -0.025)
+    cases = (
+        ("follow", "false", distal_path, {"distal"}, False),
+        ("follow_low", "false", proximal_path, {"proximal"}, False),
+        ("follow_break", "true", proximal_path, {"proximal"}, True),
+    )
+    for name, breakaway, at, touching, broke in cases:
+        ev = engine.evaluate(two_link(name, "{j2: 1.0}", breakaway), "ball10", at, (0, 0, 0, 1))
+        assert ev.status == OK, ev.message
+        assert {p.link for p in ev.patches} == touching, (name, ev.message)
+        q1, q2 = ev.joints["j1"], ev.joints["j2"]
+        assert 0 < q1 < 1.2
+        assert (q2 == pytest.approx(0.9) and q2 > q1) if broke else q2 == pytest.approx(q1)
+        again = engine.evaluate(name, "ball10", at, (0, 0, 0, 1), ev.joints, close=False)
+        assert again.status == OK and again.colliding_links == ()
+
+
+@pytest.mark.parametrize(
+    "closes_with, match",
+    [
+        ("{j1: 1.0}", "not one of the finger's other joints"),
+        ("{nope: 1.0}", "not one of the finger's other joints"),
+        ("{j2: 0}", "rate must not be 0"),
+        ("{j2: .nan}", "not finite"),
+        ("{j2: fast}", "is not a number"),
+        ("[j2]", "must be a mapping joint -> rate"),
+    ],
+)
+def test_a_bad_closes_with_is_named(two_link, closes_with, match):
+    name = two_link("bad", closes_with)
+    with pytest.raises(GraspInputError, match=match) as e:
+        registry.load_hand_by_id(name)
+    assert "finger 'f'" in str(e.value)

@@ -63,7 +63,7 @@ from grasp_quality.contact.collision import (
 )
 from grasp_quality.defaults import DEFAULT_CONTACT_TOLERANCE
 from grasp_quality.errors import GraspInputError
-from grasp_quality.model.hand import Hand, full_joint_values, link_poses
+from grasp_quality.model.hand import Hand, follower_value, full_joint_values, link_poses
 from grasp_quality.model.shapes import SPHERE
 from grasp_quality.status import FingerStatus
 
@@ -518,10 +518,6 @@ def _explicit(hand: Hand, values: Mapping[str, float]) -> dict[str, float]:
     out = {}
     for n, v in values.items():
         j = hand.joints[n]
-        if j.mimic is None:
+        if j.mimic is None or abs(follower_value(j, values[j.mimic[0]]) - v) > 1e-12:
             out[n] = v
-        else:
-            lead, mult, off = j.mimic
-            if abs(mult * values[lead] + off - v) > 1e-12:
-                out[n] = v
     return out

@@ -19,6 +19,10 @@ cannot:
                                      # or follow it as mimic joints)
         breakaway: true        # the joint after the closing joint that mimics it keeps
                                # closing alone when the links before it are stopped
+        closes_with: {f1_distal: 0.5}   # optional: joints of the finger that follow the
+                               # closing joint at these rates (a coupling the URDF lacks:
+                               # value = open value + rate * (closing - its open value),
+                               # within the joint's limits); they become mimic joints
         closes_toward: upper   # optional: the limit the closing joint moves toward (upper,
                                # the default, or lower: a vendor gripper closed at q = lower);
                                # the hand is open at the other limit
@@ -247,7 +251,8 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
     Joints named in `values` take that value (a mimic joint named there overrides its
     coupling: breakaway sets distal joints this way). Closing joints not named take their open
     value (`Hand.open_value`: the open hand), other active joints 0 clipped to their limits;
-    mimic joints not named follow their leader: multiplier * leader + offset.
+    mimic joints not named follow their leader: multiplier * leader + offset (within their
+    limits, `follower_value`).
     """
     values = {} if values is None else values
     for name, v in values.items():
@@ -268,8 +273,7 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
         if name in values:
             v = float(values[name])
         elif j.mimic is not None:
-            lead, mult, off = j.mimic
-            v = mult * value(lead, depth + 1) + off
+            v = follower_value(j, value(j.mimic[0], depth + 1))
         elif name in closing:
             v = hand.open_value(name)
         else:
@@ -280,6 +284,14 @@ def full_joint_values(hand: Hand, values: Mapping[str, float] | None = None) -> 
     for n in hand.movable_joints:
         value(n)
     return out
+
+
+def follower_value(joint: Joint, lead_value: float) -> float:
+    """A mimic joint's value for its leader's: multiplier * leader + offset, within the joint's
+    limits (a URDF follower's limits take in every value its coupling gives, so only a profile
+    coupling, `closes_with`, stops at a limit while its leader moves on)."""
+    _, mult, off = joint.mimic
+    return min(max(mult * lead_value + off, joint.lower), joint.upper)
 
 
 def link_poses(hand: Hand, joint_values: Mapping[str, float]) -> dict[str, np.ndarray]:

@@ -221,7 +221,7 @@ def load_hand(
             f"{profile_path}: palm_link '{palm_link}' is not below base_link '{base_link}'"
         )
     links = _read_links(ylinks, prof, _known_materials(friction_table), profile_path, urdf_path)
-    fingers = _read_fingers(prof, joints, profile_path, urdf_path)
+    fingers, joints = _read_fingers(prof, joints, profile_path, urdf_path)
     _check_touch(links, fingers, base_link, urdf_path)
     colors = _read_colors(prof, joints, fingers, (base_link, palm_link), ylinks, profile_path)
     links = {name: replace(link, color=colors[name]) for name, link in links.items()}
@@ -307,22 +307,24 @@ URDF_NUMBERS = {
 
 
 def _check_urdf_text(tree, urdf_path: Path) -> None:
-    """Refuse, naming the line and element: an unexpanded xacro file (its namespace, or a
-    ``${...}`` / ``$(...)`` left in an attribute), and a number attribute of URDF_NUMBERS that
+    """Refuse, naming the line and element: an unexpanded xacro file (an element of the xacro
+    namespace, or a ``${...}`` / ``$(...)`` left in an attribute), and a number attribute of
+    URDF_NUMBERS that
     does not hold its count of numbers (NaN and infinity are numbers here: the readers refuse
     them with their element's name)."""
     root = tree.getroot()
-    xacro = [uri for uri in (root.nsmap or {}).values() if uri and "xacro" in uri]
-    if xacro:
-        raise GraspInputError(
-            f"{urdf_path}: a xacro file (namespace {xacro[0]}), not a URDF: expand the "
-            f"vendor's xacro first (`xacro <gripper>.urdf.xacro [arg:=value ...] > "
-            f"{urdf_path.name}`; its launch files show the arguments)"
-        )
     for el in root.iter():
         if not isinstance(el.tag, str):
             continue  # comments, processing instructions
         tag = el.tag.rsplit("}", 1)[-1]
+        if el.tag.startswith("{") and "xacro" in el.tag.split("}", 1)[0]:
+            # an element of the xacro namespace (xacro's output keeps the xmlns:xacro
+            # declaration, so the declaration alone says nothing)
+            raise GraspInputError(
+                f"{urdf_path}: line {el.sourceline}: <xacro:{tag}>: a xacro file, not a URDF: "
+                f"expand the vendor's xacro first (`xacro <gripper>.urdf.xacro [arg:=value ...] "
+                f"> {urdf_path.name}`; its launch files show the arguments)"
+            )
         for attr, value in el.attrib.items():
             if "${" in value or "$(" in value:
                 raise GraspInputError(
@@ -552,8 +554,10 @@ def _read_links(
 
 def _read_fingers(
     prof: dict, joints: dict[str, Joint], profile_path: Path, urdf_path: Path
-) -> tuple[Finger, ...]:
-    """The profile's fingers: joint chains, closing joints, breakaway, the links they move."""
+) -> tuple[tuple[Finger, ...], dict[str, Joint]]:
+    """The profile's fingers (joint chains, closing joints, breakaway, the links they move) and
+    the joints with the fingers' `closes_with` couplings made mimic joints."""
+    joints = dict(joints)
     fsrc = prof.get("fingers")
     if not isinstance(fsrc, list) or not fsrc:
         raise GraspInputError(f"{profile_path}: 'fingers' must be a non-empty list")
@@ -594,6 +598,14 @@ def _read_fingers(
             )
         if not (math.isfinite(cjoint.lower) and math.isfinite(cjoint.upper)):
             raise GraspInputError(f"{where}: closing_joint '{cj}' needs finite limits")
+        toward = fd.get("closes_toward", "upper")
+        if toward not in CLOSES_TOWARD:
+            raise GraspInputError(
+                f"{where}: 'closes_toward' must be one of {', '.join(CLOSES_TOWARD)}, "
+                f"got {toward!r}"
+            )
+        closing_open = cjoint.lower if toward == "upper" else cjoint.upper
+        joints.update(_closes_with(fd, fj, cj, closing_open, joints, fingers, where))
         breakaway = fd.get("breakaway", False)
         if not isinstance(breakaway, bool):
             raise GraspInputError(f"{where}: 'breakaway' must be true or false")
@@ -606,12 +618,6 @@ def _read_fingers(
             for ln in _subtree(joints, joints[jn].child):
                 if ln not in moved:
                     moved.append(ln)
-        toward = fd.get("closes_toward", "upper")
-        if toward not in CLOSES_TOWARD:
-            raise GraspInputError(
-                f"{where}: 'closes_toward' must be one of {', '.join(CLOSES_TOWARD)}, "
-                f"got {toward!r}"
-            )
         if breakaway:
             after = fj[fj.index(cj) + 1 :]
             if not any(jn in follow for jn in after):
@@ -625,8 +631,36 @@ def _read_fingers(
         raise GraspInputError(
             f"{profile_path}: closing joint(s) {', '.join(sorted(dup))} shared by two fingers"
         )
+    return tuple(fingers), joints
 
-    return tuple(fingers)
+
+def _closes_with(
+    fd: dict, fj: list[str], cj: str, closing_open: float, joints, fingers, where: str
+) -> dict[str, Joint]:
+    """A finger's `closes_with` {joint: rate} as mimic joints of its closing joint `cj` (open
+    at `closing_open`): value = open + rate * (closing - closing_open), the joint's open value
+    0 within its limits (as a settable joint's default)."""
+    given = fd.get("closes_with")
+    if given is None:
+        return {}
+    if not isinstance(given, dict) or not given:
+        raise GraspInputError(f"{where}: 'closes_with' must be a mapping joint -> rate")
+    taken = {f.closing_joint for f in fingers}
+    out = {}
+    for name, rate in given.items():
+        jw = f"{where}: closes_with: joint {validate.excerpt(name)}"
+        if name not in fj or name == cj:
+            raise GraspInputError(f"{jw} is not one of the finger's other joints")
+        j = joints[name]
+        if not j.movable or j.mimic is not None or name in taken:
+            why = "mimics another in the URDF" if j.mimic is not None else "cannot follow"
+            raise GraspInputError(f"{jw}: a {j.type} joint that {why}")
+        r = validate.number(rate, f"{jw}: rate")
+        if r == 0:
+            raise GraspInputError(f"{jw}: rate must not be 0")
+        own_open = min(max(0.0, j.lower), j.upper)
+        out[name] = replace(j, mimic=(cj, r, own_open - r * closing_open))
+    return out
 
 
 def _read_colors(
