@@ -41,7 +41,7 @@ def test_start_holds_the_participant_while_the_module_imports_then_main_releases
     # a stand-in node module: what its import and its main see of the context and the graph
     out = run_python(
         """
-        import sys, types
+        import os, sys, types
         import rclpy
         from rclpy.node import Node
         from grasp_quality_node import startup
@@ -53,7 +53,7 @@ def test_start_holds_the_participant_while_the_module_imports_then_main_releases
         def main(args):
             startup.init(args)                 # a no-op: start did it
             node = Node("real")
-            seen["held"] = startup.HOLD_NODE in names(node)
+            seen["held"] = f"{startup.HOLD_NODE}_{os.getpid()}" in names(node)
             startup.release()
             seen["after"] = names(node)
             node.destroy_node()
@@ -98,6 +98,9 @@ def test_an_installed_node_leaves_no_hidden_node_behind(launch_node, ros):
     def names():
         return [n for n, _ in ros.node.get_node_names_and_namespaces()]
 
-    assert ros.spin_until(lambda: startup.HOLD_NODE not in names(), timeout=10), names()
+    def held():
+        return [n for n in names() if n.startswith(startup.HOLD_NODE)]
+
+    assert ros.spin_until(lambda: not held(), timeout=10), names()
     assert names().count("startup_probe") == 1, names()
     assert "Traceback" not in proc.output()

@@ -30,7 +30,8 @@ from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 #: the hidden node that holds the participant during the imports (a leading underscore hides a
-#: node from `ros2 node list`)
+#: node from `ros2 node list`), named HOLD_NODE_<pid>: two processes starting at once hold
+#: nodes of different names
 HOLD_NODE = "_grasp_quality_start"
 #: The Fast DDS profile of the analyzer (config/fastdds.xml): received samples' memory is freed
 #: when they are released, instead of kept at the size of the largest sample ever received.
@@ -98,7 +99,7 @@ def start(
         return importlib.import_module(module).main(args)
     init(args, bounded_memory=bounded_memory)
     _hold = Node(
-        HOLD_NODE,
+        f"{HOLD_NODE}_{os.getpid()}",
         use_global_arguments=False,
         enable_rosout=False,
         start_parameter_services=False,
