@@ -322,3 +322,42 @@ def test_crossing_bars_are_refused():
     cross = _boxes(((0.1, 0.01, 0.01), (0, 0, 0)), ((0.01, 0.1, 0.01), (0, 0, 0)))
     with pytest.raises(GraspInputError, match="overlaps another closed body"):
         object_from_mesh("cross", cross.vertices, cross.faces, "wood", 0.1)
+
+
+def test_a_stray_speck_of_a_scan_is_refused():
+    """A 35 mm sphere and a 0.5 mm speck 25 cm away: accepted, the speck set the torque radius
+    r to 0.25 m and cut every epsilon by 82 %. A small part that meets the rest (its box does)
+    is part of the object."""
+    from grasp_quality.model.objects import object_from_mesh
+
+    speck = _spheres((0.035, 0.0, False), (0.0005, 0.25, False))
+    with pytest.raises(GraspInputError, match=r"body 2 of 2 is .* % of the largest .* stray"):
+        object_from_mesh("speck", speck.vertices, speck.faces, "wood", 0.1)
+    pin = _boxes(((0.06, 0.06, 0.02), (0, 0, 0)), ((0.002, 0.002, 0.002), (0, 0, 0.011)))
+    o = object_from_mesh("pin", pin.vertices, pin.faces, "wood", 0.1)
+    assert o.mesh.volume == pytest.approx(0.06 * 0.06 * 0.02 + 0.002**3, rel=1e-9)
+
+
+def test_a_part_wound_inside_out_is_no_cavity():
+    """A second part wound inward beside the first (a mirrored CAD part): it lies in no other
+    body, so it is no cavity; counted as one it gave a centre of mass outside the object."""
+    from grasp_quality.model.objects import object_from_mesh
+
+    handle = trimesh.creation.box((0.03, 0.15, 0.03))  # larger: the net volume stays > 0
+    part = trimesh.creation.box((0.05, 0.05, 0.03))
+    part.apply_translation([0, 0.11, 0])
+    part.invert()
+    m = trimesh.util.concatenate([handle, part])
+    with pytest.raises(GraspInputError, match="body 2 of 2 is wound inward .* no cavity"):
+        object_from_mesh("mirrored", m.vertices, m.faces, "wood", 0.1)
+
+
+def test_a_mesh_file_of_too_many_triangles_is_refused(tmp_path, monkeypatch):
+    from grasp_quality.model import objects
+
+    monkeypatch.setattr(objects, "MAX_OBJECT_FILE_TRIANGLES", 1000)
+    y = _write_obj(tmp_path, trimesh.creation.icosphere(subdivisions=3, radius=0.02))  # 1,280
+    with pytest.raises(GraspInputError, match="has 1280 triangles, more than 1000: decimate"):
+        load_object(y)
+    monkeypatch.setattr(objects, "MAX_OBJECT_FILE_TRIANGLES", 1280)
+    assert len(load_object(y).mesh.faces) == 1280

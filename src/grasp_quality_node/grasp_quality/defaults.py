@@ -155,6 +155,13 @@ CONTACT_TOLERANCE_RANGE = (1e-9, 0.05)
 MAX_OBJECT_TRIANGLES = 100_000
 #: ... and at most this many held at once: registering one more drops the oldest.
 MAX_REGISTERED_OBJECTS = 16
+#: Object mesh files: at most this many triangles (the first evaluation builds the mesh's
+#: features: about 17 s and 1.1 GB at 330,000 triangles, 70 s and 4.2 GB at 1.3 million, in
+#: which time the node answers nothing else)
+MAX_OBJECT_FILE_TRIANGLES = 500_000
+#: A closed body of an object mesh smaller than this fraction of its largest body's volume,
+#: apart from every other body (a scan's speck), is refused: it would move the torque radius r
+STRAY_BODY_VOLUME_FRACTION = 1e-3
 
 #: How evaluate_wrenches builds the hull: "fast" (a perturbed hull whose nearest facet is made
 #: exact from the original wrenches; falls back to "exact" when it cannot certify) or "exact"

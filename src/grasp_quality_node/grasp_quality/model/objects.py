@@ -26,7 +26,12 @@ import trimesh
 import yaml
 
 from grasp_quality import validate
-from grasp_quality.defaults import DEFAULT_SMOOTH_ANGLE, MAX_OBJECT_TRIANGLES
+from grasp_quality.defaults import (
+    DEFAULT_SMOOTH_ANGLE,
+    MAX_OBJECT_FILE_TRIANGLES,
+    MAX_OBJECT_TRIANGLES,
+    STRAY_BODY_VOLUME_FRACTION,
+)
 from grasp_quality.errors import GraspInputError
 from grasp_quality.geometry.features import MeshFeatures, mesh_features, smooth_surface
 from grasp_quality.geometry.polygons import winding_numbers
@@ -83,6 +88,13 @@ def _number(data: dict, key: str, where: str) -> float | None:
 
 def _load_mesh(path: Path, where: str, scale: float) -> trimesh.Trimesh:
     mesh = load_mesh(path, where, process=False)
+    if len(mesh.faces) > MAX_OBJECT_FILE_TRIANGLES:
+        raise GraspInputError(
+            f"{where}: mesh file {path} has {len(mesh.faces)} triangles, more than "
+            f"{MAX_OBJECT_FILE_TRIANGLES}: decimate it (trimesh: "
+            "mesh.simplify_quadric_decimation(face_count=100000); MeshLab: Filters > Remeshing > "
+            "Quadric Edge Collapse Decimation); contacts need no more than the curvature shows"
+        )
     return checked_mesh(mesh.vertices, mesh.faces, f"{where}: mesh file {path}", scale=scale)
 
 
@@ -195,8 +207,11 @@ def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
     bodies = mesh.submesh(components, only_watertight=False)
     lo = np.array([b.bounds[0] for b in bodies])
     hi = np.array([b.bounds[1] for b in bodies])
-    outward = np.array([b.volume > 0 for b in bodies])
+    volumes = np.array([b.volume for b in bodies])
+    outward = volumes > 0
     faces = np.array([len(b.faces) for b in bodies])
+    _inverted_bodies(bodies, outward, lo, hi, where)
+    _stray_bodies(volumes, lo, hi, where)
     # pairs (tester i outward, other j) whose boxes overlap with volume (touching boxes cannot)
     pairs = np.all(lo[:, None] < hi[None], axis=2) & np.all(hi[:, None] > lo[None], axis=2)
     np.fill_diagonal(pairs, False)
@@ -226,6 +241,50 @@ def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
                 "the overlap twice. Join them into one closed surface (a boolean union: "
                 "trimesh.boolean.union, or MeshLab's Filters > Remeshing > Boolean Union), or "
                 "wind an inner shell inward if it is a cavity"
+            )
+
+
+#: points sampled on an inward-wound body to tell a cavity from a part wound inside out
+INVERTED_SAMPLES = 16
+
+
+def _inverted_bodies(bodies, outward, lo, hi, where: str) -> None:
+    """GraspInputError for a body wound inward (negative volume) that lies inside no
+    outward-wound body: not a cavity but a part wound inside out (a mirrored CAD part), which
+    the volume and centre of mass would count as a hole and contacts as inside-out."""
+    for i in np.flatnonzero(~outward):
+        pts, _ = trimesh.sample.sample_surface(bodies[i], INVERTED_SAMPLES, seed=int(i))
+        pts = np.asarray(pts)
+        total = np.zeros(len(pts))
+        for j in np.flatnonzero(outward):
+            if np.all(lo[i] >= lo[j]) and np.all(hi[i] <= hi[j]):  # only a box around it
+                total += winding_numbers(pts, bodies[j].triangles)
+        if not np.median(total) > 0.5:
+            raise GraspInputError(
+                f"{where}: body {i + 1} of {len(bodies)} is wound inward (its triangles face "
+                "into it) but lies inside no other body, so it is no cavity: a part wound inside "
+                "out (a mirrored CAD part?) would count as a hole in the volume and centre of "
+                "mass. Fix its winding (trimesh.repair.fix_normals(mesh, multibody=True), or "
+                "MeshLab's Filters > Normals > Re-Orient all faces coherently)"
+            )
+
+
+def _stray_bodies(volumes, lo, hi, where: str) -> None:
+    """GraspInputError for an outward body of less than STRAY_BODY_VOLUME_FRACTION of the
+    largest one's volume whose box meets no other body's: a scan's speck, which would move the
+    torque radius r (the farthest vertex from the centre of mass) and so every epsilon."""
+    largest = float(volumes.max())
+    for i in np.flatnonzero((volumes > 0) & (volumes < STRAY_BODY_VOLUME_FRACTION * largest)):
+        others = np.arange(len(volumes)) != i
+        gap = np.maximum(lo[others] - hi[i], lo[i] - hi[others]).max(axis=1)
+        if np.all(gap > 0):
+            raise GraspInputError(
+                f"{where}: body {i + 1} of {len(volumes)} is {100 * volumes[i] / largest:.2g} % "
+                f"of the largest body's volume and {1e3 * float(gap.min()):.3g} mm from every "
+                "other body: a stray piece (scan debris?), which would move the centre of mass "
+                "and the torque radius r. Remove it (trimesh: keep max(mesh.split(), "
+                "key=lambda b: b.volume); MeshLab: Filters > Cleaning and Repairing > Remove "
+                "Isolated pieces)"
             )
 
 
