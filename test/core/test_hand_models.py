@@ -591,20 +591,42 @@ def test_a_hand_without_collision_geometry_is_named(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "uri", ["file://{dir}/my%20meshes/f.stl", "file://localhost{dir}/my%20meshes/f.stl"]
+    "uri",
+    [
+        "file://{dir}/my%20meshes/f.stl",
+        "file://localhost{dir}/my%20meshes/f.stl",
+        "file://{dir}/my meshes/f#2?.stl",  # '#' and '?' are file name characters here
+    ],
 )
 def test_file_uris_are_decoded(tmp_path, uri):
     (tmp_path / "my meshes").mkdir()
     trimesh.creation.box((0.01, 0.01, 0.04)).export(tmp_path / "my meshes" / "f.stl")
+    trimesh.creation.box((0.01, 0.01, 0.04)).export(tmp_path / "my meshes" / "f#2?.stl")
     geometry = f'<mesh filename="{uri.format(dir=tmp_path)}"/>'
     hand = load_hand(*_write(tmp_path, geometry=geometry))
     assert hand.links["finger"].shapes[0].mesh.extents == pytest.approx([0.01, 0.01, 0.04])
 
 
-def test_a_file_uri_of_another_host_is_refused(tmp_path):
-    urdf, prof = _write(tmp_path, geometry='<mesh filename="file://cad-server/meshes/f.stl"/>')
-    with pytest.raises(GraspInputError, match="names host 'cad-server'"):
+@pytest.mark.parametrize(
+    "uri, host", [("file://cad-server/f.stl", "cad-server"), ("file://f.stl", "f.stl")]
+)
+def test_a_file_uri_of_another_host_is_refused(tmp_path, uri, host):
+    urdf, prof = _write(tmp_path, geometry=f'<mesh filename="{uri}"/>')
+    with pytest.raises(GraspInputError, match=f"names host '{host}'"):
         load_hand(urdf, prof)
+
+
+def test_a_long_chain_of_fixed_joints_is_no_loop(tmp_path):
+    """3,000 fixed joints in a chain: no loop (the loop check walks each link up once)."""
+    urdf, prof = _write(tmp_path)
+    chain = "".join(
+        f'<link name="c{k}"/><joint name="cj{k}" type="fixed"><parent link="'
+        f'{"base" if k == 0 else f"c{k - 1}"}"/><child link="c{k}"/></joint>'
+        for k in range(3000)
+    )
+    urdf.write_text(urdf.read_text().replace("</robot>", chain + "</robot>"))
+    hand = load_hand(urdf, prof)
+    assert len(hand.joints) == 3001 and hand.joint_order[-1] == "cj2999"
 
 
 def test_a_missing_path_outside_the_model_root_says_it_is_missing(tmp_path, monkeypatch):

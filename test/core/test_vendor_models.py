@@ -549,11 +549,12 @@ def two_link(models):
     trimesh.creation.icosphere(4, radius=0.01).export(o / "ball10.stl")
     (o / "ball10.yaml").write_text("mesh: ball10.stl\nmaterial: wood\nmass: 0.02\n")
 
-    def make(name, closes_with="", breakaway="false"):
+    def make(name, closes_with="", breakaway="false", toward="upper", urdf=TWO_LINK):
         d = models / "hands" / name
         d.mkdir(parents=True)
-        (d / f"{name}.urdf").write_text(TWO_LINK.format(name=name))
+        (d / f"{name}.urdf").write_text(urdf.format(name=name))
         extra = f", closes_with: {closes_with}" if closes_with else ""
+        extra += f", closes_toward: {toward}"
         (d / "grasp_profile.yaml").write_text(
             "base_link: palm\nfingers:\n"
             f"  - {{name: f, joints: [j1, j2], closing_joint: j1, breakaway: {breakaway}{extra}}}\n"
@@ -605,6 +606,46 @@ def test_closes_with_stops_when_the_following_link_touches(two_link):
         assert (q2 == pytest.approx(0.9) and q2 > q1) if broke else q2 == pytest.approx(q1)
         again = engine.evaluate(name, "ball10", at, (0, 0, 0, 1), ev.joints, close=False)
         assert again.status == OK and again.colliding_links == ()
+
+
+def test_closes_with_near_the_object_checks_the_poses_it_reports(two_link):
+    """Rate 2: the distal joint reaches its limit (0.9) at j1 = 0.45 and stays there while j1
+    goes on. Balls placed at the tip of poses past that point: the closing must check the
+    clipped poses it returns (it checked j2 = 2 j1 beyond the limit: a contact reported with
+    the link 21 mm away, or a link ending inside the ball)."""
+    from grasp_quality.model.hand import link_poses
+
+    engine = Engine(tolerance=TOL)
+    hand = registry.load_hand_by_id(two_link("steep", "{j2: 2.0}"))
+    for j1 in (0.55, 0.8):
+        clipped = link_poses(hand, {"j1": j1, "j2": 0.9})
+        tip = (clipped["distal"] @ np.array([0, 0, 0.04 + 0.011, 1]))[:3]  # a ball beyond it
+        at = tuple(-tip)
+        ev = engine.evaluate("steep", "ball10", at, (0, 0, 0, 1))
+        assert ev.status == OK, ev.message
+        assert ev.joints["j2"] == pytest.approx(0.9) and ev.joints["j1"] > 0.45
+        assert {p.link for p in ev.patches} == {"distal"}, ev.message
+        again = engine.evaluate("steep", "ball10", at, (0, 0, 0, 1), ev.joints, close=False)
+        assert again.status == OK and again.colliding_links == ()
+
+
+def test_closes_with_from_the_open_values_either_way(two_link):
+    """A finger closed toward its lower limit (open at the upper): the follower starts at its
+    own open value when the closing joint is at its open (upper) value; a follower whose limits
+    exclude 0 starts at the nearest limit."""
+    lower = TWO_LINK.replace(
+        '<axis xyz="1 0 0"/><limit lower="0" upper="1.2"',
+        '<axis xyz="-1 0 0"/><limit lower="-1.2" upper="0"',
+    )
+    hand = registry.load_hand_by_id(two_link("low", "{j2: -1.0}", toward="lower", urdf=lower))
+    assert hand.open_value("j1") == 0.0
+    assert hand.joints["j2"].mimic == ("j1", -1.0, 0.0)
+    shifted = TWO_LINK.replace('lower="-0.2" upper="0.9"', 'lower="0.1" upper="0.9"')
+    hand = registry.load_hand_by_id(two_link("shifted", "{j2: 1.0}", urdf=shifted))
+    assert hand.joints["j2"].mimic == ("j1", 1.0, 0.1)  # open at 0.1 when j1 is open at 0
+    far = (0.0, 0.5, 0.0)
+    ev = Engine(tolerance=TOL).evaluate("low", "ball10", far, (0, 0, 0, 1))
+    assert ev.joints["j1"] == pytest.approx(-1.2) and ev.joints["j2"] == pytest.approx(0.9)
 
 
 @pytest.mark.parametrize(

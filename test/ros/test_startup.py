@@ -5,9 +5,13 @@ start-up module itself imports nothing heavy; --help needs no ROS."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import textwrap
+import time
+
+import pytest
 
 from grasp_quality_msgs.srv import EvaluateGrasp
 from grasp_quality_node import startup
@@ -104,3 +108,44 @@ def test_an_installed_node_leaves_no_hidden_node_behind(launch_node, ros):
     assert ros.spin_until(lambda: not held(), timeout=10), names()
     assert names().count("startup_probe") == 1, names()
     assert "Traceback" not in proc.output()
+
+
+SLOW_NODE = """
+import pathlib, time
+pathlib.Path({marker!r}).write_text("importing")  # the test signals once this exists
+time.sleep(30)
+def main(args):
+    return 0
+"""
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, -signal.SIGTERM)])
+def test_a_signal_during_the_imports_ends_the_process_at_once(tmp_path, sig, code):
+    """Ctrl-C while the node's module imports: exit 130 at once, no traceback; SIGTERM: the
+    process is terminated (rclpy's handlers, which would only shut the context down and let the
+    imports run on, are installed after them)."""
+    marker = tmp_path / "importing"
+    (tmp_path / "slow_node.py").write_text(SLOW_NODE.format(marker=str(marker)))
+    code_text = (
+        "import sys\n"
+        f"sys.path.insert(0, {str(tmp_path)!r})\n"
+        "from grasp_quality_node import startup\n"
+        "sys.exit(startup.start('slow_node', ['prog']))\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code_text], stderr=subprocess.PIPE, text=True, env=dict(os.environ)
+    )
+    try:
+        deadline = time.monotonic() + 30
+        while not marker.exists() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+        assert marker.exists(), proc.stderr.read() if proc.poll() is not None else "no import"
+        t = time.monotonic()
+        proc.send_signal(sig)
+        assert proc.wait(10) == code
+        assert time.monotonic() - t < 3.0
+        assert "Traceback" not in proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -11,8 +11,10 @@ after the imports, its service was ready 0.05 to 2.9 s later (over 1 s in 5 of 8
 the participant created before the imports, ready when they ended in 7 of 8 (the 8th 1.4 s).
 
 The hidden node takes no global ROS arguments (remappings, `__node`, parameter files are the
-real node's), has no rosout publisher and no parameter services. `--help` and
-`grasp_search --recover` need no ROS: they skip all of this.
+real node's), has no rosout publisher and no parameter or type-description services (rclpy
+still gives it its /parameter_events publisher). `--help` and `grasp_search --recover` need no
+ROS: they skip all of this. rclpy's signal handlers are installed after the imports: Ctrl-C
+during them exits 130 at once, SIGTERM terminates the process.
 
 This module imports nothing of the core (checked by the import contracts in pyproject.toml).
 """
@@ -27,6 +29,8 @@ from pathlib import Path
 
 import rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions, install_signal_handlers
 from rclpy.utilities import remove_ros_args
 
 #: the hidden node that holds the participant during the imports (a leading underscore hides a
@@ -61,14 +65,19 @@ def use_bounded_dds_memory(environ: MutableMapping[str, str] = os.environ) -> Pa
     return None
 
 
-def init(args: Sequence[str] | None = None, *, bounded_memory: bool = False) -> Path | None:
+def init(
+    args: Sequence[str] | None = None, *, bounded_memory: bool = False, signals: bool = True
+) -> Path | None:
     """rclpy.init for a node's `main`, unless `start` did it already. With `bounded_memory`,
-    the analyzer's Fast DDS profile first (use_bounded_dds_memory). Returns that profile (the
-    one `start` chose, when it ran), or None."""
+    the analyzer's Fast DDS profile first (use_bounded_dds_memory); without `signals`, rclpy's
+    signal handlers are not installed (`start`: during the imports Ctrl-C and SIGTERM act at
+    once, as Python's own handlers do). Returns the profile (the one `start` chose, when it
+    ran), or None."""
     global _profile
     if _hold is None:
         _profile = use_bounded_dds_memory() if bounded_memory else None
-        rclpy.init(args=args)
+        options = None if signals else SignalHandlerOptions.NO
+        rclpy.init(args=args, signal_handler_options=options)
     return _profile
 
 
@@ -90,27 +99,28 @@ def start(
     """rclpy.init and the hidden node, then `module`'s main(args); its exit code.
 
     Without ROS (straight to main) when `args` (sys.argv by default) ask for help outside the
-    ROS arguments or hold one of `plain`. A signal during the imports (rclpy's handlers shut the
-    context down) ends the process with 130 before any node exists.
+    ROS arguments or hold one of `plain`. rclpy's signal handlers are installed after the
+    imports, just before main: during them Ctrl-C ends the process at once with 130 and
+    SIGTERM terminates it, before any node exists (as before this start-up existed).
     """
     global _hold
     argv = list(sys.argv if args is None else args)
     if not _needs_ros(argv, plain):
         return importlib.import_module(module).main(args)
-    init(args, bounded_memory=bounded_memory)
+    init(args, bounded_memory=bounded_memory, signals=False)
     _hold = Node(
         f"{HOLD_NODE}_{os.getpid()}",
         use_global_arguments=False,
         enable_rosout=False,
         start_parameter_services=False,
+        parameter_overrides=[Parameter("start_type_description_service", value=False)],
     )
     try:
         try:
             main = importlib.import_module(module).main
         except KeyboardInterrupt:
             return 130
-        if not rclpy.ok():  # SIGTERM during the imports
-            return 130
+        install_signal_handlers(SignalHandlerOptions.ALL)  # what rclpy.init installs
         return main(args)
     finally:
         release()

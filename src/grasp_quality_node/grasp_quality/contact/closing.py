@@ -252,7 +252,7 @@ class _Sweep:
         self.driver = driver
         self.rates = _rates(hand, driver)
         self.t0 = self.values[driver]
-        self.base0 = {n: self.values[n] for n in self.rates}
+        self.followers = hand.followers(driver)  # each after the joint it mimics
         poses = link_poses(hand, self.values)
         moving = set(links)
         # joints to recompute: those whose child is a moving link (parents first)
@@ -270,12 +270,16 @@ class _Sweep:
     def _poses(self, t: float) -> dict[str, np.ndarray]:
         P = dict(self.fixed)
         hand = self.hand
+        # the driver at t and its followers by their couplings, within their limits (a
+        # closes_with joint stops at its limit while the driver goes on): the values that
+        # full_joint_values returns, so the poses checked are the poses reported
+        driven = {self.driver: t}
+        for n in self.followers:
+            j = hand.joints[n]
+            driven[n] = follower_value(j, driven[j.mimic[0]])
         for n in self.joints:
             j = hand.joints[n]
-            if n in self.rates:
-                q = self.base0[n] + self.rates[n] * (t - self.t0)
-            else:
-                q = self.values.get(n, 0.0)
+            q = driven[n] if n in driven else self.values.get(n, 0.0)
             P[j.child] = P[j.parent] @ j.transform(q)
         return P
 

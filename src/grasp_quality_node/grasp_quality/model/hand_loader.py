@@ -16,7 +16,7 @@ from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
-from urllib.parse import unquote, urlsplit
+from urllib.parse import unquote
 
 import numpy as np
 
@@ -94,13 +94,16 @@ def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> tuple
     absolute or relative to the URDF's directory (package directory None). An unknown package
     is a GraspInputError naming it and every place searched."""
     if filename.startswith("file://"):
-        parts = urlsplit(filename)
-        if parts.netloc not in ("", "localhost"):
+        # file://[host]/path: the host empty or localhost; the path percent-decoded ('#' and
+        # '?' are file name characters here, as ROS's resource_retriever reads them)
+        host, slash, path = filename[len("file://") :].partition("/")
+        if host not in ("", "localhost") or not slash:
             raise GraspInputError(
-                f"{where or urdf_path}: mesh URI {filename!r} names host {parts.netloc!r}: "
-                "only local files (file:///path or file://localhost/path)"
+                f"{where or urdf_path}: mesh URI {filename!r} names host {host!r}: only local "
+                "files (file:///abs/path or file://localhost/abs/path; a path relative to the "
+                "URDF is written without file://)"
             )
-        return Path(unquote(parts.path)), None
+        return Path(unquote("/" + path)), None
     if filename.startswith("package://"):
         rest = filename[len("package://") :]
         pkg, _, rel = rest.partition("/")
@@ -484,17 +487,20 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                 f"('{child_of[j.child]}', '{j.name}')"
             )
         child_of[j.child] = j.name
+    rooted: set[str] = set()  # links whose walk up ends at a root (no parent joint)
     for start in child_of:  # every link has at most one parent: a loop is a walk up that returns
-        walk, link = [], start
-        while link in child_of and child_of[link] not in walk:
+        walk, on_walk, link = [], set(), start
+        while link in child_of and link not in rooted and child_of[link] not in on_walk:
             walk.append(child_of[link])
+            on_walk.add(child_of[link])
             link = joints[child_of[link]].parent
-        if link in child_of:
+        if link in child_of and link not in rooted:
             loop = walk[walk.index(child_of[link]) :]
             raise GraspInputError(
                 f"{urdf_path}: the joints {' <- '.join(repr(n) for n in loop)} form a loop "
                 "(a URDF is a tree: every link but the root has one parent joint)"
             )
+        rooted.update(joints[n].child for n in walk)
     return joints
 
 
