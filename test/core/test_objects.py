@@ -361,3 +361,15 @@ def test_a_mesh_file_of_too_many_triangles_is_refused(tmp_path, monkeypatch):
         load_object(y)
     monkeypatch.setattr(objects, "MAX_OBJECT_FILE_TRIANGLES", 1280)
     assert len(load_object(y).mesh.faces) == 1280
+
+
+def test_a_mesh_closed_but_with_a_triangle_twice_gets_the_repair_that_applies(tmp_path):
+    """No hole, but an edge shared by three triangles (a face listed twice): not fill_holes."""
+    box = trimesh.creation.box((0.02, 0.02, 0.02))
+    doubled = trimesh.Trimesh(box.vertices, np.vstack([box.faces, box.faces[:1]]), process=False)
+    y = _write_obj(tmp_path, doubled)
+    with pytest.raises(GraspInputError) as e:
+        load_object(y)
+    msg = str(e.value)
+    assert "0 boundary edge(s)" in msg and "shared by three or more" in msg, msg
+    assert "unique_faces" in msg and "fill_holes" not in msg, msg

@@ -113,11 +113,18 @@ def open_mesh_report(mesh: trimesh.Trimesh) -> str:
         parts.append(f"{nonmanifold} edge(s) shared by three or more triangles")
     if bodies >= 0:
         parts.append(f"{bodies} connected bod{'y' if bodies == 1 else 'ies'}")
+    need = "; a closed (watertight) surface is needed for the volume, centre of mass and contacts"
+    if not boundary and nonmanifold:  # no hole: duplicate faces, or bodies joined at an edge
+        return (
+            ", ".join(parts) + need + ". Remove duplicate triangles and split bodies that share "
+            "an edge, e.g. with trimesh (mesh.update_faces(mesh.unique_faces()), then "
+            "mesh.export(...)) or MeshLab (Filters > Cleaning and Repairing > Remove Duplicate "
+            "Faces, Repair non Manifold Edges), or export a closed mesh from the CAD or scanning "
+            "tool"
+        )
     return (
-        ", ".join(parts)
-        + "; a closed (watertight) surface is needed for the volume, centre of mass and "
-        "contacts. Repair it, e.g. with trimesh (trimesh.repair.fill_holes(mesh), "
-        "trimesh.repair.fix_winding(mesh), then mesh.export(...)) or MeshLab (Filters > "
+        ", ".join(parts) + need + ". Repair it, e.g. with trimesh (trimesh.repair.fill_holes("
+        "mesh), trimesh.repair.fix_winding(mesh), then mesh.export(...)) or MeshLab (Filters > "
         "Cleaning and Repairing > Remove Duplicate Vertices, Close Holes), or export a closed "
         "mesh from the CAD or scanning tool"
     )
