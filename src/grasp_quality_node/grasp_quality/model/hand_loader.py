@@ -459,8 +459,8 @@ def _read_joints(robot, ylinks: dict, urdf_path: Path) -> dict[str, Joint]:
                 cur = joints[cur.mimic[0]]
     # a follower's limits: the values its coupling gives over its leader's limits, and the
     # declared ones too when it has them (vendor URDFs declare a follower's limits with the
-    # coupling's sign flipped or rounded; closing moves it by the coupling, and breakaway within
-    # the declared limits): leaders first (no cycles: checked above)
+    # coupling's sign flipped or rounded, and closing moves it by the coupling; breakaway, which
+    # moves a coupled joint alone, runs to these limits): leaders first (no cycles: see above)
     pending = [n for n, j in joints.items() if j.mimic is not None]
     while pending:
         for name in [n for n in pending if joints[n].mimic[0] not in pending]:
