@@ -149,3 +149,22 @@ def test_a_signal_during_the_imports_ends_the_process_at_once(tmp_path, sig, cod
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_ctrl_c_inside_rclpy_counts_as_a_stop():
+    """Ctrl-C while rclpy's C code takes a request (a large RegisterObject) surfaces as a
+    SystemError caused by KeyboardInterrupt; the mains stop cleanly on it (exit 0 / 130), not
+    with a traceback and exit 1. Any other SystemError is no stop."""
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as interrupt:
+            raise SystemError("service_take_request returned a result with an exception set") from (
+                interrupt
+            )
+    except SystemError as exc:
+        wrapped = exc
+    assert isinstance(wrapped, startup.INTERRUPTS) and startup.is_interrupt(wrapped)
+    assert startup.is_interrupt(KeyboardInterrupt())
+    assert not startup.is_interrupt(SystemError("a bug"))
+    assert not startup.is_interrupt(ValueError("a bug"))

@@ -72,7 +72,6 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
@@ -607,8 +606,9 @@ def main(args: list[str] | None = None) -> int:
         if profile is not None:
             node.get_logger().info(f"Fast DDS profile {profile} (history memory DYNAMIC)")
         rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    except startup.INTERRUPTS as exc:
+        if not startup.is_interrupt(exc):
+            raise
     except ConfigError as exc:
         rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
         code = 1

@@ -58,7 +58,6 @@ from collections.abc import Callable, Sequence
 from typing import TextIO
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from grasp_quality.defaults import DEFAULT_HAND, DEFAULT_OBJECT, MAX_CONE_EDGES, MIN_CONE_EDGES
@@ -344,7 +343,9 @@ def main(args: Sequence[str] | None = None) -> int:
             interrupted, code = True, 130
         else:
             code = 1 if node.aborted else 0
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except startup.INTERRUPTS as exc:
+        if not startup.is_interrupt(exc):
+            raise
         interrupted = True
         code = 130
     except ConfigError as exc:

@@ -36,7 +36,6 @@ from collections.abc import Sequence
 
 import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -262,8 +261,9 @@ def main(args: Sequence[str] | None = None) -> int:
         node = GraspSearchServer()
         startup.release()
         rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    except startup.INTERRUPTS as exc:
+        if not startup.is_interrupt(exc):
+            raise
     except ConfigError as exc:
         rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
         code = 1

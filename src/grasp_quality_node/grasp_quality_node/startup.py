@@ -28,6 +28,7 @@ from collections.abc import Callable, MutableMapping, Sequence
 from pathlib import Path
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions, install_signal_handlers
@@ -79,6 +80,20 @@ def init(
         options = None if signals else SignalHandlerOptions.NO
         rclpy.init(args=args, signal_handler_options=options)
     return _profile
+
+
+#: what a user's stop raises out of a node's spin (see `is_interrupt`)
+INTERRUPTS = (KeyboardInterrupt, ExternalShutdownException, SystemError)
+
+
+def is_interrupt(exc: BaseException) -> bool:
+    """True for what a user's stop raises out of a node's spin: KeyboardInterrupt, rclpy's
+    ExternalShutdownException (a signal shut the context down), and a SystemError caused by a
+    KeyboardInterrupt (Ctrl-C inside rclpy's C code, e.g. while it takes a large request,
+    surfaces so). The mains catch INTERRUPTS and re-raise what this says is none."""
+    if isinstance(exc, SystemError):
+        return isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt)
+    return isinstance(exc, (KeyboardInterrupt, ExternalShutdownException))
 
 
 def release() -> None:
