@@ -373,3 +373,13 @@ def test_a_mesh_closed_but_with_a_triangle_twice_gets_the_repair_that_applies(tm
     msg = str(e.value)
     assert "0 boundary edge(s)" in msg and "shared by three or more" in msg, msg
     assert "unique_faces" in msg and "fill_holes" not in msg, msg
+
+
+def test_an_object_scaled_twice_is_refused(tmp_path):
+    """A 7 cm part whose file declares millimetres, given scale: 0.001 as well, came out 70 um
+    across (density 4.8e11 kg/m^3); a 2 mm bead is still an object."""
+    y = _write_obj(tmp_path, trimesh.creation.box((0.05, 0.06, 0.07)), scale=0.001)
+    with pytest.raises(GraspInputError, match=r"0\.07 mm across, less than 1 mm.*scale"):
+        load_object(y)
+    y = _write_obj(tmp_path, trimesh.creation.icosphere(subdivisions=2, radius=0.001))
+    assert load_object(y).mesh.extents.max() == pytest.approx(0.002, rel=0.01)

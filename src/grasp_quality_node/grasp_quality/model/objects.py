@@ -50,6 +50,9 @@ _KEYS = {"id", "mesh", "material", "mass", "density", "scale", "description", "s
 MASS_DENSITY_RTOL = 1e-3
 #: an object larger than this (m) is most likely a mesh in millimetres without `scale`
 MAX_EXTENT_M = 10.0
+#: ... and one smaller than this (m) a mesh scaled twice (a file that declares millimetres,
+#: given `scale: 0.001` as well): no hand grasps a grain under a millimetre
+MIN_EXTENT_M = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,7 +141,7 @@ def checked_mesh(
     zero-area triangles dropped when the mesh stays closed without them (a closed mesh is never
     opened); GraspInputError starting with `where` when it is not finite,
     indexes a missing vertex, is not watertight or consistently wound, encloses no volume, or
-    is more than MAX_EXTENT_M across."""
+    is more than MAX_EXTENT_M or less than MIN_EXTENT_M across."""
     vertices = np.asarray(vertices, dtype=float)
     faces = np.asarray(faces)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or not len(vertices):
@@ -182,6 +185,12 @@ def checked_mesh(
         raise GraspInputError(
             f"{where} is {extent:g} m across: meshes are "
             f"in metres (set 'scale: 0.001' for millimetres)"
+        )
+    if extent < MIN_EXTENT_M:
+        raise GraspInputError(
+            f"{where} is {extent * 1e3:g} mm across, less than {MIN_EXTENT_M * 1e3:g} mm: "
+            "meshes are in metres, and a unit the file declares (COLLADA's <unit>) is applied "
+            "before 'scale' (drop 'scale: 0.001' if the file declares millimetres)"
         )
     return mesh
 
