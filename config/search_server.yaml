@@ -22,3 +22,6 @@
     server_wait: 30.0
     # bag_directory: bags                         # bags of goals with an empty bag_path
     materials_file: ""
+    # model_paths: [/path/to/my_models]           # the servers' own model roots (or set
+    #                                             # GRASP_QUALITY_MODEL_PATH for every node):
+    #                                             # a goal's hand must load here too

@@ -499,8 +499,19 @@ def test_a_hand_directory_without_its_urdf_says_what_it_holds(kept):
     with pytest.raises(GraspInputError) as e:
         registry.load_hand_by_id("kept")
     msg = str(e.value)
-    assert "unknown hand id 'kept'" in msg and "its URDF kept.urdf does not exist" in msg, msg
+    assert "unknown hand id 'kept'" in msg and "kept/kept.urdf does not exist" in msg, msg
     assert "here: kept_gripper.urdf: name it kept.urdf or set `urdf:`" in msg, msg
+
+
+@pytest.mark.parametrize("value", ["/abs/kept.urdf", "[a.urdf]", "''"])
+def test_a_bad_profile_urdf_without_a_default_beside_it_is_named(kept, value):
+    """No kept.urdf beside the profile: the hand is no hand, and the unknown-id error says why
+    (the profile's value), not that kept.urdf is missing."""
+    d, profile = kept
+    (d / "grasp_profile.yaml").write_text(f"urdf: {value}\n" + profile)
+    registry.clear_caches()
+    with pytest.raises(GraspInputError, match="urdf: .* is not a path relative to the profile"):
+        registry.load_hand_by_id("kept")
 
 
 @pytest.mark.parametrize(

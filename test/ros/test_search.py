@@ -311,6 +311,47 @@ def test_no_server_gives_up_and_records_every_point(launch_node, tmp_path):
     assert "ABORTED" in log(proc)
 
 
+def test_a_hand_without_settable_joints_searches_one_shot(launch_node, ros, tmp_path):
+    """The jaw gripper (two closing joints, nothing a caller sets): joint_names unset or [] (the
+    Barrett's spread was the default, and [] read as no value)."""
+    models = str(ROOT / "test" / "data" / "models")
+    server = launch_node(
+        "grasp_analyzer",
+        namespace="/jaw_search",
+        params_file=CONFIG / "analyzer.yaml",
+        params={"model_paths": [models]},
+    )
+    ros.wait_for_service(EvaluateGrasp, server.name_of("evaluate_grasp"), proc=server)
+    bag = tmp_path / "jaw"
+    params = {"hand": "jaw", "model_paths": [models], "joint_names": [], "joint_positions": []}
+    proc = start_search(launch_node, bag, [server.name_of("evaluate_grasp")], **SMALL, **params)
+    assert proc.wait(60) == 0, log(proc)
+    records = read_bag(bag)["/search_records"]
+    assert sorted(r.index for r in records) == list(range(9))
+    assert all(r.request.hand == "jaw" and not r.request.joints.name for r in records)
+
+
+def test_close_fingers_false_searches_the_joints_as_given(analyzer, launch_node, tmp_path):
+    """close_fingers false with the pre-check on: the closing joints are given, and the
+    pre-check takes them as the servers do (it refused them as if closing)."""
+    bag = tmp_path / "as_given"
+    joints = {"joint_names": ["spread", "f1_proximal", "f2_proximal", "f3_proximal"]}
+    joints["joint_positions"] = [0.0, 0.3, 0.3, 0.3]
+    proc = start_search(
+        launch_node,
+        bag,
+        [analyzer.name_of("evaluate_grasp")],
+        close_fingers=False,
+        **SMALL,
+        **joints,
+    )
+    assert proc.wait(60) == 0, log(proc)
+    records = read_bag(bag)["/search_records"]
+    assert sorted(r.index for r in records) == list(range(9))
+    evaluated = [r for r in records if r.status == "evaluated"]
+    assert evaluated and all(r.request.as_given for r in evaluated)
+
+
 def test_bad_parameters_stop_the_node_with_a_message(launch_node, tmp_path):
     proc = start_search(launch_node, tmp_path / "bad", ["evaluate_grasp"], **{"grid.step": [0.015]})
     assert proc.wait(30) == 1

@@ -7,6 +7,7 @@ from __future__ import annotations
 import pytest
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
+from sensor_msgs.msg import JointState
 
 from grasp_quality.defaults import MAX_GOAL_GRID_POINTS
 from grasp_quality.experiments import paper
@@ -138,6 +139,13 @@ def test_cancel_mid_search_leaves_a_complete_bag(ros, server, tmp_path):
         ({"hand": "no_such_hand"}, ["no_such_hand"]),
         ({"minimum": [-0.015]}, ["'minimum'"]),
         ({"joints": None}, ["joint"]),
+        # the fixed joints against the hand, before a bag is opened
+        ({"joints": JointState(name=["sprad"], position=[0.0])}, ["'sprad'", "joint_names"]),
+        (
+            {"joints": JointState(name=["spread", "f1_proximal"], position=[0.0, 0.5])},
+            ["'f1_proximal'", "closing joint"],
+        ),
+        ({"joints": JointState(name=["spread"], position=[9.0])}, ["'spread'", "limits"]),
         ({"step": [0.0, 0.015]}, ["step"]),
         ({"step": [-0.015, 0.015]}, ["step"]),
         (

@@ -146,22 +146,29 @@ class Engine:
         position: ArrayLike,
         quaternion: ArrayLike,
         joints: Mapping[str, float] | None = None,
+        *,
+        close: bool = True,
     ) -> tuple[str, ...]:
-        """Links of the open hand that penetrate the object at this configuration (tuple)."""
+        """Links of the open hand that penetrate the object at this configuration (tuple).
+        `close` as for `evaluate`: False checks the configuration as given (closing joints
+        may be given)."""
         with self._lock:
             hand, _, scene = self._models(hand_id, object_id)
-            config = make_configuration(hand, position, quaternion, joints or {})
+            config = make_configuration(
+                hand, position, quaternion, joints or {}, allow_closing=not close
+            )
             return self._colliding(
                 hand, scene, config.pose, full_joint_values(hand, config.joints)
             )[1]
 
     def prechecker(
-        self, hand_id: str, object_id: str
+        self, hand_id: str, object_id: str, *, close: bool = True
     ) -> Callable[[ArrayLike, ArrayLike, Mapping[str, float] | None], tuple[str, ...]]:
-        """`precheck` of one hand on one object with the models looked up once: a function
-        (position, quaternion, joints) -> links penetrating the object, as `precheck` gives,
-        for the many points of one search (the model files are not located again per point;
-        a model changed on disk meanwhile is seen by the next `prechecker` or `precheck`).
+        """`precheck` of one hand on one object (and `close`) with the models looked up once:
+        a function (position, quaternion, joints) -> links penetrating the object, as
+        `precheck` gives, for the many points of one search (the model files are not located
+        again per point; a model changed on disk meanwhile is seen by the next `prechecker` or
+        `precheck`).
         The links' poses in the hand frame are kept for the last joint values: a grid of hand
         poses at fixed joints computes the forward kinematics once."""
         with self._lock:
@@ -170,7 +177,9 @@ class Engine:
 
         def check(position, quaternion, joints=None):
             with self._lock:
-                config = make_configuration(hand, position, quaternion, joints or {})
+                config = make_configuration(
+                    hand, position, quaternion, joints or {}, allow_closing=not close
+                )
                 q = full_joint_values(hand, config.joints)
                 key = tuple(q.items())
                 in_base = last.get(key)

@@ -238,6 +238,9 @@ def make_engine(
         validate.smooth_angle(smooth_angle)
     except GraspInputError as exc:
         raise ConfigError(f"parameter contact_smooth_angle: {exc}") from None
+    missing = [str(p) for p in model_paths if p and not os.path.isdir(p)]
+    if missing:  # a misspelt root would show only as an unknown model id later
+        raise ConfigError(f"parameter model_paths: {', '.join(missing)}: no such directory")
     add_model_paths(model_paths)
     if materials_file and not os.path.isfile(materials_file):
         raise ConfigError(f"parameter materials_file: {materials_file}: no such file")

@@ -48,6 +48,7 @@ from grasp_quality.experiments.search import (
     Strategy,
 )
 from grasp_quality.model import registry
+from grasp_quality.model.configuration import make_configuration
 from grasp_quality.status import Status
 from grasp_quality_msgs.msg import GraspRequest, SearchProgress, SearchRecord
 from grasp_quality_msgs.srv import EvaluateGrasp
@@ -128,6 +129,16 @@ def local_models(
         hand, _ = engine.load(config.hand, DEFAULT_OBJECT)  # the hand must be known: raises
         local = False
     _check_space(config, hand)
+    try:  # the fixed joints, checked before any bag is opened (a goal with one is refused)
+        make_configuration(
+            hand,
+            (0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0, 1.0),
+            config.joints,
+            allow_closing=not config.close_fingers,
+        )
+    except GraspInputError as exc:
+        raise ConfigError(f"parameters joint_names / joint_positions: {exc}") from None
     if local or not config.precheck:
         return config
     warn(

@@ -71,7 +71,7 @@ from grasp_quality.experiments.search import (
 )
 
 from . import bags, params, startup
-from .params import ConfigError
+from .params import DOUBLE_ARRAY, ConfigError
 from .search_driver import SearchDriver, SearchTopics, local_models, make_clients
 
 NODE_NAME = "grasp_search"
@@ -133,8 +133,13 @@ PARAMETERS = {
     ),
     "optimize.minimum": (params.DOUBLE_ARRAY, True, "optimize: per coordinate, lowest value"),
     "optimize.maximum": (params.DOUBLE_ARRAY, True, "optimize: per coordinate, highest value"),
-    "joint_names": (["spread"], True, "joints set at every grid point (the settable ones)"),
-    "joint_positions": ([0.0], True, "their values, radians or metres (same order)"),
+    "joint_names": (
+        None,
+        True,
+        "joints set at every grid point (the settable ones; every movable one with "
+        "close_fingers false); unset: none (config/search.yaml sets the Barrett's spread)",
+    ),
+    "joint_positions": (DOUBLE_ARRAY, True, "their values, radians or metres (same order)"),
     "close_fingers": (
         SEARCH_DEFAULTS["close_fingers"],
         True,

@@ -466,7 +466,9 @@ class SearchRun:
         point = self.point(index)
         try:
             if self._prechecker is None:  # the models looked up once per run
-                self._prechecker = self.engine.prechecker(self.config.hand, self.config.object)
+                self._prechecker = self.engine.prechecker(
+                    self.config.hand, self.config.object, close=self.config.close_fingers
+                )
             links = self._prechecker(point.position, point.quaternion, dict(point.joints))
         except GraspInputError as exc:
             if not self.tally.done and not self._passed:

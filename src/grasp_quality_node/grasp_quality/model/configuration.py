@@ -121,8 +121,8 @@ def make_configuration(
         if j.mimic is not None and not allow_closing:
             raise GraspInputError(
                 f"joint '{name}' of hand '{hid}' is coupled to "
-                f"'{j.mimic[0]}' (mimic) and follows it; settable joints: "
-                f"{settable}"
+                f"'{j.mimic[0]}' (a URDF <mimic> or the profile's closes_with) and follows "
+                f"it; settable joints: {settable}"
             )
         if name in closing and not allow_closing:
             raise GraspInputError(

@@ -105,14 +105,19 @@ def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path]:
     if not stat.S_ISREG(st.st_mode):
         return None, profile
     named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
-    return (d / named if named else d / f"{hid}.urdf"), profile
+    return (d / named if _good_urdf_value(named) else d / f"{hid}.urdf"), profile
+
+
+def _good_urdf_value(value: object) -> bool:
+    """A profile `urdf:` value that names a file: a non-empty path relative to the profile."""
+    return isinstance(value, str) and bool(value) and not os.path.isabs(value)
 
 
 @lru_cache(maxsize=256)
-def _profile_urdf(profile: str, _mtime_ns: int, _size: int) -> str | None:
-    """The profile's `urdf:` value (a relative path string), or None: read once per version
-    of the file (every evaluation locates its hand). A bad value is left to `hand_urdf_problem`
-    and the profile's own reader."""
+def _profile_urdf(profile: str, _mtime_ns: int, _size: int) -> object:
+    """The profile's `urdf:` value as written (None without one), read once per version of the
+    file (every evaluation locates its hand). A bad value is named by `hand_urdf_problem` and
+    the profile's own reader."""
     import yaml  # local: yaml only when asked
 
     from grasp_quality.model.yaml_files import load_yaml
@@ -121,8 +126,7 @@ def _profile_urdf(profile: str, _mtime_ns: int, _size: int) -> str | None:
         value = load_yaml(profile)
     except (OSError, UnicodeDecodeError, yaml.YAMLError):  # the profile's reader names it
         return None
-    urdf = value.get("urdf") if isinstance(value, dict) else None
-    return urdf if isinstance(urdf, str) and urdf and not os.path.isabs(urdf) else None
+    return value.get("urdf") if isinstance(value, dict) else None
 
 
 def hand_urdf_problem(root: Path, hid: str) -> str | None:
@@ -133,11 +137,17 @@ def hand_urdf_problem(root: Path, hid: str) -> str | None:
     urdf, profile = _hand_urdf(d, hid)
     if urdf is None:
         return f"{d} has no {PROFILE_NAME}"
+    st = os.stat(profile)
+    named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
+    if named is not None and not _good_urdf_value(named):
+        return (
+            f"{profile}: urdf: {excerpt(named)} is not a path relative to the profile's directory"
+        )
     if urdf.is_file():
         return None
     found = sorted(p.name for p in d.glob("*.urdf"))
     hint = f" (here: {', '.join(found)}: name it {hid}.urdf or set `urdf:` in the profile)"
-    return f"{d}: its URDF {urdf.name} does not exist{hint if found else ''}"
+    return f"{d}: its URDF {urdf} does not exist{hint if found and named is None else ''}"
 
 
 def _object_file(root: Path, oid: str) -> Path | None:
