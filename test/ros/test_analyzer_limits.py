@@ -251,3 +251,16 @@ def test_a_topic_message_over_the_byte_cap_is_refused_unread(limited, barrett_gr
     assert len(warnings) == 1 and "refused unread" in warnings[0], warnings
     assert str(MAX_TOPIC_MESSAGE_BYTES) in warnings[0] and len(warnings[0]) <= LOG_LINE_BOUND
     topics.good(barrett_grasp)
+
+
+def test_a_model_paths_entry_that_is_no_directory_stops_the_start(tmp_path):
+    """A misspelt root would show only later, as an unknown hand or object id."""
+    from grasp_quality_node import params
+
+    missing = str(tmp_path / "my_modles")
+    try:
+        params.make_engine(hand="barrett", object_id="phone", model_paths=[missing])
+    except params.ConfigError as exc:
+        assert str(exc) == f"parameter model_paths: {missing}: no such directory"
+    else:
+        raise AssertionError("no ConfigError")

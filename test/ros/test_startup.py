@@ -168,16 +168,3 @@ def test_ctrl_c_inside_rclpy_counts_as_a_stop():
     assert startup.is_interrupt(KeyboardInterrupt())
     assert not startup.is_interrupt(SystemError("a bug"))
     assert not startup.is_interrupt(ValueError("a bug"))
-
-
-def test_a_model_paths_entry_that_is_no_directory_stops_the_start(tmp_path):
-    """A misspelt root would show only later, as an unknown hand or object id."""
-    from grasp_quality_node import params
-
-    missing = str(tmp_path / "my_modles")
-    try:
-        params.make_engine(hand="barrett", object_id="phone", model_paths=[missing])
-    except params.ConfigError as exc:
-        assert str(exc) == f"parameter model_paths: {missing}: no such directory"
-    else:
-        raise AssertionError("no ConfigError")
