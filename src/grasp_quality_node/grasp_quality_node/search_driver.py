@@ -116,7 +116,8 @@ def local_models(
 ) -> SearchConfig:
     """Load the search's hand and object into the pre-check's `engine`, and check the
     optimiser's space against the hand (planner.check_space: ConfigError naming optimize.*, so
-    no budget goes to joints the hand lacks or values outside their limits). An object that is
+    no budget goes to joints the hand lacks or values outside their limits) and the fixed joints
+    (ConfigError naming joint_names / joint_positions: as given when not closing). An object that is
     not installed here (registered at runtime on the servers with register_object) cannot be
     pre-checked here: the pre-check is left to the servers (the config returned has precheck
     false, and `warn` says so). GraspInputError for an unknown hand, or a broken model."""
@@ -129,7 +130,7 @@ def local_models(
         hand, _ = engine.load(config.hand, DEFAULT_OBJECT)  # the hand must be known: raises
         local = False
     _check_space(config, hand)
-    try:  # the fixed joints, checked before any bag is opened (a goal with one is refused)
+    try:  # the fixed joints, before any bag is opened (a goal with a wrong one is refused)
         make_configuration(
             hand,
             (0.0, 0.0, 0.0),
