@@ -90,22 +90,23 @@ def model_roots() -> tuple[Path, ...]:
 
 
 def _hand_files(root: Path, hid: str) -> tuple[Path, Path] | None:
-    urdf, profile = _hand_urdf(root / "hands" / hid, hid)
+    urdf, profile, _ = _hand_urdf(root / "hands" / hid, hid)
     return (urdf, profile) if urdf is not None and urdf.is_file() else None
 
 
-def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path]:
-    """(the URDF of hand directory `d`, its profile): the profile's `urdf:` (relative to the
-    profile's directory), else `<id>.urdf` beside it; (None, profile) without a profile."""
+def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path, object]:
+    """(the URDF of hand directory `d`, its profile, the profile's `urdf:` value as written or
+    None): the URDF is that value (relative to the profile's directory) when it names a file,
+    else `<id>.urdf` beside the profile; None without a profile."""
     profile = d / PROFILE_NAME
     try:
         st = os.stat(profile)
     except OSError:
-        return None, profile
+        return None, profile, None
     if not stat.S_ISREG(st.st_mode):
-        return None, profile
+        return None, profile, None
     named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
-    return (d / named if _good_urdf_value(named) else d / f"{hid}.urdf"), profile
+    return (d / named if _good_urdf_value(named) else d / f"{hid}.urdf"), profile, named
 
 
 def _good_urdf_value(value: object) -> bool:
@@ -134,11 +135,9 @@ def hand_urdf_problem(root: Path, hid: str) -> str | None:
     d = root / "hands" / hid
     if not d.is_dir():
         return None
-    urdf, profile = _hand_urdf(d, hid)
+    urdf, profile, named = _hand_urdf(d, hid)
     if urdf is None:
         return f"{d} has no {PROFILE_NAME}"
-    st = os.stat(profile)
-    named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
     if named is not None and not _good_urdf_value(named):
         return (
             f"{profile}: urdf: {excerpt(named)} is not a path relative to the profile's directory"

@@ -179,7 +179,7 @@ def checked_mesh(
             f"{where} encloses volume {mesh.volume:g} m^3 "
             f"(faces wound inward, or flat); outward winding is needed"
         )
-    _overlapping_bodies(mesh, where)
+    _check_bodies(mesh, where)
     extent = float(np.max(mesh.extents))
     if extent > MAX_EXTENT_M:
         raise GraspInputError(
@@ -196,15 +196,17 @@ def checked_mesh(
 
 
 #: points sampled on each body's surface, moved just inside it, to find overlaps
-#: (`_overlapping_bodies`), and the most point-triangle pairs spent on them
+#: (`_check_bodies`), and the most point-triangle pairs spent on them
 OVERLAP_SAMPLES = 256
 OVERLAP_BUDGET = 2_000_000
 #: meshes of more bodies than this are not checked
 OVERLAP_MAX_BODIES = 500
 
 
-def _overlapping_bodies(mesh: trimesh.Trimesh, where: str) -> None:
-    """GraspInputError when closed bodies of the mesh overlap (solids concatenated without a
+def _check_bodies(mesh: trimesh.Trimesh, where: str) -> None:
+    """The closed bodies of a mesh of several: a part wound inside out (`_inverted_bodies`) and
+    a stray speck (`_stray_bodies`) are refused, and so is an overlap: GraspInputError when
+    closed bodies of the mesh overlap (solids concatenated without a
     union, as some CAD and scan exports do, a solid inside a solid): the volume and centre of
     mass would count the overlap twice. Points sampled on each outward-wound body, moved just
     inside it, must lie inside no other solid: the sum of the other bodies' winding numbers
