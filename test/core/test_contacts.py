@@ -508,6 +508,29 @@ def test_features_are_the_real_ones():
     assert ell.facet_convex.sum() == 6  # the two L caps are not convex
 
 
+def test_sharp_edges_chain_across_the_vertices_of_a_subdivided_box():
+    """A box subdivided twice has 4 mesh edges along each of its 12 edges: they chain into one
+    sharp edge between the box's corners, with the two faces it separates, and each of the 8
+    corners has its 3 edges (the far end: the next corner) and 3 faces."""
+    from grasp_quality.geometry.features import mesh_features
+
+    mesh = trimesh.creation.box(extents=(1, 2, 3)).subdivide().subdivide()
+    f = mesh_features(mesh)
+    assert len(f.edges) == 12 and len(f.corners) == 8 and f.edge_convex.all()
+    V = f.vertices
+    assert np.all(f.edges[:, 0] < f.edges[:, 1])
+    np.testing.assert_allclose(np.abs(V[f.edges]).min(axis=1), np.tile([0.5, 1.0, 1.5], (12, 1)))
+    for (a, b), (fa, fb) in zip(f.edges, f.edge_facets):
+        along = V[b] - V[a]
+        assert np.count_nonzero(np.abs(along) > 1e-9) == 1  # along one box axis, corner to corner
+        for facet in (fa, fb):
+            assert abs(f.facet_normal[facet] @ along) < 1e-9
+    for c, edges, facets, far in zip(f.corners, f.corner_edges, f.corner_facets, f.corner_far):
+        assert sorted(edges) == sorted(i for i, e in enumerate(f.edges) if c in e)
+        assert len(set(facets)) == 3 and -1 not in facets
+        assert all(np.count_nonzero(np.abs(V[o] - V[c]) > 1e-9) == 1 for o in far)
+
+
 # --- contract ------------------------------------------------------------------------------
 
 

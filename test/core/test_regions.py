@@ -246,6 +246,46 @@ def test_facets_of_a_very_fine_cylinder_are_planar():
             assert len(f.facet_normal) > 2 * math.pi / COPLANAR_ANGLE / 2
 
 
+def _ridged_cylinder(sections, every, height):
+    """A lying cylinder (axis x, 20 mm radius, 100 mm long) whose every `every`-th side
+    generator is pushed out by `height` (m): sparse sharp edges inside its smooth side, as
+    rounding leaves on a very fine mesh (a 50,000-section cylinder stored in float32)."""
+    m = trimesh.creation.cylinder(radius=0.02, height=0.1, sections=sections)
+    v = m.vertices.copy()
+    side = np.hypot(v[:, 0], v[:, 1]) > 0.019
+    k = np.round(np.arctan2(v[:, 1], v[:, 0]) / (2 * math.pi / sections)).astype(int)
+    v[side & (k % every == 0), :2] *= 1 + height / 0.02
+    out = trimesh.Trimesh(v, m.faces)
+    out.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [0, 1, 0]))
+    return out
+
+
+def test_noise_edges_on_a_fine_cylinder_do_not_split_a_line_contact(tmp_path, monkeypatch):
+    """Barrett closing on a lying 8,000-section cylinder: one LINE per distal link. With a
+    20 nm ridge every 25 sections (sharp edges of 1.3e-3 rad among smooth ones of 7.9e-4, as
+    float32 rounding leaves on 50,000 sections), each ridge in a pad's tolerance band was a
+    LINE of its own, apart from the pad's parallel facets with no finding between them: 5 to
+    9 LINEs per link and the hull volume +60 %. The findings are joined through the band."""
+    meshes = {"cyl": _ridged_cylinder(8000, 25, 0.0), "ridged": _ridged_cylinder(8000, 25, 2e-8)}
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
+    for name, ridges in (("cyl", False), ("ridged", True)):  # sharp edges inside the side
+        f = mesh_features(registry.load_object_by_id(name).mesh)
+        along = np.abs(f.facet_normal[f.edge_facets][..., 0]) < 0.5
+        assert bool(np.all(along, axis=1).any()) == ridges
+    volume = {}
+    for name in meshes:
+        bottom = float(registry.load_object_by_id(name).mesh.bounds[0][2])
+        ev = engine.evaluate("barrett", name, (0, 0, bottom - 0.0128 - 0.02), (0, 0, 0, 1))
+        assert ev.status == OK, ev.message
+        _bounded(ev)
+        assert sorted((p.link, p.type) for p in ev.patches) == [
+            (f"f{i}_distal", "line") for i in (1, 2, 3)
+        ], (name, ev.message)
+        volume[name] = ev.quality.volume
+    registry.clear_caches()
+    assert volume["ridged"] == pytest.approx(volume["cyl"], rel=0.05)
+
+
 def test_barrett_on_an_ellipsoid_same_verdict_and_epsilon(tmp_path, monkeypatch):
     """An ellipsoid of 40, 30 and 35 mm semi-axes (not a sphere anywhere: the contacts go on the
     osculating quadric, not on a sphere or the band's middle), Barrett turned 90 degrees:

@@ -53,6 +53,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from grasp_quality import validate
 from grasp_quality.contact.friction import friction_cone_edges
@@ -234,6 +236,7 @@ class _Context:
         self.link, self.mu, self.tol, self.eps, self.narrow = link, mu, tol, eps, narrow
         self.max_vertices = max_vertices  # most outline vertices of a PLANE
         self.patches, self.drops, self.support = [], [], {}
+        self.band = []  # object triangles (arrays of indices) that may lie within tol of the link
 
     def add(self, kind, vertices, normal, support=None, normals=None):
         """A patch; `support` (k, 3): the region it stands for, if not its vertices; `normals`
@@ -338,10 +341,14 @@ class _Context:
         ]
         remove = set()
         idx = np.flatnonzero(eligible)
-        # one group: same region, facets the same or adjacent (transitively)
-        label = _linked_groups(
-            [facets[i] for i in idx], np.asarray(region, dtype=np.int64)[idx], surf.facet_adjacency
-        )
+        # one group: same region, facets the same or adjacent (transitively), or joined through
+        # the link's tolerance band
+        regions = np.asarray(region, dtype=np.int64)[idx]
+        label = _linked_groups([facets[i] for i in idx], regions, surf.facet_adjacency)
+        if len(np.unique(label)) > len(np.unique(regions)):  # apart on one region
+            parts = self._band_parts(obj, surf, [facets[i] for i in idx])
+            if parts is not None:
+                label = _joined(label, _linked_groups(parts, regions, None))
         work = []  # the groups left to make regions of
         for members in (idx[label == g].tolist() for g in np.unique(label)):
             flat = [i for i in members if on_flat[i]]
@@ -415,6 +422,33 @@ class _Context:
         if remove:
             self.patches = [p for p in self.patches if id(p) not in remove]
             self.drops = [d for d in self.drops if id(d) not in remove]
+
+    def _band_parts(self, obj: MeshFeatures, surf: SmoothSurface, facets: list):
+        """Per finding (its facets: arrays of facet indices), the parts of the link's tolerance
+        band it touches (an array of part labels, maybe empty); None without a band.
+
+        The band is the object facets near the link (`band`: the triangles that the link's
+        faces and the triangle's plane do not separate by more than tol, or within tol of a
+        sphere shape), in parts joined across shared edges within one smooth region, flat faces
+        left out (each side of one is its own part: `smooth`). The feature pairs find a contact
+        only where a link face is parallel to a facet, or on a sharp edge; on a very fine curved
+        mesh sharp edges are rounding noise (a cylinder of 50,000 sections stored in float32:
+        dihedral angles over 1e-3 rad among ones of 1e-4), whose findings lie across the band
+        from the parallel facets, with no finding on the facets between. Through the band they
+        are one contact, as on a coarser mesh."""
+        if not self.band:
+            return None
+        band = np.unique(obj.tri_facet[np.concatenate(self.band)])
+        band = band[~surf.facet_flat[band]]
+        if len(band) < 2:
+            return None
+        sub = surf.facet_adjacency[band][:, band].tocoo()
+        same = surf.facet_region[band[sub.row]] == surf.facet_region[band[sub.col]]
+        graph = coo_matrix(
+            (np.ones(int(same.sum())), (sub.row[same], sub.col[same])), shape=(len(band),) * 2
+        )
+        _, part = connected_components(graph, directed=False)
+        return [np.unique(part[np.searchsorted(band, f[np.isin(f, band)])]) for f in facets]
 
     def _creases(self, obj, surf, items, pts, nearest, replaced=frozenset()):
         """Patches on one curved convex crease of the object become one POINT; returns the ids
@@ -592,6 +626,20 @@ def _linked_groups(sets, region, adjacency) -> np.ndarray:
         label = new
 
 
+def _joined(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,) group labels (the smallest index in each group) of the union of two groupings `a`,
+    `b` (n,) given as labels."""
+    n = len(a)
+    if not n:
+        return a
+    rows = np.r_[np.arange(n), np.arange(n)]
+    graph = coo_matrix((np.ones(2 * n), (rows, np.r_[a, b])), shape=(n, n))
+    _, comp = connected_components(graph, directed=False)
+    first = np.full(int(comp.max()) + 1, n)
+    np.minimum.at(first, comp, np.arange(n))
+    return first[comp]
+
+
 def _normal_clusters(normals) -> list[np.ndarray]:
     """Indices of `normals` (unit, n) in clusters: each joins the first cluster whose first
     normal is within SAME_NORMAL_ANGLE of its own, else starts one."""
@@ -698,6 +746,7 @@ def _sphere(ctx, centre, radius, obj: MeshFeatures):
     q = closest_on_triangles(centre, t[:, 0], t[:, 1], t[:, 2])
     dist = np.linalg.norm(q - centre, axis=1)
     gap = dist - radius
+    ctx.band.append(tris[np.abs(gap) <= tol])
     merge = 1.5 * math.sqrt(2.0 * radius * tol) + tol  # the cap within tol of a plane
     kept = []
     for k in np.argsort(gap, kind="stable"):
@@ -728,6 +777,7 @@ def _mesh(ctx, link: MeshFeatures, frame, obj: MeshFeatures):
     if not near.any():
         return
     tris, m, dm, D = tris[near], m[near], dm[near], D[:, near]
+    ctx.band.append(tris)
     ow = obj.vertices
     oe = obj.edges
     # object edges and corners within the link's box first (a fine mesh has many), then the

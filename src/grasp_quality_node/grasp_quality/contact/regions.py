@@ -11,7 +11,9 @@ module turns the findings of one link that lie on one smooth part of the object 
    (facets of two regions: a box's edge, every edge of the paper's handset) stays as it is.
 2. Eligible findings (patches, and dropped "no tangent plane" contacts: on a smooth surface the
    tangent plane exists) of the same smooth region whose facets are the same or adjacent are one
-   group (connectivity through the object surface).
+   group (connectivity through the object surface), and so are findings joined through the
+   link's tolerance band (`patches._Context._band_parts`: a very fine mesh's rounding leaves
+   sparse sharp edges, each a finding apart from the others).
 3. Each point of a group gets the surface normal of the smooth surface there (barycentric
    interpolation of crease-aware corner normals). A group of patches on triangles whose corner
    normals all lie within `FLAT_TURNING` of their mean (the smooth surface is one plane there)

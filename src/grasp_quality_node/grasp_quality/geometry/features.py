@@ -176,13 +176,11 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
         np.asarray(mesh.face_adjacency_convex)[sharp],
     )
     corners = np.unique(edges)
-    c_edges = _incidence(corners, [(int(a), i) for i, e in enumerate(edges) for a in e])
+    c_edges = _incidence(corners, np.c_[edges.ravel(), np.repeat(np.arange(len(edges)), 2)])
     ends = edges[np.maximum(c_edges, 0)]  # (C, K, 2)
     c_far = np.where(ends[..., 0] == corners[:, None], ends[..., 1], ends[..., 0])
     c_far[c_edges < 0] = -1
-    c_facets = _incidence(
-        corners, {(int(a), int(f)) for t, f in zip(faces[good], facet) for a in t}
-    )
+    c_facets = _incidence(corners, np.c_[faces[good].ravel(), np.repeat(facet, 3)])
 
     tn = normal[good]
     side_n = unit(np.cross(np.roll(tri, -1, axis=1) - tri, tn[:, None, :]))
@@ -251,67 +249,72 @@ def _members(facet, n_facets):
 
 
 def _chain(v, edges, e_fac, e_cvx):
-    """Merge sharp edges that continue straight on through a vertex between the same facets."""
+    """Merge sharp edges that continue straight on through a vertex between the same facets.
+
+    Returns (edges (E', 2), their facets (E', 2), convex (E',)), sorted by end vertices: a
+    chain's ends in increasing order, its facets those of its first edge, convex if all its
+    edges are."""
     edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    if len(edges) == 0:
+    e_fac = np.asarray(e_fac, dtype=np.int64).reshape(-1, 2)
+    e_cvx = np.asarray(e_cvx, dtype=bool).reshape(-1)
+    n = len(edges)
+    if n == 0:
         return edges, np.zeros((0, 2), np.int64), np.zeros(0, bool)
-    parent = list(range(len(edges)))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    at = {}
-    for i, (a, b) in enumerate(edges):
-        at.setdefault(int(a), []).append(i)
-        at.setdefault(int(b), []).append(i)
-    cos_straight = -np.cos(COPLANAR_ANGLE)
-    for x, (i, *rest) in at.items():
-        if len(rest) != 1:
-            continue
-        j = rest[0]
-        if set(e_fac[i]) != set(e_fac[j]):
-            continue
-        di = unit(v[edges[i][edges[i] != x][0]] - v[x])
-        dj = unit(v[edges[j][edges[j] != x][0]] - v[x])
-        if di @ dj <= cos_straight:
-            parent[find(i)] = find(j)
-    groups = {}
-    for i in range(len(edges)):
-        groups.setdefault(find(i), []).append(i)
-    out, fac, cvx = [], [], []
-    for members in groups.values():
-        ends, count = np.unique(edges[members].ravel(), return_counts=True)
-        ends = ends[count == 1]
-        if len(ends) != 2:  # a closed straight loop cannot happen; keep the parts
-            out += [edges[i] for i in members]
-            fac += [e_fac[i] for i in members]
-            cvx += [e_cvx[i] for i in members]
-            continue
-        out.append(ends)
-        fac.append(e_fac[members[0]])
-        cvx.append(bool(np.all(e_cvx[members])))
-    order = np.lexsort(np.array(out).T[::-1])
-    return (
-        np.array(out, dtype=np.int64)[order],
-        np.array(fac, dtype=np.int64)[order],
-        np.array(cvx, dtype=bool)[order],
+    # the vertices where exactly two sharp edges meet: their two edges i < j
+    ends = edges.ravel()
+    owner = np.repeat(np.arange(n), 2)
+    order = np.lexsort((owner, ends))
+    ends, owner = ends[order], owner[order]
+    start = np.flatnonzero(np.r_[True, ends[1:] != ends[:-1]])
+    count = np.diff(np.r_[start, len(ends)])
+    two = start[count == 2]
+    x, i, j = ends[two], owner[two], owner[two + 1]
+    same = np.all(np.sort(e_fac[i], axis=1) == np.sort(e_fac[j], axis=1), axis=1)
+    x, i, j = x[same], i[same], j[same]
+    far_i = np.where(edges[i, 0] == x, edges[i, 1], edges[i, 0])
+    far_j = np.where(edges[j, 0] == x, edges[j, 1], edges[j, 0])
+    straight = np.einsum("ij,ij->i", unit(v[far_i] - v[x]), unit(v[far_j] - v[x])) <= -np.cos(
+        COPLANAR_ANGLE
     )
+    graph = coo_matrix((np.ones(int(straight.sum())), (i[straight], j[straight])), shape=(n, n))
+    _, group = connected_components(graph, directed=False)
+    # each group's first edge, convexity, and end vertices (those of one of its edges only)
+    n_groups = int(group.max()) + 1
+    first = np.full(n_groups, n)
+    np.minimum.at(first, group, np.arange(n))
+    convex = np.ones(n_groups, bool)
+    np.logical_and.at(convex, group, e_cvx)
+    width = int(edges.max()) + 1
+    key, seen = np.unique(
+        np.repeat(group.astype(np.int64), 2) * width + edges.ravel(), return_counts=True
+    )
+    single = np.c_[key // width, key % width][seen == 1]  # sorted by group, then vertex
+    chain = np.bincount(single[:, 0], minlength=n_groups) == 2
+    lone = np.flatnonzero(~chain[group])  # (a closed straight loop cannot happen) the parts
+    out = np.vstack([single[chain[single[:, 0]], 1].reshape(-1, 2), edges[lone]])
+    fac = np.vstack([e_fac[first[chain]], e_fac[lone]])
+    cvx = np.r_[convex[chain], e_cvx[lone]]
+    by_first = np.argsort(np.r_[first[chain], lone], kind="stable")  # as the edges came
+    out, fac, cvx = out[by_first], fac[by_first], cvx[by_first]
+    order = np.lexsort(out.T[::-1])
+    return out[order], fac[order], cvx[order]
 
 
 def _incidence(corners, pairs):
-    """(C, K) indices incident to each corner (vertex index) from (vertex, index) pairs, -1 pad."""
-    row = {int(c): i for i, c in enumerate(corners)}
-    lists = [[] for _ in corners]
-    for a, k in sorted(pairs):
-        if a in row:
-            lists[row[a]].append(k)
-    width = max([len(x) for x in lists] + [1])
-    out = -np.ones((len(corners), width), dtype=np.int64)
-    for i, x in enumerate(lists):
-        out[i, : len(x)] = x
+    """(C, K) indices incident to each corner from `pairs` (P, 2) of (vertex index, index),
+    each row once, in increasing order, padded with -1; `corners` (C,) sorted vertex indices."""
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    if not len(corners):
+        return -np.ones((0, 1), dtype=np.int64)
+    width = int(pairs[:, 1].max(initial=0)) + 1
+    key = np.unique(pairs[:, 0] * width + pairs[:, 1])  # sorted by vertex, then index
+    pairs = np.c_[key // width, key % width]
+    row = np.minimum(np.searchsorted(corners, pairs[:, 0]), len(corners) - 1)
+    keep = corners[row] == pairs[:, 0]
+    pairs, row = pairs[keep], row[keep]
+    counts = np.bincount(row, minlength=len(corners))
+    out = -np.ones((len(corners), max(int(counts.max(initial=0)), 1)), dtype=np.int64)
+    out[row, np.arange(len(row)) - (np.cumsum(counts) - counts)[row]] = pairs[:, 1]
     return out
 
 
