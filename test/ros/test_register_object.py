@@ -143,6 +143,30 @@ def test_the_oldest_registration_is_dropped(ros, reg, make_request):
     assert "unknown object" not in kept.message
 
 
+def test_the_same_request_again_is_answered_from_the_object_held(ros, reg, make_request):
+    """A resend (call_service after 5 s) or a periodic update of an unchanged object is not
+    checked and registered again: the answer says so, and the object becomes the newest, so
+    the next registrations drop the others first. A changed request registers anew."""
+    _, register, evaluate = reg
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.03)
+    first = ros.call(register, request("again", sphere))
+    assert first.success and "unchanged" not in first.message, first.message
+    same = ros.call(register, request("again", sphere))
+    assert same.success and "unchanged: the same request again" in same.message, same.message
+    assert same.message.startswith("registered object 'again': 5120 triangles")
+    box = trimesh.creation.box(extents=(0.04, 0.04, 0.04))
+    for i in range(MAX_REGISTERED_OBJECTS - 1):
+        assert ros.call(register, request(f"other_{i}", box)).success
+    assert "unchanged" in ros.call(register, request("again", sphere)).message  # the newest
+    answer = ros.call(register, request("one_more", box))
+    assert "dropped the oldest: other_0" in answer.message, answer.message
+    r = ros.call(evaluate, make_request(object="again", position=(0.0, 0.0, 0.1)))
+    assert "unknown object" not in r.message, r.message
+    heavier = ros.call(register, request("again", sphere, mass=0.3))
+    assert heavier.success and "unchanged" not in heavier.message, heavier.message
+    assert "0.3 kg" in heavier.message
+
+
 def test_a_search_uses_a_registered_object(ros, reg, launch_node, tmp_path):
     import collections
     import pathlib

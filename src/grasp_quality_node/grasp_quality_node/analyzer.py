@@ -33,7 +33,9 @@ Topics and services (relative names: push the node into a namespace to run sever
   model registry (grasp_quality.model.registry.register_object) and from then on usable by
   evaluate_grasp, the topic path (parameter ``object``) and searches served by this analyzer
   like an installed object. An installed id is refused; at most MAX_REGISTERED_OBJECTS are
-  held, the oldest registration dropped when one more comes.
+  held, the oldest registration dropped when one more comes. The same request again (byte for
+  byte: a client's resend after a slow answer, a perception stack's periodic update of an object
+  that did not change) is answered at once from the object held, which becomes the newest.
 
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of
@@ -169,6 +171,8 @@ class GraspAnalyzer(Node):
         self._last_warning = None
         self._ignored_joints = ()  # joint names last warned about as ignored
         self._tracker = markers.MarkerTracker()
+        # id -> (digest of the request, friction table, object, message) of each registration
+        self._registrations = {}
 
         self._pending_markers = None  # (evaluation, frame, stamp) whose markers nobody asked for
         # latched (transient local, depth 1): a late subscriber (RViz, Foxglove) gets the last
@@ -551,8 +555,22 @@ class GraspAnalyzer(Node):
         return measured.evaluation
 
     def _on_register(self, request, response):
+        # the same request again (a client's resend after a slow answer, a perception stack's
+        # periodic update of an unchanged object): the object already held, not checked again
         try:
-            obj = convert.registered_object(request, self.engine.friction)
+            mesh = convert.registration_mesh(request)
+            digest = convert.registration_digest(request, *mesh[:2])
+            seen = self._registrations.get(request.id)
+            if (
+                seen is not None
+                and seen[:2] == (digest, self.engine.friction)
+                and registry.registered_object(request.id) is seen[2]
+            ):
+                registry.register_object(seen[2])  # the newest again, as a new registration
+                response.success = True
+                response.message = f"{seen[3]} (unchanged: the same request again)"
+                return response
+            obj = convert.registered_object(request, self.engine.friction, mesh)
             dropped = registry.register_object(obj)
         except GraspInputError as exc:
             self._release = True
@@ -567,11 +585,14 @@ class GraspAnalyzer(Node):
             return response
         self._fresh = True  # the topic path may be evaluating this id: evaluate again
         response.success = True
-        response.message = (
+        what = (
             f"registered object '{obj.id}': {len(obj.mesh.faces)} triangles, "
             f"{obj.volume * 1e6:.1f} cm^3, {obj.mass:g} kg, material {obj.material}"
-            + (f"; dropped the oldest: {', '.join(dropped)}" if dropped else "")
         )
+        held = set(registry.registered_object_ids())
+        self._registrations = {k: v for k, v in self._registrations.items() if k in held}
+        self._registrations[obj.id] = (digest, self.engine.friction, obj, what)
+        response.message = what + (f"; dropped the oldest: {', '.join(dropped)}" if dropped else "")
         self.get_logger().info(response.message)
         return response
 

@@ -11,7 +11,8 @@ a loaded machine. Two remedies, both here:
   request, so that discovery finishes on both sides;
 * `call_service`: if no answer came within `resend_after`, send the same request again (the
   suite's services are idempotent: an evaluation or a registration asked twice gives the same
-  answer), and take the first answer that arrives.
+  answer, and the analyzer answers a registration it holds already at once), and take the first
+  answer that arrives.
 
 A caller that polls many services from a timer (the search driver) cannot spin in place:
 `SettledServices` tells which of its clients have been ready for `DISCOVERY_SETTLE` seconds.

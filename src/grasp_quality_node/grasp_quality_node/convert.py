@@ -31,6 +31,7 @@ Core results -> messages:
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -361,10 +362,10 @@ def error_response(response: EvaluateGrasp.Response, message: str) -> EvaluateGr
 PRIMITIVE_KINDS = {1: "box", 2: "sphere", 3: "cylinder"}
 
 
-def registered_object(request: object, friction_table: object = None) -> GraspObject:
-    """RegisterObject.Request -> a checked GraspObject (grasp_quality.model.objects): the mesh
-    when it has triangles, else the primitive (BOX, SPHERE, CYLINDER). GraspInputError naming
-    the field."""
+def registration_mesh(request: object) -> tuple[np.ndarray, np.ndarray, str]:
+    """RegisterObject.Request -> (vertices (n, 3) m, faces (m, 3), which field they came from):
+    the mesh when it has triangles, else the primitive (BOX, SPHERE, CYLINDER). GraspInputError
+    naming the field (more triangles than MAX_OBJECT_TRIANGLES are refused unread)."""
     mesh = request.mesh
     if len(mesh.triangles):
         if len(mesh.triangles) > MAX_OBJECT_TRIANGLES:
@@ -376,16 +377,37 @@ def registered_object(request: object, friction_table: object = None) -> GraspOb
         faces = np.array([tuple(t.vertex_indices) for t in mesh.triangles], dtype=np.int64).reshape(
             -1, 3
         )
-        where = "mesh"
-    else:
-        kind = PRIMITIVE_KINDS.get(int(request.primitive.type))
-        if kind is None:
-            raise GraspInputError(
-                f"mesh has no triangles and primitive.type {request.primitive.type} is not "
-                f"BOX (1), SPHERE (2) or CYLINDER (3)"
-            )
-        vertices, faces = primitive_mesh(kind, list(request.primitive.dimensions))
-        where = f"primitive ({kind})"
+        return vertices, faces, "mesh"
+    kind = PRIMITIVE_KINDS.get(int(request.primitive.type))
+    if kind is None:
+        raise GraspInputError(
+            f"mesh has no triangles and primitive.type {request.primitive.type} is not "
+            f"BOX (1), SPHERE (2) or CYLINDER (3)"
+        )
+    vertices, faces = primitive_mesh(kind, list(request.primitive.dimensions))
+    return vertices, faces, f"primitive ({kind})"
+
+
+def registration_digest(request: object, vertices: np.ndarray, faces: np.ndarray) -> bytes:
+    """16 bytes that identify what a RegisterObject.Request registers: its id, material, mass
+    and `registration_mesh` arrays (equal digests: the same object)."""
+    h = hashlib.blake2b(digest_size=16)
+    for part in (str(request.id), str(request.material), float(request.mass).hex()):
+        h.update(part.encode("utf-8", "surrogatepass") + b"\0")
+    for a, dtype in ((vertices, np.float64), (faces, np.int64)):
+        a = np.ascontiguousarray(a, dtype=dtype)
+        h.update(str(a.shape).encode() + a.tobytes())
+    return h.digest()
+
+
+def registered_object(
+    request: object,
+    friction_table: object = None,
+    mesh: tuple[np.ndarray, np.ndarray, str] | None = None,
+) -> GraspObject:
+    """RegisterObject.Request -> a checked GraspObject (grasp_quality.model.objects) from its
+    `registration_mesh` (given as `mesh`, or read here). GraspInputError naming the field."""
+    vertices, faces, where = registration_mesh(request) if mesh is None else mesh
     return object_from_mesh(
         request.id,
         vertices,

@@ -50,6 +50,7 @@ __all__ = [
     "load_object_by_id",
     "clear_caches",
     "register_object",
+    "registered_object",
     "registered_object_ids",
     "unregister_object",
 ]
@@ -146,6 +147,12 @@ def unregister_object(object_id: str) -> bool:
     """Forget a registered object; False when none had that id."""
     with _registered_lock:
         return _registered.pop(object_id, None) is not None
+
+
+def registered_object(object_id: str) -> GraspObject | None:
+    """The object registered at runtime under `object_id`, or None."""
+    with _registered_lock:
+        return _registered.get(object_id)
 
 
 def registered_object_ids() -> tuple[str, ...]:
