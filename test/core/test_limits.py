@@ -191,6 +191,21 @@ def test_an_oversized_file_is_refused_unread(tmp_path):
         load_yaml(big)
 
 
+def test_numbers_with_an_exponent_are_floats_as_in_yaml_1_2():
+    """PyYAML (YAML 1.1) reads 3e-5 and 1.2e3 as strings, and an object file with `mass: 3e-5`
+    was refused as "'3e-05' is not a number"; the model files' reader takes them as floats."""
+    data = parse_yaml("a: 3e-5\nb: 1.2e3\nc: -1E-2\nd: .5e1\ne: 2\nf: 1.0e+3\ng: e5\nh: 1e")
+    assert {k: data[k] for k in "abcdef"} == {
+        "a": 3e-5,
+        "b": 1200.0,
+        "c": -0.01,
+        "d": 5.0,
+        "e": 2,
+        "f": 1000.0,
+    }
+    assert isinstance(data["e"], int) and data["g"] == "e5" and data["h"] == "1e"
+
+
 def test_every_shipped_yaml_is_within_the_limits():
     files = list((REPO / "config").glob("*.yaml"))
     files += list((REPO / "src" / "hand_description").glob("*/*/*.yaml"))

@@ -9,7 +9,7 @@ import trimesh
 
 from grasp_quality.errors import GraspInputError
 from grasp_quality.model.materials import load_friction_table
-from grasp_quality.model.objects import GraspObject, load_object
+from grasp_quality.model.objects import GraspObject, load_object, object_from_mesh
 
 REPO = Path(__file__).resolve().parents[2]
 PHONE_DIR = REPO / "src" / "hand_description" / "objects" / "phone"
@@ -375,11 +375,29 @@ def test_a_mesh_closed_but_with_a_triangle_twice_gets_the_repair_that_applies(tm
     assert "unique_faces" in msg and "fill_holes" not in msg, msg
 
 
+def test_a_density_no_material_has_is_refused_as_a_unit_error(tmp_path):
+    """An 8 mm part exported in millimetres is an 8 m cube, under the 10 m refusal: its mass
+    of 4 g made it 8e-6 kg/m^3. A mass in grams on a mesh in metres is 1,000 times too dense.
+    Both are refused, naming the density and the likely unit; a hollow box of cardboard
+    (a closed carton, 3 kg/m^3 over its volume) and a tungsten block are objects."""
+    part = trimesh.creation.box((8.0, 8.0, 8.0))
+    with pytest.raises(GraspInputError, match=r"density of 7\.81e-06 kg/m\^3.*millimetres"):
+        load_object(_write_obj(tmp_path, part, mass=0.004))
+    cube = trimesh.creation.box((0.05, 0.05, 0.05))
+    with pytest.raises(GraspInputError, match=r"denser than any material.*kilograms"):
+        object_from_mesh("cube", cube.vertices, cube.faces, "wood", 200.0)  # 200 g
+    carton = trimesh.creation.box((0.4, 0.3, 0.3))
+    assert load_object(_write_obj(tmp_path, carton, mass=0.11)).density == pytest.approx(3.06, 0.01)
+    block = object_from_mesh("w", cube.vertices, cube.faces, "wood", 19300 * 0.05**3)
+    assert block.density == pytest.approx(19300)
+
+
 def test_an_object_scaled_twice_is_refused(tmp_path):
     """A 7 cm part whose file declares millimetres, given scale: 0.001 as well, came out 70 um
     across (density 4.8e11 kg/m^3); a 2 mm bead is still an object."""
     y = _write_obj(tmp_path, trimesh.creation.box((0.05, 0.06, 0.07)), scale=0.001)
     with pytest.raises(GraspInputError, match=r"0\.07 mm across, less than 1 mm.*scale"):
         load_object(y)
-    y = _write_obj(tmp_path, trimesh.creation.icosphere(subdivisions=2, radius=0.001))
+    bead = trimesh.creation.icosphere(subdivisions=2, radius=0.001)
+    y = _write_obj(tmp_path, bead, mass=3e-5)  # steel
     assert load_object(y).mesh.extents.max() == pytest.approx(0.002, rel=0.01)

@@ -587,7 +587,7 @@ class GraspAnalyzer(Node):
         response.success = True
         what = (
             f"registered object '{obj.id}': {len(obj.mesh.faces)} triangles, "
-            f"{obj.volume * 1e6:.1f} cm^3, {obj.mass:g} kg, material {obj.material}"
+            f"{obj.volume * 1e6:.4g} cm^3, {obj.mass:g} kg, material {obj.material}"
         )
         held = set(registry.registered_object_ids())
         self._registrations = {k: v for k, v in self._registrations.items() if k in held}

@@ -53,6 +53,11 @@ MAX_EXTENT_M = 10.0
 #: ... and one smaller than this (m) a mesh scaled twice (a file that declares millimetres,
 #: given `scale: 0.001` as well): no hand grasps a grain under a millimetre
 MIN_EXTENT_M = 1e-3
+#: (kg/m^3) the densities an object may have, mass over the mesh's volume: outside, the mesh or
+#: the mass is in the wrong unit (a mesh in mm is 1e9 times the volume). The lightest solids
+#: (aerogel, a closed mesh of a balloon or an empty carton) are about 1, the densest (osmium)
+#: 22,600
+DENSITY_RANGE = (0.1, 1e5)
 
 
 @dataclass(frozen=True, eq=False)
@@ -306,7 +311,21 @@ def _stray_bodies(volumes, lo, hi, where: str) -> None:
             )
 
 
-def _finish(oid, mesh, material, mass, density, source) -> GraspObject:
+def _finish(oid, mesh, material, mass, density, source, where) -> GraspObject:
+    lo, hi = DENSITY_RANGE
+    if not lo <= density <= hi:
+        volume, extent = float(mesh.volume), float(np.max(mesh.extents))
+        cause = (
+            "lighter than any solid: is the mesh in millimetres (set 'scale: 0.001'), or the "
+            "mass not in kilograms?"
+            if density < lo
+            else "denser than any material: is the mesh scaled twice (a unit the file declares "
+            "is applied before 'scale'), or the mass not in kilograms?"
+        )
+        raise GraspInputError(
+            f"{where}: mass {mass:.4g} kg in a mesh of {volume:.4g} m^3 ({extent:.4g} m across) "
+            f"is a density of {density:.3g} kg/m^3, outside {lo:g} to {hi:g}: {cause}"
+        )
     mesh.density = density
     com = np.array(mesh.center_mass, dtype=float)
     com.setflags(write=False)
@@ -354,7 +373,7 @@ def object_from_mesh(
     if np.ndim(vertices) and np.shape(vertices)[0] > 3 * max_triangles:
         raise GraspInputError(f"{where}: {np.shape(vertices)[0]} vertices for {n_faces} triangles")
     mesh = checked_mesh(vertices, faces, f"{where}: mesh")
-    return _finish(oid, mesh, material, mass, mass / float(mesh.volume), Path(f"<{where}>"))
+    return _finish(oid, mesh, material, mass, mass / float(mesh.volume), Path(f"<{where}>"), where)
 
 
 #: solid primitives an object can be registered as (centred at the origin)
@@ -443,4 +462,4 @@ def load_object(
             f"volume is {volume:g} m^3, so density * volume = {density * volume:g} kg "
             f"(give one of them)"
         )
-    return _finish(oid, mesh, material, mass, density, yaml_path)
+    return _finish(oid, mesh, material, mass, density, yaml_path, where)

@@ -11,7 +11,8 @@ expanded counted in nodes (MAX_YAML_NODES): an alias "bomb" (each line repeating
 one nine times: 72 aliases in 8 lines, 43 million nodes expanded) is refused while it is
 composed, before any value is built, instead of costing seconds and megabytes in the server.
 The loader is PyYAML's safe loader (no Python tags); `unique_keys=True` also refuses a key
-repeated within one mapping (PyYAML keeps the last).
+repeated within one mapping (PyYAML keeps the last). Numbers with an exponent are floats as in
+YAML 1.2 (PyYAML's YAML 1.1 reads ``3e-5`` and ``1.2e3`` as strings).
 
 Errors are `yaml.YAMLError` (the limits: `YamlLimitError`, a subclass) or OSError, so a caller
 wraps both in its GraspInputError naming the file, as it did for `yaml.safe_load`.
@@ -20,6 +21,7 @@ wraps both in its GraspInputError naming the file, as it did for `yaml.safe_load
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import yaml
@@ -85,6 +87,15 @@ class _BoundedLoader(yaml.SafeLoader):
             )
         self._sizes[id(node)] = size
         return node
+
+
+# YAML 1.2's floats that YAML 1.1 (PyYAML) reads as strings: an exponent without a dot or
+# without a sign (mass: 3e-5, density: 1.2e3)
+_BoundedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 class _UniqueKeyLoader(_BoundedLoader):
