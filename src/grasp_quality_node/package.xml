@@ -30,6 +30,7 @@
   <exec_depend>python3-trimesh-pip</exec_depend>  <!-- trimesh -->
   <exec_depend>python-fcl-pip</exec_depend>       <!-- fcl (python-fcl) -->
   <exec_depend>python3-yourdfpy-pip</exec_depend> <!-- yourdfpy -->
+  <exec_depend>xacro</exec_depend>                 <!-- hands shipped as .urdf.xacro -->
   <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags -->
   <exec_depend>python3-collada</exec_depend>      <!-- collada (pycollada: trimesh reads .dae) -->
   <exec_depend>launch_ros</exec_depend>           <!-- launch/*.launch.xml -->

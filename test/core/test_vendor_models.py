@@ -675,3 +675,160 @@ def test_a_bad_closes_with_is_named(two_link, closes_with, match):
     with pytest.raises(GraspInputError, match=match) as e:
         registry.load_hand_by_id(name)
     assert "finger 'f'" in str(e.value)
+
+
+# ------------------------------------------------------------------- hands shipped as xacro
+MACRO = """<?xml version="1.0"?>
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:macro name="gripper" params="prefix stroke">
+    <xacro:property name="pkg" value="package://vendor_gripper_description/meshes"/>
+    <link name="${prefix}hand">
+      <collision><geometry><mesh filename="${pkg}/hand.stl"/></geometry></collision>
+    </link>
+    <xacro:macro name="finger" params="side mesh sign">
+      <link name="${prefix}${side}_finger">
+        <collision><geometry><mesh filename="${pkg}/${mesh}"/></geometry></collision>
+      </link>
+    </xacro:macro>
+    <xacro:finger side="left" mesh="finger_left.dae" sign="1"/>
+    <xacro:finger side="right" mesh="finger_right.obj" sign="-1"/>
+    <joint name="${prefix}finger_joint1" type="prismatic">
+      <parent link="${prefix}hand"/><child link="${prefix}left_finger"/>
+      <origin xyz="0 0 0.002"/><axis xyz="0 1 0"/>
+      <limit lower="0.0" upper="${stroke}" effort="100" velocity="0.2"/>
+    </joint>
+    <joint name="${prefix}finger_joint2" type="prismatic">
+      <parent link="${prefix}hand"/><child link="${prefix}right_finger"/>
+      <origin xyz="0 0 0.002"/><axis xyz="0 -1 0"/>
+      <limit lower="0.0" upper="${stroke}" effort="100" velocity="0.2"/>
+      <mimic joint="${prefix}finger_joint1" multiplier="1" offset="0"/>
+    </joint>
+    <ros2_control name="${prefix}gripper" type="system"><hardware/></ros2_control>
+  </xacro:macro>
+</robot>
+"""
+TOP = """<?xml version="1.0"?>
+<robot name="vendor_gripper" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:arg name="prefix" default=""/>
+  <xacro:arg name="stroke" default="0.02"/>
+  <xacro:include filename="$(find vendor_gripper_description)/urdf/gripper_macro.xacro"/>
+  <xacro:gripper prefix="$(arg prefix)" stroke="$(arg stroke)"/>
+</robot>
+"""
+
+
+def _xacro_hand(root, args="{stroke: 0.04}", top=TOP, hid="xgripper"):
+    """The vendor gripper as a vendor ships it in xacro: the package (macro file, top-level
+    .urdf.xacro, the meshes) in model root `root`, and a hand whose profile names the top-level
+    file with its arguments."""
+    pkg = root / "vendor_gripper_description"
+    if not pkg.exists():
+        shutil.copytree(PKG / "meshes", pkg / "meshes")
+        (pkg / "urdf").mkdir()
+        (pkg / "urdf" / "gripper_macro.xacro").write_text(MACRO)
+    (pkg / "urdf" / f"{hid}.urdf.xacro").write_text(top)
+    hand = root / "hands" / hid
+    hand.mkdir(parents=True)
+    profile = (HAND_DIR / "grasp_profile.yaml").read_text().replace("vendor_gripper", hid)
+    profile += f"urdf: ../../vendor_gripper_description/urdf/{hid}.urdf.xacro\n"
+    if args:
+        profile += f"xacro_args: {args}\n"
+    (hand / "grasp_profile.yaml").write_text(profile)
+    return hand
+
+
+def test_a_hand_shipped_as_xacro_is_expanded_at_load(models):
+    """The vendor gripper written as vendors write theirs (a macro file included through
+    $(find pkg), nested macros, properties, an argument the profile gives, a <ros2_control>
+    block): it loads, and closes on the block exactly as the plain URDF does."""
+    _xacro_hand(models)
+    hand = registry.load_hand_by_id("xgripper")
+    assert hand.open_value("finger_joint1") == pytest.approx(0.04)  # the profile's stroke
+    assert set(hand.fingers[0].links) == {"left_finger", "right_finger"}
+    engine = Engine(tolerance=TOL)
+    got, want = (
+        engine.evaluate(h, "block30", (0.0, 0.004, -0.02), (0, 0, 0, 1))
+        for h in ("xgripper", "vendor_gripper")
+    )
+    assert got.status == OK, got.message
+    assert got.joints == want.joints
+    assert got.quality.volume == pytest.approx(want.quality.volume, rel=1e-12)
+    assert [(p.link, p.type) for p in got.patches] == [(p.link, p.type) for p in want.patches]
+
+
+def test_a_xacro_hand_s_default_file_and_prefix_argument(models):
+    """`<id>.urdf.xacro` beside the profile is the hand's description when no `<id>.urdf` is
+    there; a prefix argument renames every link and joint (the profile names them so)."""
+    hand = models / "hands" / "pre"
+    _xacro_hand(models, hid="unused")  # the package
+    hand.mkdir(parents=True)
+    (hand / "pre.urdf.xacro").write_text(
+        TOP.replace("$(find vendor_gripper_description)", "../../vendor_gripper_description")
+    )
+    profile = (HAND_DIR / "grasp_profile.yaml").read_text().replace("vendor_gripper", "pre")
+    for name in ("hand", "finger_joint1"):
+        profile = profile.replace(f": {name}\n", f": p_{name}\n").replace(
+            f"[{name}]", f"[p_{name}]"
+        )
+    (hand / "grasp_profile.yaml").write_text(profile + "xacro_args: {prefix: p_}\n")
+    loaded = registry.load_hand_by_id("pre")
+    assert loaded.base_link == "p_hand" and loaded.closing_joints == ("p_finger_joint1",)
+    assert loaded.open_value("p_finger_joint1") == pytest.approx(0.02)  # the file's default
+
+
+@pytest.mark.parametrize(
+    "args, top, words",
+    [
+        (
+            None,
+            TOP.replace('<xacro:arg name="stroke" default="0.02"/>', ""),
+            ["stroke", "xacro_args"],
+        ),
+        (
+            "{stroke: 0.04}",
+            TOP.replace("$(find vendor_gripper_description)", "$(find nopkg)"),
+            ["$(find nopkg)", "package 'nopkg' not found", "searched"],
+        ),
+        (
+            "{stroke: 0.04}",
+            TOP.replace("gripper_macro.xacro", "missing.xacro"),
+            ["could not expand", "missing.xacro"],
+        ),
+        ("[stroke]", TOP, ["xacro_args", "must be a mapping"]),
+        ("{stroke: [1, 2]}", TOP, ["xacro_args: stroke", "string, number or boolean"]),
+        ("{stroke: 0.04}", TOP.replace("$(arg stroke)", "${1/0}"), ["could not expand"]),
+    ],
+)
+def test_xacro_errors_name_the_file_and_the_cause(models, args, top, words):
+    _xacro_hand(models, args=args, top=top)
+    with pytest.raises(GraspInputError) as e:
+        registry.load_hand_by_id("xgripper")
+    msg = str(e.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_a_xacro_include_outside_the_model_root_is_refused(models, tmp_path_factory):
+    """A xacro file reads its includes; like a mesh, an include must lie in the model root or in
+    a package $(find) found."""
+    outside = tmp_path_factory.mktemp("elsewhere") / "macro.xacro"
+    outside.write_text(MACRO)
+    _xacro_hand(
+        models,
+        top=TOP.replace(
+            "$(find vendor_gripper_description)/urdf/gripper_macro.xacro", str(outside)
+        ),
+    )
+    with pytest.raises(GraspInputError, match=r"reads .*macro\.xacro', outside the model root"):
+        registry.load_hand_by_id("xgripper")
+
+
+def test_xacro_args_for_a_plain_urdf_are_refused(models):
+    hand = models / "hands" / "plain"
+    shutil.copytree(HAND_DIR, hand)
+    (hand / "vendor_gripper.urdf").rename(hand / "plain.urdf")
+    prof = hand / "grasp_profile.yaml"
+    prof.write_text(prof.read_text().replace("vendor_gripper", "plain") + "xacro_args: {a: 1}\n")
+    with pytest.raises(GraspInputError, match=r"plain\.urdf: the profile gives xacro_args, but"):
+        registry.load_hand_by_id("plain")

@@ -8,7 +8,9 @@ cannot:
 
     id: myhand                 # optional; defaults to the profile's directory name
     urdf: ../../myhand_description/urdf/myhand.urdf   # optional, relative to the profile's
-                               # directory (default: <id>.urdf beside it; inside the model root)
+                               # directory (default: <id>.urdf beside it, else <id>.urdf.xacro;
+                               # inside the model root); a .xacro file is expanded at load
+    xacro_args: {prefix: ""}   # optional: the xacro file's arguments (xacro_files.py)
     base_link: palm            # the link whose pose in the object frame is the hand pose
     palm_link: palm            # the palm (a contact link like the others; informative)
     default_material: rubber   # optional; for links not listed under `materials`

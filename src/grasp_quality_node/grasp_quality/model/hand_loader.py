@@ -44,6 +44,8 @@ from grasp_quality.model.shapes import (
     mesh_shape,
     sphere_shape,
 )
+from grasp_quality.model.xacro_files import XACRO_SUFFIXES, is_xacro, xacro_args
+from grasp_quality.model.xacro_files import expand as expand_xacro
 from grasp_quality.model.yaml_files import check_size, load_yaml
 
 #: environment variables searched for `package://` URIs (see `package_dirs`)
@@ -195,7 +197,7 @@ def load_hand(
     if not profile_path.is_file():
         raise GraspInputError(f"grasp profile {profile_path} does not exist")
     prof = _read_profile(profile_path)
-    robot = _read_urdf(urdf_path)
+    robot = _read_urdf(urdf_path, xacro_args(prof.get("xacro_args"), str(profile_path)))
     ylinks = {}
     for yl in robot.links:
         if yl.name in ylinks:
@@ -259,21 +261,40 @@ def _check_touch(links: dict[str, Link], fingers, base_link: str, urdf_path: Pat
             )
 
 
-def _read_urdf(urdf_path: Path):
+def _read_urdf(urdf_path: Path, args: dict[str, str] | None = None):
     """The yourdfpy robot of a well-formed URDF (yourdfpy recovers from malformed XML silently:
-    lxml refuses it first); a file over MAX_MODEL_FILE_BYTES is refused unread."""
+    lxml refuses it first); a file over MAX_MODEL_FILE_BYTES is refused unread. A xacro file
+    (`xacro_files.is_xacro`) is expanded first, with `args` (the profile's xacro_args)."""
+    import io
+
     import yourdfpy  # local: keeps `import grasp_quality` light
     from lxml import etree
 
+    label = str(urdf_path)
     try:
         check_size(urdf_path)
-        tree = etree.parse(str(urdf_path))
     except Exception as e:
-        raise GraspInputError(f"{urdf_path}: not well-formed XML: {e}") from e
-    _check_urdf_text(tree, urdf_path)
+        raise GraspInputError(f"{urdf_path}: {e}") from e
+    if is_xacro(urdf_path):
+        text = expand_xacro(
+            urdf_path, args or {}, lambda pkg: _package_dir(pkg, urdf_path), str(urdf_path)
+        )
+        label = f"{urdf_path} (as expanded by xacro)"
+    elif args:
+        raise GraspInputError(
+            f"{urdf_path}: the profile gives xacro_args, but this is no xacro file (a name "
+            f"ending in {', '.join(XACRO_SUFFIXES)})"
+        )
+    else:
+        text = None
+    try:
+        tree = etree.parse(io.BytesIO(text) if text is not None else str(urdf_path))
+    except Exception as e:
+        raise GraspInputError(f"{label}: not well-formed XML: {e}") from e
+    _check_urdf_text(tree, urdf_path, label)
     try:
         model = yourdfpy.URDF.load(
-            str(urdf_path),
+            io.BytesIO(text) if text is not None else str(urdf_path),
             build_scene_graph=False,
             load_meshes=False,
             build_collision_scene_graph=False,
@@ -281,12 +302,25 @@ def _read_urdf(urdf_path: Path):
         )
     except KeyError as e:  # yourdfpy reads a required attribute that is not there
         raise GraspInputError(
-            f"{urdf_path}: cannot parse URDF: an element lacks its required attribute {e} "
+            f"{label}: cannot parse URDF: an element lacks its required attribute {e} "
             "(e.g. <robot name=...>, <link name=...>)"
         ) from e
     except Exception as e:  # lxml / yourdfpy parse errors
-        raise GraspInputError(f"{urdf_path}: cannot parse URDF: {e}") from e
+        raise GraspInputError(f"{label}: cannot parse URDF: {e}") from e
     return model.robot
+
+
+def _package_dir(pkg: str, urdf_path: Path) -> Path:
+    """The directory of ROS package `pkg` for a xacro file's ``$(find pkg)`` (`package_dirs`'s
+    first); GraspInputError naming every place searched when there is none."""
+    dirs, looked = package_dirs(pkg, urdf_path)
+    if dirs:
+        return dirs[0]
+    raise GraspInputError(
+        f"{urdf_path}: $(find {pkg}): package '{pkg}' not found; searched: {'; '.join(looked)}. "
+        f"Put the package's directory on {ROS_PACKAGE_PATH_ENV} or in a model root "
+        "(GRASP_QUALITY_MODEL_PATH), or source the ROS install that has it"
+    )
 
 
 #: (element, attribute) -> the numbers it holds (URDF spec; `scale` may be one number for all
@@ -309,12 +343,13 @@ URDF_NUMBERS = {
 }
 
 
-def _check_urdf_text(tree, urdf_path: Path) -> None:
+def _check_urdf_text(tree, urdf_path: Path, label: str | None = None) -> None:
     """Refuse, naming the line and element: an unexpanded xacro file (an element of the xacro
     namespace, or a ``${...}`` / ``$(...)`` left in an attribute), and a number attribute of
     URDF_NUMBERS that
     does not hold its count of numbers (NaN and infinity are numbers here: the readers refuse
     them with their element's name)."""
+    label = label or str(urdf_path)
     root = tree.getroot()
     for el in root.iter():
         if not isinstance(el.tag, str):
@@ -324,15 +359,18 @@ def _check_urdf_text(tree, urdf_path: Path) -> None:
             # an element of the xacro namespace (xacro's output keeps the xmlns:xacro
             # declaration, so the declaration alone says nothing)
             raise GraspInputError(
-                f"{urdf_path}: line {el.sourceline}: <xacro:{tag}>: a xacro file, not a URDF: "
-                f"expand the vendor's xacro first (`xacro <gripper>.urdf.xacro [arg:=value ...] "
-                f"> {urdf_path.name}`; its launch files show the arguments)"
+                f"{label}: line {el.sourceline}: <xacro:{tag}>: a xacro file, not a URDF: name "
+                f"it {urdf_path.stem}.urdf.xacro (or set the profile's `urdf:` to the vendor's "
+                "top-level .urdf.xacro), with its arguments in the profile's xacro_args, and "
+                "it is expanded at load; or expand it first (`xacro <gripper>.urdf.xacro "
+                f"[arg:=value ...] > {urdf_path.name}`; its launch files show the arguments)"
             )
         for attr, value in el.attrib.items():
             if "${" in value or "$(" in value:
                 raise GraspInputError(
-                    f"{urdf_path}: line {el.sourceline}: <{tag} {attr}={value!r}> in "
-                    f"{_element_owner(el)}: a xacro expression; expand the file with xacro first"
+                    f"{label}: line {el.sourceline}: <{tag} {attr}={value!r}> in "
+                    f"{_element_owner(el)}: a xacro expression; name the file .urdf.xacro to "
+                    "have it expanded at load, or expand it with xacro first"
                 )
             counts = URDF_NUMBERS.get((tag, attr))
             if counts is None:
@@ -345,7 +383,7 @@ def _check_urdf_text(tree, urdf_path: Path) -> None:
             if words is None or len(words) not in counts:
                 need = " or ".join(str(c) for c in counts)
                 raise GraspInputError(
-                    f"{urdf_path}: line {el.sourceline}: <{tag} {attr}={value!r}> in "
+                    f"{label}: line {el.sourceline}: <{tag} {attr}={value!r}> in "
                     f"{_element_owner(el)}: needs {need} number{'s' if counts[-1] > 1 else ''}"
                 )
 

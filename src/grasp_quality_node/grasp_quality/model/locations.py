@@ -4,9 +4,10 @@ table, and the confinement of model files to their root.
 A model root holds
 
     <root>/hands/<id>/grasp_profile.yaml   a hand's grasp profile (see hand.py)
-    <root>/hands/<id>/<id>.urdf            its URDF, unless the profile's `urdf:` names one
-                                           (relative to the profile; a vendor's package kept
-                                           as shipped, inside the root)
+    <root>/hands/<id>/<id>.urdf            its URDF (or <id>.urdf.xacro, expanded at load:
+                                           xacro_files), unless the profile's `urdf:` names
+                                           one (relative to the profile; a vendor's package
+                                           kept as shipped, inside the root)
     <root>/objects/<id>/<id>.yaml          an object (mesh file beside it, see objects.py)
 
 Roots, searched in this order (the first root holding an id wins, so a user's model overrides a
@@ -97,7 +98,8 @@ def _hand_files(root: Path, hid: str) -> tuple[Path, Path] | None:
 def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path, object]:
     """(the URDF of hand directory `d`, its profile, the profile's `urdf:` value as written or
     None): the URDF is that value (relative to the profile's directory) when it names a file,
-    else `<id>.urdf` beside the profile; None without a profile."""
+    else `<id>.urdf` beside the profile (`<id>.urdf.xacro` when only that exists); None without
+    a profile."""
     profile = d / PROFILE_NAME
     try:
         st = os.stat(profile)
@@ -106,7 +108,12 @@ def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path, object]:
     if not stat.S_ISREG(st.st_mode):
         return None, profile, None
     named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
-    return (d / named if _good_urdf_value(named) else d / f"{hid}.urdf"), profile, named
+    if _good_urdf_value(named):
+        return d / named, profile, named
+    urdf = d / f"{hid}.urdf"
+    if not urdf.is_file() and (d / f"{hid}.urdf.xacro").is_file():
+        urdf = d / f"{hid}.urdf.xacro"  # expanded at load (xacro_files)
+    return urdf, profile, named
 
 
 def _good_urdf_value(value: object) -> bool:
@@ -144,7 +151,7 @@ def hand_urdf_problem(root: Path, hid: str) -> str | None:
         )
     if urdf.is_file():
         return None
-    found = sorted(p.name for p in d.glob("*.urdf"))
+    found = sorted(p.name for p in [*d.glob("*.urdf"), *d.glob("*.xacro")])
     hint = f" (here: {', '.join(found)}: name it {hid}.urdf or set `urdf:` in the profile)"
     return f"{d}: its URDF {urdf} does not exist{hint if found and named is None else ''}"
 
