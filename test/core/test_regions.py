@@ -286,6 +286,35 @@ def test_noise_edges_on_a_fine_cylinder_do_not_split_a_line_contact(tmp_path, mo
     assert volume["ridged"] == pytest.approx(volume["cyl"], rel=0.05)
 
 
+def test_a_link_corner_just_past_a_rim_is_part_of_the_rim_contact(tmp_path, monkeypatch):
+    """Barrett turned 90 deg under a lying cylinder, f1's distal link reaching past its end:
+    its edge crosses the rim (a POINT with the edges' cross product as normal) and its corner
+    lies on the side 0.04 mm from the rim (a POINT with the side's normal). That is one
+    contact, the rim's, as on 8,192 sections; at 512 and 2,048 it was two POINTs 41 deg apart
+    and the hull volume +34 %."""
+    meshes = {}
+    for s in (512, 8192):
+        m = trimesh.creation.cylinder(radius=0.02, height=0.1, sections=s)
+        meshes[f"cyl{s}"] = m.apply_transform(
+            trimesh.transformations.rotation_matrix(math.pi / 2, [0, 1, 0])
+        )
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
+    turn = (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))
+    volume = {}
+    for name in meshes:
+        bottom = float(registry.load_object_by_id(name).mesh.bounds[0][2])
+        ev = engine.evaluate("barrett", name, (0, 0, bottom - 0.0128 - 0.03), turn, {"spread": 0})
+        assert ev.status == OK, ev.message
+        assert sorted((p.link, p.type) for p in ev.patches) == [
+            (f"f{i}_distal", "point") for i in (1, 2, 3)
+        ], (name, ev.message)
+        (rim,) = [p for p in ev.patches if p.link == "f1_distal"]
+        assert rim.vertices[0][0] == pytest.approx(-0.05, abs=1e-6)  # on the rim
+        volume[name] = ev.quality.volume
+    registry.clear_caches()
+    assert volume["cyl512"] == pytest.approx(volume["cyl8192"], rel=0.01)
+
+
 def test_barrett_on_an_ellipsoid_same_verdict_and_epsilon(tmp_path, monkeypatch):
     """An ellipsoid of 40, 30 and 35 mm semi-axes (not a sphere anywhere: the contacts go on the
     osculating quadric, not on a sphere or the band's middle), Barrett turned 90 degrees:

@@ -350,6 +350,7 @@ class _Context:
             if parts is not None:
                 label = _joined(label, _linked_groups(parts, regions, None))
         work = []  # the groups left to make regions of
+        curved = []  # the POINTs made of curved regions' findings
         for members in (idx[label == g].tolist() for g in np.unique(label)):
             flat = [i for i in members if on_flat[i]]
             if flat and len(flat) == len(members):
@@ -407,6 +408,8 @@ class _Context:
             )
             remove.update(id(items[i]) for i in members)
             self.add(PatchType(kind), verts, normals.mean(0), P, normals)
+            if self.patches[-1].type == POINT:
+                curved.append(self.patches[-1])
         on_crease = [
             i for i, it in enumerate(items) if region[i] < 0 and isinstance(it, ContactPatch)
         ]
@@ -419,9 +422,38 @@ class _Context:
                 nearest,
                 remove,
             )
+            remove |= self._held_by_rim(obj, [items[i] for i in on_crease], curved, remove)
         if remove:
             self.patches = [p for p in self.patches if id(p) not in remove]
             self.drops = [d for d in self.drops if id(d) not in remove]
+
+    def _held_by_rim(self, obj: MeshFeatures, on_crease, curved, removed) -> set:
+        """Ids of the POINTs of `curved` (made of a curved region's findings) within tol of a
+        POINT of `on_crease` left as found on a convex sharp edge (a link edge crossing a
+        cylinder's rim: the edges' crossing, with their cross product as normal), with a
+        normal on the same side: one contact, the rim's (a link corner just past the rim, on
+        the side, is part of it; at 512 to 2,048 sections it was a second POINT and the hull
+        volume +34 %, at 8,192 the rim's POINT alone). `removed`: ids already replaced."""
+        rim = []
+        for p in on_crease:
+            if p.type != POINT or id(p) in removed:
+                continue
+            v = p.vertices[0]
+            near = obj.edge_index.overlapping(v - self.eps, v + self.eps)
+            a, b = obj.vertices[obj.edges[near, 0]], obj.vertices[obj.edges[near, 1]]
+            hit = near[np.linalg.norm(closest_on_segments(v, a, b) - v, axis=1) <= self.eps]
+            if len(hit) and obj.edge_convex[hit].all():
+                rim.append(p)
+        return {
+            id(q)
+            for q in curved
+            if id(q) not in removed
+            and any(
+                np.linalg.norm(q.vertices[0] - r.vertices[0]) <= self.tol
+                and float(q.normal @ r.normal) > 0.0
+                for r in rim
+            )
+        }
 
     def _band_parts(self, obj: MeshFeatures, surf: SmoothSurface, facets: list):
         """Per finding (its facets: arrays of facet indices), the parts of the link's tolerance
