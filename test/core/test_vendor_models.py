@@ -832,3 +832,64 @@ def test_xacro_args_for_a_plain_urdf_are_refused(models):
     prof.write_text(prof.read_text().replace("vendor_gripper", "plain") + "xacro_args: {a: 1}\n")
     with pytest.raises(GraspInputError, match=r"plain\.urdf: the profile gives xacro_args, but"):
         registry.load_hand_by_id("plain")
+
+
+def test_xacro_reads_package_uris_and_refuses_outside_files_before_reading(models, tmp_path):
+    """An include through package:// (the Robotiq 2F-85's top-level file has one; xacro alone
+    reads it as a relative path); a file outside the model root is refused before xacro opens
+    it, so a `xacro.fatal` of its content cannot show it."""
+    _xacro_hand(
+        models,
+        top=TOP.replace(
+            "$(find vendor_gripper_description)", "package://vendor_gripper_description"
+        ),
+    )
+    assert registry.load_hand_by_id("xgripper").open_value("finger_joint1") == pytest.approx(0.04)
+    secret = tmp_path.parent / f"{tmp_path.name}_secret.yaml"
+    secret.write_text("token: hunter2\n")
+    leak = TOP.replace(
+        "</robot>",
+        f'<xacro:property name="s" value="${{xacro.load_yaml(\'{secret}\')}}"/>'
+        '<xacro:if value="${s}">${xacro.fatal(str(s))}</xacro:if></robot>',
+    )
+    registry.clear_caches()
+    shutil.rmtree(models / "hands" / "xgripper")
+    _xacro_hand(models, top=leak)
+    with pytest.raises(GraspInputError) as e:
+        registry.load_hand_by_id("xgripper")
+    assert "outside the model root" in str(e.value) and "hunter2" not in str(e.value)
+
+
+def test_xacro_errors_say_where_and_misspelt_arguments_are_named(models):
+    """A macro given a parameter it does not take: xacro's chain of macros and files is in the
+    message. An xacro_args name that no file declares or uses (a typo would leave the default
+    silently) is refused, listing the declared ones."""
+    _xacro_hand(models, top=TOP.replace('stroke="$(arg stroke)"', 'stroke="$(arg stroke)" x="1"'))
+    with pytest.raises(
+        GraspInputError,
+        match=r'Invalid parameter "x".*instantiating macro: '
+        r"gripper \(.*gripper_macro\.xacro\)",
+    ):
+        registry.load_hand_by_id("xgripper")
+    registry.clear_caches()
+    shutil.rmtree(models / "hands" / "xgripper")
+    _xacro_hand(models, args="{stroke: 0.04, strok: 0.03}")
+    with pytest.raises(
+        GraspInputError, match=r"xacro_args: strok: no argument .*declared: prefix, stroke"
+    ):
+        registry.load_hand_by_id("xgripper")
+
+
+def test_xacro_finds_a_package_in_a_cloned_repository_and_an_empty_prefix(models):
+    """`$(find pkg)` and package:// find <root>/<repo>/<pkg> when it holds a package.xml (a
+    vendor repository of several packages cloned into a model root); `prefix:` with no value
+    is the empty string."""
+    repo = models / "vendor_ros2_drivers"
+    repo.mkdir()
+    _xacro_hand(models, args="{stroke: 0.04, prefix: }")
+    (models / "vendor_gripper_description").rename(repo / "vendor_gripper_description")
+    (repo / "vendor_gripper_description" / "package.xml").write_text("<package/>")
+    profile = models / "hands" / "xgripper" / "grasp_profile.yaml"
+    profile.write_text(profile.read_text().replace("../../", "../../vendor_ros2_drivers/"))
+    hand = registry.load_hand_by_id("xgripper")
+    assert hand.base_link == "hand" and len(hand.links["left_finger"].shapes) == 1

@@ -82,6 +82,12 @@ def test_the_topic_path_takes_a_registered_object(ros, reg):
     assert result.results[0].successful, result.results[0].reason
 
 
+def _points_only():
+    req = request("points", trimesh.creation.box(extents=(0.05,) * 3))
+    req.mesh.triangles = []
+    return req
+
+
 def open_box():
     box = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
     return trimesh.Trimesh(box.vertices, box.faces[:-1], process=False)
@@ -112,6 +118,11 @@ def open_box():
         ),
         (lambda: request("../x", trimesh.creation.box(extents=(0.05,) * 3)), ["id"]),
         (lambda: request("nothing"), ["no triangles", "primitive"]),
+        (lambda: _points_only(), ["8 vertices but no triangles"]),
+        (  # 5 cm of wood given in grams: denser than any material
+            lambda: request("grams", trimesh.creation.box(extents=(0.05,) * 3), mass=60.0),
+            ["density", "denser than any material", "kilograms"],
+        ),
         (
             lambda: request(
                 "cone", primitive=SolidPrimitive(type=SolidPrimitive.CONE, dimensions=[0.1, 0.02])

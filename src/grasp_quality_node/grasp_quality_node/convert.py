@@ -378,6 +378,11 @@ def registration_mesh(request: object) -> tuple[np.ndarray, np.ndarray, str]:
             -1, 3
         )
         return vertices, faces, "mesh"
+    if len(mesh.vertices):
+        raise GraspInputError(
+            f"mesh: {len(mesh.vertices)} vertices but no triangles (send its triangles, or an "
+            "empty mesh and a primitive)"
+        )
     kind = PRIMITIVE_KINDS.get(int(request.primitive.type))
     if kind is None:
         raise GraspInputError(

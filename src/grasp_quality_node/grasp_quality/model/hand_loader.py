@@ -10,6 +10,7 @@ element at fault.
 
 from __future__ import annotations
 
+import glob
 import math
 import os
 from collections.abc import Iterable
@@ -57,7 +58,8 @@ def package_dirs(pkg: str, urdf_path: Path) -> tuple[list[Path], list[str]]:
     of every place searched (for the error when none exists):
 
     1. an ancestor directory of the URDF named `pkg` (a source or share layout);
-    2. the model roots (`locations.model_roots`): a root named `pkg`, or `<root>/<pkg>`;
+    2. the model roots (`locations.model_roots`): a root named `pkg`, or `<root>/<pkg>`, or
+       `<root>/<repo>/<pkg>` holding a package.xml (a cloned repository of packages);
     3. the ament index of the running install: `<prefix>/share/<pkg>` for each prefix of
        AMENT_PREFIX_PATH;
     4. ROS_PACKAGE_PATH: each entry named `pkg`, or `<entry>/<pkg>`.
@@ -72,6 +74,9 @@ def package_dirs(pkg: str, urdf_path: Path) -> tuple[list[Path], list[str]]:
         for c in ([root] if root.name == pkg else []) + [root / pkg]:
             found.append(c)
             looked.append(str(c))
+        # a cloned repository of several packages: <root>/<repo>/<pkg>/package.xml
+        found += sorted(p.parent for p in root.glob(f"*/{glob.escape(pkg)}/package.xml"))
+        looked.append(f"{root}/*/{pkg}/package.xml")
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
         if prefix.strip():
             c = Path(prefix) / "share" / pkg
@@ -552,7 +557,13 @@ def _profile_link(
         return None
     ln = _profile_name(ln, f"{profile_path}: {key}")
     if ln not in ylinks:
-        raise GraspInputError(f"{profile_path}: {key} '{ln}' is not a link of {urdf_path}")
+        names = sorted(ylinks)
+        shown = ", ".join(names[:12]) + (f", ... ({len(names)})" if len(names) > 12 else "")
+        hint = " (a xacro argument such as a prefix may rename them: xacro_args)"
+        raise GraspInputError(
+            f"{profile_path}: {key} '{ln}' is not a link of {urdf_path}; its links: {shown}"
+            + (hint if is_xacro(urdf_path) else "")
+        )
     return str(ln)
 
 

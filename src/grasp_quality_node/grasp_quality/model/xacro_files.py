@@ -11,11 +11,16 @@ memory: nothing is written.
 * ``$(find pkg)`` resolves to the package's directory as a mesh's ``package://pkg`` does
   (an ancestor named ``pkg``, the model roots, AMENT_PREFIX_PATH, ROS_PACKAGE_PATH: see
   `hand_loader.package_dirs`), not only to an installed ROS package.
+* ``package://pkg/...`` in an include or ``xacro.load_yaml`` is read as ``$(find pkg)/...``
+  (xacro itself would take it for a relative path).
 * Every file the expansion reads (``xacro:include``, ``xacro.load_yaml``) must lie inside the
   model root of the top-level file or inside a package found by ``$(find)``, as meshes must
-  (`locations.confined`; GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 lifts it).
-* Errors (an unknown argument, a missing include, a macro error) are a GraspInputError naming
-  the file and xacro's message.
+  (`locations.confined`; GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 lifts it): it is refused before
+  it is opened.
+* Errors (an argument the file needs and is not given, a missing include, a macro error) are a
+  GraspInputError naming the file, xacro's message and its chain of macros and files; so is
+  an xacro_args name that the files neither declare (``<xacro:arg>``) nor use (``$(arg)``): a
+  misspelt argument would silently leave its default.
 
 xacro evaluates the Python expressions in ``${...}``: expand only files you trust, as you would
 run xacro itself. A loaded hand is cached by the top-level file's and the profile's
@@ -26,9 +31,10 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import threading
 from collections.abc import Callable, Mapping
-from contextlib import redirect_stderr
+from contextlib import redirect_stderr, suppress
 from pathlib import Path
 
 from grasp_quality.defaults import MAX_MODEL_FILE_BYTES
@@ -60,7 +66,9 @@ def xacro_args(value: object, where: str) -> dict[str, str]:
     for name, v in value.items():
         if not isinstance(name, str) or not name.strip():
             raise GraspInputError(f"{where}: xacro_args: {excerpt(name)} is not an argument name")
-        if isinstance(v, bool):
+        if v is None:  # `prefix:` with no value: the empty string
+            v = ""
+        elif isinstance(v, bool):
             v = "true" if v else "false"  # xacro's spelling, not Python's
         elif not isinstance(v, str | int | float):
             raise GraspInputError(
@@ -78,8 +86,9 @@ def expand(
 ) -> bytes:
     """The URDF (UTF-8 XML) of xacro file `path` expanded with arguments `args`; `find(pkg)` is
     the directory of package `pkg` (GraspInputError when it is none). GraspInputError naming
-    `where` on any xacro error, a file read outside the allowed places, or an expansion larger
-    than MAX_MODEL_FILE_BYTES."""
+    `where` on any xacro error (with xacro's chain of macros and files), an argument the files
+    neither declare nor use, a file read outside the allowed places (refused before it is
+    opened), or an expansion larger than MAX_MODEL_FILE_BYTES."""
     try:
         import xacro
         import xacro.substitution_args as subst
@@ -88,29 +97,64 @@ def expand(
             f"{where}: a xacro file, and the xacro package is not installed (pip install xacro)"
         ) from None
     packages: list[Path] = []
-    unfound: list[GraspInputError] = []  # xacro wraps what $(find) raises: raised as it was
+    refused: list[GraspInputError] = []  # xacro wraps what the hooks raise: raised as it was
+    allowed = [model_root_of(path)]
 
     def find_package(pkg: str) -> str:
         try:
             d = Path(find(pkg))
         except GraspInputError as exc:
-            unfound.append(exc)
+            refused.append(exc)
             raise
         packages.append(d.resolve())
         return str(d)
 
+    def check(file: str) -> None:
+        if external_meshes_allowed():
+            return
+        real = Path(file).resolve()
+        if not any(real.is_relative_to(a) for a in allowed + packages):
+            shown = excerpt(file) + ("" if str(real) == file else f" (-> {real})")
+            refused.append(
+                GraspInputError(
+                    f"{where}: {path.name} reads {shown}, outside the model root {allowed[0]} "
+                    "and the packages it found (set GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 to "
+                    "allow others)"
+                )
+            )
+            raise refused[-1]
+
+    def filename(spec: str) -> str:
+        # package://pkg/rest as a mesh's (xacro itself reads it as a relative path)
+        if spec.startswith("package://"):
+            pkg, _, rest = spec[len("package://") :].partition("/")
+            spec = os.path.join(find_package(pkg), rest)
+        elif spec.startswith("file://"):
+            spec = spec[len("file://") :]
+        out = original(spec)
+        if not any(c in out for c in "*?["):  # a glob's files are checked once found
+            check(out)
+        return out
+
     messages = io.StringIO()
     with _LOCK:
-        saved = subst._eval_find
-        subst._eval_find = find_package
+        saved_find, original = subst._eval_find, xacro.abs_filename_spec
+        subst._eval_find, xacro.abs_filename_spec = find_package, filename
         try:
-            with redirect_stderr(messages):  # xacro prints where it failed; kept for the error
-                doc = xacro.process_file(str(path), mappings=dict(args))
+            with redirect_stderr(messages):  # xacro's warnings, and where it failed
+                try:
+                    doc = xacro.process_file(str(path), mappings=dict(args))
+                except Exception:
+                    with suppress(Exception):
+                        xacro.print_location()
+                    raise
             text = doc.toprettyxml(indent="  ", encoding="utf-8")
-            includes = [Path(p) for p in xacro.all_includes]
+            includes = [str(p) for p in xacro.all_includes]
+            for inc in includes:
+                check(inc)
         except Exception as exc:  # noqa: BLE001 - xacro raises many kinds
-            if unfound:
-                raise unfound[0] from None
+            if refused:
+                raise refused[0] from None
             detail = " ".join(str(exc).split()) or type(exc).__name__
             trace = " ".join(messages.getvalue().split())
             hint = ""
@@ -118,25 +162,40 @@ def expand(
                 hint = " (give it in the profile's xacro_args)"
             raise GraspInputError(
                 f"{where}: xacro could not expand {path.name}: {clamp(detail, 400)}{hint}"
-                + (f" [{clamp(trace, 300)}]" if trace else "")
+                + (f" [{clamp(trace, 400)}]" if trace else "")
             ) from None
         finally:
-            subst._eval_find = saved
-    if not external_meshes_allowed():
-        allowed = [model_root_of(path)] + packages
-        for inc in includes:
-            real = inc.resolve()
-            if not any(real.is_relative_to(a) for a in allowed):
-                raise GraspInputError(
-                    f"{where}: {path.name} reads {excerpt(str(inc))}, outside the model root "
-                    f"{allowed[0]} and the packages it found (set "
-                    "GRASP_QUALITY_ALLOW_EXTERNAL_MESHES=1 to allow others)"
-                )
+            subst._eval_find, xacro.abs_filename_spec = saved_find, original
+    unknown = sorted(set(args) - _arguments([str(path), *includes]))
+    if unknown:
+        raise GraspInputError(
+            f"{where}: xacro_args: {', '.join(unknown)}: no argument of {path.name} or its "
+            f"includes (declared: {', '.join(sorted(_arguments([str(path), *includes], True)))})"
+        )
     if len(text) > MAX_MODEL_FILE_BYTES:
         raise GraspInputError(
             f"{where}: {path.name} expands to {len(text)} bytes, more than {MAX_MODEL_FILE_BYTES}"
         )
     return text
+
+
+_DECLARED = re.compile(r"<xacro:arg\b[^>]*?\bname\s*=\s*[\"']([^\"']+)")
+_USED = re.compile(r"\$\(arg\s+([^\s)]+)\s*\)")
+
+
+def _arguments(files: list[str], declared_only: bool = False) -> set[str]:
+    """The xacro arguments the files declare (``<xacro:arg name=...>``) or use (``$(arg
+    name)``): the names xacro_args may give."""
+    names: set[str] = set()
+    for f in files:
+        try:
+            text = Path(f).read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            continue
+        names.update(_DECLARED.findall(text))
+        if not declared_only:
+            names.update(_USED.findall(text))
+    return names
 
 
 __all__ = ["XACRO_SUFFIXES", "expand", "is_xacro", "xacro_args"]
