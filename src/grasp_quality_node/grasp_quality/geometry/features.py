@@ -156,7 +156,7 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
     _, facet = connected_components(graph, directed=False)
     facet = _split_turning_facets(facet, normal, area, adj[flat], good)
     # renumber facets over the non-degenerate triangles only
-    used, facet = np.unique(facet[good], return_inverse=True)
+    used, facet = _unique_inverse(facet[good])
     remap = -np.ones(n_faces, dtype=np.int64)
     remap[np.flatnonzero(good)] = facet
     n_facets = len(used)
@@ -224,13 +224,13 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
 
 def _facets_convex(tri, facet, fn, area):
     """(F,) whether each facet (its triangles' union) fills its convex hull."""
-    out = np.zeros(len(fn), bool)
-    members = _members(facet, len(fn))
-    for f in range(len(fn)):
-        if len(members[f]) == 1:  # one triangle: convex (a fine curved mesh is all of these)
-            out[f] = True
-            continue
-        pts = tri[members[f]].reshape(-1, 3)
+    count = np.bincount(facet, minlength=len(fn))
+    out = count == 1  # one triangle: convex (a fine curved mesh is all of these)
+    order = np.argsort(facet, kind="stable")
+    start = np.cumsum(count) - count
+    for f in np.flatnonzero(count > 1).tolist():
+        members = order[start[f] : start[f] + count[f]]
+        pts = tri[members].reshape(-1, 3)
         xy = (pts - pts[0]) @ plane_basis(fn[f]).T
         scale = max(float(np.ptp(xy, axis=0).max()), 1e-12)
         hull = xy[convex_hull_2d(xy, 1e-9 * scale)]
@@ -238,8 +238,30 @@ def _facets_convex(tri, facet, fn, area):
             continue
         x, y = hull[:, 0], hull[:, 1]
         hull_area = 0.5 * abs(np.sum(x * np.roll(y, -1) - y * np.roll(x, -1)))
-        out[f] = area[members[f]].sum() >= hull_area * (1 - 1e-6)
+        out[f] = area[members].sum() >= hull_area * (1 - 1e-6)
     return out
+
+
+def _unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the distinct values of int array `keys`, sorted; the index of each key among them), as
+    np.unique(keys, return_inverse=True) by a sort (see `_sorted_unique`)."""
+    keys = np.asarray(keys).ravel()
+    order = np.argsort(keys, kind="stable")
+    k = keys[order]
+    first = np.r_[True, k[1:] != k[:-1]] if len(k) else np.zeros(0, bool)
+    inverse = np.empty(len(keys), dtype=np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return k[first], inverse
+
+
+def _sorted_unique(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the distinct values of int array `keys`, sorted; how often each occurs): a sort and a
+    run-length count (numpy's hashed unique costs 30 times more on a million large keys)."""
+    k = np.sort(np.asarray(keys).ravel())
+    if not len(k):
+        return k, np.zeros(0, dtype=np.int64)
+    start = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+    return k[start], np.diff(np.r_[start, len(k)])
 
 
 def _members(facet, n_facets):
@@ -285,9 +307,7 @@ def _chain(v, edges, e_fac, e_cvx):
     convex = np.ones(n_groups, bool)
     np.logical_and.at(convex, group, e_cvx)
     width = int(edges.max()) + 1
-    key, seen = np.unique(
-        np.repeat(group.astype(np.int64), 2) * width + edges.ravel(), return_counts=True
-    )
+    key, seen = _sorted_unique(np.repeat(group.astype(np.int64), 2) * width + edges.ravel())
     single = np.c_[key // width, key % width][seen == 1]  # sorted by group, then vertex
     chain = np.bincount(single[:, 0], minlength=n_groups) == 2
     lone = np.flatnonzero(~chain[group])  # (a closed straight loop cannot happen) the parts
@@ -307,7 +327,7 @@ def _incidence(corners, pairs):
     if not len(corners):
         return -np.ones((0, 1), dtype=np.int64)
     width = int(pairs[:, 1].max(initial=0)) + 1
-    key = np.unique(pairs[:, 0] * width + pairs[:, 1])  # sorted by vertex, then index
+    key = _sorted_unique(pairs[:, 0] * width + pairs[:, 1])[0]  # by vertex, then index
     pairs = np.c_[key // width, key % width]
     row = np.minimum(np.searchsorted(corners, pairs[:, 0]), len(corners) - 1)
     keep = corners[row] == pairs[:, 0]
@@ -525,7 +545,7 @@ def _smooth(mesh: trimesh.Trimesh, f: MeshFeatures, angle: float) -> SmoothSurfa
     cosang = np.einsum("tck,tck->tc", unit(e1), unit(e2))
     weight = np.arccos(np.clip(cosang, -1.0, 1.0))
     key = faces * (int(region.max()) + 1 if n_tri else 1) + region[:, None]
-    uniq, inv = np.unique(key.ravel(), return_inverse=True)
+    uniq, inv = _unique_inverse(key.ravel())
     acc = np.zeros((len(uniq), 3))
     np.add.at(acc, inv, (weight[:, :, None] * f.tri_normal[:, None, :]).reshape(-1, 3))
     corner = unit(acc)[inv].reshape(n_tri, 3, 3)
