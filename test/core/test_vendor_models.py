@@ -893,3 +893,22 @@ def test_xacro_finds_a_package_in_a_cloned_repository_and_an_empty_prefix(models
     profile.write_text(profile.read_text().replace("../../", "../../vendor_ros2_drivers/"))
     hand = registry.load_hand_by_id("xgripper")
     assert hand.base_link == "hand" and len(hand.links["left_finger"].shapes) == 1
+
+
+def test_a_xacro_hand_is_reloaded_when_an_included_file_changes(models):
+    """The macro file changes (a vendor update, the user's edit): the next lookup loads the
+    hand again, as after a change to the top-level file or the profile; unchanged, it is the
+    same Hand object."""
+    _xacro_hand(models)
+    first = registry.load_hand_by_id("xgripper")
+    assert registry.load_hand_by_id("xgripper") is first
+    macro = models / "vendor_gripper_description" / "urdf" / "gripper_macro.xacro"
+    assert macro in first.sources
+    macro.write_text(MACRO.replace('upper="${stroke}"', 'upper="${stroke / 2}"'))
+    st = macro.stat()
+    os.utime(macro, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    again = registry.load_hand_by_id("xgripper")
+    assert again is not first and again.open_value("finger_joint1") == pytest.approx(0.02)
+    macro.unlink()  # gone: loaded again, and the error names it
+    with pytest.raises(GraspInputError, match="gripper_macro.xacro"):
+        registry.load_hand_by_id("xgripper")

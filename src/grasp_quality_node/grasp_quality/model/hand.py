@@ -139,6 +139,9 @@ class Hand:
     fingers: tuple[Finger, ...]
     urdf: Path
     profile: Path
+    #: the other files the description was made of (a xacro file's includes): a change to one
+    #: reloads the hand, as a change to the URDF or the profile does (registry)
+    sources: tuple[Path, ...] = ()
 
     # ---- derived, cached (frozen dataclass without slots: cached_property works) ----
     @cached_property

@@ -202,7 +202,7 @@ def load_hand(
     if not profile_path.is_file():
         raise GraspInputError(f"grasp profile {profile_path} does not exist")
     prof = _read_profile(profile_path)
-    robot = _read_urdf(urdf_path, xacro_args(prof.get("xacro_args"), str(profile_path)))
+    robot, sources = _read_urdf(urdf_path, xacro_args(prof.get("xacro_args"), str(profile_path)))
     ylinks = {}
     for yl in robot.links:
         if yl.name in ylinks:
@@ -245,6 +245,7 @@ def load_hand(
         fingers,
         urdf_path,
         profile_path,
+        sources,
     )
 
 
@@ -269,7 +270,8 @@ def _check_touch(links: dict[str, Link], fingers, base_link: str, urdf_path: Pat
 def _read_urdf(urdf_path: Path, args: dict[str, str] | None = None):
     """The yourdfpy robot of a well-formed URDF (yourdfpy recovers from malformed XML silently:
     lxml refuses it first); a file over MAX_MODEL_FILE_BYTES is refused unread. A xacro file
-    (`xacro_files.is_xacro`) is expanded first, with `args` (the profile's xacro_args)."""
+    (`xacro_files.is_xacro`) is expanded first, with `args` (the profile's xacro_args).
+    Returns (robot, the other files read: a xacro file's includes)."""
     import io
 
     import yourdfpy  # local: keeps `import grasp_quality` light
@@ -280,8 +282,9 @@ def _read_urdf(urdf_path: Path, args: dict[str, str] | None = None):
         check_size(urdf_path)
     except Exception as e:
         raise GraspInputError(f"{urdf_path}: {e}") from e
+    sources = ()
     if is_xacro(urdf_path):
-        text = expand_xacro(
+        text, sources = expand_xacro(
             urdf_path, args or {}, lambda pkg: _package_dir(pkg, urdf_path), str(urdf_path)
         )
         label = f"{urdf_path} (as expanded by xacro)"
@@ -312,7 +315,7 @@ def _read_urdf(urdf_path: Path, args: dict[str, str] | None = None):
         ) from e
     except Exception as e:  # lxml / yourdfpy parse errors
         raise GraspInputError(f"{label}: cannot parse URDF: {e}") from e
-    return model.robot
+    return model.robot, sources
 
 
 def _package_dir(pkg: str, urdf_path: Path) -> Path:

@@ -73,7 +73,24 @@ def load_hand_by_id(hand_id: str, materials: Path | None = None) -> Hand:
     materials are checked against the friction table `materials` (default: the one in use)."""
     urdf, profile = hand_paths(hand_id)
     mats = Path(materials) if materials else materials_path()
-    return _load_hand_cached(hand_id, urdf, profile, mats, _stamp(urdf, profile, mats))
+    key = (hand_id, urdf, profile, mats)
+    with _hands_lock:
+        held = _hands.get(key)
+    if held is not None:
+        stamp, hand = held
+        try:
+            if _stamp(urdf, profile, mats, *hand.sources) == stamp:
+                return hand
+        except OSError:  # an included file is gone: load again, and say so
+            pass
+    hand = _load_hand(hand_id, urdf, profile, mats)
+    stamp = _stamp(urdf, profile, mats, *hand.sources)
+    with _hands_lock:
+        _hands.pop(key, None)
+        _hands[key] = (stamp, hand)
+        while len(_hands) > MAX_CACHED_HANDS:
+            _hands.popitem(last=False)
+    return hand
 
 
 def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObject:
@@ -103,8 +120,15 @@ def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObj
     return _load_object_cached(object_id, path, mats, _stamp(path, mats))
 
 
-@lru_cache(maxsize=32)
-def _load_hand_cached(hand_id, urdf, profile, mats, _stamp):
+#: hands held loaded: (id, URDF, profile, friction table) -> (the files' stamp, Hand); a hand
+#: is loaded again when one of its files (the URDF, the profile, the friction table, a xacro
+#: file's includes) changes
+_hands: OrderedDict = OrderedDict()
+_hands_lock = threading.Lock()
+MAX_CACHED_HANDS = 32
+
+
+def _load_hand(hand_id, urdf, profile, mats):
     hand = load_hand(urdf, profile, friction_table=load_friction_table(mats))
     if hand.id != hand_id:
         raise GraspInputError(
@@ -163,5 +187,6 @@ def registered_object_ids() -> tuple[str, ...]:
 
 def clear_caches() -> None:
     """Forget the loaded models (for tests, or after editing model files in place)."""
-    _load_hand_cached.cache_clear()
+    with _hands_lock:
+        _hands.clear()
     _load_object_cached.cache_clear()

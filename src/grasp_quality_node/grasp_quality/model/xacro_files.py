@@ -23,8 +23,8 @@ memory: nothing is written.
   misspelt argument would silently leave its default.
 
 xacro evaluates the Python expressions in ``${...}``: expand only files you trust, as you would
-run xacro itself. A loaded hand is cached by the top-level file's and the profile's
-modification times: after editing an included file, touch the top-level one (or restart).
+run xacro itself. A loaded hand is reloaded when the top-level file, the profile or any file
+the expansion read changes (`Hand.sources`).
 """
 
 from __future__ import annotations
@@ -83,12 +83,13 @@ def expand(
     args: Mapping[str, str],
     find: Callable[[str], Path],
     where: str,
-) -> bytes:
+) -> tuple[bytes, tuple[Path, ...]]:
     """The URDF (UTF-8 XML) of xacro file `path` expanded with arguments `args`; `find(pkg)` is
     the directory of package `pkg` (GraspInputError when it is none). GraspInputError naming
     `where` on any xacro error (with xacro's chain of macros and files), an argument the files
     neither declare nor use, a file read outside the allowed places (refused before it is
-    opened), or an expansion larger than MAX_MODEL_FILE_BYTES."""
+    opened), or an expansion larger than MAX_MODEL_FILE_BYTES. Returns (the URDF, the files it
+    read besides `path`)."""
     try:
         import xacro
         import xacro.substitution_args as subst
@@ -176,7 +177,7 @@ def expand(
         raise GraspInputError(
             f"{where}: {path.name} expands to {len(text)} bytes, more than {MAX_MODEL_FILE_BYTES}"
         )
-    return text
+    return text, tuple(dict.fromkeys(Path(inc) for inc in includes if Path(inc) != path))
 
 
 _DECLARED = re.compile(r"<xacro:arg\b[^>]*?\bname\s*=\s*[\"']([^\"']+)")
