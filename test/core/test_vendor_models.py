@@ -747,11 +747,12 @@ def test_a_hand_shipped_as_xacro_is_expanded_at_load(models):
     assert set(hand.fingers[0].links) == {"left_finger", "right_finger"}
     engine = Engine(tolerance=TOL)
     got, want = (
-        engine.evaluate(h, "block30", (0.0, 0.004, -0.02), (0, 0, 0, 1))
+        engine.evaluate(h, "block30", (0.0, 0.0, -0.02), (0, 0, 0, 1))
         for h in ("xgripper", "vendor_gripper")
     )
     assert got.status == OK, got.message
     assert got.joints == want.joints
+    assert got.quality.force_closure and got.quality.volume > 0
     assert got.quality.volume == pytest.approx(want.quality.volume, rel=1e-12)
     assert [(p.link, p.type) for p in got.patches] == [(p.link, p.type) for p in want.patches]
 
@@ -912,3 +913,18 @@ def test_a_xacro_hand_is_reloaded_when_an_included_file_changes(models):
     macro.unlink()  # gone: loaded again, and the error names it
     with pytest.raises(GraspInputError, match="gripper_macro.xacro"):
         registry.load_hand_by_id("xgripper")
+
+
+def test_the_shipped_xacro_gripper_is_the_vendor_gripper(models):
+    """test/data/models/hands/vendor_gripper_xacro (a model root's data, no code) expands to the
+    vendor gripper: the same joints, limits, couplings and collision shapes."""
+    x, plain = (registry.load_hand_by_id(h) for h in ("vendor_gripper_xacro", "vendor_gripper"))
+    assert set(x.joints) == set(plain.joints) and set(x.links) == set(plain.links)
+    for name, j in plain.joints.items():
+        k = x.joints[name]
+        assert (k.type, k.parent, k.child, k.mimic) == (j.type, j.parent, j.child, j.mimic)
+        assert (k.lower, k.upper) == (j.lower, j.upper)
+        np.testing.assert_array_equal(k.origin, j.origin)
+        np.testing.assert_array_equal(k.axis, j.axis)
+    for name, link in plain.links.items():
+        assert [s.kind for s in x.links[name].shapes] == [s.kind for s in link.shapes]
