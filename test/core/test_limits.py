@@ -204,6 +204,7 @@ def test_numbers_with_an_exponent_are_floats_as_in_yaml_1_2():
         "f": 1000.0,
     }
     assert isinstance(data["e"], int) and data["g"] == "e5" and data["h"] == "1e"
+    assert parse_yaml("a: ._e3\nb: 1_0e2") == {"a": "._e3", "b": 1000.0}  # no float of "._e3"
 
 
 def test_every_shipped_yaml_is_within_the_limits():

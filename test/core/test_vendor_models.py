@@ -928,3 +928,86 @@ def test_the_shipped_xacro_gripper_is_the_vendor_gripper(models):
         np.testing.assert_array_equal(k.axis, j.axis)
     for name, link in plain.links.items():
         assert [s.kind for s in x.links[name].shapes] == [s.kind for s in link.shapes]
+
+
+def test_xacro_package_names_are_names_and_globs_stay_inside(models, tmp_path_factory):
+    """`$(find ..)`, `$(find /)` and package://../ joined '..' or '/' to a model root and so
+    allowed any file under it (a mesh's package:// too); a glob include outside the root was
+    opened before it was checked. An optional include that is not there is no source."""
+    outside = tmp_path_factory.mktemp("elsewhere")
+    (outside / "notes.xacro").write_text("not xml")
+    for include in (
+        "$(find ..)/x.xacro",
+        "$(find /)/x.xacro",
+        "package://../outside/x.xacro",
+        f"{outside}/no*.xacro",
+        f"{models}/vendor_gripper_description/*/../../../x.xacro",
+    ):
+        shutil.rmtree(models / "hands" / "xgripper", ignore_errors=True)
+        registry.clear_caches()
+        _xacro_hand(
+            models, top=TOP.replace("</robot>", f'<xacro:include filename="{include}"/></robot>')
+        )
+        with pytest.raises(GraspInputError) as e:
+            registry.load_hand_by_id("xgripper")
+        msg = str(e.value)
+        assert any(
+            w in msg
+            for w in ("is not a package name", "outside the model root", "'..' after a wildcard")
+        ), msg
+        assert "could not expand" not in msg, msg
+    shutil.rmtree(models / "hands" / "xgripper")
+    registry.clear_caches()
+    optional = '<xacro:include filename="extras.xacro" optional="true"/></robot>'
+    _xacro_hand(models, top=TOP.replace("</robot>", optional))
+    hand = registry.load_hand_by_id("xgripper")
+    assert registry.load_hand_by_id("xgripper") is hand
+    assert all(p.is_file() for p in hand.sources)
+
+
+def test_a_mesh_package_uri_names_a_package(models, tmp_path):
+    hand = models / "hands" / "dots"
+    shutil.copytree(HAND_DIR, hand)
+    urdf = hand / "vendor_gripper.urdf"
+    urdf.write_text(
+        urdf.read_text().replace("package://vendor_gripper_description", "package://..", 1)
+    )
+    urdf.rename(hand / "dots.urdf")
+    prof = hand / "grasp_profile.yaml"
+    prof.write_text(prof.read_text().replace("vendor_gripper", "dots"))
+    with pytest.raises(GraspInputError, match=r"package '\.\.' is not a package name"):
+        registry.load_hand_by_id("dots")
+
+
+def test_a_profile_changed_while_its_hand_loads_loads_it_again(models, monkeypatch):
+    """The files' stamp is taken before the load: a profile edited while a (slow) load runs
+    is read on the next lookup, not hidden behind the hand loaded from the old one."""
+    _xacro_hand(models)
+    prof = models / "hands" / "xgripper" / "grasp_profile.yaml"
+    load = registry._load_hand
+
+    def load_then_edit(*a):
+        hand = load(*a)
+        prof.write_text(prof.read_text().replace("stroke: 0.04", "stroke: 0.03"))
+        st = prof.stat()
+        os.utime(prof, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+        return hand
+
+    monkeypatch.setattr(registry, "_load_hand", load_then_edit)
+    assert registry.load_hand_by_id("xgripper").open_value("finger_joint1") == pytest.approx(0.04)
+    monkeypatch.setattr(registry, "_load_hand", load)
+    assert registry.load_hand_by_id("xgripper").open_value("finger_joint1") == pytest.approx(0.03)
+
+
+def test_a_symlinked_hand_directory_finds_its_urdf_through_the_link(models):
+    """hands/<id> a symlink into a vendor package, the profile's urdf: relative to the real
+    directory (../urdf/...): the path follows the link, as the operating system does."""
+    pkg = models / "vendor_pkg"
+    (pkg / "grasp").mkdir(parents=True)
+    (pkg / "urdf").mkdir()
+    shutil.copy(HAND_DIR / "vendor_gripper.urdf", pkg / "urdf" / "vg.urdf")
+    prof = (HAND_DIR / "grasp_profile.yaml").read_text().replace("vendor_gripper", "vg")
+    (pkg / "grasp" / "grasp_profile.yaml").write_text(prof + "urdf: ../urdf/vg.urdf\n")
+    (models / "hands").mkdir(exist_ok=True)
+    (models / "hands" / "vg").symlink_to(pkg / "grasp")
+    assert registry.load_hand_by_id("vg").closing_joints == ("finger_joint1",)

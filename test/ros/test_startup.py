@@ -59,7 +59,8 @@ def test_start_holds_the_participant_while_the_module_imports_then_main_releases
             node = Node("real")
             seen["held"] = f"{startup.HOLD_NODE}_{os.getpid()}" in names(node)
             startup.release()
-            seen["after"] = names(node)
+            after = names(node)  # (other tests' nodes may be on the graph too)
+            seen["after"] = [f"{startup.HOLD_NODE}_{os.getpid()}" in after, "renamed" in after]
             node.destroy_node()
             return 7
 
@@ -67,15 +68,15 @@ def test_start_holds_the_participant_while_the_module_imports_then_main_releases
         mod.main = main
         sys.modules["stand_in_node"] = mod
         code = startup.start("stand_in_node", ["prog", "--ros-args", "-r", "__node:=renamed"])
-        print(code, seen["held"], seen["after"], rclpy.ok())
+        print(code, seen["held"], *seen["after"], rclpy.ok())
         """
     )
     assert out.returncode == 0, out.stderr
-    code, held, after, ok = out.stdout.split(" ", 3)
+    code, held, still_held, renamed, ok = out.stdout.split()
     assert code == "7" and held == "True"
-    # released: only the real node is left, renamed by the global __node remap (which the
-    # hidden node does not take); the context is shut down after main
-    assert startup.HOLD_NODE not in after and "renamed" in after and ok.strip() == "False"
+    # released: its hidden node is gone and the real node is there, renamed by the global
+    # __node remap (which the hidden node does not take); the context is shut down after main
+    assert still_held == "False" and renamed == "True" and ok == "False"
 
 
 def test_help_runs_main_without_ros():

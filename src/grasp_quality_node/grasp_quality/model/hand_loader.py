@@ -13,6 +13,7 @@ from __future__ import annotations
 import glob
 import math
 import os
+import re
 from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
@@ -49,6 +50,8 @@ from grasp_quality.model.xacro_files import XACRO_SUFFIXES, is_xacro, xacro_args
 from grasp_quality.model.xacro_files import expand as expand_xacro
 from grasp_quality.model.yaml_files import check_size, load_yaml
 
+#: a ROS package name (REP 144's, with the upper case and '-' that vendors' packages use)
+PACKAGE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")
 #: environment variables searched for `package://` URIs (see `package_dirs`)
 ROS_PACKAGE_PATH_ENV = "ROS_PACKAGE_PATH"
 
@@ -66,6 +69,13 @@ def package_dirs(pkg: str, urdf_path: Path) -> tuple[list[Path], list[str]]:
     """
     from grasp_quality.model.locations import model_roots  # local: no import cycle
 
+    if not isinstance(pkg, str) or not PACKAGE_NAME.fullmatch(pkg):
+        # a name, never a path: '..' or '/' joined to a root would leave it (and a package's
+        # directory is a place its files may come from)
+        raise GraspInputError(
+            f"{urdf_path}: package {validate.excerpt(pkg)} is not a package name (letters, "
+            "digits, '_' and '-')"
+        )
     found, looked = [], []
     ancestors = [p for p in urdf_path.resolve().parents if p.name == pkg]
     found += ancestors

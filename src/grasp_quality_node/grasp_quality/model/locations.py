@@ -108,8 +108,8 @@ def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path, object]:
     if not stat.S_ISREG(st.st_mode):
         return None, profile, None
     named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
-    if _good_urdf_value(named):  # (normalised: the errors name it without ../..)
-        return Path(os.path.normpath(d / named)), profile, named
+    if _good_urdf_value(named):
+        return d / named, profile, named
     urdf = d / f"{hid}.urdf"
     if not urdf.is_file() and (d / f"{hid}.urdf.xacro").is_file():
         urdf = d / f"{hid}.urdf.xacro"  # expanded at load (xacro_files)
@@ -152,7 +152,12 @@ def hand_urdf_problem(root: Path, hid: str) -> str | None:
     if urdf.is_file():
         return None
     found = sorted(p.name for p in [*d.glob("*.urdf"), *d.glob("*.xacro")])
-    hint = f" (here: {', '.join(found)}: name it {hid}.urdf or set `urdf:` in the profile)"
+    name = f"{hid}.urdf" + (
+        f", or {hid}.urdf.xacro for a xacro file,"
+        if any(f.endswith(".xacro") for f in found)
+        else ""
+    )
+    hint = f" (here: {', '.join(found)}: name it {name} or set `urdf:` in the profile)"
     return f"{d}: its URDF {urdf} does not exist{hint if found and named is None else ''}"
 
 

@@ -83,8 +83,12 @@ def load_hand_by_id(hand_id: str, materials: Path | None = None) -> Hand:
                 return hand
         except OSError:  # an included file is gone: load again, and say so
             pass
+    files = _stamp(urdf, profile, mats)  # before the load: a change during it reloads
     hand = _load_hand(hand_id, urdf, profile, mats)
-    stamp = _stamp(urdf, profile, mats, *hand.sources)
+    try:
+        stamp = files + _stamp(*hand.sources)
+    except OSError:  # an included file went away since: load again next time
+        stamp = None
     with _hands_lock:
         _hands.pop(key, None)
         _hands[key] = (stamp, hand)

@@ -29,12 +29,10 @@ the expansion read changes (`Hand.sources`).
 
 from __future__ import annotations
 
-import io
 import os
 import re
 import threading
 from collections.abc import Callable, Mapping
-from contextlib import redirect_stderr, suppress
 from pathlib import Path
 
 from grasp_quality.defaults import MAX_MODEL_FILE_BYTES
@@ -133,22 +131,36 @@ def expand(
         elif spec.startswith("file://"):
             spec = spec[len("file://") :]
         out = original(spec)
-        if not any(c in out for c in "*?["):  # a glob's files are checked once found
+        wild = min((i for i in map(out.find, "*?[") if i >= 0), default=-1)
+        if wild < 0:
             check(out)
+            if os.path.isfile(out) and os.path.getsize(out) > MAX_MODEL_FILE_BYTES:
+                refused.append(
+                    GraspInputError(
+                        f"{where}: {path.name} reads {excerpt(out)}, of "
+                        f"{os.path.getsize(out)} bytes: more than {MAX_MODEL_FILE_BYTES}"
+                    )
+                )
+                raise refused[-1]
+        else:  # a glob: its fixed directory, before any file of it is opened
+            if ".." in Path(out[wild:]).parts:
+                refused.append(
+                    GraspInputError(f"{where}: include {excerpt(out)}: '..' after a wildcard")
+                )
+                raise refused[-1]
+            check(os.path.dirname(out[:wild]) or ".")
         return out
 
-    messages = io.StringIO()
     with _LOCK:
         saved_find, original = subst._eval_find, xacro.abs_filename_spec
         subst._eval_find, xacro.abs_filename_spec = find_package, filename
+        trace = ""
         try:
-            with redirect_stderr(messages):  # xacro's warnings, and where it failed
-                try:
-                    doc = xacro.process_file(str(path), mappings=dict(args))
-                except Exception:
-                    with suppress(Exception):
-                        xacro.print_location()
-                    raise
+            try:
+                doc = xacro.process_file(str(path), mappings=dict(args))
+            except Exception:
+                trace = _location(xacro)
+                raise
             text = doc.toprettyxml(indent="  ", encoding="utf-8")
             includes = [str(p) for p in xacro.all_includes]
             for inc in includes:
@@ -157,7 +169,6 @@ def expand(
             if refused:
                 raise refused[0] from None
             detail = " ".join(str(exc).split()) or type(exc).__name__
-            trace = " ".join(messages.getvalue().split())
             hint = ""
             if "substitution" in detail.lower() and "arg" in detail.lower():
                 hint = " (give it in the profile's xacro_args)"
@@ -177,7 +188,27 @@ def expand(
         raise GraspInputError(
             f"{where}: {path.name} expands to {len(text)} bytes, more than {MAX_MODEL_FILE_BYTES}"
         )
-    return text, tuple(dict.fromkeys(Path(inc) for inc in includes if Path(inc) != path))
+    # (an optional include that is not there is no source)
+    read = (Path(inc) for inc in includes if Path(inc) != path and os.path.isfile(inc))
+    return text, tuple(dict.fromkeys(read))
+
+
+def _location(xacro) -> str:
+    """Where xacro was when it failed: its chain of macros and files (what its command line
+    prints, `xacro.print_location`, read from the same stacks instead of printed)."""
+    out, word = [], "when instantiating macro:"
+    for m in reversed(getattr(xacro, "macrostack", None) or []):
+        try:
+            name, file = m.body.getAttribute("name"), m.history[-1][-1]
+        except (AttributeError, IndexError, TypeError):
+            continue
+        out.append(f"{word} {name} ({file or '???'})")
+        word = "instantiated from:"
+    word = "in file:" if out else "when processing file:"
+    for f in reversed(getattr(xacro, "filestack", None) or []):
+        out.append(f"{word} {f if f is not None else 'string'}")
+        word = "included from:"
+    return " ".join(out)
 
 
 _DECLARED = re.compile(r"<xacro:arg\b[^>]*?\bname\s*=\s*[\"']([^\"']+)")
