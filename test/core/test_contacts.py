@@ -640,4 +640,14 @@ def test_smooth_findings_group_by_facet_adjacency_like_pairwise_union():
         expected = np.array([find(parent, i) for i in range(n)])
         assert np.array_equal(_linked_groups(facets, region, adj), expected), trial
         sizes.append((np.bincount(expected).max(), len(np.unique(expected))))
+        # without adjacency: linked by a shared element only (a finding may have none)
+        facets[0] = facets[0][:0]
+        parent = list(range(n))
+        for i in range(n):
+            for j in range(i + 1, n):
+                if region[i] == region[j] and np.intersect1d(facets[i], facets[j]).size:
+                    a, b = find(parent, i), find(parent, j)
+                    parent[max(a, b)] = min(a, b)
+        expected = np.array([find(parent, i) for i in range(n)])
+        assert np.array_equal(_linked_groups(facets, region, None), expected), trial
     assert max(s for s, _ in sizes) >= 5 and max(g for _, g in sizes) >= 3  # big and many

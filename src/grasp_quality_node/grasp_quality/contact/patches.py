@@ -626,36 +626,35 @@ def _linked_groups(sets, region, adjacency) -> np.ndarray:
     arrays `sets` (n arrays: facets, or vertices) are linked when they share a `region` (n,)
     and an element of one is an element of the other or adjacent to it (`adjacency`, a CSR
     matrix with the diagonal set, e.g. `SmoothSurface.facet_adjacency`; None: only the same
-    element); groups are the linked findings' connected components."""
+    element); groups are the linked findings' connected components.
+
+    A graph of the findings and the (region, element) pairs they touch, joined where two
+    touched elements of one region are adjacent: its components are the groups, at a cost
+    linear in what the findings touch (every finding at a cone's apex touches all of its
+    thousands of facets: linking findings pair by pair took findings^2 x facets, 25 GB)."""
     n = len(sets)
-    mine = np.concatenate([np.asarray(f, dtype=np.int64) for f in sets] + [np.zeros(0, np.int64)])
-    owner = np.repeat(np.arange(n), [len(f) for f in sets])
-    if adjacency is None:
-        reached, count = mine, np.ones(len(mine), dtype=np.int64)
-    else:
-        start = adjacency.indptr[mine]
-        count = adjacency.indptr[mine + 1] - start
-        reached = adjacency.indices[
-            np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())
-        ]
-    reacher = np.repeat(owner, count)
-    order = np.argsort(mine, kind="stable")
-    by_facet, toucher = mine[order], owner[order]
-    lo = np.searchsorted(by_facet, reached, "left")
-    hits = np.searchsorted(by_facet, reached, "right") - lo
-    a = np.repeat(reacher, hits)
-    b = toucher[np.repeat(lo - np.cumsum(hits) + hits, hits) + np.arange(hits.sum())]
-    same = region[a] == region[b]
-    a, b = a[same], b[same]
-    label = np.arange(n)
-    while True:  # each label falls to the smallest index it is linked to; then jumps
-        new = label.copy()
-        np.minimum.at(new, a, label[b])
-        np.minimum.at(new, b, label[a])
-        new = new[new]
-        if np.array_equal(new, label):
-            return label
-        label = new
+    region = np.asarray(region, dtype=np.int64)
+    lens = np.array([len(f) for f in sets], dtype=np.int64)
+    if n == 0 or not lens.sum():
+        return np.arange(n)
+    mine = np.concatenate([np.asarray(f, dtype=np.int64) for f in sets])
+    owner = np.repeat(np.arange(n), lens)
+    width = int(mine.max()) + 1
+    nodes, node = np.unique((region[owner] - region.min()) * width + mine, return_inverse=True)
+    rows, cols = [owner], [n + node]
+    if adjacency is not None and len(nodes) > 1:
+        element, where = nodes % width, nodes // width
+        sub = adjacency[element][:, element].tocoo()
+        same = where[sub.row] == where[sub.col]
+        rows.append(n + sub.row[same])
+        cols.append(n + sub.col[same])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    size = n + len(nodes)
+    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(size, size))
+    _, comp = connected_components(graph, directed=False)
+    first = np.full(int(comp.max()) + 1, n)
+    np.minimum.at(first, comp[:n], np.arange(n))
+    return first[comp[:n]]
 
 
 def _joined(a: np.ndarray, b: np.ndarray) -> np.ndarray:
