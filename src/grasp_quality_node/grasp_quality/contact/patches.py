@@ -237,6 +237,7 @@ class _Context:
         self.max_vertices = max_vertices  # most outline vertices of a PLANE
         self.patches, self.drops, self.support = [], [], {}
         self.band = []  # object triangles (arrays of indices) that may lie within tol of the link
+        self.on_facet = {}  # id of a face-face patch -> the object facet it lies on
 
     def add(self, kind, vertices, normal, support=None, normals=None):
         """A patch; `support` (k, 3): the region it stands for, if not its vertices; `normals`
@@ -303,8 +304,19 @@ class _Context:
 
     def smooth(self, obj: MeshFeatures, surf: SmoothSurface, nearest=None):
         """Findings on one smooth part of the object become one region (see `regions.py`)."""
-        items = list(self.patches) + list(self.drops)
-        if not items or surf.angle <= 0:
+        if surf.angle <= 0:
+            return
+        alone = self._alone(obj, surf)
+        if alone:  # and the POINTs such a patch holds (its outline's mesh corners): as results()
+            held = [p for p in self.patches if id(p) in alone]
+            points = [p for p in self.patches if p.type == POINT and id(p) not in alone]
+            if points:
+                pos = np.array([p.position for p in points])
+                near = self._near(pos, held, np.array([p.normal for p in points]))
+                gone = {id(p) for p, n in zip(points, near) if n}
+                self.patches = [p for p in self.patches if id(p) not in gone]
+        items = [it for it in list(self.patches) + list(self.drops) if id(it) not in alone]
+        if not items:
             return
         pts = [
             np.vstack(
@@ -426,6 +438,30 @@ class _Context:
         if remove:
             self.patches = [p for p in self.patches if id(p) not in remove]
             self.drops = [d for d in self.drops if id(d) not in remove]
+
+    def _alone(self, obj: MeshFeatures, surf: SmoothSurface) -> set:
+        """Ids of the face-face patches on a facet that is a smooth region of its own (a
+        cylinder's cap, a box's face), their middle farther than tol from its edges: flat, so
+        kept as found by `smooth` in any case, and left out of it (a pad on the cap of a
+        50,000-section cylinder, a fan of 50,000 slivers, cost seconds of closest-point
+        queries for nothing)."""
+        if not self.on_facet:
+            return set()
+        size = np.bincount(surf.facet_region, minlength=int(surf.facet_region.max()) + 1)
+        out = set()
+        for p in self.patches:
+            f = self.on_facet.get(id(p))
+            if f is None or size[surf.facet_region[f]] != 1:
+                continue
+            own = np.flatnonzero((obj.edge_facets == f).any(axis=1))
+            a, b = obj.vertices[obj.edges[own, 0]], obj.vertices[obj.edges[own, 1]]
+            c = np.asarray(p.position, dtype=float)
+            if (
+                not len(own)
+                or np.min(np.linalg.norm(closest_on_segments(c, a, b) - c, axis=1)) > self.tol
+            ):
+                out.add(id(p))
+        return out
 
     def _held_by_rim(self, obj: MeshFeatures, on_crease, curved, removed) -> set:
         """Ids of the POINTs of `curved` (made of a curved region's findings) within tol of a
@@ -880,6 +916,7 @@ def _face_face(ctx, L, obj, tris, m, dm, D):
         comps = [pieces] if obj.facet_convex[facet] else _components(pieces, ctx.eps)
         for comp in comps:
             ctx.add_region(np.vstack(comp), normal)
+            ctx.on_facet[id(ctx.patches[-1])] = int(facet)
     return flat
 
 
