@@ -768,3 +768,21 @@ def test_mesh_features_are_built_at_load(tmp_path):
     obj = load_object(_write(tmp_path, trimesh.creation.icosphere(subdivisions=3, radius=0.02)))
     assert obj.features is not None
     assert mesh_features(obj.mesh) is obj.features  # the engine's lookups find them
+
+
+def test_edge_splits_on_a_capsule_side_keep_its_lines(tmp_path, monkeypatch):
+    """Edges split in place (the same polyhedron) leave slivers along the capsule's side whose
+    shortest sides are tens of mm: the curvature ball about a pad's band, one mesh edge past
+    it, reached the caps and the pads' LINEs became POINTs (epsilon -50 % at 128 sections).
+    The mesh size across a sliver is its width."""
+    plain = _capsule(32)
+    meshes = {"cap32": plain, "cap32split": _split_edges(plain, 300, seed=17)}
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
+    eps = {}
+    for name in meshes:
+        ev = engine.evaluate("jaw", name, (0.0, 0.0, -0.03), (0, 0, 0, 1))
+        assert ev.status == OK, ev.message
+        assert [p.type for p in ev.patches] == ["line", "line"], (name, ev.message)
+        eps[name] = ev.quality.epsilon
+    registry.clear_caches()
+    assert eps["cap32split"] == pytest.approx(eps["cap32"], rel=0.02)

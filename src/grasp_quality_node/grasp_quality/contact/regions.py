@@ -403,18 +403,29 @@ def _quadric_fit(V, N, q, n0, radius, nearest):
 
 def _bending(query: SurfaceQuery, c: np.ndarray, extent: float, region: int) -> np.ndarray:
     """The object surface's curvature tensor (3, 3) about the region's middle `c` (see
-    `SmoothSurface.bending`), over a ball reaching one mesh edge (the shortest of the triangle
-    at `c`) past the region's `extent` (m) on every side: the mesh's bends at the region's
+    `SmoothSurface.bending`), over a ball reaching one mesh edge (`_mesh_size` of the
+    triangle at `c`: its shortest side, or a sliver's width) past the region's `extent` (m) on
+    every side: the mesh's bends at the region's
     border count (a pad on a UV sphere touches one flat strip of quads, bent at its border),
     bends farther away do not (a capsule's caps, 30 mm from a pad on its side)."""
     q, k, _, _ = query.closest(c, region)
-    t = query.obj.tri[k]
-    edge = float(np.min(np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)))
-    radius = 0.5 * extent + edge
+    radius = 0.5 * extent + _mesh_size(query.obj.tri[k])
     obj = query.obj
     near = obj.tri_index.overlapping(q - radius, q + radius)
     near = near[query.surf.tri_region[near] == region]
     return query.surf.bending(obj.tri[near], q, radius, region)
+
+
+def _mesh_size(t: np.ndarray) -> float:
+    """The mesh's size across triangle `t` (3, 3), m: its shortest side, or, when smaller, 2
+    sqrt(3) times its width 2 area / perimeter (equal to the side when equilateral): a
+    sliver's width however long all its sides are (an edge split in place leaves slivers
+    whose shortest side is 15 to 30 mm on a capsule's 1 mm wide side)."""
+    sides = np.linalg.norm(t - np.roll(t, 1, axis=0), axis=1)
+    area = 0.5 * float(np.linalg.norm(np.cross(t[1] - t[0], t[2] - t[0])))
+    perimeter = float(sides.sum())
+    width = 4.0 * math.sqrt(3.0) * area / perimeter if perimeter > 0 else 0.0
+    return min(float(sides.min()), width)
 
 
 def _hull(xy: np.ndarray, eps: float) -> np.ndarray:
