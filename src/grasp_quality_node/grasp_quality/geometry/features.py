@@ -198,7 +198,7 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
         tri_index=BoxIndex(tri.min(1), tri.max(1)),
         facet_normal=fn,
         facet_offset=f_off,
-        facet_convex=_facets_convex(tri, facet, fn, area[good]),
+        facet_convex=_facets_convex(tri, facet, fn, area[good], faces[good]),
         edges=edges,
         edge_facets=e_fac,
         edge_convex=e_cvx,
@@ -222,13 +222,23 @@ def _compute(mesh: trimesh.Trimesh, convex: bool) -> MeshFeatures:
     )
 
 
-def _facets_convex(tri, facet, fn, area):
-    """(F,) whether each facet (its triangles' union) fills its convex hull."""
+def _facets_convex(tri, facet, fn, area, faces=None):
+    """(F,) whether each facet (its triangles' union) fills its convex hull (its area at least
+    the hull's, to 1e-6). `faces` (T, 3) the triangles' vertex indices: facets of two triangles
+    sharing an edge (a quad: a UV mesh's, a cylinder's side) are then decided at once."""
     count = np.bincount(facet, minlength=len(fn))
     out = count == 1  # one triangle: convex (a fine curved mesh is all of these)
     order = np.argsort(facet, kind="stable")
     start = np.cumsum(count) - count
-    for f in np.flatnonzero(count > 1).tolist():
+    rest = count > 1
+    if faces is not None:
+        quad = np.flatnonzero(count == 2)
+        first, second = order[start[quad]], order[start[quad] + 1]
+        done = _quads_convex(tri, fn[quad], area, faces, first, second)
+        known = done >= 0
+        out[quad[known]] = done[known] == 1
+        rest[quad[known]] = False
+    for f in np.flatnonzero(rest).tolist():
         members = order[start[f] : start[f] + count[f]]
         pts = tri[members].reshape(-1, 3)
         xy = (pts - pts[0]) @ plane_basis(fn[f]).T
@@ -239,6 +249,29 @@ def _facets_convex(tri, facet, fn, area):
         x, y = hull[:, 0], hull[:, 1]
         hull_area = 0.5 * abs(np.sum(x * np.roll(y, -1) - y * np.roll(x, -1)))
         out[f] = area[members].sum() >= hull_area * (1 - 1e-6)
+    return out
+
+
+def _quads_convex(tri, normal, area, faces, first, second) -> np.ndarray:
+    """(Q,) 1 where the two triangles `first`, `second` (Q,) of a facet with unit `normal`
+    (Q, 3) fill their convex hull, 0 where not, -1 where they do not share exactly one edge
+    (left to the general test). Sharing edge (a, b), apexes c and d: the hull is the union when
+    a and b lie on either side of line cd, else the triangle of c, d and the farther of a, b."""
+    fa, fb = faces[first], faces[second]
+    in_b = (fa[:, :, None] == fb[:, None, :]).any(axis=2)  # (Q, 3) corners of first in second
+    in_a = (fb[:, :, None] == fa[:, None, :]).any(axis=2)
+    ok = (in_b.sum(axis=1) == 2) & (in_a.sum(axis=1) == 2)
+    c = tri[first, np.argmin(in_b, axis=1)]  # the apex of first
+    d = tri[second, np.argmin(in_a, axis=1)]  # the apex of second
+    shared = np.argsort(~in_b, axis=1, kind="stable")[:, :2]
+    a, b = tri[first[:, None], shared][:, 0], tri[first[:, None], shared][:, 1]
+    cd = d - c
+    s_a = np.einsum("ij,ij->i", np.cross(cd, a - c), normal)  # twice the signed areas
+    s_b = np.einsum("ij,ij->i", np.cross(cd, b - c), normal)
+    union = area[first] + area[second]
+    hull = np.where(s_a * s_b <= 0.0, union, 0.5 * np.maximum(np.abs(s_a), np.abs(s_b)))
+    out = np.where(union >= hull * (1 - 1e-6), 1, 0)
+    out[~ok] = -1
     return out
 
 
