@@ -786,3 +786,27 @@ def test_edge_splits_on_a_capsule_side_keep_its_lines(tmp_path, monkeypatch):
         eps[name] = ev.quality.epsilon
     registry.clear_caches()
     assert eps["cap32split"] == pytest.approx(eps["cap32"], rel=0.02)
+
+
+def test_a_pad_nearly_along_a_cone_generator_is_a_line_at_every_tessellation(tmp_path, monkeypatch):
+    """The jaw tilted 25.8 deg about x: its left pad 0.77 deg short of a 25 x 50 mm cone's
+    side. The band is a thin wedge along the generator; its minimum-width axis runs along one
+    of the wedge's long sides, 12 deg off at 2,048 sections, and the side's cross curvature
+    leaked into the turning along it: the LINE collapsed to a POINT and the grasp lost force
+    closure there (epsilon 0.027 at 1,024 and 6,000 sections). The band's axis is its points'
+    principal direction."""
+    meshes = {
+        f"cone{s}": trimesh.creation.cone(0.025, 0.05, sections=s).apply_translation((0, 0, -0.025))
+        for s in (1024, 2048)
+    }
+    engine = _engine_for(tmp_path, monkeypatch, meshes)
+    a = math.radians(25.8)
+    eps = {}
+    for name in meshes:
+        ev = engine.evaluate("jaw", name, (0, 0, -0.04), (math.sin(a / 2), 0, 0, math.cos(a / 2)))
+        assert ev.status == OK, ev.message
+        assert ev.quality.force_closure, (name, ev.message)
+        assert "line" in [p.type for p in ev.patches if p.link == "left_finger"], name
+        eps[name] = ev.quality.epsilon
+    registry.clear_caches()
+    assert eps["cone2048"] == pytest.approx(eps["cone1024"], rel=0.02)

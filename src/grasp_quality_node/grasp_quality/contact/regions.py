@@ -237,6 +237,7 @@ def region_of(
                 return "point", fit[0][None], fit[1][None]
         return "point", *query.project_many(c + xy[hull] @ basis, region)
     width, axis, along, across = width_and_axis(xy[hull])
+    axis, along, across = _principal(xy, xy[hull], axis)
     perp = np.array([-axis[1], axis[0]])
     a3, b3 = axis @ basis, perp @ basis
     len_a, len_b = along[1] - along[0], across[1] - across[0]
@@ -414,6 +415,21 @@ def _bending(query: SurfaceQuery, c: np.ndarray, extent: float, region: int) -> 
     near = obj.tri_index.overlapping(q - radius, q + radius)
     near = near[query.surf.tri_region[near] == region]
     return query.surf.bending(obj.tri[near], q, radius, region)
+
+
+def _principal(xy: np.ndarray, hull: np.ndarray, axis: np.ndarray):
+    """(axis (2,) unit, (lo, hi) of `hull` (h, 2) along it, (lo, hi) across it): the points'
+    (k, 2) principal direction when they spread along one (a band along a cone's generator: the
+    minimum-width axis of that thin wedge runs along one of its long sides, 12 deg off, and the
+    cross curvature leaked into the turning along it), else the given minimum-width `axis`."""
+    centred = xy - xy.mean(0)
+    if len(xy) >= 3:
+        values, vectors = np.linalg.eigh(centred.T @ centred)
+        if values[1] > 4.0 * max(values[0], 0.0):  # elongated: the principal axis is defined
+            axis = vectors[:, 1] * (1.0 if vectors[:, 1] @ axis >= 0 else -1.0)
+    perp = np.array([-axis[1], axis[0]])
+    along, across = hull @ axis, hull @ perp
+    return axis, (along.min(), along.max()), (across.min(), across.max())
 
 
 def _mesh_size(t: np.ndarray) -> float:
