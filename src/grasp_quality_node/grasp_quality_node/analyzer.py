@@ -33,9 +33,10 @@ Topics and services (relative names: push the node into a namespace to run sever
   model registry (grasp_quality.model.registry.register_object) and from then on usable by
   evaluate_grasp, the topic path (parameter ``object``) and searches served by this analyzer
   like an installed object. An installed id is refused; at most MAX_REGISTERED_OBJECTS are
-  held, the oldest registration dropped when one more comes. The same request again (byte for
-  byte: a client's resend after a slow answer, a perception stack's periodic update of an object
-  that did not change) is answered at once from the object held, which becomes the newest.
+  held, the oldest registration dropped when one more comes. The same request again (the same id,
+  material, mass and mesh: a client's resend after a slow answer, a perception stack's periodic
+  update of an object that did not change) is answered at once from the object held, which
+  becomes the newest.
 
 Bad input never stops the node. On the service a bad request (unknown hand or object, NaN in the
 pose, a non-unit quaternion, unknown joints, joint values out of limits, names and positions of

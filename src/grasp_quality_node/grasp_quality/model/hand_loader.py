@@ -36,7 +36,7 @@ from grasp_quality.model.hand import (
     _followers,
     _subtree,
 )
-from grasp_quality.model.locations import confined
+from grasp_quality.model.locations import confined, good_urdf_value
 from grasp_quality.model.materials import FrictionTable
 from grasp_quality.model.shapes import (
     Shape,
@@ -136,12 +136,7 @@ def _resolve_mesh_path(filename: str, urdf_path: Path, where: str = "") -> tuple
             return dirs[0] / rel, dirs[
                 0
             ]  # the package exists, the file does not: load_mesh says so
-        raise GraspInputError(
-            f"{where or urdf_path}: package '{pkg}' of mesh URI {filename!r} not found; "
-            f"searched: {'; '.join(looked)}. Put the package's directory on "
-            f"{ROS_PACKAGE_PATH_ENV} or in a model root (GRASP_QUALITY_MODEL_PATH), or source "
-            f"the ROS install that has it"
-        )
+        raise _no_package(f"{where or urdf_path}: package '{pkg}' of mesh URI {filename!r}", looked)
     p = Path(filename)
     return (p if p.is_absolute() else urdf_path.parent / p), None
 
@@ -287,32 +282,29 @@ def _read_urdf(urdf_path: Path, args: dict[str, str] | None = None):
     import yourdfpy  # local: keeps `import grasp_quality` light
     from lxml import etree
 
-    label = str(urdf_path)
+    label, source, sources = str(urdf_path), lambda: str(urdf_path), ()
     try:
         check_size(urdf_path)
     except Exception as e:
         raise GraspInputError(f"{urdf_path}: {e}") from e
-    sources = ()
     if is_xacro(urdf_path):
         text, sources = expand_xacro(
             urdf_path, args or {}, lambda pkg: _package_dir(pkg, urdf_path), str(urdf_path)
         )
-        label = f"{urdf_path} (as expanded by xacro)"
+        label, source = f"{urdf_path} (as expanded by xacro)", lambda: io.BytesIO(text)
     elif args:
         raise GraspInputError(
             f"{urdf_path}: the profile gives xacro_args, but this is no xacro file (a name "
             f"ending in {', '.join(XACRO_SUFFIXES)})"
         )
-    else:
-        text = None
     try:
-        tree = etree.parse(io.BytesIO(text) if text is not None else str(urdf_path))
+        tree = etree.parse(source())
     except Exception as e:
         raise GraspInputError(f"{label}: not well-formed XML: {e}") from e
     _check_urdf_text(tree, urdf_path, label)
     try:
         model = yourdfpy.URDF.load(
-            io.BytesIO(text) if text is not None else str(urdf_path),
+            source(),
             build_scene_graph=False,
             load_meshes=False,
             build_collision_scene_graph=False,
@@ -334,10 +326,16 @@ def _package_dir(pkg: str, urdf_path: Path) -> Path:
     dirs, looked = package_dirs(pkg, urdf_path)
     if dirs:
         return dirs[0]
-    raise GraspInputError(
-        f"{urdf_path}: $(find {pkg}): package '{pkg}' not found; searched: {'; '.join(looked)}. "
-        f"Put the package's directory on {ROS_PACKAGE_PATH_ENV} or in a model root "
-        "(GRASP_QUALITY_MODEL_PATH), or source the ROS install that has it"
+    raise _no_package(f"{urdf_path}: $(find {pkg}): package '{pkg}'", looked)
+
+
+def _no_package(what: str, looked: list[str]) -> GraspInputError:
+    """The error for a package found nowhere (`what` names it), with every place searched
+    (`package_dirs`) and where to put it."""
+    return GraspInputError(
+        f"{what} not found; searched: {'; '.join(looked)}. Put the package's directory on "
+        f"{ROS_PACKAGE_PATH_ENV} or in a model root (GRASP_QUALITY_MODEL_PATH), or source the "
+        "ROS install that has it"
     )
 
 
@@ -426,7 +424,7 @@ def _read_profile(profile_path: Path) -> dict:
     if not isinstance(prof, dict):
         raise GraspInputError(f"{profile_path}: the grasp profile must be a YAML mapping")
     urdf = prof.get("urdf")
-    if urdf is not None and (not isinstance(urdf, str) or not urdf or os.path.isabs(urdf)):
+    if urdf is not None and not good_urdf_value(urdf):
         raise GraspInputError(
             f"{profile_path}: urdf: {validate.excerpt(urdf)} is not a path relative to the "
             "profile's directory"

@@ -108,7 +108,7 @@ def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path, object]:
     if not stat.S_ISREG(st.st_mode):
         return None, profile, None
     named = _profile_urdf(str(profile), st.st_mtime_ns, st.st_size)
-    if _good_urdf_value(named):
+    if good_urdf_value(named):
         return d / named, profile, named
     urdf = d / f"{hid}.urdf"
     if not urdf.is_file() and (d / f"{hid}.urdf.xacro").is_file():
@@ -116,7 +116,7 @@ def _hand_urdf(d: Path, hid: str) -> tuple[Path | None, Path, object]:
     return urdf, profile, named
 
 
-def _good_urdf_value(value: object) -> bool:
+def good_urdf_value(value: object) -> bool:
     """A profile `urdf:` value that names a file: a non-empty path relative to the profile."""
     return isinstance(value, str) and bool(value) and not os.path.isabs(value)
 
@@ -145,7 +145,7 @@ def hand_urdf_problem(root: Path, hid: str) -> str | None:
     urdf, profile, named = _hand_urdf(d, hid)
     if urdf is None:
         return f"{d} has no {PROFILE_NAME}"
-    if named is not None and not _good_urdf_value(named):
+    if named is not None and not good_urdf_value(named):
         return (
             f"{profile}: urdf: {excerpt(named)} is not a path relative to the profile's directory"
         )

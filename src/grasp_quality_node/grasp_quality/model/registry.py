@@ -101,8 +101,7 @@ def load_object_by_id(object_id: str, materials: Path | None = None) -> GraspObj
     """The object `object_id` (a `grasp_quality.model.objects.GraspObject`): a registered one,
     else the installed one, loaded once and cached; its material is checked against the friction
     table `materials` (default: the one in use)."""
-    with _registered_lock:
-        registered = _registered.get(object_id) if isinstance(object_id, str) else None
+    registered = registered_object(object_id) if isinstance(object_id, str) else None
     if registered is not None:
         mats = Path(materials) if materials else materials_path()
         table = load_friction_table(mats)
